@@ -1,0 +1,65 @@
+"""Command line: ``python -m lettersim {bench,reproduce} ...``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+__all__ = ["main"]
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from lettersim.bench import BENCHES
+
+    kwargs = {}
+    if args.worlds is not None:
+        kwargs["n_worlds"] = args.worlds
+    if args.steps is not None:
+        kwargs["steps"] = args.steps
+    result = BENCHES[args.name](**kwargs)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for key, value in result.items():
+            print(f"{key:>20}: {value}")
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from lettersim.reproduce import reproduce
+
+    summary = reproduce(args.out, fast=args.fast)
+    print(json.dumps(summary, indent=1))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from lettersim.bench import BENCHES
+
+    parser = argparse.ArgumentParser(prog="python -m lettersim", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("bench", help="run a benchmark and print its figures")
+    p.add_argument("name", choices=sorted(BENCHES))
+    p.add_argument("--json", action="store_true", help="print one JSON line")
+    p.add_argument("--worlds", type=int, default=None, help="number of worlds in lockstep")
+    p.add_argument("--steps", type=int, default=None, help="1 ms steps per measured block")
+    p.set_defaults(func=_bench)
+    p = sub.add_parser("reproduce", help="run every implemented stage and write results/")
+    p.add_argument("--out", default="results", help="output folder (default: results/)")
+    p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+    p.set_defaults(func=_reproduce)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

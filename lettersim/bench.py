@@ -1,0 +1,107 @@
+"""Benchmarks, printed as one JSON line each by ``python -m lettersim bench NAME --json``.
+
+Every figure is a ratio against a baseline run in the same process, interleaved block by
+block with the measured code, so that a noisy shared machine slows both alike.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+
+from lettersim.sim.kinematics import tip_jacobian
+from lettersim.sim.world import TouchPairWorld
+
+__all__ = ["bench_sim", "BENCHES"]
+
+
+def _interleaved(a: Callable[[], None], b: Callable[[], None], repeats: int) -> tuple[float, float]:
+    """Median seconds of one call of ``a`` and of ``b``, measured alternately."""
+    ta, tb = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        a()
+        t1 = time.perf_counter()
+        b()
+        t2 = time.perf_counter()
+        ta.append(t1 - t0)
+        tb.append(t2 - t1)
+    return float(np.median(ta)), float(np.median(tb))
+
+
+def writing_torques(world: TouchPairWorld) -> tuple[np.ndarray, np.ndarray]:
+    """Constant torques that make the workload look like writing, (N, 3) each [N m].
+
+    Both arms get their gravity torques (eqs. 6-7, true parameters) at the start pose, so the
+    master hovers in free space; the slave also pushes its pen down with 1 N, so it sits on
+    the paper in sliding-friction contact, as it does for most of a letter.
+    """
+    theta_m, theta_s = world.theta_true()
+    tau_m, tau_s = gravity_torques(theta_m, world.master), gravity_torques(theta_s, world.slave)
+    push = np.einsum("nij,i->nj", tip_jacobian(theta_s, world.slave), np.array([0.0, 0.0, -1.0]))
+    push[:, 1] += push[:, 2]  # motor 3 drives the elbow: see TouchPairWorld.step
+    return tau_m, tau_s + push
+
+
+def gravity_torques(theta: np.ndarray, params) -> np.ndarray:
+    """Motor torques that hold the arm against gravity, eqs. 6-7, shape (..., 3) [N m]."""
+    tau = np.zeros_like(theta)
+    tau[..., 1] = params.gc1_nm * np.cos(theta[..., 1]) + params.gc2_nm * np.sin(theta[..., 2])
+    tau[..., 2] = params.gc3_nm * np.sin(theta[..., 2])
+    return tau
+
+
+def raw_pair_stepper(world: TouchPairWorld, steps: int, ctrl: np.ndarray) -> Callable[[], None]:
+    """Plain ``mj_step`` on one pair from world 0's state with controls ``ctrl`` (6,)."""
+    model = world.model
+    data = world.mjdata(0)
+    start = mujoco.MjData(model)
+    mujoco.mj_copyData(start, model, data)
+
+    def run() -> None:
+        mujoco.mj_copyData(data, model, start)
+        data.ctrl[:] = ctrl
+        for _ in range(steps):
+            mujoco.mj_step(model, data)
+
+    return run
+
+
+def bench_sim(n_worlds: int = 45, steps: int = 1000, repeats: int = 5) -> dict:
+    """World-steps per second of the batched sim with its sensors, against raw ``mj_step``."""
+    if n_worlds < 1 or steps < 1 or repeats < 1:
+        raise ValueError(f"n_worlds, steps, repeats = {n_worlds}, {steps}, {repeats}; each must be >= 1")
+    heights = np.linspace(10.0, 100.0, n_worlds)
+    world = TouchPairWorld(n_worlds, heights)
+    tau_m, tau_s = writing_torques(world)
+    for _ in range(500):  # let the pens settle onto the paper: measure the writing state
+        world.step(tau_m, tau_s)
+    snapshot = world.get_state()
+
+    def batched() -> None:
+        world.set_state(snapshot)
+        for _ in range(steps):
+            world.read_encoders()
+            world.step(tau_m, tau_s)
+
+    raw = raw_pair_stepper(world, steps, np.concatenate([tau_m[0], tau_s[0]]))
+    raw()  # warm up both
+    batched()
+    t_batch, t_raw = _interleaved(batched, raw, repeats)
+    world_steps = n_worlds * steps / t_batch
+    raw_steps = steps / t_raw
+    return {
+        "bench": "sim",
+        "worlds": n_worlds,
+        "steps": steps,
+        "world_steps_per_s": round(world_steps),
+        "raw_mj_step_per_s": round(raw_steps),
+        "ratio_to_raw": round(world_steps / raw_steps, 3),
+        "pen_force_n": round(float(world.contact_force_n().mean()), 3),
+    }
+
+
+BENCHES: dict[str, Callable[..., dict]] = {"sim": bench_sim}

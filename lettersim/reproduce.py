@@ -1,0 +1,90 @@
+"""``python -m lettersim reproduce``: run every implemented stage, write results/.
+
+Stages land issue by issue; each writes its figures as PNG and its numbers into
+``results/summary.json``. Today: the simulated Touch pair (Foundation).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["reproduce", "atomic_write_text"]
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file and a rename (never half-written)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _save_figure(fig, path: Path) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _foundation(out: Path) -> dict:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from lettersim import plotting
+    from lettersim.params import PAPER_MASTER, PAPER_SLAVE
+    from lettersim.render import render_world
+    from lettersim.sim import TouchPairWorld, effective_params, workspace
+
+    world = TouchPairWorld(1, 40.0)
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    plotting.image(render_world(world, 0, "pair"), "The simulated Touch pair (paper at 40 mm)", ax=ax)
+    _save_figure(fig, out / "touch_pair.png")
+    plt.close(fig)
+    ws = workspace()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    plotting.workspace_ranges(ws, ax=ax)
+    _save_figure(fig, out / "workspace.png")
+    plt.close(fig)
+    table = {}
+    for arm, paper in (("master", PAPER_MASTER), ("slave", PAPER_SLAVE)):
+        fit = effective_params(world.model, arm)
+        model, ref = fit.params.as_dict(), paper.as_dict()
+        table[arm] = {
+            "J_1e-3_kg_m2": {
+                "model": np.round(np.array(model["j_kg_m2"]) * 1e3, 3).tolist(),
+                "paper": np.round(np.array(ref["j_kg_m2"]) * 1e3, 3).tolist(),
+            },
+            **{
+                k: {"model": round(model[k] * 1e3, 2), "paper": round(ref[k] * 1e3, 2)}
+                for k in ("d_nms_rad", "gc1_nm", "gc2_nm", "gc3_nm")
+            },
+            "gravity_structure_rel_residual": fit.rel_residual,
+        }
+    return {"effective_params_1e-3": table, "workspace_fraction_reachable": ws.fraction_reachable.tolist()}
+
+
+def reproduce(out: str | Path = "results", fast: bool = False) -> dict:
+    """Run every implemented stage; write ``out/summary.json`` and figures. Returns the summary."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = {"fast": bool(fast), "stages": {}}
+    summary["stages"]["foundation"] = _foundation(out)
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
+    return summary

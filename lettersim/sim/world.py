@@ -1,0 +1,298 @@
+"""N master/slave worlds stepped in lockstep, seen through the device's sensors.
+
+A controller sees only what the real Touch gives: quantised, noisy encoder angles (theta3
+as the forearm's own angle) and the time. It commands motor torques, which saturate at the
+motor limits. The true contact force and pen position are kept for evaluation only.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from lettersim.params import TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig, check_range
+from lettersim.sim.kinematics import inverse_kinematics, tip_jacobian
+from lettersim.sim.touch import (
+    NOMINAL_HEIGHT_MM,
+    PAPER_HALF_MM,
+    PAPER_HEIGHT_RANGE_MM,
+    PEN_RADIUS_M,
+    SHOULDER_HEIGHT_M,
+    PairLayout,
+    build_pair_model,
+    device_to_joint,
+    joint_to_device,
+)
+
+__all__ = ["Ink", "SimulationDiverged", "TouchPairWorld"]
+
+MAX_SPEED_RAD_S = 50.0  # far above anything a hand does with a Touch: beyond it, the sim diverged
+INK_THRESHOLD_N = 0.05  # a ballpoint leaves a trace above about 5 gf
+_NOISE_BLOCK = 1000  # encoder-noise samples drawn per world at a time
+_LOG_CHUNK = 4096  # steps of (force, pen position) kept per allocation
+
+
+class SimulationDiverged(RuntimeError):
+    """The state became non-finite or implausibly fast; names the world and the time."""
+
+
+@dataclass(frozen=True)
+class Ink:
+    """What the pen left on one world's paper: paper coordinates [mm] and normal force [N]."""
+
+    t_s: np.ndarray  # (k,)
+    xy_mm: np.ndarray  # (k, 2): x to the right, y away from the slave's base, origin at the centre
+    force_n: np.ndarray  # (k,)
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+
+def _heights(value, n: int) -> np.ndarray:
+    h = np.broadcast_to(np.asarray(value, dtype=float), (n,)) if np.ndim(value) == 0 else np.asarray(value, float)
+    if h.shape != (n,):
+        raise ValueError(f"heights_mm must be a scalar or have shape ({n},), got shape {h.shape}")
+    lo, hi = PAPER_HEIGHT_RANGE_MM
+    for i, v in enumerate(h):
+        check_range(f"heights_mm[{i}]", float(v), lo, hi, "mm")
+    return h.copy()
+
+
+class TouchPairWorld:
+    """``n_worlds`` independent master/slave/paper worlds advancing 1 ms per ``step``.
+
+    World i of a batch behaves bit-for-bit as the same world run alone (same height, seed
+    and ``world_ids=[i]``): ``mujoco.batch.Batch`` steps one MjData per world on a thread pool.
+    """
+
+    def __init__(
+        self,
+        n_worlds: int = 1,
+        heights_mm: float | Sequence[float] = NOMINAL_HEIGHT_MM,
+        *,
+        master: ArmParams = TRUE_MASTER,
+        slave: ArmParams = TRUE_SLAVE,
+        encoder: EncoderConfig = EncoderConfig(),
+        layout: PairLayout = PairLayout(),
+        seed: int = 0,
+        world_ids: Sequence[int] | None = None,
+        nthread: int | None = None,
+        record_ink: bool = True,
+    ) -> None:
+        if not isinstance(n_worlds, (int, np.integer)) or n_worlds < 1:
+            raise ValueError(f"n_worlds = {n_worlds!r} must be an integer >= 1")
+        self.n = int(n_worlds)
+        self.master, self.slave, self.encoder, self.layout = master, slave, encoder, layout
+        self.model = build_pair_model(master, slave, layout)
+        self.dt_s = float(self.model.opt.timestep)
+        nthread = min(self.n, os.cpu_count() or 1) if nthread is None else nthread
+        self._batch = mujoco.batch.Batch(self.model, self.n, nthread=nthread, persistent=True)
+        b = self._batch
+        self._qpos, self._qvel, self._ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
+        self._qfrc, self._mocap, self._time = b.bind("qfrc_applied"), b.bind("mocap_pos"), b.bind("time")
+        self._sensor = b.bind("sensordata")
+        self._step_raw = b._b.step  # skip the Python wrapper's argument handling in the hot loop
+        self._qm = np.array([self.model.joint(f"master_j{j + 1}").qposadr[0] for j in range(3)])
+        self._qs = np.array([self.model.joint(f"slave_j{j + 1}").qposadr[0] for j in range(3)])
+        self._q6 = np.concatenate([self._qm, self._qs])
+        res = encoder.resolution_rad
+        self._inv_res = 1.0 / res if res > 0 else 0.0
+        self._tau_max = np.concatenate([master.tau_max_nm, slave.tau_max_nm])
+        # world i's noise depends on (seed, world id) only, so it replays alone or in any batch
+        world_ids = range(self.n) if world_ids is None else list(world_ids)
+        if len(world_ids) != self.n:
+            raise ValueError(f"world_ids: {len(world_ids)} ids given for {self.n} worlds")
+        self._rngs = [np.random.default_rng([int(seed), int(w)]) for w in world_ids]
+        self._record_ink = record_ink
+        self.reset(heights_mm)
+
+    # ------------------------------------------------------------------ state
+    def reset(self, heights_mm: float | Sequence[float] = NOMINAL_HEIGHT_MM, theta0: np.ndarray | None = None) -> None:
+        """Start again: paper at ``heights_mm``; both arms at ``theta0`` (N, 3) [rad].
+
+        By default both arms hover 15 mm above the centre of each world's paper, at rest.
+        """
+        h = _heights(heights_mm, self.n)
+        self._batch.reset()
+        self._mocap[:, 0, 2] = h * 1e-3
+        if theta0 is None:
+            tip = np.zeros((self.n, 3))
+            tip[:, 0] = self.layout.paper_forward_m
+            tip[:, 2] = (h + 15.0) * 1e-3 + PEN_RADIUS_M - SHOULDER_HEIGHT_M
+            theta0 = inverse_kinematics(tip, self.slave)
+        theta0 = np.asarray(theta0, dtype=float)
+        if theta0.shape != (self.n, 3):
+            raise ValueError(f"theta0 must have shape ({self.n}, 3) in rad, got {theta0.shape}")
+        lo, hi = np.array(self.slave.theta_min_rad), np.array(self.slave.theta_max_rad)
+        if not ((theta0 >= lo) & (theta0 <= hi)).all():
+            world, joint = np.argwhere((theta0 < lo) | (theta0 > hi))[0]
+            raise ValueError(
+                f"theta0[{world}, {joint}] = {theta0[world, joint]:.3f} rad is outside joint {joint + 1}'s range "
+                f"[{lo[joint]}, {hi[joint]}] rad"
+            )
+        q = device_to_joint(theta0)
+        self._qpos[:, self._qm] = q
+        self._qpos[:, self._qs] = q
+        self._qvel[:] = 0.0
+        self._ctrl[:] = 0.0
+        self._qfrc[:] = 0.0
+        self._batch.forward()
+        self.steps = 0
+        self._noise = np.zeros((self.n, 0, 6))
+        self._noise_k = 0
+        # (force, pen x, y, z) of every world at every step, float32, in chunks
+        self._log_chunks: list[np.ndarray] = [np.empty((_LOG_CHUNK, self.n, 4), dtype=np.float32)]
+
+    def get_state(self) -> tuple[np.ndarray, int]:
+        """A snapshot of every world's full MuJoCo state (and the step count)."""
+        return self._batch.state.copy(), self.steps
+
+    def set_state(self, snapshot: tuple[np.ndarray, int]) -> None:
+        """Return to a snapshot from ``get_state`` (the ink log restarts empty)."""
+        state, steps = snapshot
+        if state.shape != self._batch.state.shape:
+            raise ValueError(f"snapshot state has shape {state.shape}, expected {self._batch.state.shape}")
+        self._batch.state[:] = state
+        self._batch.forward()
+        self.steps = steps
+        self._log_chunks = [np.empty((_LOG_CHUNK, self.n, 4), dtype=np.float32)]
+
+    @property
+    def time_s(self) -> float:
+        return self.steps * self.dt_s
+
+    @property
+    def heights_mm(self) -> np.ndarray:
+        """Paper height of every world, shape (N,) [mm]."""
+        return self._mocap[:, 0, 2] * 1e3
+
+    def set_paper_height(self, heights_mm: float | Sequence[float], ids: Sequence[int] | None = None) -> None:
+        """Move the paper of worlds ``ids`` (all by default) to ``heights_mm``, e.g. mid-run."""
+        ids = np.arange(self.n) if ids is None else np.asarray(ids, dtype=int)
+        if ids.size and (ids.min() < 0 or ids.max() >= self.n):
+            raise ValueError(f"ids must lie in [0, {self.n - 1}], got {ids.tolist()}")
+        self._mocap[ids, 0, 2] = _heights(heights_mm, len(ids)) * 1e-3
+
+    def theta_true(self) -> tuple[np.ndarray, np.ndarray]:
+        """True device angles (master, slave), each (N, 3) [rad]: for evaluation only."""
+        return joint_to_device(self._qpos[:, self._qm]), joint_to_device(self._qpos[:, self._qs])
+
+    def dtheta_true(self) -> tuple[np.ndarray, np.ndarray]:
+        """True device angular velocities (master, slave), each (N, 3) [rad/s]."""
+        return joint_to_device(self._qvel[:, self._qm]), joint_to_device(self._qvel[:, self._qs])
+
+    def mjdata(self, world: int) -> mujoco.MjData:
+        """A forwarded copy of world ``world``'s MjData (for rendering or inspection)."""
+        if not 0 <= world < self.n:
+            raise ValueError(f"world = {world} must lie in [0, {self.n - 1}]")
+        data = self._batch.get_data(world)
+        mujoco.mj_forward(self.model, data)
+        return data
+
+    def contact_force_n(self) -> np.ndarray:
+        """True normal force of the pen on the paper, shape (N,) [N] (one step behind)."""
+        return self._sensor[:, 0].copy()
+
+    def pen_tip_m(self) -> np.ndarray:
+        """Slave stylus-tip (pen-ball centre) position in the world frame, (N, 3) [m]."""
+        return self._sensor[:, 1:4].copy()
+
+    def master_tip_m(self) -> np.ndarray:
+        """Master stylus-tip position in the world frame, (N, 3) [m]."""
+        return self._sensor[:, 4:7].copy()
+
+    # ---------------------------------------------------------------- sensors
+    def read_encoders(self) -> tuple[np.ndarray, np.ndarray]:
+        """Encoder angles (master, slave), each (N, 3) [rad]: true + noise, quantised."""
+        if self._noise_k >= self._noise.shape[1]:
+            std = self.encoder.noise_std_rad
+            self._noise = np.stack([r.normal(0.0, std, size=(_NOISE_BLOCK, 6)) for r in self._rngs])
+            self._noise_k = 0
+        theta = self._qpos[:, self._q6]
+        theta[:, 2::3] += theta[:, 1::3]  # theta3 = shoulder + elbow: the forearm's own angle
+        theta += self._noise[:, self._noise_k]
+        self._noise_k += 1
+        if self._inv_res:
+            np.rint(theta * self._inv_res, out=theta)
+            theta *= self.encoder.resolution_rad
+        return theta[:, :3], theta[:, 3:]
+
+    # ------------------------------------------------------------------- step
+    def step(self, tau_cmd_m: np.ndarray, tau_cmd_s: np.ndarray, f_hand_m: np.ndarray | None = None) -> None:
+        """Advance every world by one control period (1 ms).
+
+        tau_cmd_m, tau_cmd_s: motor torques (N, 3) [N m], saturated at the motor limits.
+        f_hand_m: the operator's force on the master's stylus tip, (N, 3) [N], world frame.
+        """
+        if np.shape(tau_cmd_m) != (self.n, 3) or np.shape(tau_cmd_s) != (self.n, 3):
+            raise ValueError(
+                f"tau_cmd_m and tau_cmd_s must have shape ({self.n}, 3) in N m, "
+                f"got {np.shape(tau_cmd_m)} and {np.shape(tau_cmd_s)}"
+            )
+        ctrl = self._ctrl
+        np.clip(tau_cmd_m, -self._tau_max[:3], self._tau_max[:3], out=ctrl[:, :3])
+        np.clip(tau_cmd_s, -self._tau_max[3:], self._tau_max[3:], out=ctrl[:, 3:])
+        if not np.isfinite(ctrl).all():
+            world = int(np.flatnonzero(~np.isfinite(ctrl).all(axis=1))[0])
+            raise ValueError(f"world {world}: non-finite torque command at t = {self.time_s:.3f} s (N m)")
+        if f_hand_m is not None:
+            if np.shape(f_hand_m) != (self.n, 3) or not np.isfinite(f_hand_m).all():
+                raise ValueError(f"f_hand_m must be finite with shape ({self.n}, 3) in N, got {np.shape(f_hand_m)}")
+            theta_m = joint_to_device(self._qpos[:, self._qm])
+            jac = tip_jacobian(theta_m, self.master)  # d tip / d theta, (N, 3, 3)
+            tau_theta = np.einsum("nij,ni->nj", jac, np.asarray(f_hand_m, dtype=float))
+            # theta3 = q2 + q3, so d/dq2 = d/dtheta2 + d/dtheta3 and d/dq3 = d/dtheta3
+            tau_theta[:, 1] += tau_theta[:, 2]
+            self._qfrc[:, self._qm] = tau_theta
+        if self._step_raw(None, 1, 0):  # the C call returns how many worlds failed
+            self._batch._check(None, 1)  # raises mujoco.batch.SimulationError naming them
+        self.steps += 1
+        # NaN fails the comparison too, so one reduction catches both
+        if not np.abs(self._qvel).max() <= MAX_SPEED_RAD_S:
+            self._diverged()
+        if self._record_ink:
+            k = self.steps % _LOG_CHUNK
+            if k == 0:
+                self._log_chunks.append(np.empty((_LOG_CHUNK, self.n, 4), dtype=np.float32))
+            self._log_chunks[-1][k] = self._sensor[:, :4]
+
+    def _diverged(self) -> None:
+        speed = np.where(np.isfinite(self._qvel), np.abs(self._qvel), np.inf).max(axis=1)
+        world = int(np.argmax(speed))
+        raise SimulationDiverged(
+            f"world {world} diverged at t = {self.time_s:.3f} s: joint speed {speed[world]:.3g} rad/s "
+            f"exceeds {MAX_SPEED_RAD_S} rad/s (check the gains and the torque commands)"
+        )
+
+    # -------------------------------------------------------------------- ink
+    def ink(self, world: int) -> Ink:
+        """Ink on world ``world``'s paper so far."""
+        if not 0 <= world < self.n:
+            raise ValueError(f"world = {world} must lie in [0, {self.n - 1}]")
+        log = self.pen_log(world)
+        hit = log[:, 0] > INK_THRESHOLD_N
+        t = np.flatnonzero(hit) * self.dt_s
+        return Ink(t_s=t, xy_mm=self.paper_xy_mm(log[hit, 1:4]), force_n=log[hit, 0].astype(float))
+
+    def pen_log(self, world: int) -> np.ndarray:
+        """(force [N], pen x, y, z [m]) of one world at every step so far, shape (steps, 4).
+
+        Row k is the state at the start of step k (MuJoCo's sensors run inside the step).
+        """
+        rows = np.concatenate([c[:, world] for c in self._log_chunks])[1 : self.steps + 1]
+        return rows.astype(float)
+
+    def paper_xy_mm(self, tip_world_m: np.ndarray) -> np.ndarray:
+        """World positions (..., 3) [m] -> paper coordinates (..., 2) [mm]."""
+        cx, cy = self.layout.paper_center
+        tip = np.asarray(tip_world_m)
+        return np.stack([-(tip[..., 1] - cy), tip[..., 0] - cx], axis=-1) * 1e3
+
+    @staticmethod
+    def paper_half_mm() -> float:
+        return PAPER_HALF_MM
