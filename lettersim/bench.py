@@ -55,7 +55,7 @@ def gravity_torques(theta: np.ndarray, params) -> np.ndarray:
 
 
 def raw_pair_stepper(world: TouchPairWorld, steps: int, ctrl: np.ndarray) -> Callable[[], None]:
-    """Plain ``mj_step`` on one pair from world 0's state with controls ``ctrl`` (6,)."""
+    """Plain ``mj_step`` on one pair from world 0's state with controls ``ctrl`` (nu,)."""
     model = world.model
     data = world.mjdata(0)
     start = mujoco.MjData(model)
@@ -70,7 +70,7 @@ def raw_pair_stepper(world: TouchPairWorld, steps: int, ctrl: np.ndarray) -> Cal
     return run
 
 
-def bench_sim(n_worlds: int = 45, steps: int = 1000, repeats: int = 5) -> dict:
+def bench_sim(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dict:
     """World-steps per second of the batched sim with its sensors, against raw ``mj_step``."""
     if n_worlds < 1 or steps < 1 or repeats < 1:
         raise ValueError(f"n_worlds, steps, repeats = {n_worlds}, {steps}, {repeats}; each must be >= 1")
@@ -87,7 +87,7 @@ def bench_sim(n_worlds: int = 45, steps: int = 1000, repeats: int = 5) -> dict:
             world.read_encoders()
             world.step(tau_m, tau_s)
 
-    raw = raw_pair_stepper(world, steps, np.concatenate([tau_m[0], tau_s[0]]))
+    raw = raw_pair_stepper(world, steps, np.concatenate([tau_m[0], tau_s[0], np.zeros(3)]))
     raw()  # warm up both
     batched()
     t_batch, t_raw = _interleaved(batched, raw, repeats)
@@ -104,4 +104,37 @@ def bench_sim(n_worlds: int = 45, steps: int = 1000, repeats: int = 5) -> dict:
     }
 
 
-BENCHES: dict[str, Callable[..., dict]] = {"sim": bench_sim}
+def bench_teleop(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dict:
+    """Teleoperation (sim + sensors + bilateral controllers + operators) vs raw ``mj_step``."""
+    from lettersim.operator.teleop import Teleop
+
+    if n_worlds < 1 or steps < 1 or repeats < 1:
+        raise ValueError(f"n_worlds, steps, repeats = {n_worlds}, {steps}, {repeats}; each must be >= 1")
+    heights = np.resize([10.0, 40.0, 70.0], n_worlds)
+    tele = Teleop(heights, seed=0)
+    for _ in range(2500):  # into the first stroke: pens on the paper, writing
+        tele.step()
+    if (repeats + 1) * steps > 9000:
+        raise ValueError(f"steps * (repeats + 1) = {(repeats + 1) * steps} must stay within one 15 s letter (9000)")
+
+    def teleop() -> None:  # the letter goes on block after block: every block is writing
+        for _ in range(steps):
+            tele.step()
+
+    raw = raw_pair_stepper(tele.world, steps, tele.world._ctrl[0].copy())
+    raw()
+    teleop()
+    t_tele, t_raw = _interleaved(teleop, raw, repeats)
+    world_steps = n_worlds * steps / t_tele
+    raw_steps = steps / t_raw
+    return {
+        "bench": "teleop",
+        "worlds": n_worlds,
+        "steps": steps,
+        "world_steps_per_s": round(world_steps),
+        "raw_mj_step_per_s": round(raw_steps),
+        "ratio_to_raw": round(world_steps / raw_steps, 3),
+    }
+
+
+BENCHES: dict[str, Callable[..., dict]] = {"sim": bench_sim, "teleop": bench_teleop}

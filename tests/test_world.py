@@ -77,7 +77,7 @@ def test_world_i_of_a_batch_is_bit_identical_to_it_run_alone():
             enc_i = w.read_encoders()
             assert np.array_equal(enc[0][i], enc_i[0][0]) and np.array_equal(enc[1][i], enc_i[1][0])
             w.step(tm[i : i + 1], ts[i : i + 1])
-            raw[i].ctrl[:] = np.concatenate([tm[i], ts[i]])
+            raw[i].ctrl[:] = np.concatenate([tm[i], ts[i], np.zeros(3)])
             mujoco.mj_step(raw_model, raw[i])
     for i, w in enumerate(alone):
         qb = np.concatenate(batch.theta_true())[[i, 3 + i]]
@@ -106,7 +106,7 @@ def test_same_seed_same_noise_other_seed_other_noise():
 def test_torques_saturate_at_the_motor_limits():
     world = TouchPairWorld(1, 40.0)
     world.step(np.full((1, 3), 10.0), np.full((1, 3), -10.0))
-    np.testing.assert_allclose(world._ctrl[0], list(world.master.tau_max_nm) + [-t for t in world.slave.tau_max_nm])
+    np.testing.assert_allclose(world._ctrl[0, :6], list(world.master.tau_max_nm) + [-t for t in world.slave.tau_max_nm])
 
 
 @pytest.mark.parametrize(
@@ -137,7 +137,7 @@ def test_nan_torque_names_the_world_and_time():
     tau = np.zeros((2, 3))
     world.step(tau, tau)
     tau[1, 2] = np.nan
-    with pytest.raises(ValueError, match=r"world 1: non-finite torque command at t = 0.001 s"):
+    with pytest.raises(ValueError, match=r"world 1: non-finite torque command or hand force at t = 0.001 s"):
         world.step(np.zeros((2, 3)), tau)
 
 

@@ -43,7 +43,11 @@ PAPER_HEIGHT_RANGE_MM = (0.0, 110.0)
 PEN_RADIUS_M = 1.5e-3
 FOREARM_MASS_KG = 0.09  # forearm + gimbal + stylus (+ pen on the slave)
 UPPER_ARM_MASS_KG = 0.06
-PAPER_FRICTION = 0.35  # ballpoint on paper, sliding
+PAPER_FRICTION = 0.2  # a ballpoint rolls: its friction on paper is about 0.1-0.2
+# Pen on paper, set on both geoms so nothing is mixed: 11 ms reference dynamics, impedance
+# 0.925-0.97 over the first 0.75 mm. Penetration at 1 N is about 0.06 mm. The sliding pen
+# micro-bounces at ~150 Hz (a few per cent of the samples read zero force); see metrics.
+CONTACT_SOL = 'solref="0.011 1" solimp="0.925 0.97 0.00075 0.5 2"'
 NOMINAL_HEIGHT_MM = 40.0  # the pose where J is defined: pen on the paper's centre at 40 mm
 
 
@@ -102,7 +106,7 @@ def _arm_xml(name: str, params: ArmParams, base, armature, pen: bool) -> str:
     # the pen: a small ball at the stylus tip, the only geom that collides (with the paper)
     pen_xml = (
         f'<geom name="{name}_pen" type="sphere" size="{PEN_RADIUS_M}" pos="0 0 {-(l2 + lp)}" '
-        'contype="1" conaffinity="0" condim="3" solref="0.002 1" solimp="0.95 0.99 0.0005" '
+        f'contype="1" conaffinity="0" condim="3" {CONTACT_SOL} '
         f'friction="{PAPER_FRICTION} 0.005 0.0001" rgba="0.1 0.1 0.6 1"/>'
         if pen
         else ""
@@ -153,15 +157,21 @@ def _pair_xml(master: ArmParams, slave: ArmParams, arm_m, arm_s, layout: PairLay
             f'<fixed name="{name}_theta3" limited="true" range="{params.theta_min_rad[2]} {params.theta_max_rad[2]}">'
             f'<joint joint="{name}_j2" coef="1"/><joint joint="{name}_j3" coef="1"/></fixed>'
         )
+    # the operator's hand: a Cartesian force on the master's stylus tip, world axes [N]
+    for axis, gear in (("x", "1 0 0 0 0 0"), ("y", "0 1 0 0 0 0"), ("z", "0 0 1 0 0 0")):
+        acts.append(
+            f'<motor name="hand_{axis}" site="master_tip" refsite="world_ref" gear="{gear}" ctrllimited="false"/>'
+        )
     sensors = (
         '<touch name="slave_touch" site="slave_tip"/>'
         '<framepos name="slave_tip_pos" objtype="site" objname="slave_tip"/>'
         '<framepos name="master_tip_pos" objtype="site" objname="master_tip"/>'
+        '<framelinvel name="master_tip_vel" objtype="site" objname="master_tip"/>'
     )
     return f"""
 <mujoco model="touch_pair">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.001" gravity="0 0 {-GRAVITY_M_S2}" cone="pyramidal" iterations="20" ls_iterations="10">
+  <option timestep="0.001" gravity="0 0 {-GRAVITY_M_S2}" cone="elliptic" iterations="20" ls_iterations="10">
     <flag energy="disable"/>
   </option>
   <visual><quality shadowsize="0"/><global offwidth="640" offheight="480"/></visual>
@@ -171,11 +181,13 @@ def _pair_xml(master: ArmParams, slave: ArmParams, arm_m, arm_s, layout: PairLay
     <material name="wood" texture="grid" texrepeat="8 8" reflectance="0"/>
   </asset>
   <worldbody>
+    <site name="world_ref" pos="0 0 0" size="0.001" rgba="0 0 0 0"/>
     <light pos="0 0 1.2" dir="0 0 -1" directional="true" castshadow="false"/>
     <geom name="table" type="plane" size="0.5 0.6 0.01" material="wood" contype="0" conaffinity="0"/>
     <body name="paper" mocap="true" pos="{px} {py} {height_mm * 1e-3}">
       <geom name="paper" type="box" size="{PAPER_HALF_MM * 1e-3} {PAPER_HALF_MM * 1e-3} 0.0005" pos="0 0 -0.0005"
-            contype="0" conaffinity="1" friction="{PAPER_FRICTION} 0.005 0.0001" rgba="0.97 0.97 0.94 1"/>
+            contype="0" conaffinity="1" {CONTACT_SOL} friction="{PAPER_FRICTION} 0.005 0.0001"
+            rgba="0.97 0.97 0.94 1"/>
       <geom name="stand" type="box" size="0.04 0.04 0.5" pos="0 0 -0.501" contype="0" conaffinity="0"
             rgba="0.45 0.45 0.5 1"/>
     </body>

@@ -16,7 +16,7 @@ import mujoco.batch
 import numpy as np
 
 from lettersim.params import TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig, check_range
-from lettersim.sim.kinematics import inverse_kinematics, tip_jacobian
+from lettersim.sim.kinematics import inverse_kinematics
 from lettersim.sim.touch import (
     NOMINAL_HEIGHT_MM,
     PAPER_HALF_MM,
@@ -103,6 +103,8 @@ class TouchPairWorld:
         res = encoder.resolution_rad
         self._inv_res = 1.0 / res if res > 0 else 0.0
         self._tau_max = np.concatenate([master.tau_max_nm, slave.tau_max_nm])
+        self._tau_lo, self._tau_hi = -self._tau_max, self._tau_max.copy()
+        self._tau6 = np.zeros((self.n, 6))
         # world i's noise depends on (seed, world id) only, so it replays alone or in any batch
         world_ids = range(self.n) if world_ids is None else list(world_ids)
         if len(world_ids) != self.n:
@@ -203,12 +205,21 @@ class TouchPairWorld:
         return self._sensor[:, 1:4].copy()
 
     def master_tip_m(self) -> np.ndarray:
-        """Master stylus-tip position in the world frame, (N, 3) [m]."""
+        """Master stylus-tip position in the world frame, (N, 3) [m] (one step behind)."""
         return self._sensor[:, 4:7].copy()
+
+    def master_tip_vel_m_s(self) -> np.ndarray:
+        """Master stylus-tip velocity in the world frame, (N, 3) [m/s] (one step behind)."""
+        return self._sensor[:, 7:10].copy()
 
     # ---------------------------------------------------------------- sensors
     def read_encoders(self) -> tuple[np.ndarray, np.ndarray]:
         """Encoder angles (master, slave), each (N, 3) [rad]: true + noise, quantised."""
+        theta = self.encoders()
+        return theta[:, :3], theta[:, 3:]
+
+    def encoders(self) -> np.ndarray:
+        """Encoder angles of both arms as one (N, 6) array [master | slave] [rad]."""
         if self._noise_k >= self._noise.shape[1]:
             std = self.encoder.noise_std_rad
             self._noise = np.stack([r.normal(0.0, std, size=(_NOISE_BLOCK, 6)) for r in self._rngs])
@@ -220,7 +231,7 @@ class TouchPairWorld:
         if self._inv_res:
             np.rint(theta * self._inv_res, out=theta)
             theta *= self.encoder.resolution_rad
-        return theta[:, :3], theta[:, 3:]
+        return theta
 
     # ------------------------------------------------------------------- step
     def step(self, tau_cmd_m: np.ndarray, tau_cmd_s: np.ndarray, f_hand_m: np.ndarray | None = None) -> None:
@@ -234,21 +245,26 @@ class TouchPairWorld:
                 f"tau_cmd_m and tau_cmd_s must have shape ({self.n}, 3) in N m, "
                 f"got {np.shape(tau_cmd_m)} and {np.shape(tau_cmd_s)}"
             )
+        self._tau6[:, :3] = tau_cmd_m
+        self._tau6[:, 3:] = tau_cmd_s
+        self.step6(self._tau6, f_hand_m)
+
+    def step6(self, tau_cmd: np.ndarray, f_hand_m: np.ndarray | None = None) -> None:
+        """``step`` with both arms' torques in one (N, 6) array [master | slave] (the fast path)."""
         ctrl = self._ctrl
-        np.clip(tau_cmd_m, -self._tau_max[:3], self._tau_max[:3], out=ctrl[:, :3])
-        np.clip(tau_cmd_s, -self._tau_max[3:], self._tau_max[3:], out=ctrl[:, 3:])
-        if not np.isfinite(ctrl).all():
+        np.minimum(tau_cmd, self._tau_hi, out=self._tau6)
+        np.maximum(self._tau6, self._tau_lo, out=ctrl[:, :6])
+        if f_hand_m is None:
+            ctrl[:, 6:] = 0.0
+        else:
+            if np.shape(f_hand_m) != (self.n, 3):
+                raise ValueError(f"f_hand_m must have shape ({self.n}, 3) in N, got {np.shape(f_hand_m)}")
+            ctrl[:, 6:] = f_hand_m
+        if not np.isfinite(ctrl.sum()):  # one reduction: NaN or inf anywhere
             world = int(np.flatnonzero(~np.isfinite(ctrl).all(axis=1))[0])
-            raise ValueError(f"world {world}: non-finite torque command at t = {self.time_s:.3f} s (N m)")
-        if f_hand_m is not None:
-            if np.shape(f_hand_m) != (self.n, 3) or not np.isfinite(f_hand_m).all():
-                raise ValueError(f"f_hand_m must be finite with shape ({self.n}, 3) in N, got {np.shape(f_hand_m)}")
-            theta_m = joint_to_device(self._qpos[:, self._qm])
-            jac = tip_jacobian(theta_m, self.master)  # d tip / d theta, (N, 3, 3)
-            tau_theta = np.einsum("nij,ni->nj", jac, np.asarray(f_hand_m, dtype=float))
-            # theta3 = q2 + q3, so d/dq2 = d/dtheta2 + d/dtheta3 and d/dq3 = d/dtheta3
-            tau_theta[:, 1] += tau_theta[:, 2]
-            self._qfrc[:, self._qm] = tau_theta
+            raise ValueError(
+                f"world {world}: non-finite torque command or hand force at t = {self.time_s:.3f} s (N m, N)"
+            )
         if self._step_raw(None, 1, 0):  # the C call returns how many worlds failed
             self._batch._check(None, 1)  # raises mujoco.batch.SimulationError naming them
         self.steps += 1

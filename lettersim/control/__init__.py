@@ -1,0 +1,33 @@
+"""Controllers of the paper's Section II: filters, observers and four-channel bilateral control."""
+
+from lettersim.control.bilateral import ArmEstimator, ArmState, BilateralController, ControlDiverged, SlaveController
+from lettersim.control.filters import (
+    LowPass,
+    PseudoDerivative,
+    check_cutoff,
+    lowpass_coeffs,
+    pseudo_derivative_coeffs,
+)
+from lettersim.control.observers import (
+    DisturbanceObserver,
+    ReactionForceObserver,
+    friction_gravity,
+    tip_force_estimate,
+)
+
+__all__ = [
+    "ArmEstimator",
+    "ArmState",
+    "BilateralController",
+    "ControlDiverged",
+    "DisturbanceObserver",
+    "LowPass",
+    "PseudoDerivative",
+    "ReactionForceObserver",
+    "SlaveController",
+    "check_cutoff",
+    "friction_gravity",
+    "lowpass_coeffs",
+    "pseudo_derivative_coeffs",
+    "tip_force_estimate",
+]

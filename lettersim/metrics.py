@@ -1,0 +1,96 @@
+"""How well a letter was written: ink against the planned strokes, and writing force.
+
+Coverage: the share of the planned strokes' length that has ink within ``tol_mm``.
+Precision: the share of the ink that lies within ``tol_mm`` of some planned stroke.
+F1: their harmonic mean. Distances are in paper coordinates [mm].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["LetterScore", "WritingForce", "letter_score", "point_to_segments_mm", "writing_force"]
+
+
+def point_to_segments_mm(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """Distance of each point (P, 2) to the nearest segment (S, 2, 2), shape (P,) [mm]."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    a, b = segments[:, 0], segments[:, 1]  # (S, 2)
+    ab = b - a
+    t = np.einsum("psk,sk->ps", points[:, None, :] - a[None], ab) / np.maximum((ab**2).sum(1), 1e-12)
+    t = np.clip(t, 0.0, 1.0)
+    nearest = a[None] + t[..., None] * ab[None]
+    return np.sqrt(((points[:, None, :] - nearest) ** 2).sum(-1)).min(axis=1)
+
+
+@dataclass(frozen=True)
+class LetterScore:
+    coverage: float
+    precision: float
+    f1: float
+    n_ink: int
+
+    def legible(self, coverage_min: float = 0.95, precision_min: float = 0.95) -> bool:
+        """The Control issue's criterion: >= 95% of the strokes inked, <= 5% stray ink."""
+        return self.coverage >= coverage_min and self.precision >= precision_min
+
+
+def letter_score(ink_xy_mm: np.ndarray, strokes_mm: np.ndarray, tol_mm: float = 2.0, step_mm: float = 0.5):
+    """Score the ink (K, 2) against the planned strokes (S, 2, 2), both in paper mm."""
+    strokes_mm = np.asarray(strokes_mm, dtype=float)
+    ink = np.asarray(ink_xy_mm, dtype=float).reshape(-1, 2)
+    if len(ink) == 0:
+        return LetterScore(0.0, 0.0, 0.0, 0)
+    if len(ink) > 4000:  # the ink is dense at 1 kHz: a subsample measures the same shares
+        ink = ink[:: int(np.ceil(len(ink) / 4000))]
+    precision = float((point_to_segments_mm(ink, strokes_mm) <= tol_mm).mean())
+    covered = total = 0.0
+    for a, b in strokes_mm:
+        length = float(np.linalg.norm(b - a))
+        n = max(2, int(np.ceil(length / step_mm)) + 1)
+        samples = a + np.linspace(0, 1, n)[:, None] * (b - a)
+        d = np.sqrt(((samples[:, None, :] - ink[None]) ** 2).sum(-1)).min(axis=1)
+        covered += length * float((d <= tol_mm).mean())
+        total += length
+    coverage = covered / total
+    f1 = 0.0 if coverage + precision == 0 else 2 * coverage * precision / (coverage + precision)
+    return LetterScore(coverage, precision, f1, int(len(ink)))
+
+
+@dataclass(frozen=True)
+class WritingForce:
+    """Pen force while writing [N], smoothed over ``window_s`` (a hand's time scale)."""
+
+    mean_n: float
+    std_n: float
+    p5_n: float
+    p95_n: float
+    contact_s: float  # time spent writing
+    in_band: float  # share of the writing time with 0.5 N <= force <= 2 N
+
+
+def writing_force(
+    f_contact_n: np.ndarray, period_s: float = 1e-3, window_s: float = 0.01, edge_s: float = 0.25
+) -> WritingForce:
+    """Statistics of the pen force (T,) [N] while writing.
+
+    The simulated ballpoint micro-bounces at ~150 Hz while it slides (single samples of zero
+    force), so the force is first averaged over ``window_s``. Landings and lifts are not
+    writing: the first and last ``edge_s`` of every contact phase are left out (through the
+    bilateral link the force takes about 0.2 s to build up after a landing and to fall at a
+    lift).
+    """
+    f = np.asarray(f_contact_n, dtype=float)
+    w = max(1, int(round(window_s / period_s)))
+    smooth = np.convolve(f, np.ones(w) / w, mode="same")
+    down = smooth > 0.05
+    e = int(round(edge_s / period_s))
+    inner = down & (np.convolve(~down, np.ones(2 * e + 1), mode="same") == 0)
+    if not inner.any():
+        return WritingForce(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    x = smooth[inner]
+    p5, p95 = np.percentile(x, [5, 95])
+    band = float(((x >= 0.5) & (x <= 2.0)).mean())
+    return WritingForce(float(x.mean()), float(x.std()), float(p5), float(p95), float(inner.sum() * period_s), band)

@@ -1,0 +1,258 @@
+"""A human operator who writes through the master, batched over worlds.
+
+The hand holds the master's stylus like a spring and damper (Cartesian impedance) around
+where the person means the stylus to be. The person does not know the paper's height: each
+stroke starts with a slow descent until the force felt through the master says "paper", and
+that height is remembered for the next stroke. Writing pressure is regulated by feel (a slow
+integral on the felt force), the position by sight (the pen on the slave's paper is watched
+and errors corrected slowly). Trial to trial the letter's size, place, slant, timing,
+pressure, stiffness and a small tremor vary, all from a seed.
+
+The plan is updated at 100 Hz (a human's bandwidth is far lower); the impedance force is
+computed every control period.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lettersim.operator.letters import DESCEND, HOLD, LETTER_A, LIFT, MOVE, WRITE, Letter
+from lettersim.params import check_range
+
+__all__ = ["HumanConfig", "Operator", "TrialVariation"]
+
+
+@dataclass(frozen=True)
+class HumanConfig:
+    """Typical values for a person writing with a haptic stylus; spreads are 1-sigma."""
+
+    stiffness_n_m: float = 300.0  # hand stiffness, grip on a pen (~200-400 N/m)
+    stiffness_spread: float = 0.1  # relative, per trial
+    damping_ns_m: float = 6.0
+    pressure_n: float = 1.0  # writing force the person aims for
+    pressure_spread_n: float = 0.12
+    size_spread: float = 0.05  # relative letter size, per trial
+    offset_spread_mm: float = 2.0  # where on the sheet
+    slant_spread_rad: float = 0.03
+    timing_spread: float = 0.04  # relative, per phase
+    tremor_mm: float = 0.12  # physiological tremor amplitude (8-12 Hz)
+    descend_mm_s: float = 20.0
+    hover_mm: float = 8.0  # pen-up height above the remembered paper
+    contact_felt_n: float = 0.3  # felt force that means "the pen is on the paper"
+    pressure_gain_m_ns: float = 0.01  # integral gain of pressure-by-feel [m/(N s)]
+    vision_gain_1_s: float = 6.0  # how fast position errors seen on the paper are corrected
+    plan_period_s: float = 0.01
+
+    def __post_init__(self) -> None:
+        check_range("stiffness_n_m", self.stiffness_n_m, 10.0, 5000.0, "N/m")
+        check_range("damping_ns_m", self.damping_ns_m, 0.0, 200.0, "N s/m")
+        check_range("pressure_n", self.pressure_n, 0.1, 3.0, "N")
+        check_range("descend_mm_s", self.descend_mm_s, 1.0, 100.0, "mm/s")
+        check_range("hover_mm", self.hover_mm, 2.0, 30.0, "mm")
+        check_range("tremor_mm", self.tremor_mm, 0.0, 2.0, "mm")
+
+
+@dataclass(frozen=True)
+class TrialVariation:
+    """One draw of a person's trial-to-trial variation, per world (leading axis N)."""
+
+    scale: np.ndarray  # (N,)
+    slant_rad: np.ndarray  # (N,)
+    offset_mm: np.ndarray  # (N, 2)
+    timing: np.ndarray  # (N, P) relative duration of each phase
+    pressure_n: np.ndarray  # (N, S) aimed writing force per stroke
+    stiffness_n_m: np.ndarray  # (N,)
+    tremor_hz: np.ndarray  # (N, 3)
+    tremor_phase: np.ndarray  # (N, 3)
+
+    @classmethod
+    def draw(cls, n: int, n_strokes: int, n_phases: int, cfg: HumanConfig, seeds) -> TrialVariation:
+        rows = []
+        for s in seeds:
+            r = np.random.default_rng(s)
+            rows.append(
+                (
+                    float(np.clip(r.normal(1.0, cfg.size_spread), 0.85, 1.15)),
+                    float(r.normal(0.0, cfg.slant_spread_rad)),
+                    np.clip(r.normal(0.0, cfg.offset_spread_mm, 2), -6, 6),
+                    np.clip(r.normal(1.0, cfg.timing_spread, n_phases), 0.9, 1.08),
+                    np.clip(r.normal(cfg.pressure_n, cfg.pressure_spread_n, n_strokes), 0.6, 1.8),
+                    float(cfg.stiffness_n_m * np.clip(r.normal(1.0, cfg.stiffness_spread), 0.7, 1.3)),
+                    r.uniform(8.0, 12.0, 3),
+                    r.uniform(0, 2 * np.pi, 3),
+                )
+            )
+        cols = list(zip(*rows, strict=True))
+        return cls(*(np.array(c) for c in cols))
+
+
+def _min_jerk(tau: np.ndarray) -> np.ndarray:
+    tau = np.clip(tau, 0.0, 1.0)
+    return tau**3 * (10 - 15 * tau + 6 * tau**2)
+
+
+class Operator:
+    """N operators writing ``letter`` once each, through the masters of N worlds.
+
+    Positions are in each arm's base frame [m] (x forward, y left, z up from the shoulder);
+    ``paper_forward_m`` maps paper coordinates onto it.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        paper_forward_m: float,
+        letter: Letter = LETTER_A,
+        cfg: HumanConfig = HumanConfig(),
+        seed: int = 0,
+        trial_ids=None,
+    ) -> None:
+        self.n, self.letter, self.cfg, self.paper_forward_m = n, letter, cfg, paper_forward_m
+        trial_ids = range(n) if trial_ids is None else list(trial_ids)
+        s = len(letter.strokes_mm)
+        # the phase program: hold, then per stroke: descend, write, lift, move; then hold
+        kinds = [HOLD] + [k for _ in range(s) for k in (DESCEND, WRITE, LIFT, MOVE)] + [HOLD]
+        self.kinds = np.array(kinds)
+        self.var = TrialVariation.draw(n, s, len(kinds), cfg, [[seed, int(t), 17] for t in trial_ids])
+        self.strokes_mm = np.stack(
+            [letter.transformed(self.var.scale[i], self.var.slant_rad[i], self.var.offset_mm[i]) for i in range(n)]
+        )  # (N, S, 2, 2): the strokes each trial means to write
+        base = {HOLD: letter.settle_s, DESCEND: np.inf, LIFT: letter.lift_s}
+        dur = []
+        for p, kind in enumerate(kinds):
+            stroke = (p - 1) // 4
+            if kind == WRITE:
+                dur.append(letter.write_s[stroke])
+            elif kind == MOVE:
+                dur.append(letter.move_s[stroke])
+            elif p == len(kinds) - 1:
+                dur.append(np.inf)  # hold at home until the trial ends
+            else:
+                dur.append(base[kind])
+        self.durations = np.array(dur)[None, :] * self.var.timing  # (N, P)
+        # where each phase goes in xy: write along the stroke, move to the next stroke's start
+        home = self.strokes_mm[:, 0, 0]
+        to = np.zeros((n, len(kinds), 2))
+        frm = np.zeros_like(to)
+        cur = home.copy()
+        for p, kind in enumerate(kinds):
+            stroke = (p - 1) // 4
+            frm[:, p] = cur
+            if kind == WRITE:
+                cur = self.strokes_mm[:, stroke, 1]
+            elif kind == MOVE:
+                cur = self.strokes_mm[:, stroke + 1, 0] if stroke + 1 < s else home
+            to[:, p] = cur
+        self._from, self._to = frm, to
+        self._ar = np.arange(n)
+
+    def start_tip_m(self, z_m: np.ndarray) -> np.ndarray:
+        """Where each trial starts: over its first stroke's start at heights ``z_m`` (N,), (N, 3) [m].
+
+        The experimenter places the stylus there; the operator still finds the paper by touch.
+        """
+        return self._paper_to_arm(self.strokes_mm[:, 0, 0], np.asarray(z_m, dtype=float))
+
+    def begin(self, start_tip_m: np.ndarray) -> None:
+        """Start the letter from the stylus position ``start_tip_m`` (N, 3) [m, arm frame]."""
+        cfg, n = self.cfg, self.n
+        self.phase = np.zeros(n, dtype=int)
+        self.phase_t0 = np.zeros(n)
+        self.start_tip = np.array(start_tip_m, dtype=float)
+        self.z_paper = self.start_tip[:, 2] - cfg.hover_mm * 1e-3  # a first guess, corrected by touch
+        self.z_found = np.zeros(n, dtype=bool)
+        self.z_descend0 = self.start_tip[:, 2].copy()
+        self.press_depth = self.var.pressure_n[:, 0] / self.var.stiffness_n_m
+        self.vision = np.zeros((n, 2))
+        self._target = self.start_tip.copy()
+        self._target_prev = self.start_tip.copy()
+        self._plan_t = -np.inf
+        self._felt = np.zeros(n)
+        self.finished = np.zeros(n, dtype=bool)
+
+    # ----------------------------------------------------------------- plan
+    def _paper_to_arm(self, xy_mm: np.ndarray, z_m: np.ndarray) -> np.ndarray:
+        out = np.empty((self.n, 3))
+        out[:, 0] = self.paper_forward_m + xy_mm[:, 1] * 1e-3
+        out[:, 1] = -xy_mm[:, 0] * 1e-3
+        out[:, 2] = z_m
+        return out
+
+    def _arm_to_paper(self, tip_m: np.ndarray) -> np.ndarray:
+        return np.stack([-tip_m[:, 1], tip_m[:, 0] - self.paper_forward_m], axis=1) * 1e3
+
+    def _advance(self, t: float, felt_n: np.ndarray, pen_xy_mm: np.ndarray) -> None:
+        cfg, ar = self.cfg, self._ar
+        p = self.phase
+        kind = self.kinds[p]
+        elapsed = t - self.phase_t0
+        done = elapsed >= self.durations[ar, p]
+        touched = (kind == DESCEND) & (felt_n > cfg.contact_felt_n)
+        gave_up = (kind == DESCEND) & (elapsed > 4.0)  # no paper within reach: lift and go on
+        if touched.any():
+            self.z_paper[touched] = self.tip[touched, 2]
+            self.z_found[touched] = True
+        nxt = done | touched | gave_up
+        if nxt.any():
+            last = len(self.kinds) - 1
+            self.phase[nxt] = np.minimum(p[nxt] + 1, last)
+            self.phase_t0[nxt] = t
+            self.z_descend0[nxt] = self.tip[nxt, 2]
+            stroke = np.clip((self.phase - 1) // 4, 0, self.var.pressure_n.shape[1] - 1)
+            new_write = nxt & (self.kinds[self.phase] == WRITE)
+            self.press_depth[new_write] = self.var.pressure_n[ar, stroke][new_write] / self.var.stiffness_n_m[new_write]
+            self.finished |= self.phase == last
+        p = self.phase
+        kind = self.kinds[p]
+        tau = (t - self.phase_t0) / np.where(np.isfinite(self.durations[ar, p]), self.durations[ar, p], 1.0)
+        s = _min_jerk(tau)[:, None]
+        xy = self._from[ar, p] + s * (self._to[ar, p] - self._from[ar, p])
+        writing = kind == WRITE
+        # pressure by feel: press deeper if it feels too light
+        aim = self.var.pressure_n[ar, np.clip((p - 1) // 4, 0, self.var.pressure_n.shape[1] - 1)]
+        self.press_depth += np.where(writing, cfg.pressure_gain_m_ns * (aim - felt_n) * cfg.plan_period_s, 0.0)
+        # position by sight, while the pen is on the paper
+        err = xy - pen_xy_mm
+        self.vision += np.where(writing[:, None], cfg.vision_gain_1_s * err * cfg.plan_period_s, 0.0)
+        # keep the correction while the pen comes up; forget it slowly on the way to the next stroke
+        self.vision *= np.where(kind == MOVE, 0.98, 1.0)[:, None]
+        hover = self.z_paper + cfg.hover_mm * 1e-3
+        z = np.select(
+            [kind == DESCEND, writing, kind == LIFT],
+            [
+                self.z_descend0 - cfg.descend_mm_s * 1e-3 * (t - self.phase_t0),
+                self.z_paper - self.press_depth,
+                self.z_descend0 + s[:, 0] * (hover - self.z_descend0),
+            ],
+            default=np.where(self.z_found, hover, self.start_tip[:, 2]),
+        )
+        target = self._paper_to_arm(xy + self.vision, z)
+        tr = self.var
+        tremor = cfg.tremor_mm * 1e-3 * np.sin(2 * np.pi * tr.tremor_hz * t + tr.tremor_phase)
+        self._target_prev = self._target
+        self._target = target + tremor
+        self._plan_t = t
+
+    # ----------------------------------------------------------------- step
+    def force(self, t: float, tip_m: np.ndarray, tip_vel_m_s: np.ndarray, pen_tip_m: np.ndarray) -> np.ndarray:
+        """The hand's force on the master's stylus, (N, 3) [N], in the arm's base frame.
+
+        tip_m, tip_vel_m_s: the master stylus tip (felt by the hand); pen_tip_m: the slave's
+        pen (seen on the paper), all (N, 3) in each arm's base frame.
+        """
+        self.tip = tip_m
+        if t - self._plan_t >= self.cfg.plan_period_s - 1e-9:
+            self._advance(t, self._felt, self._arm_to_paper(pen_tip_m))
+        a = min(1.0, (t - self._plan_t) / self.cfg.plan_period_s)
+        target = self._target_prev + a * (self._target - self._target_prev)
+        k = self.var.stiffness_n_m[:, None]
+        f = k * (target - tip_m) - self.cfg.damping_ns_m * tip_vel_m_s
+        self._felt = np.maximum(-f[:, 2], 0.0)  # pushing down is felt as the paper pushing up
+        return f
+
+    @property
+    def pen_down(self) -> np.ndarray:
+        """Whether each operator means the pen to be on the paper now, (N,)."""
+        return self.kinds[self.phase] == WRITE

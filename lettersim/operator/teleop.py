@@ -1,0 +1,127 @@
+"""Teleoperation: the operator writes through the master while the slave writes on paper."""
+
+from __future__ import annotations
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from lettersim.control.bilateral import BilateralController
+from lettersim.control.observers import friction_gravity
+from lettersim.data.demo import Demo
+from lettersim.operator.human import HumanConfig, Operator
+from lettersim.operator.letters import LETTER_A, Letter
+from lettersim.params import TRUE_MASTER, TRUE_SLAVE, EncoderConfig, Gains, Timing, check_range
+from lettersim.sim.kinematics import inverse_kinematics
+from lettersim.sim.touch import PEN_RADIUS_M, SHOULDER_HEIGHT_M
+from lettersim.sim.world import TouchPairWorld
+
+__all__ = ["teleoperate", "Teleop"]
+
+START_ABOVE_MM = 15.0  # the stylus starts this far above the paper, over the first stroke
+
+
+class Teleop:
+    """One batched teleoperation session: N worlds, N operators, N bilateral controllers."""
+
+    def __init__(
+        self,
+        heights_mm,
+        *,
+        seed: int = 0,
+        trial_ids=None,
+        gains: Gains = Gains(),
+        timing: Timing = Timing(),
+        control_master=TRUE_MASTER,
+        control_slave=TRUE_SLAVE,
+        true_master=TRUE_MASTER,
+        true_slave=TRUE_SLAVE,
+        encoder: EncoderConfig = EncoderConfig(),
+        human: HumanConfig = HumanConfig(),
+        letter: Letter = LETTER_A,
+    ) -> None:
+        heights = np.atleast_1d(np.asarray(heights_mm, dtype=float))
+        n = len(heights)
+        trial_ids = list(range(n)) if trial_ids is None else list(trial_ids)
+        self.world = TouchPairWorld(
+            n, heights, master=true_master, slave=true_slave, encoder=encoder, seed=seed, world_ids=trial_ids
+        )
+        w = self.world
+        self.operator = Operator(n, w.layout.paper_forward_m, letter, human, seed=seed, trial_ids=trial_ids)
+        start = self.operator.start_tip_m((heights + START_ABOVE_MM) * 1e-3 + PEN_RADIUS_M - SHOULDER_HEIGHT_M)
+        theta0 = inverse_kinematics(start, true_slave)
+        w.reset(heights, theta0=theta0)
+        self.operator.begin(start)
+        self.ctl = BilateralController(control_master, control_slave, gains, timing, n)
+        theta = w.encoders()
+        zero = np.zeros((n, 3))
+        self.ctl.reset(
+            theta[:, :3],
+            theta[:, 3:],
+            friction_gravity(theta[:, :3], zero, control_master),
+            friction_gravity(theta[:, 3:], zero, control_slave),
+        )
+        self._theta = theta
+        self._base_m = np.asarray(w.layout.master_base)
+        self._base_s = np.asarray(w.layout.slave_base)
+        self.heights, self.seed, self.trial_ids, self.gains = heights, seed, trial_ids, gains
+        self.dt = timing.control_period_s
+
+    def step(self):
+        """One control period for all worlds; returns (tau_cmd (N, 6), both arms' state, hand force)."""
+        w = self.world
+        tau, st = self.ctl.step6(self._theta)
+        sensor = w._sensor  # the hand feels the stylus, the eye sees the pen (last step's state)
+        f = self.operator.force(w.time_s, sensor[:, 4:7] - self._base_m, sensor[:, 7:10], sensor[:, 1:4] - self._base_s)
+        w.step6(tau, f)
+        self._theta = w.encoders()
+        return tau, st, f
+
+
+def teleoperate(
+    heights_mm,
+    duration_s: float = 15.0,
+    *,
+    seed: int = 0,
+    trial_ids=None,
+    progress: bool = True,
+    **kwargs,
+) -> list[Demo]:
+    """Write one letter per world at ``heights_mm`` (N,) [mm]; return N demonstrations (1 kHz).
+
+    Keyword arguments go to ``Teleop`` (gains, controller parameters, human, letter...).
+    """
+    check_range("duration_s", duration_s, 0.01, 120.0, "s")
+    tele = Teleop(heights_mm, seed=seed, trial_ids=trial_ids, **kwargs)
+    w, n = tele.world, tele.world.n
+    steps = int(round(duration_s / tele.dt))
+    buf = np.empty((steps, n, 27))
+    for k in tqdm(range(steps), desc=f"teleoperating {n} worlds", disable=not progress, mininterval=0.5):
+        tau, st, f = tele.step()
+        row = buf[k]
+        row[:, 0:3], row[:, 3:6], row[:, 6:9] = st.theta[:, :3], st.dtheta[:, :3], st.tau_res[:, :3]
+        row[:, 9:12], row[:, 12:15], row[:, 15:18] = st.theta[:, 3:], st.dtheta[:, 3:], st.tau_res[:, 3:]
+        row[:, 18:24], row[:, 24:27] = tau, f
+    demos = []
+    for i in range(n):
+        log = w.pen_log(i)  # row k: the true pen force and position during step k
+        b = buf[:, i]
+        demos.append(
+            Demo(
+                period_s=tele.dt,
+                paper_height_mm=float(tele.heights[i]),
+                theta_m=b[:, 0:3],
+                dtheta_m=b[:, 3:6],
+                tau_res_m=b[:, 6:9],
+                theta_s=b[:, 9:12],
+                dtheta_s=b[:, 12:15],
+                tau_res_s=b[:, 15:18],
+                tau_cmd_m=b[:, 18:21],
+                tau_cmd_s=b[:, 21:24],
+                f_hand_m=b[:, 24:27],
+                f_contact_n=log[:, 0],
+                pen_xy_mm=w.paper_xy_mm(log[:, 1:4]),
+                reference_strokes_mm=tele.operator.strokes_mm[i],
+                meta={"seed": seed, "trial_id": int(tele.trial_ids[i]), "letter": tele.operator.letter.name},
+            )
+        )
+    return demos
