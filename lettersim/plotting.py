@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["image", "params_vs_table", "workspace_ranges", "ink"]
+__all__ = ["image", "ink", "ink_vs_plan", "params_vs_table", "sync_traces", "torque_traces", "workspace_ranges"]
 
 
 def _axes(ax, figsize=(6, 4)):
@@ -55,6 +55,48 @@ def params_vs_table(rows: dict[str, tuple[float, float]], ax=None, title: str = 
     ax.legend(loc="upper right", fontsize=8)
     ax.tick_params(axis="x", rotation=45)
     return ax
+
+
+def ink_vs_plan(demo, ax=None, title: str | None = None):
+    """The ink a demonstration left (blue) over the strokes the operator planned (red)."""
+    ax = ink(demo.ink_xy_mm, ax=ax, title=title or f"paper at {demo.paper_height_mm:.0f} mm")
+    for (x0, y0), (x1, y1) in demo.reference_strokes_mm:
+        ax.plot([x0, x1], [y0, y1], color="tab:red", lw=0.8, alpha=0.8)
+    return ax
+
+
+def _contact_shading(ax, demo) -> None:
+    # 20 ms average: the sliding pen micro-bounces, which would stripe the shading
+    c = np.convolve(demo.f_contact_n, np.ones(20) / 20, mode="same") > 0.05
+    ax.fill_between(demo.t_s, 0, 1, where=c, color="0.9", transform=ax.get_xaxis_transform(), lw=0)
+
+
+def sync_traces(demo, axes=None):
+    """theta_m and theta_s per joint against time (grey: pen on the paper)."""
+    if axes is None:
+        _, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
+    for j, ax in enumerate(axes):
+        _contact_shading(ax, demo)
+        ax.plot(demo.t_s, demo.theta_m[:, j], label=r"$\theta_m$", lw=1.2)
+        ax.plot(demo.t_s, demo.theta_s[:, j], "--", label=r"$\theta_s$", lw=1.2)
+        ax.set_ylabel(rf"$\theta_{j + 1}$ [rad]")
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    return axes
+
+
+def torque_traces(demo, axes=None):
+    """tau_res_m against -tau_res_s per joint (action and reaction), grey: pen on the paper."""
+    if axes is None:
+        _, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
+    for j, ax in enumerate(axes):
+        _contact_shading(ax, demo)
+        ax.plot(demo.t_s, demo.tau_res_m[:, j], label=r"$\tau^{res}_m$", lw=1.0)
+        ax.plot(demo.t_s, -demo.tau_res_s[:, j], "--", label=r"$-\tau^{res}_s$", lw=1.0)
+        ax.set_ylabel(rf"$\tau_{j + 1}$ [N m]")
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    return axes
 
 
 def ink(ink_xy_mm: np.ndarray, half_mm: float = 45.0, ax=None, title: str | None = None, **style):
