@@ -1,5 +1,7 @@
-"""Demonstrations and datasets."""
+"""Demonstrations and datasets: collecting, storing, resampling, normalising."""
 
+from lettersim.data.dataset import Dataset, DatasetError
 from lettersim.data.demo import CHANNELS, Demo
+from lettersim.data.preprocess import MinMax, band_split, g_low_rad_s, resample
 
-__all__ = ["CHANNELS", "Demo"]
+__all__ = ["CHANNELS", "Dataset", "DatasetError", "Demo", "MinMax", "band_split", "g_low_rad_s", "resample"]

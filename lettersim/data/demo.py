@@ -79,3 +79,18 @@ class Demo:
     @property
     def ink_xy_mm(self) -> np.ndarray:
         return self.pen_xy_mm[self.ink_mask]
+
+    def resample(self, period_s: float) -> Demo:
+        """The same trial every ``period_s`` [s], anti-aliased (see ``data.preprocess.resample``)."""
+        from lettersim.data.preprocess import resample
+
+        if period_s < self.period_s:
+            raise ValueError(f"period_s = {period_s} s: can only resample to periods >= {self.period_s} s")
+        arrays = {name: resample(getattr(self, name), self.period_s, period_s) for name in CHANNELS}
+        return Demo(
+            period_s=period_s,
+            paper_height_mm=self.paper_height_mm,
+            reference_strokes_mm=self.reference_strokes_mm,
+            meta=dict(self.meta),
+            **arrays,
+        )
