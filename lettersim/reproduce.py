@@ -1,7 +1,8 @@
 """``python -m lettersim reproduce``: run every implemented stage, write results/.
 
 Stages land issue by issue; each writes its figures as PNG and its numbers into
-``results/summary.json``. Today: the simulated Touch pair (Foundation).
+``results/summary.json``. Today: the simulated Touch pair, bilateral control, and the
+demonstrations with their spectra.
 """
 
 from __future__ import annotations
@@ -80,11 +81,72 @@ def _foundation(out: Path) -> dict:
     return {"effective_params_1e-3": table, "workspace_fraction_reachable": ws.fraction_reachable.tolist()}
 
 
+def _control(out: Path) -> dict:
+    import matplotlib.pyplot as plt
+
+    from lettersim import plotting
+    from lettersim.data.collect import _default_control_params
+    from lettersim.metrics import teleop_report
+    from lettersim.operator import teleoperate
+
+    master, slave = _default_control_params()
+    demos = teleoperate([10.0, 40.0, 70.0], 15.0, seed=0, control_master=master, control_slave=slave, progress=False)
+    fig, axes = plt.subplots(1, 3, figsize=(12, 4))
+    rows = {}
+    for ax, d in zip(axes, demos, strict=True):
+        plotting.ink_vs_plan(d, ax=ax)
+        r = teleop_report(d, slave)
+        rows[f"{d.paper_height_mm:.0f}mm"] = {
+            "sync_free_rms_mrad": np.round(r.sync_free_rms_rad * 1e3, 2).tolist(),
+            "sync_contact_rms_mrad": np.round(r.sync_contact_rms_rad * 1e3, 1).tolist(),
+            "action_reaction": round(r.action_reaction, 4),
+            "writing_force_mean_n": round(r.force.mean_n, 3),
+            "writing_force_in_band": round(r.force.in_band, 3),
+            "rfob_force_corr": round(r.rfob_force_corr, 3),
+            "coverage": round(r.letter.coverage, 3),
+            "precision": round(r.letter.precision, 3),
+        }
+    _save_figure(fig, out / "teleoperation_ink.png")
+    plt.close(fig)
+    return rows
+
+
+def _demonstrations(out: Path) -> dict:
+    import matplotlib.pyplot as plt
+
+    from lettersim import plotting, spectrum
+    from lettersim.data import Dataset, g_low_rad_s
+
+    path = Path(__file__).resolve().parents[1] / "data" / "demos" / "demos_20ms"
+    ds = Dataset.load(path)
+    fig, axes = plt.subplots(1, 3, figsize=(12, 4))
+    plotting.letters_overlay(ds, axes=axes)
+    _save_figure(fig, out / "demonstrations.png")
+    plt.close(fig)
+    g = g_low_rad_s(0.4)
+    energy = {
+        name: np.round(spectrum.energy_below(ds.stack(name), ds.period_s, g), 4).tolist()
+        for name in ("theta_s", "dtheta_s", "tau_res_s")
+    }
+    specs = {name: spectrum.psd(ds.stack(name), ds.period_s) for name in ("theta_s", "dtheta_s", "tau_res_s")}
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.5))
+    plotting.spectra(specs["theta_s"], specs["dtheta_s"], specs["tau_res_s"], joint=0, cutoff_rad_s=g, axes=axes)
+    _save_figure(fig, out / "spectrum_joint1.png")
+    plt.close(fig)
+    return {
+        "n_demos": len(ds),
+        "legible": int(sum(d.meta["letter"]["legible"] for d in ds)),
+        "energy_below_7.85_rad_s": energy,
+    }
+
+
 def reproduce(out: str | Path = "results", fast: bool = False) -> dict:
     """Run every implemented stage; write ``out/summary.json`` and figures. Returns the summary."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     summary = {"fast": bool(fast), "stages": {}}
     summary["stages"]["foundation"] = _foundation(out)
+    summary["stages"]["control"] = _control(out)
+    summary["stages"]["demonstrations"] = _demonstrations(out)
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
     return summary
