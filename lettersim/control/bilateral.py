@@ -172,13 +172,22 @@ class SlaveController:
         self.s.reset(theta_s, tau_s0)
         self.steps = 0
 
+    def sense(self, theta_s: np.ndarray) -> ArmState:
+        """The slave's state from its encoders (N, 3): what a policy reads."""
+        ss = self.s.sense(theta_s)
+        self.steps += 1
+        _check_speed(ss.dtheta, self.gains, self.steps * self.timing.control_period_s, "slave")
+        return ss
+
+    def act(self, ss: ArmState, reference: np.ndarray) -> np.ndarray:
+        """Eq. 3 with the master replaced by ``reference`` (N, 9) = (theta, dtheta, tau_res)."""
+        g = self.gains
+        pos = g.kp * (reference[:, :3] - ss.theta) + g.kd * (reference[:, 3:6] - ss.dtheta)
+        return self.s.actuate(self._js2 * pos - 0.5 * g.kf * (reference[:, 6:] + ss.tau_res))
+
     def step(
         self, theta_s: np.ndarray, theta_ref: np.ndarray, dtheta_ref: np.ndarray, tau_ref: np.ndarray
     ) -> tuple[np.ndarray, ArmState]:
         """Slave encoders and the reference master stream, (N, 3) each -> (tau_cmd_s, slave state)."""
-        g = self.gains
-        ss = self.s.sense(theta_s)
-        self.steps += 1
-        _check_speed(ss.dtheta, g, self.steps * self.timing.control_period_s, "slave")
-        pos = g.kp * (theta_ref - theta_s) + g.kd * (dtheta_ref - ss.dtheta)
-        return self.s.actuate(self._js2 * pos - 0.5 * g.kf * (tau_ref + ss.tau_res)), ss
+        ss = self.sense(theta_s)
+        return self.act(ss, np.concatenate([theta_ref, dtheta_ref, tau_ref], axis=1)), ss

@@ -1,0 +1,168 @@
+"""Autonomous writing: a policy replaces the master (the bottom half of the paper's Fig. 7).
+
+Every ``model_period_s`` (20 ms) the policy reads the slave's theta, dtheta and tau_res and
+returns the master's theta, dtheta and tau_res predicted 20 ms ahead; the slave's half of the
+four-channel law (``control.SlaveController``) follows that reference at 1 kHz, holding it
+between updates. Batched over worlds (models, heights, seeds).
+
+``ReplayPolicy`` replays recorded master streams open loop (motion copying): the tool to check
+the closed loop itself before a learned model is blamed.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from lettersim.control.bilateral import SlaveController, common_inertia
+from lettersim.control.observers import friction_gravity
+from lettersim.params import EncoderConfig, Gains, Timing, check_range
+from lettersim.sim.world import INK_THRESHOLD_N, TouchPairWorld
+
+__all__ = ["Policy", "ReplayPolicy", "Trial", "run_autonomous"]
+
+
+class Policy(Protocol):
+    """What the autonomous loop needs from a model (batched over N worlds)."""
+
+    def reset(self, n: int) -> None: ...
+
+    def step(self, theta_s: np.ndarray, dtheta_s: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
+        """Slave state (N, 3) each -> the master's (theta, dtheta, tau_res) 20 ms ahead, (N, 9)."""
+        ...
+
+
+class ReplayPolicy:
+    """Replays recorded master streams (N demos at the model period): open-loop motion copy."""
+
+    def __init__(self, demos) -> None:
+        self.streams = np.stack([np.concatenate([d.theta_m, d.dtheta_m, d.tau_res_m], axis=1) for d in demos])
+        self.k = 0
+
+    def reset(self, n: int) -> None:
+        if n != len(self.streams):
+            raise ValueError(f"ReplayPolicy holds {len(self.streams)} streams, the loop has {n} worlds")
+        self.k = 0
+
+    def step(self, theta_s, dtheta_s, tau_s) -> np.ndarray:
+        self.k += 1
+        return self.streams[:, min(self.k, self.streams.shape[1] - 1)]
+
+
+@dataclass(frozen=True, eq=False)
+class Trial:
+    """One autonomous run: the ink on the paper and the 20 ms logs. Arrays (T, ...) per world."""
+
+    paper_height_mm: float
+    ink_xy_mm: np.ndarray  # (K, 2) paper coordinates
+    ink_force_n: np.ndarray  # (K,)
+    reference_strokes_mm: np.ndarray  # (S, 2, 2) what the letter should be
+    t_s: np.ndarray  # (T,) model ticks
+    slave: np.ndarray  # (T, 9) theta, dtheta, tau_res the policy read
+    reference: np.ndarray  # (T, 9) what the policy returned
+    contact_force_n: np.ndarray  # (T,) true pen force at the ticks
+
+    def save(self, path: str | Path) -> Path:
+        """Write an ``.npz`` atomically (ink_xy_mm, ink_force_n, paper_height_mm, reference_strokes_mm, logs)."""
+        path = Path(path).with_suffix(".npz")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        os.close(fd)
+        try:
+            with open(tmp, "wb") as f:
+                np.savez_compressed(f, **{k: np.asarray(v) for k, v in self.__dict__.items()})
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return path
+
+
+def run_autonomous(
+    policy: Policy,
+    heights_mm,
+    duration_s: float = 45.0,
+    *,
+    theta0: np.ndarray,
+    reference_strokes_mm: np.ndarray,
+    seed: int = 0,
+    control_slave=None,
+    control_master=None,
+    gains: Gains = Gains(),
+    timing: Timing = Timing(),
+    encoder: EncoderConfig = EncoderConfig(),
+    height_change: tuple[float, float] | None = None,
+    progress: bool = True,
+) -> list[Trial]:
+    """Let ``policy`` write on paper at ``heights_mm`` (N,) for ``duration_s``; one Trial per world.
+
+    theta0 (N, 3) or (3,): the slave's start pose [rad] (the demonstrations' start, hovering over
+    the first stroke). reference_strokes_mm (S, 2, 2) or (N, S, 2, 2): the letter to score against.
+    control_slave / control_master: the DOB/RFOB parameters (the inertia of the law is their mean,
+    as in teleoperation); height_change: (time_s, new_height_mm) applied to every world.
+    """
+    from lettersim.data.collect import _default_control_params
+
+    check_range("duration_s", duration_s, timing.model_period_s, 600.0, "s")
+    heights = np.atleast_1d(np.asarray(heights_mm, dtype=float))
+    n = len(heights)
+    if control_slave is None or control_master is None:
+        control_master, control_slave = _default_control_params()
+    world = TouchPairWorld(n, heights, encoder=encoder, seed=seed, world_ids=range(n))
+    theta0 = np.broadcast_to(np.asarray(theta0, dtype=float), (n, 3)).copy()
+    world.reset(heights, theta0=theta0)
+    ctl = SlaveController(control_slave, gains, timing, n, j_nominal=common_inertia(control_master, control_slave))
+    th = world.encoders()
+    zero = np.zeros((n, 3))
+    ctl.reset(th[:, 3:], friction_gravity(th[:, 3:], zero, control_slave))
+    hold_m = friction_gravity(world.theta_true()[0], zero, world.master)  # the idle master stays put
+    every = int(round(timing.model_period_s / timing.control_period_s))
+    steps = int(round(duration_s / timing.control_period_s))
+    ticks = -(-steps // every)
+    log_s = np.empty((ticks, n, 9))
+    log_r = np.empty((ticks, n, 9))
+    log_f = np.empty((ticks, n))
+    policy.reset(n)
+    tau = np.zeros((n, 6))
+    tau[:, :3] = hold_m
+    changed = height_change is None
+    ref = None
+    for k in tqdm(range(steps), desc=f"writing alone in {n} worlds", disable=not progress, mininterval=0.5):
+        st = ctl.sense(th[:, 3:])
+        if k % every == 0:  # the policy runs every model period; its output is held in between
+            ref = policy.step(st.theta, st.dtheta, st.tau_res)
+            tick = k // every
+            log_s[tick] = np.concatenate([st.theta, st.dtheta, st.tau_res], axis=1)
+            log_r[tick] = ref
+            log_f[tick] = world.contact_force_n()
+        tau[:, 3:] = ctl.act(st, ref)
+        world.step6(tau)
+        th = world.encoders()
+        if not changed and world.time_s >= height_change[0]:
+            world.set_paper_height(height_change[1])
+            changed = True
+    strokes = np.asarray(reference_strokes_mm, dtype=float)
+    strokes = np.broadcast_to(strokes, (n,) + strokes.shape[-3:])
+    trials = []
+    for i in range(n):
+        log = world.pen_log(i)
+        ink = log[:, 0] > INK_THRESHOLD_N
+        trials.append(
+            Trial(
+                paper_height_mm=float(heights[i]),
+                ink_xy_mm=world.paper_xy_mm(log[ink, 1:4]),
+                ink_force_n=log[ink, 0],
+                reference_strokes_mm=np.array(strokes[i]),
+                t_s=np.arange(ticks) * timing.model_period_s,
+                slave=log_s[:, i],
+                reference=log_r[:, i],
+                contact_force_n=log_f[:, i],
+            )
+        )
+    return trials

@@ -1,0 +1,64 @@
+"""The autonomous loop itself, checked with open-loop replay (motion copying) of demonstrations."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lettersim.autonomy import ReplayPolicy, run_autonomous
+from lettersim.data import Dataset
+from lettersim.metrics import letter_score
+
+SHIPPED = Path(__file__).resolve().parents[1] / "data" / "demos" / "demos_20ms"
+
+
+@pytest.fixture(scope="module")
+def demo40():
+    return Dataset.load(SHIPPED).at_height(40.0)[0]
+
+
+@pytest.fixture(scope="module")
+def replays(demo40):
+    d = demo40
+    return run_autonomous(
+        ReplayPolicy([d, d, d]),
+        [40.0, 25.0, 55.0],
+        15.0,
+        theta0=d.theta_s[0],
+        reference_strokes_mm=d.reference_strokes_mm,
+        progress=False,
+    )
+
+
+def test_replaying_the_master_stream_rewrites_the_letter_at_its_height(replays):
+    score = letter_score(replays[0].ink_xy_mm, replays[0].reference_strokes_mm)
+    assert score.coverage >= 0.95 and score.precision >= 0.95, score
+
+
+@pytest.mark.parametrize("i", [1, 2])
+def test_motion_copying_fails_at_another_height(replays, i):
+    # the paper's motivation: copying a motion reproduces it only in the same environment
+    assert letter_score(replays[i].ink_xy_mm, replays[i].reference_strokes_mm).f1 < 0.5
+
+
+def test_logs_and_save(replays, tmp_path):
+    tr = replays[0]
+    assert tr.slave.shape == (750, 9) and tr.reference.shape == (750, 9) and len(tr.t_s) == 750
+    path = tr.save(tmp_path / "trial")
+    with np.load(path) as z:
+        for key in ("ink_xy_mm", "ink_force_n", "paper_height_mm", "reference_strokes_mm"):
+            assert key in z.files
+        np.testing.assert_array_equal(z["ink_xy_mm"], tr.ink_xy_mm)
+    assert not list(tmp_path.glob(".*tmp"))
+
+
+def test_a_replay_of_the_wrong_size_is_a_clear_error(demo40):
+    with pytest.raises(ValueError, match="holds 1 streams, the loop has 2 worlds"):
+        run_autonomous(
+            ReplayPolicy([demo40]),
+            [40.0, 40.0],
+            1.0,
+            theta0=demo40.theta_s[0],
+            reference_strokes_mm=demo40.reference_strokes_mm,
+            progress=False,
+        )
