@@ -18,8 +18,9 @@ from lettersim.sim.world import TouchPairWorld
 __all__ = ["bench_sim", "BENCHES"]
 
 
-def _interleaved(a: Callable[[], None], b: Callable[[], None], repeats: int) -> tuple[float, float]:
-    """Median seconds of one call of ``a`` and of ``b``, measured alternately."""
+def _interleaved(a: Callable[[], None], b: Callable[[], None], repeats: int) -> tuple[float, float, float]:
+    """Median seconds of one call of ``a`` and of ``b``, measured alternately, and the median
+    of the per-pair ratios t_b / t_a (adjacent blocks share the machine's load of the moment)."""
     ta, tb = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -29,7 +30,8 @@ def _interleaved(a: Callable[[], None], b: Callable[[], None], repeats: int) -> 
         t2 = time.perf_counter()
         ta.append(t1 - t0)
         tb.append(t2 - t1)
-    return float(np.median(ta)), float(np.median(tb))
+    ta, tb = np.array(ta), np.array(tb)
+    return float(np.median(ta)), float(np.median(tb)), float(np.median(tb / ta))
 
 
 def writing_torques(world: TouchPairWorld) -> tuple[np.ndarray, np.ndarray]:
@@ -90,7 +92,7 @@ def bench_sim(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dict:
     raw = raw_pair_stepper(world, steps, np.concatenate([tau_m[0], tau_s[0], np.zeros(3)]))
     raw()  # warm up both
     batched()
-    t_batch, t_raw = _interleaved(batched, raw, repeats)
+    t_batch, t_raw, pair_ratio = _interleaved(batched, raw, repeats)
     world_steps = n_worlds * steps / t_batch
     raw_steps = steps / t_raw
     return {
@@ -99,7 +101,7 @@ def bench_sim(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dict:
         "steps": steps,
         "world_steps_per_s": round(world_steps),
         "raw_mj_step_per_s": round(raw_steps),
-        "ratio_to_raw": round(world_steps / raw_steps, 3),
+        "ratio_to_raw": round(n_worlds * pair_ratio, 3),  # median over interleaved pairs
         "pen_force_n": round(float(world.contact_force_n().mean()), 3),
     }
 
@@ -124,7 +126,7 @@ def bench_teleop(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dic
     raw = raw_pair_stepper(tele.world, steps, tele.world._ctrl[0].copy())
     raw()
     teleop()
-    t_tele, t_raw = _interleaved(teleop, raw, repeats)
+    t_tele, t_raw, pair_ratio = _interleaved(teleop, raw, repeats)
     world_steps = n_worlds * steps / t_tele
     raw_steps = steps / t_raw
     return {
@@ -133,7 +135,7 @@ def bench_teleop(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dic
         "steps": steps,
         "world_steps_per_s": round(world_steps),
         "raw_mj_step_per_s": round(raw_steps),
-        "ratio_to_raw": round(world_steps / raw_steps, 3),
+        "ratio_to_raw": round(n_worlds * pair_ratio, 3),  # median over interleaved pairs
     }
 
 
