@@ -1,4 +1,4 @@
-"""Command line: ``python -m lettersim {bench,reproduce} ...``."""
+"""Command line: ``python -m lettersim {bench,collect,reproduce,sysid,train} ...``."""
 
 from __future__ import annotations
 
@@ -53,6 +53,57 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sysid(args: argparse.Namespace) -> int:
+    from lettersim.sysid import format_table_ii, param_values, peer_identify, run_sysid, save_identified, table_ii
+
+    report = run_sysid(seed=args.seed, fast=args.fast)
+    result = report.to_json()
+    extra = None
+    if args.peer:
+        peer = peer_identify(report.recordings)
+        extra = {"peer": {"master": peer.master, "slave": peer.slave}}
+        result["peer"] = {
+            "identified": {arm: param_values(peer.arm(arm)) for arm in ("master", "slave")},
+            "rel_error": {
+                arm: {k: v / param_values(report.true[arm])[k] - 1 for k, v in param_values(peer.arm(arm)).items()}
+                for arm in ("master", "slave")
+            },
+            "seconds": peer.seconds,
+        }
+    path = save_identified(
+        report.identification.master,
+        report.identification.slave,
+        args.out,
+        command="python -m lettersim sysid" + (" --fast" if args.fast else ""),
+        seed=args.seed,
+        encoder_noise_std_rad=report.encoder.noise_std_rad,
+        rel_error=result["rel_error"],
+    )
+    result["params_file"] = str(path)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(format_table_ii(table_ii(report.identified, report.true, extra)))
+        md = result["md_vs_ls"]
+        print(
+            f"joint 1, encoder noise {md['noise_std_rad']} rad: D error single-decimation LS "
+            f"{md['ls']['rel_error']['D']:.3%}, MD {md['md']['rel_error']['D']:.3%}; "
+            f"J1 error {md['ls']['rel_error']['J']:.3%} (both: MD takes J from the same band)"
+        )
+        print(f"wrote {path}")
+    return 0
+
+
+def _train(args: argparse.Namespace) -> int:
+    from lettersim.models.recipe import train_and_save
+
+    summary = train_and_save(
+        args.model, args.data, args.out, epochs=args.epochs, seed=args.seed, progress=not args.json
+    )
+    print(json.dumps(summary) if args.json else "\n".join(f"{k}: {v}" for k, v in summary.items()))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from lettersim.bench import BENCHES
 
@@ -62,7 +113,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", choices=sorted(BENCHES))
     p.add_argument("--json", action="store_true", help="print one JSON line")
     p.add_argument("--worlds", type=int, default=None, help="number of worlds in lockstep")
-    p.add_argument("--steps", type=int, default=None, help="1 ms steps per measured block")
+    p.add_argument(
+        "--steps", type=int, default=None, help="steps per measured block (sim, teleop: 1 ms steps; train: updates)"
+    )
     p.set_defaults(func=_bench)
     p = sub.add_parser("collect", help="teleoperate the training letters and write a dataset")
     p.add_argument("--out", default="data/demos", help="output folder (default: data/demos)")
@@ -77,6 +130,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results", help="output folder (default: results/)")
     p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
     p.set_defaults(func=_reproduce)
+    p = sub.add_parser("sysid", help="identify both arms (Sec. III) and write data/identified_params.json")
+    p.add_argument("--json", action="store_true", help="print one JSON line")
+    p.add_argument("--out", default=None, help="params file (default: data/identified_params.json)")
+    p.add_argument("--seed", type=int, default=0, help="encoder noise and excitation seed")
+    p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+    p.add_argument("--peer", action="store_true", help="also fit with mujoco.sysid (about 10 s more)")
+    p.set_defaults(func=_sysid)
+    p = sub.add_parser("train", help="train CONV, MD or PLT (Table III) and write a checkpoint")
+    p.add_argument("--model", required=True, choices=["conv", "md", "plt"])
+    p.add_argument("--data", default="data/demos", help="dataset folder holding demos_20ms (default: data/demos)")
+    p.add_argument("--out", required=True, help="checkpoint file, e.g. data/models/plt.pt (a .json summary beside it)")
+    p.add_argument("--epochs", type=int, default=None, help="mini-batch updates (default 2000, as in the paper)")
+    p.add_argument("--seed", type=int, default=0, help="initial weights, validation split and mini-batches")
+    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    p.set_defaults(func=_train)
     return parser
 
 

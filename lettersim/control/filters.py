@@ -61,7 +61,7 @@ class _FirstOrder:
     def step(self, u: np.ndarray) -> np.ndarray:
         """Feed one sample of shape ``shape``; return the new output (a fresh array)."""
         y = self.b0 * u + self.b1 * self.u - self.a1 * self.y
-        self.u = u
+        self.u = np.array(u, dtype=float)  # a copy: a caller may reuse its input buffer
         self.y = y
         return y
 

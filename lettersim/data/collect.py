@@ -19,12 +19,9 @@ PAPER_HEIGHTS_MM = (10.0, 40.0, 70.0)  # Sec. V-A
 
 
 def _default_control_params():
-    try:
-        from lettersim.sysid import identified_or_nominal
-    except ImportError:  # identification not available: the nominal parameters
-        from lettersim.params import TRUE_MASTER, TRUE_SLAVE
+    """The identified parameters (data/identified_params.json), else the nominal ones."""
+    from lettersim.sysid import identified_or_nominal
 
-        return TRUE_MASTER, TRUE_SLAVE
     return identified_or_nominal()
 
 

@@ -31,8 +31,8 @@ class Teleop:
         trial_ids=None,
         gains: Gains = Gains(),
         timing: Timing = Timing(),
-        control_master=TRUE_MASTER,
-        control_slave=TRUE_SLAVE,
+        control_master=None,
+        control_slave=None,
         true_master=TRUE_MASTER,
         true_slave=TRUE_SLAVE,
         encoder: EncoderConfig = EncoderConfig(),
@@ -41,6 +41,11 @@ class Teleop:
     ) -> None:
         heights = np.atleast_1d(np.asarray(heights_mm, dtype=float))
         n = len(heights)
+        if control_master is None or control_slave is None:
+            # the DOB/RFOB use the identified parameters, as on the real device
+            from lettersim.sysid import identified_or_nominal
+
+            control_master, control_slave = identified_or_nominal()
         trial_ids = list(range(n)) if trial_ids is None else list(trial_ids)
         self.world = TouchPairWorld(
             n, heights, master=true_master, slave=true_slave, encoder=encoder, seed=seed, world_ids=trial_ids

@@ -1,0 +1,118 @@
+"""System identification of the Touch pair (Sec. III): experiments, least squares, multi-decimation.
+
+The flow of Sec. III: design the experiments (``Campaign``), perform them under PD position
+control (``run_campaign``), pre-process (LPF and decimation, ``Preprocess``) and identify
+(``identify_pair``); ``multi_decimation`` is the MD method and ``md_demo`` its
+demonstration; ``peer_identify`` fits the same recordings with ``mujoco.sysid``.
+``run_sysid`` does it all; ``load_identified`` reads ``data/identified_params.json``.
+"""
+
+from lettersim.sysid.experiments import (
+    SYSID_GUESS,
+    Campaign,
+    FrictionExperiment,
+    GravityExperiment,
+    InertiaExperiment,
+    PDConfig,
+    Plan,
+    Recording,
+    campaign_plans,
+    friction_plans,
+    gravity_plans,
+    inertia_plans,
+    nominal_pose,
+    run_campaign,
+    run_plans,
+)
+from lettersim.sysid.identify import (
+    Fit,
+    Identification,
+    Preprocess,
+    identify_arm,
+    identify_friction,
+    identify_gravity,
+    identify_inertia,
+    identify_pair,
+    lowpass,
+)
+from lettersim.sysid.multidecimation import (
+    HIGH_BAND,
+    LOW_BAND,
+    SWEEP_SETTINGS,
+    Band,
+    MDDemo,
+    MDDemoConfig,
+    MDFit,
+    fit_joint1,
+    md_demo,
+    md_plans,
+    multi_decimation,
+)
+from lettersim.sysid.peer import PeerConfig, PeerResult, peer_identify
+from lettersim.sysid.peer import available as peer_available
+from lettersim.sysid.pipeline import (
+    DEFAULT_PATH,
+    PARAM_NAMES,
+    SysidReport,
+    format_table_ii,
+    identified_or_nominal,
+    load_identified,
+    param_values,
+    run_sysid,
+    save_identified,
+    table_ii,
+    true_params,
+)
+
+__all__ = [
+    "DEFAULT_PATH",
+    "HIGH_BAND",
+    "LOW_BAND",
+    "PARAM_NAMES",
+    "SWEEP_SETTINGS",
+    "SYSID_GUESS",
+    "Band",
+    "Campaign",
+    "Fit",
+    "FrictionExperiment",
+    "GravityExperiment",
+    "Identification",
+    "InertiaExperiment",
+    "MDDemo",
+    "MDDemoConfig",
+    "MDFit",
+    "PDConfig",
+    "PeerConfig",
+    "PeerResult",
+    "Plan",
+    "Preprocess",
+    "Recording",
+    "SysidReport",
+    "campaign_plans",
+    "fit_joint1",
+    "format_table_ii",
+    "friction_plans",
+    "gravity_plans",
+    "identified_or_nominal",
+    "identify_arm",
+    "identify_friction",
+    "identify_gravity",
+    "identify_inertia",
+    "identify_pair",
+    "inertia_plans",
+    "load_identified",
+    "lowpass",
+    "md_demo",
+    "md_plans",
+    "multi_decimation",
+    "nominal_pose",
+    "param_values",
+    "peer_available",
+    "peer_identify",
+    "run_campaign",
+    "run_plans",
+    "run_sysid",
+    "save_identified",
+    "table_ii",
+    "true_params",
+]

@@ -1,0 +1,219 @@
+"""The whole identification run, its report (a Table II), and the identified-parameters file.
+
+``run_sysid`` performs the campaign on both arms in one batch, identifies them by least
+squares, runs the multi-decimation demonstration, and compares everything with the model's
+own parameters (``effective_params``, used here only as the *true* reference for errors).
+``save_identified`` / ``load_identified`` write and read ``data/identified_params.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from lettersim.params import PAPER_MASTER, PAPER_SLAVE, TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig
+from lettersim.sim.touch import build_pair_model, effective_params
+from lettersim.sysid.experiments import Campaign, Recording, run_campaign
+from lettersim.sysid.identify import Identification, Preprocess, identify_pair
+from lettersim.sysid.multidecimation import MDDemo, MDDemoConfig, md_demo
+
+__all__ = [
+    "DEFAULT_PATH",
+    "PARAM_NAMES",
+    "SysidReport",
+    "format_table_ii",
+    "identified_or_nominal",
+    "load_identified",
+    "param_values",
+    "run_sysid",
+    "save_identified",
+    "table_ii",
+    "true_params",
+]
+
+DEFAULT_PATH = Path(__file__).resolve().parents[2] / "data" / "identified_params.json"
+FORMAT = "lettersim.identified_params"
+VERSION = 1
+ARMS = ("master", "slave")
+PARAM_NAMES = ("J1", "J2", "J3", "D", "gc1", "gc2", "gc3")
+# Table II's units: J in 1e-3 kg m^2 (printed "mNm"), D in 1e-3 N m s/rad, gc in mN m
+UNITS = {"J1": "1e-3 kg m^2", "J2": "1e-3 kg m^2", "J3": "1e-3 kg m^2", "D": "1e-3 N m s/rad"}
+UNITS |= {k: "mN m" for k in ("gc1", "gc2", "gc3")}
+# what identification does not touch: kinematics, ranges and motor limits (data sheet)
+_DATASHEET = ("upper_arm_m", "forearm_m", "stylus_m", "theta_min_rad", "theta_max_rad", "tau_max_nm")
+
+
+def param_values(p: ArmParams) -> dict[str, float]:
+    """Table II's seven numbers of one arm, SI units."""
+    j1, j2, j3 = (float(v) for v in p.j)
+    return {"J1": j1, "J2": j2, "J3": j3, "D": p.d_nms_rad, "gc1": p.gc1_nm, "gc2": p.gc2_nm, "gc3": p.gc3_nm}
+
+
+def true_params() -> dict[str, ArmParams]:
+    """The model's own effective parameters per arm (the reference for errors, never an input)."""
+    model = build_pair_model()
+    return {arm: effective_params(model, arm).params for arm in ARMS}
+
+
+def table_ii(
+    identified: dict[str, ArmParams], true: dict[str, ArmParams], extra: dict[str, dict[str, ArmParams]] | None = None
+) -> list[dict]:
+    """Rows like Table II: per parameter and arm, identified / true / paper (and ``extra`` columns).
+
+    Values are in Table II's units (see ``UNITS``); ``rel_error`` is identified / true - 1.
+    """
+    paper = {"master": PAPER_MASTER, "slave": PAPER_SLAVE}
+    rows = []
+    for name in PARAM_NAMES:
+        row = {"parameter": name, "unit": UNITS[name]}
+        for arm in ARMS:
+            ident, tru, pap = (param_values(x[arm])[name] for x in (identified, true, paper))
+            row[arm] = {"identified": ident * 1e3, "true": tru * 1e3, "paper": pap * 1e3, "rel_error": ident / tru - 1}
+            for col, params in (extra or {}).items():
+                row[arm][col] = param_values(params[arm])[name] * 1e3
+        rows.append(row)
+    return rows
+
+
+def format_table_ii(rows: list[dict]) -> str:
+    """Plain-text Table II: identified / true / paper (and extra columns) per arm, with the error."""
+    extra = [k for k in rows[0]["master"] if k not in ("identified", "true", "paper", "rel_error")]
+    cols = ["ident.", "true", "paper", *extra]
+    w = 8
+    block = w * (len(cols) + 1)
+    lines = [
+        f"{'':4}{'unit':>16} |" + "".join(f"{arm:^{block}}|" for arm in ARMS),
+        f"{'':4}{'':>16} |" + ("".join(f"{c:>{w}}" for c in [*cols, "error"]) + "|") * 2,
+    ]
+    for r in rows:
+        line = f"{r['parameter']:4}{r['unit']:>16} |"
+        for arm in ARMS:
+            a = r[arm]
+            line += "".join(f"{a[c]:{w}.4g}" for c in ["identified", "true", "paper", *extra])
+            line += f"{a['rel_error'] * 100:+{w - 1}.2f}%|"
+        lines.append(line)
+    return "\n".join(lines)
+
+
+@dataclass(frozen=True, eq=False)
+class SysidReport:
+    """Everything one identification run produced."""
+
+    identification: Identification
+    true: dict[str, ArmParams]
+    md: MDDemo
+    recordings: list[Recording]
+    seed: int
+    fast: bool
+    encoder: EncoderConfig
+
+    @property
+    def identified(self) -> dict[str, ArmParams]:
+        return {"master": self.identification.master, "slave": self.identification.slave}
+
+    def rel_error(self) -> dict[str, dict[str, float]]:
+        """identified / true - 1, per arm and parameter."""
+        return {
+            arm: {k: param_values(self.identified[arm])[k] / v - 1 for k, v in param_values(self.true[arm]).items()}
+            for arm in ARMS
+        }
+
+    def to_json(self) -> dict:
+        """The CLI's JSON: true, identified, rel_error (per arm, per parameter, SI units) and md_vs_ls."""
+        return {
+            "units": {"J": "kg m^2", "D": "N m s/rad", "gc": "N m"},
+            "true": {arm: param_values(self.true[arm]) for arm in ARMS},
+            "identified": {arm: param_values(self.identified[arm]) for arm in ARMS},
+            "paper": {arm: param_values(p) for arm, p in zip(ARMS, (PAPER_MASTER, PAPER_SLAVE), strict=True)},
+            "rel_error": self.rel_error(),
+            "max_abs_rel_error": max(abs(v) for arm in self.rel_error().values() for v in arm.values()),
+            "md_vs_ls": self.md.summary(),
+            "seed": self.seed,
+            "fast": self.fast,
+            "encoder_noise_std_rad": self.encoder.noise_std_rad,
+        }
+
+
+def run_sysid(
+    seed: int = 0,
+    fast: bool = False,
+    campaign: Campaign = Campaign(),
+    preprocess: Preprocess = Preprocess(),
+    encoder: EncoderConfig = EncoderConfig(),
+    md: MDDemoConfig | None = None,
+) -> SysidReport:
+    """Campaign -> least squares -> report, plus the MD demonstration (fewer worlds when ``fast``)."""
+    recs = run_campaign(campaign, encoder=encoder, seed=seed)
+    ident = identify_pair(recs, preprocess)
+    md = md if md is not None else MDDemoConfig(n_worlds=2 if fast else 4)
+    return SysidReport(ident, true_params(), md_demo(md, seed), recs, seed, fast, encoder)
+
+
+def save_identified(master: ArmParams, slave: ArmParams, path: Path | str | None = None, **provenance) -> Path:
+    """Write the identified parameters as JSON (temp file + rename: never half-written)."""
+    from lettersim.reproduce import atomic_write_text
+
+    path = Path(path) if path is not None else DEFAULT_PATH
+    doc = {"format": FORMAT, "version": VERSION, "master": master.as_dict(), "slave": slave.as_dict()}
+    doc["provenance"] = provenance
+    atomic_write_text(path, json.dumps(doc, indent=1, sort_keys=False) + "\n")
+    return path
+
+
+def load_identified(path: Path | str | None = None) -> tuple[ArmParams, ArmParams]:
+    """(master, slave) from ``data/identified_params.json`` (or ``path``).
+
+    Raises ``FileNotFoundError`` if it is missing and ``ValueError`` naming the problem if it
+    is corrupted or was written for other arms (kinematics, ranges or motor limits differ).
+    """
+    path = Path(path) if path is not None else DEFAULT_PATH
+    regen = "regenerate it with: python -m lettersim sysid"
+    try:
+        doc = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ValueError(f"{path}: not a readable JSON file ({err}); {regen}") from err
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise ValueError(f"{path}: 'format' is not {FORMAT!r}: this is not an identified-parameters file; {regen}")
+    if doc.get("version") != VERSION:
+        raise ValueError(f"{path}: version {doc.get('version')!r}, this lettersim reads version {VERSION}; {regen}")
+    names = {f.name for f in fields(ArmParams)}
+    out = []
+    for arm, ref in (("master", TRUE_MASTER), ("slave", TRUE_SLAVE)):
+        d = doc.get(arm)
+        if not isinstance(d, dict) or set(d) != names:
+            got = sorted(d) if isinstance(d, dict) else type(d).__name__
+            raise ValueError(
+                f"{path}: '{arm}' must hold exactly the ArmParams fields {sorted(names)}; got {got}; {regen}"
+            )
+        try:
+            params = ArmParams.from_dict(d)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"{path}: '{arm}' is invalid: {err}; {regen}") from err
+        for name in _DATASHEET:
+            if not np.allclose(getattr(params, name), getattr(ref, name), rtol=0, atol=1e-12):
+                raise ValueError(
+                    f"{path}: '{arm}'.{name} = {getattr(params, name)} differs from this package's arm "
+                    f"({getattr(ref, name)}): the file was identified on other arms; {regen}"
+                )
+        out.append(params)
+    return out[0], out[1]
+
+
+def identified_or_nominal(path: Path | str | None = None) -> tuple[ArmParams, ArmParams]:
+    """The identified (master, slave) if the file exists, else the model's design values, with a warning."""
+    try:
+        return load_identified(path)
+    except FileNotFoundError:
+        where = Path(path) if path is not None else DEFAULT_PATH
+        warnings.warn(
+            f"{where} not found: using the nominal parameters TRUE_MASTER / TRUE_SLAVE; "
+            "run `python -m lettersim sysid` to identify them",
+            stacklevel=2,
+        )
+        return TRUE_MASTER, TRUE_SLAVE
