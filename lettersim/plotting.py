@@ -8,10 +8,15 @@ import numpy as np
 __all__ = [
     "band_split_view",
     "energy_bars",
+    "held_inputs",
     "image",
     "ink",
     "ink_vs_plan",
     "letters_overlay",
+    "loss_curves",
+    "low_combination",
+    "md_inputs",
+    "one_step_predictions",
     "params_vs_table",
     "spectra",
     "sync_traces",
@@ -188,3 +193,173 @@ def band_split_view(t_s, x, low, high, title: str = "", ax=None):
     ax.legend(fontsize=8, loc="upper right")
     ax.set_title(title)
     return ax
+
+
+# ---------------------------------------------------------------- system identification (01)
+def sysid_fit(fit, ax=None, title: str | None = None, span_s: float | None = None):
+    """A least-squares fit over its data: measured and fitted torque [mN m] (``lettersim.sysid.Fit``).
+
+    Time series are drawn as lines (the first ``span_s`` seconds if given), poses and
+    speeds as markers.
+    """
+    ax = _axes(ax, (6, 3.2))
+    x, meas, fitted = fit.x, fit.measured * 1e3, fit.fitted * 1e3
+    if fit.x_label.startswith("t"):
+        keep = slice(None) if span_s is None else x <= x[0] + span_s
+        ax.plot(x[keep], meas[keep], color="0.6", lw=1.5, label="measured")
+        ax.plot(x[keep], fitted[keep], color="tab:red", lw=1, ls="--", label="fitted")
+    else:
+        order = np.argsort(x)
+        ax.plot(x[order], meas[order], "o", color="0.5", label="measured")
+        ax.plot(x[order], fitted[order], "x-" if fit.x_label != "pose" else "x", color="tab:red", label="fitted")
+    params = ", ".join(f"{k} = {v:.4g}" for k, v in fit.params.items())
+    ax.set_xlabel(fit.x_label)
+    ax.set_ylabel("torque [mN m]")
+    ax.set_title(title or f"{fit.name}: {params}", fontsize=9)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def sysid_errors(rows: list[dict], columns=("identified",), ax=None, title: str = "Identified / true"):
+    """Bars of (column / true - 1) [%] per parameter and arm, from ``lettersim.sysid.table_ii`` rows."""
+    ax = _axes(ax, (8, 3.2))
+    names = [r["parameter"] for r in rows]
+    bars = [(arm, col) for col in columns for arm in ("master", "slave")]
+    width = 0.8 / len(bars)
+    for i, (arm, col) in enumerate(bars):
+        err = [(r[arm][col] / r[arm]["true"] - 1) * 100 for r in rows]
+        ax.bar(np.arange(len(names)) + (i - (len(bars) - 1) / 2) * width, err, width, label=f"{arm}, {col}")
+    ax.axhspan(-5, 5, color="0.92", zorder=0, label="target: within 5 %")
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xticks(np.arange(len(names)), names)
+    ax.set_ylabel("error [%]")
+    ax.set_title(title)
+    ax.legend(fontsize=7, ncol=2)
+    return ax
+
+
+def md_bands(bands, low_lines_rad_s, high_lines_rad_s, corner_rad_s: float | None = None, ax=None):
+    """The MD bands' LPF gains against frequency, over the excitation lines (``lettersim.sysid.Band``)."""
+    ax = _axes(ax, (7, 3.2))
+    w = np.geomspace(0.1, 3000, 600)
+    for b in bands:
+        ax.semilogx(w, b.response(w), lw=2, label=f"band '{b.name}': {b.cutoff_rad_s:g} rad/s, every {b.decimation} ms")
+        ax.axvline(np.pi / b.period_s, color=ax.lines[-1].get_color(), ls=":", lw=1)
+    for lines, color, label in ((low_lines_rad_s, "tab:green", "low lines"), (high_lines_rad_s, "tab:purple", "high")):
+        ax.plot(lines, np.full(len(lines), 1.05), "v", color=color, label=f"excitation: {label}")
+    if corner_rad_s:
+        ax.axvline(corner_rad_s, color="k", ls="--", lw=0.8, label=f"D / J = {corner_rad_s:.1f} rad/s")
+    ax.set_xlabel("frequency [rad/s]")
+    ax.set_ylabel("LPF gain [-]")
+    ax.set_ylim(0, 1.15)
+    ax.set_title("Bands of the MD method (dotted: each band's Nyquist frequency)", fontsize=9)
+    ax.legend(fontsize=7, loc="lower left")
+    return ax
+
+
+def md_sweep(settings, errors, md_errors: dict, ax=None, title: str | None = None):
+    """Single-decimation LS errors of J and D [%] per (cut-off, decimation), MD's as dashed lines."""
+    ax = _axes(ax, (7, 3.4))
+    x = np.arange(len(settings))
+    ax.semilogy(x, errors[:, 0] * 100, "o-", color="tab:blue", label="LS: J1")
+    ax.semilogy(x, errors[:, 1] * 100, "s-", color="tab:orange", label="LS: D")
+    ax.axhline(md_errors["J"] * 100, color="tab:blue", ls="--", lw=1, label="MD: J1 (high band)")
+    ax.axhline(md_errors["D"] * 100, color="tab:orange", ls="--", lw=1, label="MD: D (low band)")
+    ax.set_xticks(x, [f"{c:g} rad/s\n{d} ms" for c, d in settings], fontsize=7)
+    ax.set_xlabel("single-decimation LS: LPF cut-off and sample period after decimation")
+    ax.set_ylabel("mean |error| [%]")
+    ax.set_title(title or "One pre-processing for both parameters, or one per band", fontsize=9)
+    ax.legend(fontsize=7)
+    return ax
+
+
+def sysid_recording(rec, arm: str = "slave", ax=None, torque: bool = False):
+    """One identification recording: encoder angles (or torque commands) of ``arm`` against time."""
+    ax = _axes(ax, (7, 3))
+    theta, tau = rec.arm(arm)
+    y, unit = (tau * 1e3, "torque command [mN m]") if torque else (theta, "encoder angle [rad]")
+    for j in range(3):
+        ax.plot(rec.t_s, y[:, j], lw=1, label=rf"$\tau_{j + 1}$" if torque else rf"$\theta_{j + 1}$")
+    for a, b in rec.windows:
+        ax.axvspan(a * rec.period_s, b * rec.period_s, color="0.9", zorder=0)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(unit)
+    ax.set_title(f"'{rec.name}', {arm} (shaded: the samples identification uses)", fontsize=9)
+    ax.legend(fontsize=8, loc="upper right")
+    return ax
+
+
+# ---------------------------------------------------------------- models and training (05)
+def loss_curves(history, ax=None, label: str | None = None, color=None):
+    """Training loss per epoch (thin) and validation loss (markers) of a ``models.History``."""
+    ax = _axes(ax, (7, 3.5))
+    label = label or history.model
+    (line,) = ax.semilogy(history.epochs, history.train_loss, lw=0.6, alpha=0.45, color=color)
+    ax.semilogy(
+        history.val_epochs, history.val_loss, "o-", ms=2.5, lw=1.3, color=line.get_color(), label=f"{label}: validation"
+    )
+    line.set_label(f"{label}: training mini-batch")
+    ax.set_xlabel("epoch (one mini-batch update)")
+    ax.set_ylabel("loss (normalised MSE)")
+    ax.legend(fontsize=8, loc="upper right")
+    return ax
+
+
+def held_inputs(t_s, x, held, ylabel: str, period_s: float | None = None, ax=None, title: str | None = None):
+    """A signal and what a multi-rate input sees of it (sample-and-hold), hold boundaries dotted."""
+    ax = _axes(ax, (9, 2.8))
+    ax.plot(t_s, x, color="0.6", lw=2.2, label="slave signal (every 20 ms)")
+    ax.step(t_s, held, where="post", color="tab:red", lw=1.1, label="what the network sees")
+    if period_s:
+        for t in np.arange(t_s[0], t_s[-1] + 1e-9, period_s):
+            ax.axvline(t, color="0.85", lw=0.6, ls=":", zorder=0)
+    ax.set_ylabel(ylabel)
+    ax.set_xlabel("time [s]")
+    ax.legend(fontsize=8, loc="upper right")
+    if title:
+        ax.set_title(title, fontsize=9)
+    return ax
+
+
+def md_inputs(t_s, x, low, high, t_low, low_samples, ylabel: str, ax=None, title: str | None = None):
+    """MD's view of a signal: the low band (its 400 ms samples: RNN_LOW's input) and the high band."""
+    ax = _axes(ax, (9, 3))
+    ax.plot(t_s, x, color="0.6", lw=2.2, label="signal")
+    ax.plot(t_s, low, color="tab:blue", lw=1.0, label="low band")
+    ax.plot(t_low, low_samples, "o", ms=3.5, color="tab:blue", label="low band every 400 ms (RNN_LOW)")
+    ax.plot(t_s, high, color="tab:orange", lw=1.0, label="high band every 20 ms (RNN_HIGH)")
+    ax.set_ylabel(ylabel)
+    ax.set_xlabel("time [s]")
+    ax.legend(fontsize=7, loc="best", ncol=2)
+    if title:
+        ax.set_title(title, fontsize=9)
+    return ax
+
+
+def low_combination(t_s, low, hold, interp, ylabel: str, ax=None):
+    """The low band at 20 ms and its reconstructions from 400 ms samples: hold vs interpolation."""
+    ax = _axes(ax, (9, 2.8))
+    ax.plot(t_s, low, color="0.6", lw=2.2, label="low band")
+    ax.plot(t_s, hold, color="tab:red", lw=1.0, label="hold")
+    ax.plot(t_s, interp, color="tab:green", lw=1.0, ls="--", label="causal interpolation")
+    ax.set_ylabel(ylabel)
+    ax.set_xlabel("time [s]")
+    ax.legend(fontsize=8, loc="upper right")
+    return ax
+
+
+def one_step_predictions(t_s, target, predictions: dict, joint: int = 1, axes=None):
+    """Master's theta, dtheta, tau of one joint against each model's one-step predictions (T, 9)."""
+    if axes is None:
+        _, axes = plt.subplots(3, 1, figsize=(9, 6.5), sharex=True)
+    for row, (ax, name, unit) in enumerate(
+        zip(axes, (r"\theta", r"\dot\theta", r"\tau"), ("rad", "rad/s", "N m"), strict=True)
+    ):
+        col = 3 * row + joint
+        ax.plot(t_s, target[:, col], color="0.6", lw=2.4, label="master (target)")
+        for label, pred in predictions.items():
+            ax.plot(t_s, pred[:, col], lw=0.9, label=label)
+        ax.set_ylabel(rf"${name}_{joint + 1}$ [{unit}]")
+    axes[0].legend(fontsize=8, loc="upper right", ncol=len(predictions) + 1)
+    axes[-1].set_xlabel("time [s]")
+    return axes
