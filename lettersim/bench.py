@@ -15,7 +15,7 @@ import numpy as np
 from lettersim.sim.kinematics import tip_jacobian
 from lettersim.sim.world import TouchPairWorld
 
-__all__ = ["bench_sim", "BENCHES"]
+__all__ = ["bench_sim", "bench_train", "BENCHES"]
 
 
 def _interleaved(a: Callable[[], None], b: Callable[[], None], repeats: int) -> tuple[float, float, float]:
@@ -139,4 +139,101 @@ def bench_teleop(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dic
     }
 
 
-BENCHES: dict[str, Callable[..., dict]] = {"sim": bench_sim, "teleop": bench_teleop}
+def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -> dict:
+    """Milliseconds per training step of CONV, MD and PLT, against a plain two-layer ``nn.LSTM``.
+
+    A step is one mini-batch update as ``fit`` runs it: 100 windows of 300 samples cut from 45
+    trials of 750, forward, MSE, backward, Adam. The baseline is the same step of
+    ``nn.LSTM(9, 50, num_layers=2, batch_first=True)`` + ``nn.Linear(50, 9)`` on ready-made
+    batch tensors with ``torch.set_num_threads(2)``. Blocks of ``steps`` steps alternate
+    between the baseline and each model ``repeats`` times; ``ratio_to_plain_lstm`` is the
+    median of the per-block time ratios (below 1: faster than the baseline).
+
+    ``fit`` tunes glibc's malloc (``models.train.keep_freed_memory``), process-wide, so the
+    interleaved baseline runs with it too; ``plain_lstm_default_malloc_ms`` is the baseline
+    measured first, before the tuning (null if this process was tuned already), and
+    ``ratio_to_plain_lstm_default_malloc`` compares with it. The data are random numbers
+    shaped like the shipped dataset (the cost does not depend on the values). ``n_worlds``
+    (the CLI's ``--worlds``) is ignored: training has no worlds.
+    """
+    import torch
+
+    from lettersim.data.windows import sample_windows
+    from lettersim.models import MODELS, TrainConfig, build_model
+    from lettersim.models import train as training
+
+    if steps < 1 or repeats < 1:
+        raise ValueError(f"steps, repeats = {steps}, {repeats}; each must be >= 1")
+    cfg = TrainConfig()
+    torch.manual_seed(0)
+    lstm, head = torch.nn.LSTM(9, 50, num_layers=2, batch_first=True), torch.nn.Linear(50, 9)
+    opt = torch.optim.Adam([*lstm.parameters(), *head.parameters()], lr=cfg.lr)
+    xb, yb = torch.rand(cfg.batch_windows, cfg.window_len, 9), torch.rand(cfg.batch_windows, cfg.window_len, 9)
+
+    def plain() -> float:
+        threads = torch.get_num_threads()
+        torch.set_num_threads(2)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            opt.zero_grad()
+            torch.nn.functional.mse_loss(head(lstm(xb)[0]), yb).backward()
+            opt.step()
+        t = time.perf_counter() - t0
+        torch.set_num_threads(threads)
+        return t / steps
+
+    t_default = None
+    if training._MALLOC_TUNED is None:  # this process has not trained yet: the baseline as users run it
+        plain()
+        t_default = float(np.median([plain() for _ in range(repeats)]))
+
+    rng = np.random.default_rng(0)
+    x, y = rng.standard_normal((2, 45, 750, 9))
+    trainers = {}
+    for name in MODELS:
+        model = build_model(name)
+        model.normaliser = model.fit_normaliser(x, y)
+        streams = model.prepare(x, y)
+        with training.training_threads():
+            trainers[name] = (training.Trainer(model, streams, cfg), model.stream_steps(streams))
+    gen = torch.Generator().manual_seed(0)
+
+    def ours(name: str) -> float:
+        trainer, n_steps = trainers[name]
+        with training.training_threads():
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                trainer.step(*sample_windows(gen, 45, n_steps, cfg.batch_windows, cfg.window_len))
+            return (time.perf_counter() - t0) / steps
+
+    plain()  # warm up
+    for name in MODELS:
+        ours(name)
+    t_plain, t_model = [], {name: [] for name in MODELS}
+    for _ in range(repeats):
+        t_plain.append(plain())
+        for name in MODELS:
+            t_model[name].append(ours(name))
+    for trainer, _ in trainers.values():
+        trainer.close()
+    ms = {name: 1e3 * float(np.median(t)) for name, t in t_model.items()}
+    ratio = {name: float(np.median(np.asarray(t) / np.asarray(t_plain))) for name, t in t_model.items()}
+    return {
+        "bench": "train",
+        "steps": steps,
+        "repeats": repeats,
+        "batch": f"{cfg.batch_windows}x{cfg.window_len}",
+        "chunks": cfg.chunks,
+        "malloc_tuned": bool(training._MALLOC_TUNED),
+        "plain_lstm_ms": round(1e3 * float(np.median(t_plain)), 1),
+        "plain_lstm_default_malloc_ms": None if t_default is None else round(1e3 * t_default, 1),
+        **{f"{name}_ms": round(v, 1) for name, v in ms.items()},
+        "ratio_to_plain_lstm": {name: round(v, 3) for name, v in ratio.items()},
+        "ratio_to_plain_lstm_default_malloc": None
+        if t_default is None
+        else {name: round(v / 1e3 / t_default, 3) for name, v in ms.items()},
+        "plt_2000_epochs_s": round(2000 * ms["plt"] / 1e3, 1),
+    }
+
+
+BENCHES: dict[str, Callable[..., dict]] = {"sim": bench_sim, "teleop": bench_teleop, "train": bench_train}

@@ -1,0 +1,40 @@
+"""The paper's networks (Table III) and their training: CONV, MD and PLT.
+
+- ``MultiRateLSTM`` (``multirate``): one LSTM every 20 ms behind per-group sample-and-hold
+  inputs; CONV holds nothing, PLT holds the angle (and velocity) for 400 ms.
+- ``MDModel`` (``md``): RNN_LOW on the 400 ms low band plus RNN_HIGH on the 20 ms high band.
+- ``fit`` / ``TrainConfig`` / ``History`` (``train``): the paper's mini-batches, 2000 epochs, Adam.
+- ``save_checkpoint`` / ``load_checkpoint`` (``checkpoint``).
+- ``model.stepper()``: the stateful one-step form for the closed loop.
+"""
+
+from lettersim.models.checkpoint import Checkpoint, CheckpointError, load_checkpoint, save_checkpoint
+from lettersim.models.md import MDConfig, MDModel, MDStepper, combine_low
+from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM, MultiRateStepper
+from lettersim.models.net import CellNet, LSTMNet, SeqModel, slave_master_arrays
+from lettersim.models.train import MODELS, History, TrainConfig, build_model, evaluate, fit, split_trials
+
+__all__ = [
+    "MODELS",
+    "CellNet",
+    "Checkpoint",
+    "CheckpointError",
+    "History",
+    "LSTMNet",
+    "MDConfig",
+    "MDModel",
+    "MDStepper",
+    "MultiRateConfig",
+    "MultiRateLSTM",
+    "MultiRateStepper",
+    "SeqModel",
+    "TrainConfig",
+    "build_model",
+    "combine_low",
+    "evaluate",
+    "fit",
+    "load_checkpoint",
+    "save_checkpoint",
+    "slave_master_arrays",
+    "split_trials",
+]

@@ -1,0 +1,178 @@
+"""The network of Table III, its one-step (NumPy) twin for the closed loop, and what every model shares.
+
+Table III: LSTM(9 -> 50, tanh) -> LSTM(50 -> 50, tanh) -> Linear(50 -> 9, identity). Inputs are
+the slave's theta, dtheta, tau_res of the three joints (9), outputs the master's (9) one model
+period (20 ms) later. ``LSTMNet`` runs it over whole sequences with one fused two-layer
+``nn.LSTM`` (oneDNN on CPU); ``CellNet`` runs the same weights one step at a time, for the
+closed loop.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from lettersim.data.preprocess import MinMax
+
+__all__ = ["CellNet", "LSTMNet", "N_FEATURES", "SeqModel", "check_size", "slave_master_arrays"]
+
+N_JOINTS = 3
+N_FEATURES = 3 * N_JOINTS  # theta, dtheta, tau for each joint
+GROUPS = {"theta": slice(0, 3), "dtheta": slice(3, 6), "tau": slice(6, 9)}  # columns of the 9 features
+UNITS = {"theta": "rad", "dtheta": "rad/s", "tau": "N m"}
+
+
+def check_size(name: str, value: int, lo: int, hi: int) -> None:
+    """Raise ``ValueError`` unless ``value`` is an int in [lo, hi]."""
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ValueError(f"{name} = {value!r} is out of range; allowed: whole numbers in [{lo}, {hi}]")
+
+
+def slave_master_arrays(dataset) -> tuple[np.ndarray, np.ndarray]:
+    """Model inputs and targets of a Dataset: the slave's and the master's (theta, dtheta, tau_res).
+
+    Returns x, y of shape (N, T, 9) [rad, rad/s, N m]; row k of y is the master at time k, so
+    the model's output at step k is compared with y[:, k + 1].
+    """
+    x = np.concatenate([dataset.stack(n) for n in ("theta_s", "dtheta_s", "tau_res_s")], axis=-1)
+    y = np.concatenate([dataset.stack(n) for n in ("theta_m", "dtheta_m", "tau_res_m")], axis=-1)
+    return x, y
+
+
+class LSTMNet(nn.Module):
+    """Table III: a two-layer LSTM (hidden 50, tanh) and a linear read-out, batch first."""
+
+    def __init__(self, hidden_size: int = 50, num_layers: int = 2) -> None:
+        super().__init__()
+        self.lstm = nn.LSTM(N_FEATURES, hidden_size, num_layers, batch_first=True)
+        self.head = nn.Linear(hidden_size, N_FEATURES)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """x (B, T, 9) normalised -> (B, T, 9) normalised; states start at zero."""
+        h, _ = self.lstm(x)  # (B, T, H)
+        return self.head(h)
+
+
+class CellNet:
+    """The weights of an ``LSTMNet`` for one 20 ms step per call, in NumPy float32.
+
+    ``reset(n)`` zeroes the hidden state of n parallel streams; ``step(x)`` maps (n, 9) normalised
+    inputs to (n, 9) outputs. Fed a sequence row by row from a reset, it gives
+    ``LSTMNet.forward`` of that sequence to float32 rounding. Why not ``nn.LSTMCell``: measured
+    here, two ``nn.LSTMCell`` and a ``Linear`` take about 75 us per step for one stream, a fused
+    torch cell 45 us, this NumPy cell under 30 us (a 1 kHz control loop calls it every 20 ms).
+
+    Per layer the gates are one product [x, h] @ W + b with W = [W_ih | W_hh]^T (in + H, 4H), in
+    torch's gate order (i, f, g, o). The sigmoid gates use sigmoid(z) = (1 + tanh(z / 2)) / 2
+    with the halving folded into their weights (exact in binary floating point), so one tanh
+    covers all four gates.
+    """
+
+    def __init__(self, net: LSTMNet) -> None:
+        lstm = net.lstm
+        h = lstm.hidden_size
+        half = np.ones(4 * h, dtype=np.float32)
+        half[: 2 * h] = 0.5  # i, f
+        half[3 * h :] = 0.5  # o
+        self.weights: list[tuple[np.ndarray, np.ndarray]] = []
+        with torch.no_grad():
+            for layer in range(lstm.num_layers):
+                w = torch.cat([getattr(lstm, f"weight_ih_l{layer}"), getattr(lstm, f"weight_hh_l{layer}")], dim=1)
+                b = getattr(lstm, f"bias_ih_l{layer}") + getattr(lstm, f"bias_hh_l{layer}")
+                w_np = w.T.numpy().astype(np.float32) * half  # (in + H, 4H)
+                self.weights.append((np.ascontiguousarray(w_np), b.numpy().astype(np.float32) * half))
+            self.head_w = np.ascontiguousarray(net.head.weight.T.numpy(), dtype=np.float32)  # (H, 9)
+            self.head_b = net.head.bias.numpy().astype(np.float32)  # (9,)
+        self.hidden_size = h
+        self.state: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def reset(self, n: int) -> None:
+        zeros = np.zeros((n, self.hidden_size), dtype=np.float32)
+        self.state = [(zeros, zeros) for _ in self.weights]
+
+    def step(self, x: np.ndarray) -> np.ndarray:
+        """x (n, 9) float32 -> (n, 9) float32; advances the hidden state by one step."""
+        h_size = self.hidden_size
+        inp = x
+        for i, (w, b) in enumerate(self.weights):
+            h, c = self.state[i]
+            t = np.tanh(np.concatenate([inp, h], axis=1) @ w + b)  # (n, 4H)
+            sig_i, sig_f = 0.5 + 0.5 * t[:, :h_size], 0.5 + 0.5 * t[:, h_size : 2 * h_size]
+            g, sig_o = t[:, 2 * h_size : 3 * h_size], 0.5 + 0.5 * t[:, 3 * h_size :]
+            c = sig_f * c + sig_i * g
+            h = sig_o * np.tanh(c)
+            self.state[i] = (h, c)
+            inp = h
+        return inp @ self.head_w + self.head_b
+
+
+class SeqModel(nn.Module):
+    """What ``fit``, checkpoints and the closed loop need from a model (CONV, PLT or MD).
+
+    A subclass sets ``kind`` and ``config`` and implements ``fit_normaliser``, ``prepare``,
+    ``window_loss``, ``predict`` and ``stepper``. ``normaliser`` (dict of MinMax, eq. 8)
+    is set by ``fit`` from the training trials and travels with the checkpoint.
+    """
+
+    kind: str = ""
+    config = None
+    normaliser_keys: tuple[str, ...] = ("x", "y")  # the MinMax entries of ``normaliser``
+    main_stream: str = "x"  # the 20 ms input stream of ``prepare`` whose length bounds the windows
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.normaliser: dict[str, MinMax] | None = None
+
+    @property
+    def name(self) -> str:
+        raise NotImplementedError
+
+    def fit_normaliser(self, x: np.ndarray, y: np.ndarray) -> dict[str, MinMax]:
+        """Eq. 8's d_min, d_max from training trials x, y (N, T, 9) [raw units]."""
+        raise NotImplementedError
+
+    def prepare(self, x: np.ndarray, y: np.ndarray) -> dict[str, torch.Tensor]:
+        """Whole trials x, y (N, T, 9) raw -> normalised float32 streams for ``window_loss``."""
+        raise NotImplementedError
+
+    def stream_steps(self, streams: dict) -> int:
+        """How many 20 ms steps each prepared trial holds (T - 1: the last sample is only a target)."""
+        return int(streams[self.main_stream].shape[1])
+
+    def window_loss(self, streams: dict, trial: torch.Tensor, start: torch.Tensor, length: int) -> torch.Tensor:
+        """Mean squared error (normalised units) over the windows (trial, start) of ``length`` steps."""
+        raise NotImplementedError
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        """One-step predictions over whole trials: x (N, T, 9) raw slave -> (N, T, 9) raw master.
+
+        Row k is the prediction of the master at step k + 1, from the slave's samples 0..k only.
+        """
+        raise NotImplementedError
+
+    def stepper(self):
+        """A stateful one-step model for the closed loop (see ``MultiRateStepper``, ``MDStepper``)."""
+        raise NotImplementedError
+
+    def _require_normaliser(self) -> dict[str, MinMax]:
+        if self.normaliser is None:
+            raise ValueError(f"{self.name}: no normaliser yet; train the model with fit() or load a checkpoint")
+        return self.normaliser
+
+
+def to_float32(x: np.ndarray) -> np.ndarray:
+    """A float32 copy of an array (normalised data are float64)."""
+    return np.asarray(x, dtype=np.float32)
+
+
+def to_tensor(x: np.ndarray) -> torch.Tensor:
+    """float32 tensor of an array (a copy; the array is float64 after normalisation)."""
+    return torch.from_numpy(np.ascontiguousarray(x, dtype=np.float32))
+
+
+def with_seed(seed: int, build):
+    """Call ``build()`` with torch's global RNG seeded by ``seed``, then restore the RNG."""
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        return build()

@@ -1,0 +1,60 @@
+"""``python -m lettersim train``: train CONV, MD or PLT on a dataset folder, write the checkpoint.
+
+Next to ``OUT.pt`` goes ``OUT.json``: the command, the seeds, the wall time, the final losses
+and the one-step errors on the held-out trials, so a shipped checkpoint says how it was made.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+from pathlib import Path
+
+import torch
+
+from lettersim.data import Dataset
+from lettersim.data.dataset import _atomic_write, _sha256
+from lettersim.models.checkpoint import save_checkpoint
+from lettersim.models.train import TrainConfig, build_model, evaluate, fit
+
+__all__ = ["DATASET_NAME", "train_and_save"]
+
+DATASET_NAME = "demos_20ms"  # the dataset file inside --data, at the model period
+
+
+def train_and_save(
+    model: str, data: str | Path, out: str | Path, epochs: int | None = None, seed: int = 0, progress: bool = True
+) -> dict:
+    """Train ``model`` ("conv", "md", "plt") on ``data``/demos_20ms, save ``out`` (+ ``.json``); return the summary."""
+    data, out = Path(data), Path(out)
+    dataset_path = data / DATASET_NAME
+    dataset = Dataset.load(dataset_path)
+    cfg = TrainConfig(seed=seed) if epochs is None else TrainConfig(epochs=epochs, seed=seed)
+    net = build_model(model, seed=seed)
+    history = fit(net, dataset, cfg, progress=progress)
+    errors = evaluate(net, dataset, history.val_trials)
+    summary = {
+        "model": net.name,
+        "command": f"python -m lettersim train --model {model} --data {data} --out {out} "
+        f"--epochs {cfg.epochs} --seed {seed}",
+        "epochs": cfg.epochs,
+        "seed": seed,
+        "wall_s": round(history.wall_s, 1),
+        "ms_per_epoch": round(1e3 * history.wall_s / cfg.epochs, 1),
+        "final_train_loss": history.final_train_loss,
+        "final_val_loss": history.final_val_loss,
+        "val_trials": list(history.val_trials),
+        "one_step_rmse_val": errors["rmse"],
+        "copy_slave_rmse_val": errors["copy_rmse"],
+        "units": errors["units"],
+        "dataset": {"path": str(dataset_path), "npz_sha256": _sha256(dataset_path.with_suffix(".npz"))},
+        "torch_version": str(torch.__version__),
+        "threads": torch.get_num_threads(),
+        "machine": platform.processor() or platform.machine(),
+    }
+    save_checkpoint(out, net, cfg, history, meta={"dataset": summary["dataset"], "command": summary["command"]})
+    from lettersim import __version__
+
+    summary["lettersim_version"] = __version__
+    _atomic_write(out.with_suffix(".json"), lambda tmp: Path(tmp).write_text(json.dumps(summary, indent=1) + "\n"))
+    return summary

@@ -1,0 +1,301 @@
+"""Models and training: CONV, PLT, MD (Table III), fit, checkpoints, the one-step form."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from lettersim.__main__ import main
+from lettersim.data import Dataset, band_split, g_low_rad_s
+from lettersim.data.windows import fixed_windows, gather, hold_index, sample_windows
+from lettersim.models import (
+    CheckpointError,
+    MDConfig,
+    MDModel,
+    MultiRateConfig,
+    MultiRateLSTM,
+    TrainConfig,
+    build_model,
+    combine_low,
+    evaluate,
+    fit,
+    load_checkpoint,
+    save_checkpoint,
+    slave_master_arrays,
+    split_trials,
+)
+from lettersim.models import checkpoint as checkpoint_module
+
+SHIPPED = Path(__file__).resolve().parents[1] / "data" / "demos" / "demos_20ms"
+TINY = TrainConfig(epochs=40, batch_windows=20, window_len=100, lr=1e-2, val_every=10)
+
+
+@pytest.fixture(scope="module")
+def small():
+    """Two trials per height of the shipped dataset (6 letters of 15 s)."""
+    ds = Dataset.load(SHIPPED)
+    demos = [d for h in (10.0, 40.0, 70.0) for d in ds.at_height(h)[:2]]
+    return Dataset(tuple(demos), ds.meta)
+
+
+@pytest.fixture(scope="module")
+def trained(small):
+    """A tiny training of each model, with its History."""
+    out = {}
+    for name in ("conv", "plt", "md"):
+        model = build_model(name, seed=0)
+        out[name] = (model, fit(model, small, TINY, progress=False))
+    return out
+
+
+def test_table_iii_shapes(small):
+    x, y = slave_master_arrays(small)
+    assert x.shape == y.shape == (6, 750, 9)
+    for name in ("conv", "plt", "md"):
+        model = build_model(name)
+        nets = [model.net] if name != "md" else [model.rnn_low, model.rnn_high]
+        for net in nets:
+            assert (net.lstm.input_size, net.lstm.hidden_size, net.lstm.num_layers) == (9, 50, 2)
+            assert (net.head.in_features, net.head.out_features) == (50, 9)
+        model.normaliser = model.fit_normaliser(x, y)
+        streams = model.prepare(x, y)
+        assert model.stream_steps(streams) == 749  # the last sample is only a target
+        trial, start = sample_windows(torch.Generator().manual_seed(0), 6, 749, batch=5, length=300)
+        loss = model.window_loss(streams, trial, start, 300)
+        assert loss.shape == () and loss.item() > 0
+        assert model.predict(x[:2]).shape == (2, 750, 9)
+    md = build_model("md")
+    md.normaliser = md.fit_normaliser(x, y)
+    streams = md.prepare(x, y)
+    assert streams["x_high"].shape == (6, 749, 9) and streams["x_low"].shape == (6, 37, 9)  # 38 boundaries
+    high, low = md(streams["x_high"][:, :300], streams["x_low"][:, :15])
+    assert high.shape == (6, 300, 9) and low.shape == (6, 15, 9)
+
+
+def test_sampler_draws_the_paper_s_windows():
+    gen = torch.Generator().manual_seed(3)
+    trial, start = sample_windows(gen, 45, 749, batch=100, length=300)
+    assert trial.shape == start.shape == (100,)
+    assert 0 <= trial.min() and trial.max() < 45 and 0 <= start.min() and start.max() <= 449
+    x = torch.arange(45 * 749, dtype=torch.float32).reshape(45, 749, 1)
+    w = gather(x, trial, start, 300)
+    assert w.shape == (100, 300, 1)
+    np.testing.assert_array_equal(w[7, :, 0], x[trial[7], start[7] : start[7] + 300, 0])
+    vt, vs = fixed_windows(3, 749, 300)
+    assert len(vt) == 30 and vs.max() == 449 and vs.min() == 0
+
+
+def test_plt_held_inputs_change_only_at_400_ms_boundaries():
+    model = MultiRateLSTM(MultiRateConfig())  # PLT: theta and dtheta every 400 ms, tau every 20 ms
+    assert model.config.periods_steps == (20, 20, 1) and model.name == "PLT"
+    x = np.random.default_rng(0).standard_normal((2, 130, 9))
+    held = model.hold(x)
+    k = np.arange(130)
+    changes = np.flatnonzero(np.any(held[:, 1:, :6] != held[:, :-1, :6], axis=(0, 2))) + 1
+    np.testing.assert_array_equal(changes, k[(k % 20 == 0) & (k > 0)])
+    np.testing.assert_array_equal(held[:, :, :6], x[:, 20 * (k // 20), :6])  # the latest boundary <= k
+    np.testing.assert_array_equal(held[:, :, 6:], x[:, :, 6:])
+    np.testing.assert_array_equal(hold_index(45, 20)[[0, 19, 20, 39, 40, 44]], [0, 0, 20, 20, 40, 40])
+    conv = MultiRateLSTM(MultiRateConfig.conv())
+    assert conv.name == "CONV" and np.array_equal(conv.hold(x), x)
+
+
+def test_plt_ignores_angles_between_boundaries_but_not_torques(trained, small):
+    model, _ = trained["plt"]
+    x, _ = slave_master_arrays(small)
+    x = x[:1]
+    base = model.predict(x)
+    bumped = x.copy()
+    bumped[:, 25, 0:6] += 0.1  # theta, dtheta at 500 ms: between the 400 and 800 ms boundaries
+    np.testing.assert_array_equal(model.predict(bumped), base)
+    bumped = x.copy()
+    bumped[:, 25, 6] += 0.05  # tau_1 at 500 ms
+    diff = np.abs(model.predict(bumped) - base).max(axis=(0, 2))
+    assert diff[:25].max() == 0 and diff[25] > 0  # causal, and tau is seen at once
+
+
+def test_md_bands_sum_back_to_the_input(small):
+    model = MDModel()
+    assert model.config.g_low_rad_s == pytest.approx(g_low_rad_s(0.4)) == pytest.approx(7.854, abs=1e-3)
+    x, _ = slave_master_arrays(small)
+    low, high = model.split(x)
+    np.testing.assert_allclose(low + high, x, rtol=0, atol=1e-12)
+    ref_low, _ = band_split(x[0], 0.02, g_low_rad_s(0.4), zero_phase=False)  # causal Tustin LPF
+    np.testing.assert_allclose(low[0], ref_low, atol=1e-12)
+    np.testing.assert_array_equal(model.low_stream(low)[:, 3], low[:, 60])  # 400 ms boundaries
+    later = x.copy()
+    later[:, 100:] += 1.0
+    np.testing.assert_array_equal(model.split(later)[0][:, :100], low[:, :100])  # causal split
+    t = np.arange(750) * 0.02
+    slow, fast = np.sin(1.0 * t), 0.1 * np.sin(60.0 * t)  # 1 rad/s and 60 rad/s around g_LOW = 7.85
+    lo_slow, lo_fast = band_split(slow, 0.02, g_low_rad_s(0.4))[0], band_split(fast, 0.02, g_low_rad_s(0.4))[0]
+    assert np.std(lo_slow[100:] - slow[100:]) < 0.2 * np.std(slow)  # first order: |1 - G(1j)| = 0.13
+    assert np.std(lo_fast[100:]) < 0.2 * np.std(fast)  # |G(60j)| = 0.13
+
+
+def test_low_band_combination_hold_and_interpolation():
+    r, n = 20, 100
+    ramp = np.arange(n + r + 1, dtype=float)[None, :, None] * np.ones((1, 1, 9))  # the low band, step by step
+    p = ramp[:, r::r]  # a perfect RNN_LOW: output j predicts the value at step r (j + 1)
+    interp = combine_low(p, n, r, "interp")
+    hold = combine_low(p, n, r, "hold")
+    truth = ramp[:, 1 : n + 1]  # row k predicts step k + 1
+    np.testing.assert_allclose(interp[:, r:], truth[:, r:], atol=1e-12)  # exact after the first period
+    assert np.abs(hold - truth).max() == r - 1  # the hold is a staircase up to one period of slope
+    np.testing.assert_array_equal(hold[:, r - 1], interp[:, r - 1])  # both reach p[j] at the boundary
+
+
+def test_tiny_training_cuts_the_loss(trained):
+    for name, (_, hist) in trained.items():
+        assert len(hist.train_loss) == 40 and hist.val_epochs[0] == 0 and hist.val_epochs[-1] == 40
+        assert hist.final_train_loss < 0.25 * hist.train_loss[0], name
+        assert hist.val_loss[-1] < 0.25 * hist.val_loss[0], name
+        assert len(hist.val_trials) == 3  # one per height
+
+
+def test_validation_split_is_one_per_height_and_seeded(small):
+    train, val = split_trials(small.heights_mm, 1, seed=0)
+    assert sorted(small.heights_mm[val].tolist()) == [10.0, 40.0, 70.0]
+    assert len(train) == 3 and not set(train) & set(val)
+    assert any(not np.array_equal(split_trials(small.heights_mm, 1, seed=s)[1], val) for s in range(1, 6))
+    with pytest.raises(ValueError, match="leaves no training trial"):
+        split_trials(small.heights_mm, 2)
+
+
+def test_same_seed_same_weights(small):
+    cfg = TrainConfig(epochs=3, batch_windows=8, window_len=50, val_every=2)
+    a, b, c = build_model("md", seed=1), build_model("md", seed=1), build_model("md", seed=2)
+    ha, hb = fit(a, small, cfg, progress=False), fit(b, small, cfg, progress=False)
+    fit(c, small, TrainConfig(epochs=3, batch_windows=8, window_len=50, seed=1), progress=False)
+    sa, sb, sc = a.state_dict(), b.state_dict(), c.state_dict()
+    for name, pa in sa.items():
+        pb, pc = sb[name], sc[name]
+        assert torch.equal(pa, pb), name
+        assert not torch.equal(pa, pc), name
+    np.testing.assert_array_equal(ha.train_loss, hb.train_loss)
+
+
+def test_chunks_run_the_same_update_as_one_piece(small):
+    """Splitting a mini-batch over threads changes only float rounding, not the update."""
+    one, two = build_model("plt"), build_model("plt")
+    fit(one, small, TrainConfig(epochs=2, batch_windows=8, window_len=50, chunks=1), progress=False)
+    fit(two, small, TrainConfig(epochs=2, batch_windows=8, window_len=50, chunks=2), progress=False)
+    for pa, pb in zip(one.parameters(), two.parameters(), strict=True):
+        torch.testing.assert_close(pa, pb, rtol=1e-4, atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["conv", "plt", "md"])
+def test_stepper_reproduces_the_sequence_forward(trained, small, name):
+    model, hist = trained[name]
+    x, _ = slave_master_arrays(small)
+    xv = x[list(hist.val_trials[:2])]  # held-out trials
+    full = model.predict(xv)  # (2, 750, 9)
+    step = model.stepper()
+    step.reset(2)
+    out = np.stack([step.step(xv[:, k, 0:3], xv[:, k, 3:6], xv[:, k, 6:9]) for k in range(750)], axis=1)
+    scale = np.ptp(full, axis=(0, 1))  # per channel
+    assert np.max(np.abs(out - full) / scale) < 1e-5
+    step.reset(2)  # reset starts the trial again
+    np.testing.assert_allclose(step.cell_step(xv[:, 0]), full[:, 0], rtol=0, atol=1e-5 * scale.max())
+    with pytest.raises(ValueError, match=r"expected \(2, 9\)"):
+        step.cell_step(xv[:1, 0])
+
+
+def test_checkpoint_round_trip_and_mismatches(trained, small, tmp_path):
+    model, hist = trained["md"]
+    path = save_checkpoint(tmp_path / "md.pt", model, TINY, hist, meta={"note": "tiny"})
+    assert not list(tmp_path.glob(".*.tmp"))  # written atomically
+    ck = load_checkpoint(path, expect="md")
+    assert ck.train_config == TINY and ck.model.config == model.config and ck.meta == {"note": "tiny"}
+    np.testing.assert_array_equal(ck.history.val_loss, hist.val_loss)
+    for key, mm in model.normaliser.items():
+        np.testing.assert_array_equal(ck.model.normaliser[key].lo, mm.lo)
+    x, _ = slave_master_arrays(small)
+    np.testing.assert_array_equal(ck.model.predict(x[:1]), model.predict(x[:1]))
+    with pytest.raises(CheckpointError, match="holds a MD model, expected PLT"):
+        load_checkpoint(path, expect="plt")
+    with pytest.raises(CheckpointError, match="no such file"):
+        load_checkpoint(tmp_path / "missing.pt")
+    raw = path.read_bytes()
+    (tmp_path / "cut.pt").write_bytes(raw[: len(raw) // 2])
+    with pytest.raises(CheckpointError, match=r"cut\.pt: cannot be read"):
+        load_checkpoint(tmp_path / "cut.pt")
+    payload = torch.load(path, weights_only=True)
+    bad = dict(payload, lettersim_version="0.0.1")
+    torch.save(bad, tmp_path / "old.pt")
+    with pytest.raises(CheckpointError, match=r"written by lettersim 0\.0\.1.*train it again"):
+        load_checkpoint(tmp_path / "old.pt")
+    bad = dict(payload, model_config=dict(payload["model_config"], hidden_size=20))
+    torch.save(bad, tmp_path / "shape.pt")
+    with pytest.raises(CheckpointError, match="weights do not fit its MD config"):
+        load_checkpoint(tmp_path / "shape.pt")
+    torch.save({"format": "something-else"}, tmp_path / "other.pt")
+    with pytest.raises(CheckpointError, match="format 'something-else'"):
+        load_checkpoint(tmp_path / "other.pt")
+    with pytest.raises(ValueError, match="no normaliser"):
+        save_checkpoint(tmp_path / "fresh.pt", build_model("plt"))
+    assert checkpoint_module.FORMAT in payload["format"]
+
+
+def test_bad_configs_are_clear_errors(small):
+    with pytest.raises(ValueError, match=r"theta_period_s = 0\.03 s must be a whole multiple of the 0\.02 s model"):
+        MultiRateConfig(theta_period_s=0.03)
+    with pytest.raises(ValueError, match="tau_period_s = 0"):
+        MultiRateConfig(tau_period_s=0)
+    with pytest.raises(ValueError, match=r"long_period_s = 0\.45 s must be a whole multiple"):
+        MDConfig(long_period_s=0.45)
+    with pytest.raises(ValueError, match=r"cutoff_rad_s = 10\.0 rad/s is out of range; allowed: \(0, 7\.854\] rad/s"):
+        MDConfig(cutoff_rad_s=10.0)
+    with pytest.raises(ValueError, match="cutoff_rad_s = -1"):
+        MDConfig(cutoff_rad_s=-1.0)
+    with pytest.raises(ValueError, match="combine = 'cubic'"):
+        MDConfig(combine="cubic")
+    with pytest.raises(ValueError, match="hidden_size = 0"):
+        MultiRateConfig(hidden_size=0)
+    with pytest.raises(ValueError, match="epochs = 0"):
+        TrainConfig(epochs=0)
+    with pytest.raises(ValueError, match="model = 'rnn'"):
+        build_model("rnn")
+    with pytest.raises(ValueError, match=r"window_len = 800 samples is out of range; allowed: \[1, 749\]"):
+        fit(build_model("conv"), small, TrainConfig(epochs=1, window_len=800), progress=False)
+    model = MultiRateLSTM(MultiRateConfig.conv(model_period_s=0.04))
+    with pytest.raises(ValueError, match="sampled every 0.02 s"):
+        fit(model, small, TrainConfig(epochs=1), progress=False)
+    with pytest.raises(ValueError, match="no normaliser"):
+        build_model("plt").stepper()
+    assert MultiRateConfig(theta_period_s=0.2, dtheta_period_s=0.06).periods_steps == (10, 3, 1)  # any multiple
+
+
+def test_cli_train_writes_checkpoint_and_summary(small, tmp_path, capsys):
+    small.save(tmp_path / "demos" / "demos_20ms")
+    out = tmp_path / "models" / "md.pt"
+    argv = ["train", "--model", "md", "--data", str(tmp_path / "demos"), "--out", str(out), "--epochs", "2", "--json"]
+    assert main(argv) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["model"] == "MD" and summary["epochs"] == 2 and summary["seed"] == 0
+    assert set(summary["one_step_rmse_val"]) == {"theta", "dtheta", "tau"}
+    assert json.loads(out.with_suffix(".json").read_text())["final_val_loss"] == summary["final_val_loss"]
+    ck = load_checkpoint(out, expect="md")
+    assert ck.train_config.epochs == 2 and len(ck.history.train_loss) == 2
+    assert main(["train", "--model", "plt", "--data", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_bench_train_prints_one_json_line(capsys):
+    assert main(["bench", "train", "--json", "--steps", "1", "--worlds", "3"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 1
+    result = json.loads(lines[0])
+    assert result["batch"] == "100x300"
+    for key in ("plain_lstm_ms", "conv_ms", "md_ms", "plt_ms"):
+        assert result[key] > 0
+    assert set(result["ratio_to_plain_lstm"]) == {"conv", "md", "plt"}
+
+
+def test_evaluate_reports_errors_in_units(trained, small):
+    model, hist = trained["plt"]
+    ev = evaluate(model, small, hist.val_trials)
+    assert ev["units"] == {"theta": "rad", "dtheta": "rad/s", "tau": "N m"}
+    assert all(v > 0 for v in ev["rmse"].values()) and all(v > 0 for v in ev["copy_rmse"].values())

@@ -1,0 +1,58 @@
+"""The shipped checkpoints are what `python -m lettersim train` makes from the shipped dataset."""
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lettersim.data import Dataset
+from lettersim.data.dataset import _sha256
+from lettersim.models import build_model, fit, load_checkpoint, slave_master_arrays
+
+ROOT = Path(__file__).resolve().parents[1]
+DATASET = ROOT / "data" / "demos" / "demos_20ms"
+MODELS = ROOT / "data" / "models"
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return Dataset.load(DATASET)
+
+
+@pytest.mark.parametrize("name", ["conv", "md", "plt"])
+def test_shipped_checkpoint_is_a_full_default_training(shipped, name):
+    ck = load_checkpoint(MODELS / f"{name}.pt", expect=name)
+    assert ck.train_config.epochs == 2000 and ck.train_config.seed == 0
+    assert len(ck.history.train_loss) == 2000
+    retrain = f"python -m lettersim train --model {name} --data data/demos --out data/models/{name}.pt"
+    assert ck.meta["dataset"]["npz_sha256"] == _sha256(DATASET.with_suffix(".npz")), (
+        f"the shipped dataset changed since data/models/{name}.pt was trained: run `{retrain}`"
+    )
+    summary = json.loads((MODELS / f"{name}.json").read_text())
+    assert summary["final_val_loss"] == pytest.approx(ck.history.final_val_loss)
+    # it learned: on the held-out trials its one-step predictions explain more than half of the
+    # variance of every group (R^2 > 0.5, variance about the training trials' mean)
+    x, y = slave_master_arrays(shipped)
+    train, val = list(ck.history.train_trials), list(ck.history.val_trials)
+    pred, target = ck.model.predict(x[val])[:, :-1], y[val][:, 1:]
+    for group, cols in (("theta", slice(0, 3)), ("dtheta", slice(3, 6)), ("tau", slice(6, 9))):
+        residual = np.mean((pred[..., cols] - target[..., cols]) ** 2)
+        spread = np.mean((target[..., cols] - y[train][..., cols].mean(axis=(0, 1))) ** 2)
+        assert 1 - residual / spread > 0.5, group
+
+
+@pytest.mark.parametrize("name", ["conv", "md", "plt"])
+def test_shipped_history_is_what_this_code_trains(shipped, name):
+    """The first 10 epochs again, from the same seeds: the stored losses come back."""
+    ck = load_checkpoint(MODELS / f"{name}.pt", expect=name)
+    again = fit(
+        build_model(name, seed=ck.train_config.seed), shipped, replace(ck.train_config, epochs=10), progress=False
+    )
+    np.testing.assert_allclose(again.train_loss, ck.history.train_loss[:10], rtol=1e-4)
+    np.testing.assert_allclose(again.val_loss[0], ck.history.val_loss[0], rtol=1e-4)  # before training
+
+
+def test_shipped_checkpoints_are_small():
+    assert sum(p.stat().st_size for p in MODELS.glob("*.pt")) < 5e6
