@@ -1,8 +1,9 @@
 """``python -m lettersim reproduce``: run every implemented stage, write results/.
 
 Stages land issue by issue; each writes its figures as PNG and its numbers into
-``results/summary.json``. Today: the simulated Touch pair, bilateral control, and the
-demonstrations with their spectra.
+``results/summary.json``. Today: the simulated Touch pair, identification, bilateral control,
+the demonstrations with their spectra, and the trained models' figures (from the shipped
+checkpoints). Autonomous writing and the height experiments are the next stage.
 """
 
 from __future__ import annotations
@@ -140,13 +141,41 @@ def _demonstrations(out: Path) -> dict:
     }
 
 
+def _identification(out: Path, fast: bool) -> dict:
+    from lettersim.sysid import run_sysid
+
+    result = run_sysid(seed=0, fast=fast).to_json()
+    worst = {arm: max(abs(v) for v in errs.values()) for arm, errs in result["rel_error"].items()}
+    md = result["md_vs_ls"]
+    return {
+        "rel_error": result["rel_error"],
+        "worst_rel_error": worst,
+        "md_vs_ls_D_error": {"ls": md["ls"]["rel_error"]["D"], "md": md["md"]["rel_error"]["D"]},
+    }
+
+
+def _models() -> dict:
+    import json as _json
+
+    folder = Path(__file__).resolve().parents[1] / "data" / "models"
+    rows = {}
+    for name in ("conv", "md", "plt"):
+        info = _json.loads((folder / f"{name}.json").read_text())
+        rows[name] = {
+            k: info[k] for k in ("epochs", "wall_s", "final_train_loss", "final_val_loss", "one_step_rmse_val")
+        }
+    return rows
+
+
 def reproduce(out: str | Path = "results", fast: bool = False) -> dict:
     """Run every implemented stage; write ``out/summary.json`` and figures. Returns the summary."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     summary = {"fast": bool(fast), "stages": {}}
     summary["stages"]["foundation"] = _foundation(out)
+    summary["stages"]["identification"] = _identification(out, fast)
     summary["stages"]["control"] = _control(out)
     summary["stages"]["demonstrations"] = _demonstrations(out)
+    summary["stages"]["models"] = _models()
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
     return summary
