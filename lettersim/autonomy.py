@@ -11,8 +11,6 @@ the closed loop itself before a learned model is blamed.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -20,6 +18,7 @@ from typing import Protocol
 import numpy as np
 from tqdm.auto import tqdm
 
+from lettersim._io import atomic_write
 from lettersim.control.bilateral import SlaveController, common_inertia
 from lettersim.control.observers import friction_gravity
 from lettersim.params import EncoderConfig, Gains, Timing, check_range
@@ -70,18 +69,13 @@ class Trial:
 
     def save(self, path: str | Path) -> Path:
         """Write an ``.npz`` atomically (ink_xy_mm, ink_force_n, paper_height_mm, reference_strokes_mm, logs)."""
-        path = Path(path).with_suffix(".npz")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        os.close(fd)
-        try:
+        arrays = {k: np.asarray(v) for k, v in self.__dict__.items()}
+
+        def write(tmp: str) -> None:
             with open(tmp, "wb") as f:
-                np.savez_compressed(f, **{k: np.asarray(v) for k, v in self.__dict__.items()})
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+                np.savez_compressed(f, **arrays)
+
+        return atomic_write(Path(path).with_suffix(".npz"), write)
 
 
 def run_autonomous(

@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from lettersim._io import atomic_write
 from lettersim.data.demo import CHANNELS, Demo
 
 __all__ = ["Dataset", "DatasetError"]
@@ -27,19 +26,6 @@ FORMAT = "lettersim-dataset-1"
 
 class DatasetError(ValueError):
     """A dataset file is missing, truncated, corrupted or does not match its sidecar."""
-
-
-def _atomic_write(path: Path, write) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a dataset is for reading
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _sha256(path: Path) -> str:
@@ -108,7 +94,7 @@ class Dataset:
             with open(tmp, "wb") as f:
                 np.savez_compressed(f, **arrays)
 
-        _atomic_write(npz, write_npz)
+        atomic_write(npz, write_npz)
         meta = {
             "format": FORMAT,
             **self.meta,
@@ -120,7 +106,7 @@ class Dataset:
             "npz_file": npz.name,
             "npz_sha256": _sha256(npz),
         }
-        _atomic_write(sidecar, lambda tmp: Path(tmp).write_text(json.dumps(meta, indent=1)))
+        atomic_write(sidecar, lambda tmp: Path(tmp).write_text(json.dumps(meta, indent=1)))
         return npz, sidecar
 
     @classmethod

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import torch
 
-from lettersim.data.dataset import _atomic_write
+from lettersim._io import atomic_write
 from lettersim.data.preprocess import MinMax
 from lettersim.models.md import MDConfig, MDModel
 from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM
@@ -73,7 +73,7 @@ def save_checkpoint(
         "meta": dict(meta or {}),
     }
     path = Path(path)
-    _atomic_write(path, lambda tmp: torch.save(payload, tmp))
+    atomic_write(path, lambda tmp: torch.save(payload, tmp))
     return path
 
 

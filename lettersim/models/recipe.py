@@ -12,8 +12,9 @@ from pathlib import Path
 
 import torch
 
+from lettersim._io import atomic_write_text
 from lettersim.data import Dataset
-from lettersim.data.dataset import _atomic_write, _sha256
+from lettersim.data.dataset import _sha256
 from lettersim.models.checkpoint import save_checkpoint
 from lettersim.models.train import TrainConfig, build_model, evaluate, fit
 
@@ -56,5 +57,5 @@ def train_and_save(
     from lettersim import __version__
 
     summary["lettersim_version"] = __version__
-    _atomic_write(out.with_suffix(".json"), lambda tmp: Path(tmp).write_text(json.dumps(summary, indent=1) + "\n"))
+    atomic_write_text(out.with_suffix(".json"), json.dumps(summary, indent=1) + "\n")
     return summary

@@ -155,7 +155,7 @@ def run_sysid(
 
 def save_identified(master: ArmParams, slave: ArmParams, path: Path | str | None = None, **provenance) -> Path:
     """Write the identified parameters as JSON (temp file + rename: never half-written)."""
-    from lettersim.reproduce import atomic_write_text
+    from lettersim._io import atomic_write_text
 
     path = Path(path) if path is not None else DEFAULT_PATH
     doc = {"format": FORMAT, "version": VERSION, "master": master.as_dict(), "slave": slave.as_dict()}
