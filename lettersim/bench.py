@@ -56,6 +56,22 @@ def gravity_torques(theta: np.ndarray, params) -> np.ndarray:
     return tau
 
 
+def _against_raw(name: str, world: TouchPairWorld, run: Callable[[], None], steps: int, repeats: int) -> dict:
+    """Time ``run`` (``steps`` 1 ms steps of all worlds) against plain ``mj_step`` on one pair."""
+    raw = raw_pair_stepper(world, steps, world._ctrl[0].copy())
+    raw()  # warm up both
+    run()
+    t_run, t_raw, pair_ratio = _interleaved(run, raw, repeats)
+    return {
+        "bench": name,
+        "worlds": world.n,
+        "steps": steps,
+        "world_steps_per_s": round(world.n * steps / t_run),
+        "raw_mj_step_per_s": round(steps / t_raw),
+        "ratio_to_raw": round(world.n * pair_ratio, 3),  # median over interleaved pairs
+    }
+
+
 def raw_pair_stepper(world: TouchPairWorld, steps: int, ctrl: np.ndarray) -> Callable[[], None]:
     """Plain ``mj_step`` on one pair from world 0's state with controls ``ctrl`` (nu,)."""
     model = world.model
@@ -89,21 +105,9 @@ def bench_sim(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dict:
             world.read_encoders()
             world.step(tau_m, tau_s)
 
-    raw = raw_pair_stepper(world, steps, np.concatenate([tau_m[0], tau_s[0], np.zeros(3)]))
-    raw()  # warm up both
-    batched()
-    t_batch, t_raw, pair_ratio = _interleaved(batched, raw, repeats)
-    world_steps = n_worlds * steps / t_batch
-    raw_steps = steps / t_raw
-    return {
-        "bench": "sim",
-        "worlds": n_worlds,
-        "steps": steps,
-        "world_steps_per_s": round(world_steps),
-        "raw_mj_step_per_s": round(raw_steps),
-        "ratio_to_raw": round(n_worlds * pair_ratio, 3),  # median over interleaved pairs
-        "pen_force_n": round(float(world.contact_force_n().mean()), 3),
-    }
+    result = _against_raw("sim", world, batched, steps, repeats)
+    result["pen_force_n"] = round(float(world.contact_force_n().mean()), 3)
+    return result
 
 
 def bench_teleop(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dict:
@@ -123,20 +127,7 @@ def bench_teleop(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dic
         for _ in range(steps):
             tele.step()
 
-    raw = raw_pair_stepper(tele.world, steps, tele.world._ctrl[0].copy())
-    raw()
-    teleop()
-    t_tele, t_raw, pair_ratio = _interleaved(teleop, raw, repeats)
-    world_steps = n_worlds * steps / t_tele
-    raw_steps = steps / t_raw
-    return {
-        "bench": "teleop",
-        "worlds": n_worlds,
-        "steps": steps,
-        "world_steps_per_s": round(world_steps),
-        "raw_mj_step_per_s": round(raw_steps),
-        "ratio_to_raw": round(n_worlds * pair_ratio, 3),  # median over interleaved pairs
-    }
+    return _against_raw("teleop", tele.world, teleop, steps, repeats)
 
 
 def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -> dict:

@@ -88,32 +88,30 @@ def _contact_shading(ax, demo) -> None:
     ax.fill_between(demo.t_s, 0, 1, where=c, color="0.9", transform=ax.get_xaxis_transform(), lw=0)
 
 
-def sync_traces(demo, axes=None):
-    """theta_m and theta_s per joint against time (grey: pen on the paper)."""
+def _paired_traces(demo, a, b, labels: tuple[str, str], ylabel: str, axes=None):
+    """Two (T, 3) signals per joint against time, solid and dashed; grey: pen on the paper."""
     if axes is None:
         _, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
     for j, ax in enumerate(axes):
         _contact_shading(ax, demo)
-        ax.plot(demo.t_s, demo.theta_m[:, j], label=r"$\theta_m$", lw=1.2)
-        ax.plot(demo.t_s, demo.theta_s[:, j], "--", label=r"$\theta_s$", lw=1.2)
-        ax.set_ylabel(rf"$\theta_{j + 1}$ [rad]")
+        ax.plot(demo.t_s, a[:, j], label=labels[0], lw=1.2)
+        ax.plot(demo.t_s, b[:, j], "--", label=labels[1], lw=1.2)
+        ax.set_ylabel(ylabel.format(j=j + 1))
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time [s]")
     return axes
+
+
+def sync_traces(demo, axes=None):
+    """theta_m and theta_s per joint against time (grey: pen on the paper)."""
+    labels = (r"$\theta_m$", r"$\theta_s$")
+    return _paired_traces(demo, demo.theta_m, demo.theta_s, labels, r"$\theta_{j}$ [rad]", axes)
 
 
 def torque_traces(demo, axes=None):
     """tau_res_m against -tau_res_s per joint (action and reaction), grey: pen on the paper."""
-    if axes is None:
-        _, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
-    for j, ax in enumerate(axes):
-        _contact_shading(ax, demo)
-        ax.plot(demo.t_s, demo.tau_res_m[:, j], label=r"$\tau^{res}_m$", lw=1.0)
-        ax.plot(demo.t_s, -demo.tau_res_s[:, j], "--", label=r"$-\tau^{res}_s$", lw=1.0)
-        ax.set_ylabel(rf"$\tau_{j + 1}$ [N m]")
-    axes[0].legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("time [s]")
-    return axes
+    labels = (r"$\tau^{res}_m$", r"$-\tau^{res}_s$")
+    return _paired_traces(demo, demo.tau_res_m, -demo.tau_res_s, labels, r"$\tau_{j}$ [N m]", axes)
 
 
 def ink(ink_xy_mm: np.ndarray, half_mm: float = 45.0, ax=None, title: str | None = None, **style):

@@ -312,19 +312,26 @@ def multisine(
     return (amps[:, None] * np.sin(np.outer(freqs_rad_s, t) + phases[:, None])).sum(axis=0)
 
 
+def fade_envelope(fade_s: float, duration_s: float) -> tuple[np.ndarray, tuple[int, int]]:
+    """1 during the excitation, raised-cosine fades of ``fade_s`` either side, shape (samples,),
+    and the excitation's (first, past-last) sample."""
+    n_fade, n_exc = round(fade_s / DT_S), round(duration_s / DT_S)
+    env = np.ones(2 * n_fade + n_exc)
+    if n_fade:
+        fade = 0.5 - 0.5 * np.cos(np.pi * np.arange(n_fade) / n_fade)
+        env[:n_fade], env[-n_fade:] = fade, fade[::-1]
+    return env, (n_fade, n_fade + n_exc)
+
+
 def inertia_plans(cfg: InertiaExperiment = InertiaExperiment(), guess: ArmParams = SYSID_GUESS) -> list[Plan]:
     """Two plans at the nominal pose: motor 1 excited; motors 2 and 3 on interleaved lines."""
     nom = nominal_pose()
     rng = np.random.default_rng(cfg.seed)
-    n_fade, n_exc = round(cfg.fade_s / DT_S), round(cfg.duration_s / DT_S)
-    n = 2 * n_fade + n_exc
-    env = np.ones(n)
-    if n_fade:
-        fade = 0.5 - 0.5 * np.cos(np.pi * np.arange(n_fade) / n_fade)
-        env[:n_fade], env[-n_fade:] = fade, fade[::-1]
+    env, excitation = fade_envelope(cfg.fade_s, cfg.duration_s)
+    n = len(env)
     lines = np.geomspace(*cfg.freqs_rad_s, 2 * cfg.n_lines)
     ref = np.repeat(nom[None], n, axis=0)
-    window = ((n_fade, n_fade + n_exc),)
+    window = (excitation,)
     plans = []
     for name, motors, sets in (("inertia_j1", (0,), (lines[::2],)), ("inertia_j23", (1, 2), (lines[::2], lines[1::2]))):
         tau = np.zeros((n, 3))

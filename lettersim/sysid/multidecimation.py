@@ -27,7 +27,7 @@ from scipy import signal
 from lettersim.control.filters import lowpass_coeffs
 from lettersim.params import EncoderConfig, check_range
 from lettersim.sim.touch import build_pair_model, effective_params
-from lettersim.sysid.experiments import DT_S, Plan, Recording, multisine, nominal_pose, run_plans
+from lettersim.sysid.experiments import DT_S, Plan, Recording, fade_envelope, multisine, nominal_pose, run_plans
 from lettersim.sysid.identify import Preprocess, _lstsq, check_saturation, derivatives, lowpass, window_rows
 
 __all__ = [
@@ -166,12 +166,8 @@ class MDDemoConfig:
 def md_plans(cfg: MDDemoConfig = MDDemoConfig(), seed: int = 0) -> list[Plan]:
     """One plan per world: a PD hold at the nominal pose plus a low + high multisine on motor 1."""
     nom = nominal_pose()
-    n_fade, n_exc = round(cfg.fade_s / DT_S), round(cfg.duration_s / DT_S)
-    n = 2 * n_fade + n_exc
-    env = np.ones(n)
-    if n_fade:
-        fade = 0.5 - 0.5 * np.cos(np.pi * np.arange(n_fade) / n_fade)
-        env[:n_fade], env[-n_fade:] = fade, fade[::-1]
+    env, excitation = fade_envelope(cfg.fade_s, cfg.duration_s)
+    n = len(env)
     low = np.geomspace(*cfg.low_lines_rad_s, cfg.n_low)
     high = np.geomspace(*cfg.high_lines_rad_s, cfg.n_high)
     plans = []
@@ -182,7 +178,7 @@ def md_plans(cfg: MDDemoConfig = MDDemoConfig(), seed: int = 0) -> list[Plan]:
             multisine(low, np.full(cfg.n_low, cfg.low_amp_nm), n, DT_S, rng)
             + multisine(high, np.full(cfg.n_high, cfg.high_amp_nm), n, DT_S, rng)
         )
-        plans.append(Plan(f"md_{w}", "md", np.repeat(nom[None], n, axis=0), tau, ((n_fade, n_fade + n_exc),), (0,)))
+        plans.append(Plan(f"md_{w}", "md", np.repeat(nom[None], n, axis=0), tau, (excitation,), (0,)))
     return plans
 
 
