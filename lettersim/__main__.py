@@ -1,4 +1,4 @@
-"""Command line: ``python -m lettersim {bench,collect,reproduce,sysid,train} ...``."""
+"""Command line: ``python -m lettersim {bench,collect,evaluate,reproduce,sysid,train} ...``."""
 
 from __future__ import annotations
 
@@ -42,6 +42,24 @@ def _collect(args: argparse.Namespace) -> int:
         written += [str(p) for p in short.save(out / f"demos_{args.period_ms:g}ms")]
     result = {"demos": len(ds), "collect_s": round(elapsed, 2), "files": written}
     print(json.dumps(result) if args.json else "\n".join(f"{k}: {v}" for k, v in result.items()))
+    return 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from lettersim.experiments import evaluate_model, summarise
+
+    scores = evaluate_model(
+        args.model, args.heights_mm, args.seeds, args.duration_s, save_trials=args.save_trials, progress=not args.json
+    )
+    result = {"model": args.model, "heights_mm": args.heights_mm, "seeds": args.seeds, "per_height": summarise(scores)}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for h, row in result["per_height"].items():
+            print(
+                f"{h:>5} mm: F1 {row['f1_mean']:.2f} +- {row['f1_std']:.2f}, success {row['success_rate']:.0%}, "
+                f"force {row['force_mean_n']:.2f} N"
+            )
     return 0
 
 
@@ -126,6 +144,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--period-ms", type=float, default=20.0, help="also write a copy resampled to this period")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_collect)
+    p = sub.add_parser("evaluate", help="let a trained model write alone at several heights and score it")
+    p.add_argument("--model", required=True, help="a checkpoint, e.g. data/models/plt.pt")
+    p.add_argument("--heights-mm", type=float, nargs="+", default=[25.0, 55.0, 85.0])
+    p.add_argument("--seeds", type=int, default=5)
+    p.add_argument("--duration-s", type=float, default=45.0, help="three letters (default 45 s)")
+    p.add_argument("--save-trials", default=None, help="folder for one .npz per trial")
+    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    p.set_defaults(func=_evaluate)
     p = sub.add_parser("reproduce", help="run every implemented stage and write results/")
     p.add_argument("--out", default="results", help="output folder (default: results/)")
     p.add_argument("--fast", action="store_true", help="small sizes, as in CI")

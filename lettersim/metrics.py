@@ -16,6 +16,7 @@ __all__ = [
     "TeleopReport",
     "WritingForce",
     "letter_score",
+    "n_strokes",
     "point_to_segments_mm",
     "teleop_report",
     "writing_force",
@@ -145,3 +146,13 @@ def teleop_report(demo, slave_params) -> TeleopReport:
         rfob_force_corr=corr,
         letter=letter_score(demo.ink_xy_mm, demo.reference_strokes_mm),
     )
+
+
+def n_strokes(force_n: np.ndarray, period_s: float, min_s: float = 0.1, window_s: float = 0.01) -> int:
+    """How many times the pen went down and wrote for at least ``min_s`` (10 ms-averaged force)."""
+    f = np.asarray(force_n, dtype=float)
+    w = max(1, int(round(window_s / period_s)))
+    down = np.convolve(f, np.ones(w) / w, mode="same") > 0.05
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], down.astype(int), [0]])))
+    starts, stops = edges[::2], edges[1::2]
+    return int(((stops - starts) * period_s >= min_s).sum())
