@@ -101,13 +101,13 @@ def run_autonomous(
     control_slave / control_master: the DOB/RFOB parameters (the inertia of the law is their mean,
     as in teleoperation); height_change: (time_s, new_height_mm) applied to every world.
     """
-    from lettersim.data.collect import _default_control_params
+    from lettersim.sysid import identified_or_nominal
 
     check_range("duration_s", duration_s, timing.model_period_s, 600.0, "s")
     heights = np.atleast_1d(np.asarray(heights_mm, dtype=float))
     n = len(heights)
     if control_slave is None or control_master is None:
-        control_master, control_slave = _default_control_params()
+        control_master, control_slave = identified_or_nominal()
     world = TouchPairWorld(n, heights, encoder=encoder, seed=seed, world_ids=range(n))
     theta0 = np.broadcast_to(np.asarray(theta0, dtype=float), (n, 3)).copy()
     world.reset(heights, theta0=theta0)

@@ -12,6 +12,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+from lettersim.control.observers import friction_gravity
 from lettersim.sim.kinematics import tip_jacobian
 from lettersim.sim.world import TouchPairWorld
 
@@ -42,18 +43,12 @@ def writing_torques(world: TouchPairWorld) -> tuple[np.ndarray, np.ndarray]:
     the paper in sliding-friction contact, as it does for most of a letter.
     """
     theta_m, theta_s = world.theta_true()
-    tau_m, tau_s = gravity_torques(theta_m, world.master), gravity_torques(theta_s, world.slave)
+    zero = np.zeros_like(theta_m)
+    tau_m = friction_gravity(theta_m, zero, world.master)
+    tau_s = friction_gravity(theta_s, zero, world.slave)
     push = np.einsum("nij,i->nj", tip_jacobian(theta_s, world.slave), np.array([0.0, 0.0, -1.0]))
     push[:, 1] += push[:, 2]  # motor 3 drives the elbow: see TouchPairWorld.step
     return tau_m, tau_s + push
-
-
-def gravity_torques(theta: np.ndarray, params) -> np.ndarray:
-    """Motor torques that hold the arm against gravity, eqs. 6-7, shape (..., 3) [N m]."""
-    tau = np.zeros_like(theta)
-    tau[..., 1] = params.gc1_nm * np.cos(theta[..., 1]) + params.gc2_nm * np.sin(theta[..., 2])
-    tau[..., 2] = params.gc3_nm * np.sin(theta[..., 2])
-    return tau
 
 
 def _against_raw(name: str, world: TouchPairWorld, run: Callable[[], None], steps: int, repeats: int) -> dict:

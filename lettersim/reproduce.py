@@ -65,11 +65,11 @@ def _control(out: Path) -> dict:
     import matplotlib.pyplot as plt
 
     from lettersim import plotting
-    from lettersim.data.collect import _default_control_params
     from lettersim.metrics import teleop_report
     from lettersim.operator import teleoperate
+    from lettersim.sysid import identified_or_nominal
 
-    master, slave = _default_control_params()
+    master, slave = identified_or_nominal()
     demos = teleoperate([10.0, 40.0, 70.0], 15.0, seed=0, control_master=master, control_slave=slave, progress=False)
     fig, axes = plt.subplots(1, 3, figsize=(12, 4))
     rows = {}

@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from lettersim.bench import gravity_torques
+from lettersim.control.observers import friction_gravity
 from lettersim.params import EncoderConfig
 from lettersim.sim import SimulationDiverged, TouchPairWorld, tip_jacobian
 from lettersim.sim.touch import PEN_RADIUS_M
@@ -17,8 +17,8 @@ def press(world: TouchPairWorld, force_n: float, steps: int) -> None:
         dtheta_m, dtheta_s = world.dtheta_true()
         push = np.einsum("nij,i->nj", tip_jacobian(theta_s, world.slave), [0.0, 0.0, -force_n])
         push[:, 1] += push[:, 2]
-        tau_s = gravity_torques(theta_s, world.slave) + push - 0.02 * dtheta_s
-        tau_m = gravity_torques(theta_m, world.master) - 0.02 * dtheta_m
+        tau_s = friction_gravity(theta_s, 0 * theta_s, world.slave) + push - 0.02 * dtheta_s
+        tau_m = friction_gravity(theta_m, 0 * theta_m, world.master) - 0.02 * dtheta_m
         world.step(tau_m, tau_s)
 
 

@@ -18,13 +18,6 @@ __all__ = ["collect", "PAPER_HEIGHTS_MM"]
 PAPER_HEIGHTS_MM = (10.0, 40.0, 70.0)  # Sec. V-A
 
 
-def _default_control_params():
-    """The identified parameters (data/identified_params.json), else the nominal ones."""
-    from lettersim.sysid import identified_or_nominal
-
-    return identified_or_nominal()
-
-
 def _with_scores(demo: Demo) -> Demo:
     """Record, at 1 kHz and at collection time, how legible the letter is and how hard it pressed."""
     score = letter_score(demo.ink_xy_mm, demo.reference_strokes_mm)
@@ -54,7 +47,9 @@ def collect(
         raise ValueError(f"trials = {trials!r} must be an integer >= 1")
     check_range("duration_s", duration_s, 0.1, 120.0, "s")
     if control_params is None:
-        control_params = _default_control_params()
+        from lettersim.sysid import identified_or_nominal
+
+        control_params = identified_or_nominal()
     master, slave = control_params
     per_world = np.repeat(heights, trials)
     demos = teleoperate(

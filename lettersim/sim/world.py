@@ -19,7 +19,6 @@ from lettersim.params import TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig, 
 from lettersim.sim.kinematics import inverse_kinematics
 from lettersim.sim.touch import (
     NOMINAL_HEIGHT_MM,
-    PAPER_HALF_MM,
     PAPER_HEIGHT_RANGE_MM,
     PEN_RADIUS_M,
     SHOULDER_HEIGHT_M,
@@ -308,7 +307,3 @@ class TouchPairWorld:
         cx, cy = self.layout.paper_center
         tip = np.asarray(tip_world_m)
         return np.stack([-(tip[..., 1] - cy), tip[..., 0] - cx], axis=-1) * 1e3
-
-    @staticmethod
-    def paper_half_mm() -> float:
-        return PAPER_HALF_MM

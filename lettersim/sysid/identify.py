@@ -154,6 +154,15 @@ def _lstsq(
     return np.linalg.lstsq(phi, y, rcond=None)[0]
 
 
+def _check_window(rec: Recording, a: int, b: int, what: str, change: str) -> None:
+    """Refuse an analysis window shorter than MIN_WINDOW_S, saying what to change."""
+    if (b - a) * rec.period_s < MIN_WINDOW_S:
+        raise ValueError(
+            f"{what} window of '{rec.name}' lasts {(b - a) * rec.period_s:.3f} s, shorter than "
+            f"{MIN_WINDOW_S} s: {change}"
+        )
+
+
 def identify_gravity(recs: Sequence[Recording], arm: str) -> tuple[tuple[float, float, float], list[Fit]]:
     """gc1, gc2, gc3 [N m] from the hold windows of the gravity recordings (eqs. 6-7).
 
@@ -166,11 +175,7 @@ def identify_gravity(recs: Sequence[Recording], arm: str) -> tuple[tuple[float, 
         check_saturation(rec, arm, "lower the poses' demands or raise the motors' limits")
         theta, tau = rec.arm(arm)
         for a, b in rec.windows:
-            if (b - a) * rec.period_s < MIN_WINDOW_S:
-                raise ValueError(
-                    f"gravity: hold window of '{rec.name}' lasts {(b - a) * rec.period_s:.3f} s, shorter than "
-                    f"{MIN_WINDOW_S} s: lengthen hold_s - settle_s (GravityExperiment)"
-                )
+            _check_window(rec, a, b, "gravity: hold", "lengthen hold_s - settle_s (GravityExperiment)")
             drift = float(np.abs(theta[b - 1] - theta[a]).max())
             if drift > 5e-3:
                 raise ValueError(
@@ -212,11 +217,7 @@ def identify_friction(recs: Sequence[Recording], arm: str) -> tuple[float, Fit]:
         check_saturation(rec, arm, "lower the speeds (FrictionExperiment)")
         theta, tau = rec.arm(arm)
         for a, b in rec.windows:
-            if (b - a) * rec.period_s < MIN_WINDOW_S:
-                raise ValueError(
-                    f"friction: cruise window of '{rec.name}' lasts {(b - a) * rec.period_s:.3f} s, shorter than "
-                    f"{MIN_WINDOW_S} s: lengthen travel_rad or lower the speed (FrictionExperiment)"
-                )
+            _check_window(rec, a, b, "friction: cruise", "lengthen travel_rad or lower the speed (FrictionExperiment)")
             t = np.arange(b - a) * rec.period_s
             slope = np.polyfit(t, theta[a:b, 0], 1)[0]
             speeds.append(slope)
