@@ -17,6 +17,10 @@ def _bench(args: argparse.Namespace) -> int:
         kwargs["n_worlds"] = args.worlds
     if args.steps is not None:
         kwargs["steps"] = args.steps
+    if args.model is not None:
+        if args.name != "rollout":
+            raise ValueError(f"--model applies to the rollout bench only, not to {args.name!r}")
+        kwargs["model_path"] = args.model
     result = BENCHES[args.name](**kwargs)
     if args.json:
         print(json.dumps(result))
@@ -132,8 +136,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON line")
     p.add_argument("--worlds", type=int, default=None, help="number of worlds in lockstep")
     p.add_argument(
-        "--steps", type=int, default=None, help="steps per measured block (sim, teleop: 1 ms steps; train: updates)"
+        "--steps",
+        type=int,
+        default=None,
+        help="steps per measured block (sim, teleop, rollout: 1 ms steps; train: updates)",
     )
+    p.add_argument("--model", default=None, help="rollout: the checkpoint (default: data/models/plt.pt)")
     p.set_defaults(func=_bench)
     p = sub.add_parser("collect", help="teleoperate the training letters and write a dataset")
     p.add_argument("--out", default="data/demos", help="output folder (default: data/demos)")

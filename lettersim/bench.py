@@ -2,12 +2,18 @@
 
 Every figure is a ratio against a baseline run in the same process, interleaved block by
 block with the measured code, so that a noisy shared machine slows both alike.
+
+- ``sim``: the batched worlds with their sensors; ``teleop``: plus controllers and operators.
+- ``rollout``: a trained policy writing alone (``autonomy.run_autonomous``), with an estimate of
+  the height sweep's wall time.
+- ``train``: one training step of CONV, MD and PLT against a plain ``nn.LSTM``.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -16,7 +22,13 @@ from lettersim.control.observers import friction_gravity
 from lettersim.sim.kinematics import tip_jacobian
 from lettersim.sim.world import TouchPairWorld
 
-__all__ = ["bench_sim", "bench_train", "BENCHES"]
+__all__ = ["bench_rollout", "bench_sim", "bench_teleop", "bench_train", "BENCHES"]
+
+MODELS_DIR = Path(__file__).resolve().parents[1] / "data" / "models"  # the shipped checkpoints
+SWEEP_HEIGHTS_MM = (10.0, 25.0, 40.0, 55.0, 70.0, 85.0, 100.0)  # the height sweep (Figs. 8 and 10)
+SWEEP_MODELS = ("conv", "md", "plt")
+SWEEP_SEEDS = 5  # 7 heights x 5 seeds: one batch of 35 worlds per model
+SWEEP_DURATION_S = 45.0  # three letters
 
 
 def _interleaved(a: Callable[[], None], b: Callable[[], None], repeats: int) -> tuple[float, float, float]:
@@ -222,4 +234,170 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
     }
 
 
-BENCHES: dict[str, Callable[..., dict]] = {"sim": bench_sim, "teleop": bench_teleop, "train": bench_train}
+class _TickClock:
+    """A Policy that forwards to ``policy`` and notes the time of its calls ``first`` and ``last``.
+
+    ``run_autonomous`` calls the policy once every 20 ms of simulated time, so the interval
+    between the two calls is exactly (last - first) model periods of the loop: policy, slave
+    control and sim at 1 kHz, and nothing of the set-up before or the Trials built after.
+    Calls are counted from ``arm()``, not from ``reset`` (the loop resets at every new letter).
+    """
+
+    def __init__(self, policy, first: int, last: int) -> None:
+        self.policy, self.first, self.last = policy, first, last
+        self.arm()
+
+    def arm(self) -> None:
+        self.k = 0
+        self.t: dict[int, float] = {}
+
+    def reset(self, n: int) -> None:
+        self.policy.reset(n)
+
+    def step(self, theta_s: np.ndarray, dtheta_s: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
+        if self.k in (self.first, self.last):
+            self.t[self.k] = time.perf_counter()
+        self.k += 1
+        return self.policy.step(theta_s, dtheta_s, tau_s)
+
+    def seconds(self) -> float:
+        return self.t[self.last] - self.t[self.first]
+
+
+def _jittered_start(heights_mm: np.ndarray, unjittered: int) -> np.ndarray:
+    """Start angles (N, 3) [rad]: the first ``unjittered`` worlds as in training, the rest moved <= 2 mm."""
+    from lettersim.experiments import start_pose
+
+    jitter = np.random.default_rng(0).uniform(-2.0, 2.0, (len(heights_mm), 3)) * [1.0, 1.0, 0.0]  # [mm]
+    jitter[:unjittered] = 0.0
+    return start_pose(heights_mm, jitter_mm=jitter)
+
+
+def _clocked_rollout(clock: _TickClock, heights_mm: np.ndarray, theta0: np.ndarray) -> list:
+    """``run_autonomous`` just long enough to reach the clock's last tick; the Trials."""
+    from lettersim.autonomy import run_autonomous
+    from lettersim.operator import LETTER_A
+    from lettersim.params import Timing
+
+    clock.arm()
+    duration_s = (clock.last + 1) * Timing().model_period_s
+    return run_autonomous(
+        clock, heights_mm, duration_s, theta0=theta0, reference_strokes_mm=LETTER_A.strokes_mm, progress=False
+    )
+
+
+def bench_rollout(
+    n_worlds: int = 21,
+    steps: int = 1000,
+    repeats: int = 5,
+    model_path: str | Path | None = None,
+    start_s: float = 1.0,
+    sweep_sim_s: float = 3.0,
+    sweep_repeats: int = 2,
+) -> dict:
+    """A checkpoint writing alone in ``n_worlds`` worlds in lockstep, against raw ``mj_step``.
+
+    The measured code is ``autonomy.run_autonomous`` itself (policy every 20 ms, slave control
+    at 1 kHz) on the sweep's 7 heights, the second and later seeds with the start pose
+    jittered by up to 2 mm. The clock runs from the policy call at ``start_s`` (by 1 s the pens
+    are on the paper) for ``steps`` 1 ms steps (rounded up to whole 20 ms ticks), so the set-up
+    and the Trials are not timed. Each repeat is one such run, then ``steps`` raw ``mj_step``
+    of one pair in the writing state (the baseline of ``bench_sim``); ``ratio_to_raw`` is the
+    median over repeats of n_worlds * t_raw / t_rollout. ``model_path``: the checkpoint
+    (default: the shipped PLT).
+
+    ``sweep_estimate_s``: the wall time of the whole height sweep (CONV, MD, PLT x 7 heights x 5
+    seeds x 45 s, one ``experiments.evaluate_model`` batch of 35 worlds per model). For each
+    shipped model, its batch runs ``sweep_sim_s`` through ``evaluate_model`` (set-up, loop,
+    scoring), and the same 35 worlds run as long again with the loop clocked as above; the
+    loop's time is scaled linearly to 45 s, the rest is kept as measured (median of
+    ``sweep_repeats``). Scoring 3 s of ink costs somewhat less than scoring 45 s (the score
+    subsamples the ink to at most 4000 points), which this leaves out.
+    """
+    from lettersim.experiments import evaluate_model
+    from lettersim.models import load_checkpoint
+    from lettersim.params import Timing, check_range
+    from lettersim.sim.world import INK_THRESHOLD_N
+
+    if n_worlds < 1 or steps < 1 or repeats < 1 or sweep_repeats < 1:
+        raise ValueError(
+            f"n_worlds, steps, repeats, sweep_repeats = {n_worlds}, {steps}, {repeats}, {sweep_repeats}; "
+            "each must be >= 1"
+        )
+    check_range("start_s", start_s, 0.0, 60.0, "s")
+    check_range("steps", steps, 1, 60_000, "1 ms steps")
+    # evaluate_model's writing force needs more than 2 x 0.1 s of log: shorter batches fail in metrics
+    check_range("sweep_sim_s", sweep_sim_s, 0.5, SWEEP_DURATION_S, "s")
+    timing = Timing()
+    period_s = timing.model_period_s
+    every = int(round(period_s / timing.control_period_s))  # 1 ms steps per tick
+    first = int(round(start_s / period_s))
+    last = first + -(-steps // every)
+    steps = (last - first) * every
+
+    path = Path(model_path) if model_path is not None else MODELS_DIR / "plt.pt"
+    ckpt = load_checkpoint(path)
+    clock = _TickClock(ckpt.model.stepper(), first, last)
+    heights = np.resize(SWEEP_HEIGHTS_MM, n_worlds).astype(float)
+    theta0 = _jittered_start(heights, len(SWEEP_HEIGHTS_MM))
+
+    pair = TouchPairWorld(1, [40.0])  # the baseline of bench_sim: one pair, pen settled on the paper
+    tau_m, tau_s = writing_torques(pair)
+    for _ in range(500):
+        pair.step(tau_m, tau_s)
+    raw = raw_pair_stepper(pair, steps, pair._ctrl[0].copy())
+    trials = _clocked_rollout(clock, heights, theta0)  # warm up both
+    raw()
+    t_run, t_raw = [], []
+    for _ in range(repeats):
+        _clocked_rollout(clock, heights, theta0)
+        t_run.append(clock.seconds())
+        t0 = time.perf_counter()
+        raw()
+        t_raw.append(time.perf_counter() - t0)
+    t_run, t_raw = np.array(t_run), np.array(t_raw)
+    force = np.stack([tr.contact_force_n[first:last] for tr in trials])  # (N, ticks) [N], the timed ticks
+
+    grid = np.repeat(SWEEP_HEIGHTS_MM, SWEEP_SEEDS)  # (35,) as evaluate_model lays out its batch
+    grid_theta0 = _jittered_start(grid, 0)
+    sweep_ticks = int(round(sweep_sim_s / period_s))
+    batch_s = {}
+    for name in SWEEP_MODELS:
+        sweep_path = MODELS_DIR / f"{name}.pt"
+        sweep_clock = _TickClock(load_checkpoint(sweep_path).model.stepper(), 0, sweep_ticks)
+        runs = []
+        for _ in range(sweep_repeats):
+            t0 = time.perf_counter()
+            evaluate_model(sweep_path, SWEEP_HEIGHTS_MM, SWEEP_SEEDS, sweep_sim_s, progress=False)
+            t_eval = time.perf_counter() - t0
+            _clocked_rollout(sweep_clock, grid, grid_theta0)
+            t_loop = sweep_clock.seconds()
+            runs.append(t_eval + t_loop * (SWEEP_DURATION_S / sweep_sim_s - 1.0))
+        batch_s[name] = float(np.median(runs))
+    return {
+        "bench": "rollout",
+        "model": str(getattr(ckpt.model, "name", path.stem)),
+        "worlds": n_worlds,
+        "steps": steps,
+        "start_s": round(first * period_s, 3),
+        "world_steps_per_s": round(n_worlds * steps / float(np.median(t_run))),
+        "raw_mj_step_per_s": round(steps / float(np.median(t_raw))),
+        "ratio_to_raw": round(n_worlds * float(np.median(t_raw / t_run)), 3),  # median over interleaved repeats
+        "pen_on_paper_share": round(float((force > INK_THRESHOLD_N).mean()), 3),
+        "sweep_estimate_s": round(sum(batch_s.values()), 1),
+        "sweep_estimate_basis": (
+            f"{len(SWEEP_MODELS)} models x {len(SWEEP_HEIGHTS_MM)} heights x {SWEEP_SEEDS} seeds x "
+            f"{SWEEP_DURATION_S:g} s as {len(SWEEP_MODELS)} evaluate_model batches of {len(grid)} worlds: "
+            f"each batch run for {sweep_sim_s:g} s simulated, its clocked loop scaled linearly to "
+            f"{SWEEP_DURATION_S:g} s, set-up and scoring as measured (median of {sweep_repeats})"
+        ),
+        "sweep_batch_s": {name: round(t, 2) for name, t in batch_s.items()},
+    }
+
+
+BENCHES: dict[str, Callable[..., dict]] = {
+    "rollout": bench_rollout,
+    "sim": bench_sim,
+    "teleop": bench_teleop,
+    "train": bench_train,
+}

@@ -7,10 +7,13 @@ import numpy as np
 
 __all__ = [
     "band_split_view",
+    "closed_loop_envelope",
     "energy_bars",
+    "height_change",
     "held_inputs",
     "image",
     "ink",
+    "ink_grid",
     "ink_vs_plan",
     "letters_overlay",
     "loss_curves",
@@ -19,6 +22,7 @@ __all__ = [
     "one_step_predictions",
     "params_vs_table",
     "spectra",
+    "sweep_f1",
     "sync_traces",
     "torque_traces",
     "workspace_ranges",
@@ -359,5 +363,178 @@ def one_step_predictions(t_s, target, predictions: dict, joint: int = 1, axes=No
             ax.plot(t_s, pred[:, col], lw=0.9, label=label)
         ax.set_ylabel(rf"${name}_{joint + 1}$ [{unit}]")
     axes[0].legend(fontsize=8, loc="upper right", ncol=len(predictions) + 1)
+    axes[-1].set_xlabel("time [s]")
+    return axes
+
+
+# ---------------------------------------------------------------- writing alone (autonomy)
+TRAINED_HEIGHTS_MM = (10.0, 40.0, 70.0)  # the demonstrations' paper heights (Sec. V-A; data.collect.PAPER_HEIGHTS_MM)
+
+
+def _height_title(h: float, trained_mm) -> str:
+    return f"{h:g} mm" + (" (trained)" if any(abs(h - t) < 1e-6 for t in trained_mm) else "")
+
+
+def ink_grid(trials: dict[str, list], heights_mm=None, seed: int = 0, axes=None, trained_mm=TRAINED_HEIGHTS_MM):
+    """Figs. 8 and 10: the ink of each model (row) at each paper height (column) over the letter.
+
+    trials: {model name: [Trial, ...]}; the ``seed``-th trial (in list order) of each model and
+    height is drawn, ink (K, 2) [mm] in navy over its reference strokes in grey, on the 90 mm
+    sheet. heights_mm: the columns (default: every height found). Returns the (rows, columns)
+    axes.
+    """
+    if not trials:
+        raise ValueError("trials is empty; expected {model name: [Trial, ...]} with at least one model")
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed = {seed!r} must be an integer >= 0 (the index among a model's trials at a height)")
+    found = sorted({float(t.paper_height_mm) for ts in trials.values() for t in ts})
+    heights = found if heights_mm is None else [float(h) for h in np.atleast_1d(heights_mm)]
+    if not heights:
+        raise ValueError("no paper heights: every model's trial list is empty and heights_mm is None")
+    shape = (len(trials), len(heights))
+    if axes is None:
+        _, axes = plt.subplots(*shape, figsize=(2.6 * shape[1], 2.7 * shape[0]), squeeze=False)
+    axes = np.asarray(axes)
+    if axes.size != shape[0] * shape[1]:
+        raise ValueError(f"axes has {axes.size} axes; expected {shape[0]} x {shape[1]} (models x heights)")
+    axes = axes.reshape(shape)
+    for r, (name, ts) in enumerate(trials.items()):
+        for c, h in enumerate(heights):
+            ax = axes[r, c]
+            at = [t for t in ts if abs(float(t.paper_height_mm) - h) < 1e-6]
+            ink(np.zeros((0, 2)), ax=ax)
+            if seed < len(at):
+                for (x0, y0), (x1, y1) in np.asarray(at[seed].reference_strokes_mm):
+                    ax.plot([x0, x1], [y0, y1], color="0.78", lw=3, solid_capstyle="round", zorder=1.5)
+                xy = np.asarray(at[seed].ink_xy_mm).reshape(-1, 2)
+                ax.plot(xy[:, 0], xy[:, 1], ".", ms=1.2, color="navy", zorder=2)
+            else:
+                ax.text(0, 0, "no trial", ha="center", va="center", color="0.5", fontsize=8)
+            ax.tick_params(labelsize=7)
+            ax.set_xlabel("x [mm]" if r == shape[0] - 1 else "")
+            ax.set_ylabel(f"{name}\ny [mm]" if c == 0 else "")
+            if r == 0:
+                ax.set_title(_height_title(h, trained_mm), fontsize=9)
+    return axes
+
+
+def sweep_f1(summaries: dict[str, dict], success_f1: float = 0.8, ax=None, trained_mm=TRAINED_HEIGHTS_MM):
+    """F1 mean +- std against paper height per model, from ``experiments.summarise`` outputs.
+
+    summaries: {model name: {"10": {"f1_mean": ..., "f1_std": ...}, ...}}. Grey bands: the
+    trained heights; dashed: the success threshold ``success_f1``.
+    """
+    if not summaries:
+        raise ValueError("summaries is empty; expected {model name: experiments.summarise(scores)}")
+    if not (np.isfinite(success_f1) and 0.0 <= success_f1 <= 1.0):
+        raise ValueError(f"success_f1 = {success_f1!r} is out of range; allowed: [0, 1]")
+    ax = _axes(ax, (7, 3.6))
+    for i, h in enumerate(trained_mm):
+        ax.axvspan(h - 2.5, h + 2.5, color="0.9", zorder=0, label="trained heights" if i == 0 else None)
+    for name, summary in summaries.items():
+        if not summary:
+            raise ValueError(f"summaries[{name!r}] is empty: no heights to plot")
+        try:
+            rows = sorted((float(h), row["f1_mean"], row["f1_std"]) for h, row in summary.items())
+        except (KeyError, TypeError, ValueError) as err:
+            raise ValueError(
+                f"summaries[{name!r}] must map height strings like '25' to rows with f1_mean and f1_std: {err!r}"
+            ) from err
+        h, mean, std = np.array(rows).T
+        ax.errorbar(h, mean, yerr=std, fmt="o-", ms=4, lw=1.3, capsize=3, label=name)
+    ax.axhline(success_f1, color="k", ls="--", lw=0.9, label=f"success: F1 >= {success_f1:g}")
+    ax.set_ylim(0.0, 1.05)
+    ax.set_xlabel("paper height [mm]")
+    ax.set_ylabel("F1 of the letter (mean +- std)")
+    ax.legend(fontsize=8, loc="best")
+    return ax
+
+
+def _check_joint(joint: int) -> None:
+    if joint not in (0, 1, 2):
+        raise ValueError(f"joint = {joint!r} is out of range; allowed: 0, 1, 2 (0-based: 1 is theta_2)")
+
+
+def _two_axes(axes):
+    if axes is None:
+        _, axes = plt.subplots(2, 1, figsize=(9, 4.5), sharex=True)
+    if len(axes) != 2:
+        raise ValueError(f"axes has {len(axes)} axes; expected 2 (angle above torque)")
+    return axes
+
+
+def _pen_shading(ax, t_s: np.ndarray, f_contact_n: np.ndarray) -> None:
+    on = np.asarray(f_contact_n) > 0.05  # the ink threshold [N]
+    ax.fill_between(t_s, 0, 1, where=on, color="0.92", transform=ax.get_xaxis_transform(), lw=0, zorder=0)
+
+
+def height_change(trial, change_t_s: float, joint: int = 1, window_s=(5.0, 5.0), axes=None):
+    """Fig. 11: the slave's theta [rad] and tau_res [N m] of one joint around a sudden height change.
+
+    trial: a ``Trial`` (20 ms logs, slave (T, 9)); change_t_s: when the paper moved [s];
+    window_s: (before, after) [s]; joint: 0-based (1 is theta_2). Grey: pen on the paper.
+    Returns the two axes.
+    """
+    _check_joint(joint)
+    before, after = (float(w) for w in window_s)
+    if not (before >= 0 and after >= 0 and before + after > 0):
+        raise ValueError(f"window_s = {tuple(window_s)!r} s: both must be >= 0 and not both 0")
+    t = np.asarray(trial.t_s)
+    if not (np.isfinite(change_t_s) and t[0] <= change_t_s <= t[-1]):
+        raise ValueError(f"change_t_s = {change_t_s!r} s is out of range; allowed: [{t[0]:g}, {t[-1]:g}] s")
+    keep = (t >= change_t_s - before) & (t <= change_t_s + after)
+    axes = _two_axes(axes)
+    slave = np.asarray(trial.slave)
+    for ax, col, label in zip(
+        axes, (joint, 6 + joint), (rf"$\theta_{joint + 1}$ [rad]", rf"$\tau^{{res}}_{joint + 1}$ [N m]"), strict=True
+    ):
+        _pen_shading(ax, t[keep], np.asarray(trial.contact_force_n)[keep])
+        ax.plot(t[keep], slave[keep, col], color="tab:blue", lw=1.2, label="slave")
+        ax.axvline(change_t_s, color="tab:red", ls="--", lw=1, label=f"height change at {change_t_s:g} s")
+        ax.set_ylabel(label)
+    axes[0].set_title(f"θ{joint + 1} around the height change (grey: pen on the paper)", fontsize=9)
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[-1].set_xlabel("time [s]")
+    return axes
+
+
+def closed_loop_envelope(trial, demos, joint: int = 1, axes=None):
+    """The closed loop's slave theta [rad] and tau_res [N m] of one joint in the demonstrations' band.
+
+    demos: Demos at the trial's period (20 ms), theta_s and tau_res_s (T, 3); grey band: their
+    min-max over the first T samples (T: the shortest demo), dashed: their mean. The trial is
+    drawn over the same T samples. Returns the two axes.
+    """
+    _check_joint(joint)
+    demos = list(demos)
+    if not demos:
+        raise ValueError("demos is empty; expected at least one demonstration")
+    t_trial = np.asarray(trial.t_s)
+    dt = float(t_trial[1] - t_trial[0]) if len(t_trial) > 1 else 0.02
+    for i, d in enumerate(demos):
+        period = getattr(d, "period_s", None)
+        if period is not None and abs(period - dt) > 1e-9:
+            raise ValueError(
+                f"demos[{i}].period_s = {period!r} s, the trial's period is {dt:g} s: resample the demos to it"
+            )
+    n = min(len(d.theta_s) for d in demos)
+    t = t_trial[0] + np.arange(n) * dt
+    k = min(n, len(t_trial))
+    axes = _two_axes(axes)
+    slave = np.asarray(trial.slave)
+    for ax, field, col, label in zip(
+        axes,
+        ("theta_s", "tau_res_s"),
+        (joint, 6 + joint),
+        (rf"$\theta_{joint + 1}$ [rad]", rf"$\tau^{{res}}_{joint + 1}$ [N m]"),
+        strict=True,
+    ):
+        x = np.stack([np.asarray(getattr(d, field))[:n, joint] for d in demos])  # (D, T)
+        ax.fill_between(t, x.min(axis=0), x.max(axis=0), color="0.85", lw=0, label=f"{len(demos)} demos: min-max")
+        ax.plot(t, x.mean(axis=0), color="0.35", ls="--", lw=1, label="demos: mean")
+        ax.plot(t_trial[:k], slave[:k, col], color="tab:red", lw=1.1, label="closed loop")
+        ax.set_ylabel(label)
+    axes[0].set_title(f"θ{joint + 1}: closed loop against the demonstrations", fontsize=9)
+    axes[0].legend(fontsize=8, loc="upper right", ncol=3)
     axes[-1].set_xlabel("time [s]")
     return axes
