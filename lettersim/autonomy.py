@@ -61,6 +61,7 @@ class Trial:
     paper_height_mm: float
     ink_xy_mm: np.ndarray  # (K, 2) paper coordinates
     ink_force_n: np.ndarray  # (K,)
+    ink_t_s: np.ndarray  # (K,) when each ink sample was laid [s]
     reference_strokes_mm: np.ndarray  # (S, 2, 2) what the letter should be
     t_s: np.ndarray  # (T,) model ticks
     slave: np.ndarray  # (T, 9) theta, dtheta, tau_res the policy read
@@ -92,6 +93,7 @@ def run_autonomous(
     timing: Timing = Timing(),
     encoder: EncoderConfig = EncoderConfig(),
     height_change: tuple[float, float] | None = None,
+    letter_s: float | None = 15.0,
     progress: bool = True,
 ) -> list[Trial]:
     """Let ``policy`` write on paper at ``heights_mm`` (N,) for ``duration_s``; one Trial per world.
@@ -100,10 +102,14 @@ def run_autonomous(
     the first stroke). reference_strokes_mm (S, 2, 2) or (N, S, 2, 2): the letter to score against.
     control_slave / control_master: the DOB/RFOB parameters (the inertia of the law is their mean,
     as in teleoperation); height_change: (time_s, new_height_mm) applied to every world.
+    letter_s: every ``letter_s`` seconds the policy starts a new letter (``policy.reset``: its
+    memory cleared, as at the start of a demonstration, which is one 15 s letter); None: never.
     """
     from lettersim.sysid import identified_or_nominal
 
     check_range("duration_s", duration_s, timing.model_period_s, 600.0, "s")
+    if letter_s is not None:
+        check_range("letter_s", letter_s, timing.model_period_s, 600.0, "s")
     heights = np.atleast_1d(np.asarray(heights_mm, dtype=float))
     n = len(heights)
     if control_slave is None or control_master is None:
@@ -119,6 +125,7 @@ def run_autonomous(
     every = int(round(timing.model_period_s / timing.control_period_s))
     steps = int(round(duration_s / timing.control_period_s))
     ticks = -(-steps // every)
+    letter_ticks = ticks + 1 if letter_s is None else int(round(letter_s / timing.model_period_s))
     log_s = np.empty((ticks, n, 9))
     log_r = np.empty((ticks, n, 9))
     log_f = np.empty((ticks, n))
@@ -130,8 +137,10 @@ def run_autonomous(
     for k in tqdm(range(steps), desc=f"writing alone in {n} worlds", disable=not progress, mininterval=0.5):
         st = ctl.sense(th[:, 3:])
         if k % every == 0:  # the policy runs every model period; its output is held in between
-            ref = policy.step(st.theta, st.dtheta, st.tau_res)
             tick = k // every
+            if tick and tick % letter_ticks == 0:
+                policy.reset(n)
+            ref = policy.step(st.theta, st.dtheta, st.tau_res)
             log_s[tick] = np.concatenate([st.theta, st.dtheta, st.tau_res], axis=1)
             log_r[tick] = ref
             log_f[tick] = world.contact_force_n()
@@ -152,6 +161,7 @@ def run_autonomous(
                 paper_height_mm=float(heights[i]),
                 ink_xy_mm=world.paper_xy_mm(log[ink, 1:4]),
                 ink_force_n=log[ink, 0],
+                ink_t_s=np.flatnonzero(ink) * timing.control_period_s,
                 reference_strokes_mm=np.array(strokes[i]),
                 t_s=np.arange(ticks) * timing.model_period_s,
                 slave=log_s[:, i],
