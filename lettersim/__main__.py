@@ -70,7 +70,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     from lettersim.reproduce import reproduce
 
-    summary = reproduce(args.out, fast=args.fast)
+    summary = reproduce(args.out, fast=args.fast, retrain=args.retrain)
     print(json.dumps(summary, indent=1))
     return 0
 
@@ -120,7 +120,13 @@ def _train(args: argparse.Namespace) -> int:
     from lettersim.models.recipe import train_and_save
 
     summary = train_and_save(
-        args.model, args.data, args.out, epochs=args.epochs, seed=args.seed, progress=not args.json
+        args.model,
+        args.data,
+        args.out,
+        epochs=args.epochs,
+        seed=args.seed,
+        input_noise=args.input_noise,
+        progress=not args.json,
     )
     print(json.dumps(summary) if args.json else "\n".join(f"{k}: {v}" for k, v in summary.items()))
     return 0
@@ -163,6 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="run every implemented stage and write results/")
     p.add_argument("--out", default="results", help="output folder (default: results/)")
     p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+    p.add_argument("--retrain", action="store_true", help="train CONV, MD and PLT afresh instead of the shipped ones")
     p.set_defaults(func=_reproduce)
     p = sub.add_parser("sysid", help="identify both arms (Sec. III) and write data/identified_params.json")
     p.add_argument("--json", action="store_true", help="print one JSON line")
@@ -177,6 +184,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="checkpoint file, e.g. data/models/plt.pt (a .json summary beside it)")
     p.add_argument("--epochs", type=int, default=None, help="mini-batch updates (default 2000, as in the paper)")
     p.add_argument("--seed", type=int, default=0, help="initial weights, validation split and mini-batches")
+    p.add_argument(
+        "--input-noise",
+        type=float,
+        default=None,
+        help="std of the Gaussian noise on the normalised inputs (default 0.3; 0: the paper's plain recipe)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_train)
     return parser

@@ -94,6 +94,7 @@ def run_autonomous(
     encoder: EncoderConfig = EncoderConfig(),
     height_change: tuple[float, float] | None = None,
     letter_s: float | None = 15.0,
+    warmup_s: float = 0.4,
     progress: bool = True,
 ) -> list[Trial]:
     """Let ``policy`` write on paper at ``heights_mm`` (N,) for ``duration_s``; one Trial per world.
@@ -104,12 +105,16 @@ def run_autonomous(
     as in teleoperation); height_change: (time_s, new_height_mm) applied to every world.
     letter_s: every ``letter_s`` seconds the policy starts a new letter (``policy.reset``: its
     memory cleared, as at the start of a demonstration, which is one 15 s letter); None: never.
+    warmup_s: for this long after every start the policy reads the slave but the slave holds the
+    pose it started the letter in. A zeroed LSTM's first outputs are a transient (PLT's first
+    theta3 is 0.17 rad off): applied, they kick the arm off the demonstrations' path at once.
     """
     from lettersim.sysid import identified_or_nominal
 
     check_range("duration_s", duration_s, timing.model_period_s, 600.0, "s")
     if letter_s is not None:
         check_range("letter_s", letter_s, timing.model_period_s, 600.0, "s")
+    check_range("warmup_s", warmup_s, 0.0, 5.0, "s")
     heights = np.atleast_1d(np.asarray(heights_mm, dtype=float))
     n = len(heights)
     if control_slave is None or control_master is None:
@@ -126,6 +131,9 @@ def run_autonomous(
     steps = int(round(duration_s / timing.control_period_s))
     ticks = -(-steps // every)
     letter_ticks = ticks + 1 if letter_s is None else int(round(letter_s / timing.model_period_s))
+    warmup_ticks = int(round(warmup_s / timing.model_period_s))
+    if warmup_ticks >= letter_ticks:
+        raise ValueError(f"warmup_s = {warmup_s} s must be shorter than letter_s = {letter_s} s")
     log_s = np.empty((ticks, n, 9))
     log_r = np.empty((ticks, n, 9))
     log_f = np.empty((ticks, n))
@@ -140,7 +148,11 @@ def run_autonomous(
             tick = k // every
             if tick and tick % letter_ticks == 0:
                 policy.reset(n)
+            if tick % letter_ticks == 0:
+                hold = np.concatenate([st.theta, zero, zero], axis=1)
             ref = policy.step(st.theta, st.dtheta, st.tau_res)
+            if tick % letter_ticks < warmup_ticks:
+                ref = hold
             log_s[tick] = np.concatenate([st.theta, st.dtheta, st.tau_res], axis=1)
             log_r[tick] = ref
             log_f[tick] = world.contact_force_n()

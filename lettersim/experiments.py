@@ -1,8 +1,15 @@
 """Experiments with the trained models writing alone: evaluation over heights and seeds.
 
 One world per (height, seed); the seed sets the encoder noise and a small random offset of
-the start pose (±2 mm), so that seeds are real repetitions. A letter is a success when its F1
-against the planned strokes reaches ``SUCCESS_F1`` (the human demonstrations score >= 0.97).
+the start pose (±2 mm), so that seeds are real repetitions. A run lasts 45 s: three 15 s letters,
+as long as the demonstrations' trials, meant to land in the same place. Its ink is scored
+against the letter A after registration (``metrics.registered_letter_score``: a shift, scale and
+slant within the operator's own trial-to-trial range); a run is a success when that F1 reaches
+``SUCCESS_F1`` (the human demonstrations score >= 0.97 the same way).
+
+- ``height_sweep``: models x heights x seeds, one batch per model.
+- ``height_change``: the paper's Fig. 11, the paper moved mid-letter, measured against the same
+  run without the move.
 """
 
 from __future__ import annotations
@@ -13,13 +20,23 @@ from pathlib import Path
 import numpy as np
 
 from lettersim.autonomy import run_autonomous
-from lettersim.metrics import letter_score, n_strokes, writing_force
+from lettersim.metrics import letter_score, n_strokes, registered_letter_score, writing_force
 from lettersim.operator.letters import LETTER_A, Letter
 from lettersim.params import TRUE_SLAVE, check_range
 from lettersim.sim.kinematics import inverse_kinematics
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM, PEN_RADIUS_M, SHOULDER_HEIGHT_M, PairLayout
 
-__all__ = ["SUCCESS_F1", "TrialScore", "evaluate_model", "start_pose", "summarise"]
+__all__ = [
+    "SUCCESS_F1",
+    "HeightChange",
+    "TrialScore",
+    "evaluate_model",
+    "height_change",
+    "height_sweep",
+    "start_pose",
+    "summarise",
+    "table_markdown",
+]
 
 SUCCESS_F1 = 0.8
 
@@ -42,9 +59,10 @@ class TrialScore:
     model: str
     height_mm: float
     seed: int
-    f1: float
+    f1: float  # after registration: the success criterion
     coverage: float
     precision: float
+    f1_unregistered: float  # against the canonical A as it stands
     force_mean_n: float
     strokes: int
 
@@ -56,8 +74,12 @@ def evaluate_model(
     duration_s: float = 45.0,
     save_trials: str | Path | None = None,
     progress: bool = True,
-) -> list[TrialScore]:
-    """Let a checkpoint write alone at every height x seed (one batch); score each letter."""
+    return_trials: bool = False,
+):
+    """Let a checkpoint write alone at every height x seed (one batch); score each letter.
+
+    Returns the scores, or (scores, trials) with ``return_trials``.
+    """
     from lettersim.models import load_checkpoint
 
     heights = [float(h) for h in np.atleast_1d(heights_mm)]
@@ -79,25 +101,31 @@ def evaluate_model(
         seed=0,
         progress=progress,
     )
-    scores = []
-    for tr, h, s in zip(trials, grid_h, grid_s, strict=True):
-        sc = letter_score(tr.ink_xy_mm, tr.reference_strokes_mm)
-        force = writing_force(tr.contact_force_n, tr.t_s[1] - tr.t_s[0], window_s=0.02, edge_s=0.1)
-        scores.append(
-            TrialScore(
-                str(name),
-                float(h),
-                int(s),
-                sc.f1,
-                sc.coverage,
-                sc.precision,
-                force.mean_n,
-                n_strokes(tr.contact_force_n, tr.t_s[1] - tr.t_s[0], window_s=0.02),
-            )
-        )
-        if save_trials is not None:
-            tr.save(Path(save_trials) / f"{name}_{h:g}mm_seed{s}")
-    return scores
+    scores = [score_trial(tr, str(name), s) for tr, s in zip(trials, grid_s, strict=True)]
+    if save_trials is not None:
+        for tr, sc in zip(trials, scores, strict=True):
+            tr.save(Path(save_trials) / f"{name}_{sc.height_mm:g}mm_seed{sc.seed}")
+    return (scores, trials) if return_trials else scores
+
+
+def score_trial(trial, model: str, seed: int) -> TrialScore:
+    """The letter score (registered and not), writing force and strokes of one autonomous run."""
+    sc, _ = registered_letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
+    raw = letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
+    dt = float(trial.t_s[1] - trial.t_s[0]) if len(trial.t_s) > 1 else 0.02
+    edge = min(0.1, 0.25 * len(trial.t_s) * dt)
+    force = writing_force(trial.contact_force_n, dt, window_s=0.02, edge_s=edge)
+    return TrialScore(
+        model,
+        float(trial.paper_height_mm),
+        int(seed),
+        sc.f1,
+        sc.coverage,
+        sc.precision,
+        raw.f1,
+        force.mean_n,
+        n_strokes(trial.contact_force_n, dt, window_s=0.02),
+    )
 
 
 def summarise(scores: list[TrialScore]) -> dict:
@@ -114,3 +142,131 @@ def summarise(scores: list[TrialScore]) -> dict:
             "trials": [asdict(r) for r in rows],
         }
     return out
+
+
+def height_sweep(
+    models: dict[str, str | Path],
+    heights_mm=(10, 25, 40, 55, 70, 85, 100),
+    seeds: int = 5,
+    duration_s: float = 45.0,
+    progress: bool = True,
+) -> tuple[dict[str, dict], dict[str, list]]:
+    """Every model (name -> checkpoint) at every height x seed: (summaries, trials) per model name."""
+    if not models:
+        raise ValueError("models is empty: give {name: checkpoint path}")
+    summaries, trials = {}, {}
+    for name, path in models.items():
+        scores, runs = evaluate_model(path, heights_mm, seeds, duration_s, progress=progress, return_trials=True)
+        summaries[name], trials[name] = summarise(scores), runs
+    return summaries, trials
+
+
+def table_markdown(summaries: dict[str, dict]) -> str:
+    """Models x heights: F1 mean ± std and success rate, as a Markdown table (trained heights marked)."""
+    heights = sorted({float(h) for s in summaries.values() for h in s}, key=float)
+    head = " | ".join(f"{h:g} mm{' (trained)' if h in (10.0, 40.0, 70.0) else ''}" for h in heights)
+    lines = [f"| model | {head} |", "|---" * (len(heights) + 1) + "|"]
+    for name, s in summaries.items():
+        cells = []
+        for h in heights:
+            row = s.get(f"{h:g}")
+            if row is None:
+                cells.append("–")
+            else:
+                cells.append(f"{row['f1_mean']:.2f} ± {row['f1_std']:.2f} ({row['success_rate']:.0%})")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+@dataclass(frozen=True, eq=False)
+class HeightChange:
+    """The paper moved from ``from_mm`` to ``to_mm`` at ``at_s``: the run and the same run unmoved.
+
+    Per seed (arrays (seeds,)): over the ``window_s`` after the change, the mean difference of the
+    slave's theta2 [rad] and tau_res2 [N m] between the moved and the unmoved run, and the writing
+    force [N] in each; ``theta2_before_rad`` etc. give the same difference in the window before
+    (zero up to noise: both runs are the same until the change).
+    """
+
+    from_mm: float
+    to_mm: float
+    at_s: float
+    window_s: float
+    moved: list  # Trials
+    unmoved: list
+    dtheta2_rad: np.ndarray
+    dtau2_nm: np.ndarray
+    force_moved_n: np.ndarray
+    force_unmoved_n: np.ndarray
+    tau2_writing_nm: np.ndarray  # the unmoved run's |tau_res2| while writing, for scale
+
+    def to_dict(self) -> dict:
+        def stat(x: np.ndarray) -> dict:
+            return {"mean": round(float(np.mean(x)), 4), "std": round(float(np.std(x)), 4)}
+
+        return {
+            "from_mm": self.from_mm,
+            "to_mm": self.to_mm,
+            "at_s": self.at_s,
+            "window_s": self.window_s,
+            "seeds": len(self.moved),
+            "dtheta2_rad": stat(self.dtheta2_rad),
+            "dtau2_nm": stat(self.dtau2_nm),
+            "force_moved_n": stat(self.force_moved_n),
+            "force_unmoved_n": stat(self.force_unmoved_n),
+            "tau2_writing_nm": stat(self.tau2_writing_nm),
+        }
+
+
+def height_change(
+    model_path: str | Path,
+    from_mm: float = 55.0,
+    to_mm: float = 40.0,
+    at_s: float = 7.0,
+    seeds: int = 5,
+    duration_s: float = 15.0,
+    window_s: float = 1.0,
+    progress: bool = True,
+) -> HeightChange:
+    """Fig. 11: write at ``from_mm``, move the paper to ``to_mm`` at ``at_s``; compare with no move.
+
+    Both runs share the seed (encoder noise and start offset), so until ``at_s`` they are the
+    same run; after it, their difference is the model's answer to the move.
+    """
+    from lettersim.models import load_checkpoint
+
+    for name, v in (("from_mm", from_mm), ("to_mm", to_mm)):
+        check_range(name, v, *PAPER_HEIGHT_RANGE_MM, "mm")
+    check_range("at_s", at_s, 0.5, duration_s - window_s, "s")
+    check_range("window_s", window_s, 0.1, 10.0, "s")
+    if not isinstance(seeds, (int, np.integer)) or seeds < 1:
+        raise ValueError(f"seeds = {seeds!r} must be an integer >= 1")
+    ckpt = load_checkpoint(model_path)
+    heights = np.full(seeds, float(from_mm))
+    jitter = np.stack([np.random.default_rng([int(s), 99]).uniform(-2.0, 2.0, 3) * [1, 1, 0] for s in range(seeds)])
+    kw = dict(theta0=start_pose(heights, jitter_mm=jitter), reference_strokes_mm=LETTER_A.strokes_mm, seed=0)
+    moved = run_autonomous(
+        ckpt.model.stepper(), heights, duration_s, height_change=(at_s, to_mm), progress=progress, **kw
+    )
+    unmoved = run_autonomous(ckpt.model.stepper(), heights, duration_s, progress=progress, **kw)
+    t = moved[0].t_s
+    after = (t >= at_s) & (t < at_s + window_s)
+    dt = float(t[1] - t[0])
+
+    def mean_force(tr) -> float:
+        f = tr.contact_force_n[after]
+        return float(f.mean())
+
+    return HeightChange(
+        float(from_mm),
+        float(to_mm),
+        float(at_s),
+        float(window_s),
+        moved,
+        unmoved,
+        np.array([np.mean(m.slave[after, 1] - u.slave[after, 1]) for m, u in zip(moved, unmoved, strict=True)]),
+        np.array([np.mean(m.slave[after, 7] - u.slave[after, 7]) for m, u in zip(moved, unmoved, strict=True)]),
+        np.array([mean_force(m) for m in moved]),
+        np.array([mean_force(u) for u in unmoved]),
+        np.array([np.mean(np.abs(u.slave[u.contact_force_n > 0.3, 7])) if dt else 0.0 for u in unmoved]),
+    )

@@ -3,11 +3,18 @@
 Coverage: the share of the planned strokes' length that has ink within ``tol_mm``.
 Precision: the share of the ink that lies within ``tol_mm`` of some planned stroke.
 F1: their harmonic mean. Distances are in paper coordinates [mm].
+
+A person never writes the same A twice: trial to trial the operator's letter is shifted by up to
+6 mm, scaled by 0.85-1.15 and slanted (``operator.HumanConfig``). Against the one canonical A at
+2 mm, the demonstrations themselves score a median F1 of only 0.67. ``registered_letter_score``
+first fits the canonical strokes to the ink with a shift, scale and rotation inside that range
+(``Registration``) and then scores: "an A of the kind the person wrote". The demonstrations
+score >= 0.97 that way (notebook 06), which calibrates the success threshold.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import astuple, dataclass
 
 import numpy as np
 
@@ -18,6 +25,9 @@ __all__ = [
     "letter_score",
     "n_strokes",
     "point_to_segments_mm",
+    "Registration",
+    "register_letter",
+    "registered_letter_score",
     "teleop_report",
     "writing_force",
 ]
@@ -66,6 +76,80 @@ def letter_score(ink_xy_mm: np.ndarray, strokes_mm: np.ndarray, tol_mm: float = 
     coverage = covered / total
     f1 = 0.0 if coverage + precision == 0 else 2 * coverage * precision / (coverage + precision)
     return LetterScore(coverage, precision, f1, int(len(ink)))
+
+
+@dataclass(frozen=True)
+class Registration:
+    """The similarity transform fitted to the ink and its allowed range (the operator's)."""
+
+    shift_mm: tuple[float, float] = (0.0, 0.0)
+    scale: float = 1.0
+    rotation_rad: float = 0.0
+    max_shift_mm: float = 6.0  # operator.HumanConfig: offsets clipped at +-6 mm
+    scale_range: tuple[float, float] = (0.85, 1.15)  # operator.HumanConfig: size clipped at 0.85-1.15
+    max_rotation_rad: float = 0.1  # operator.HumanConfig: slant spread 0.03 rad, ~3 sigma
+
+    def apply(self, strokes_mm: np.ndarray) -> np.ndarray:
+        """Strokes (S, 2, 2) scaled and rotated about the sheet's centre, then shifted [mm]."""
+        c, s = np.cos(self.rotation_rad), np.sin(self.rotation_rad)
+        rot = np.array([[c, -s], [s, c]])
+        return np.asarray(strokes_mm, dtype=float) * self.scale @ rot.T + np.asarray(self.shift_mm)
+
+
+def _stroke_samples(strokes_mm: np.ndarray, step_mm: float) -> np.ndarray:
+    pts = []
+    for a, b in strokes_mm:
+        n = max(2, int(np.ceil(np.linalg.norm(b - a) / step_mm)) + 1)
+        pts.append(a + np.linspace(0, 1, n)[:, None] * (b - a))
+    return np.concatenate(pts)
+
+
+def register_letter(
+    ink_xy_mm: np.ndarray, strokes_mm: np.ndarray, bounds: Registration = Registration(), clip_mm: float = 5.0
+) -> Registration:
+    """Fit a shift, scale and rotation (inside ``bounds``' range) of the strokes (S, 2, 2) to the ink (K, 2).
+
+    Minimises a symmetric chamfer distance (ink to strokes and strokes to ink, each clipped at
+    ``clip_mm`` so that stray ink does not drag the fit) with bounded Powell from the identity.
+    No ink: the identity.
+    """
+    from scipy.optimize import minimize
+
+    strokes = np.asarray(strokes_mm, dtype=float)
+    ink = np.asarray(ink_xy_mm, dtype=float).reshape(-1, 2)
+    if len(ink) == 0:
+        return bounds
+    ink = ink[:: max(1, int(np.ceil(len(ink) / 600)))]
+    samples = _stroke_samples(strokes, 1.0)
+
+    def transform(p: np.ndarray) -> Registration:
+        shift = (float(p[0]), float(p[1]))
+        return Registration(shift, float(p[2]), float(p[3]), *astuple(bounds)[3:])
+
+    def cost(p: np.ndarray) -> float:
+        reg = transform(p)
+        to_strokes = np.minimum(point_to_segments_mm(ink, reg.apply(strokes)), clip_mm)
+        moved = samples * p[2] @ _rot(p[3]).T + p[:2]
+        to_ink = np.minimum(np.sqrt(((moved[:, None, :] - ink[None]) ** 2).sum(-1)).min(axis=1), clip_mm)
+        return float((to_strokes**2).mean() + (to_ink**2).mean())
+
+    m = bounds.max_shift_mm
+    box = [(-m, m), (-m, m), bounds.scale_range, (-bounds.max_rotation_rad, bounds.max_rotation_rad)]
+    res = minimize(cost, np.array([0.0, 0.0, 1.0, 0.0]), method="Powell", bounds=box, options={"xtol": 1e-3})
+    return transform(res.x)
+
+
+def _rot(r: float) -> np.ndarray:
+    c, s = np.cos(r), np.sin(r)
+    return np.array([[c, -s], [s, c]])
+
+
+def registered_letter_score(
+    ink_xy_mm: np.ndarray, strokes_mm: np.ndarray, tol_mm: float = 2.0, bounds: Registration = Registration()
+) -> tuple[LetterScore, Registration]:
+    """``letter_score`` against the strokes after ``register_letter``: (score, the fitted transform)."""
+    reg = register_letter(ink_xy_mm, strokes_mm, bounds)
+    return letter_score(ink_xy_mm, reg.apply(strokes_mm), tol_mm), reg
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,11 @@
 """``python -m lettersim reproduce``: run every implemented stage, write results/.
 
-Stages land issue by issue; each writes its figures as PNG and its numbers into
-``results/summary.json``. Today: the simulated Touch pair, identification, bilateral control,
-the demonstrations with their spectra, and the trained models' figures (from the shipped
-checkpoints). Autonomous writing and the height experiments are the next stage.
+Each stage writes its figures as PNG and its numbers into ``results/summary.json``: the
+simulated Touch pair, identification, bilateral control, the demonstrations with their spectra,
+the trained models, and the models writing alone (the height sweep as ``results/table.md``,
+Figs. 8/10 as ``ink_grid.png``, the F1 sweep, and the sudden height change of Fig. 11).
+``--retrain`` trains CONV, MD and PLT afresh into ``results/models/`` first (about 8 min; with
+``--fast`` a few hundred updates, enough to run the pipeline, not to write well).
 """
 
 from __future__ import annotations
@@ -146,15 +148,65 @@ def _models() -> dict:
     return rows
 
 
-def reproduce(out: str | Path = "results", fast: bool = False) -> dict:
-    """Run every implemented stage; write ``out/summary.json`` and figures. Returns the summary."""
+FAST_SWEEP = {"heights_mm": (10.0, 55.0), "seeds": 1, "duration_s": 15.0}
+FULL_SWEEP = {"heights_mm": (10.0, 25.0, 40.0, 55.0, 70.0, 85.0, 100.0), "seeds": 5, "duration_s": 45.0}
+
+
+def _checkpoints(out: Path, fast: bool, retrain: bool) -> dict[str, Path]:
+    folder = Path(__file__).resolve().parents[1] / "data"
+    if not retrain:
+        return {name: folder / "models" / f"{name}.pt" for name in ("conv", "md", "plt")}
+    from lettersim.models.recipe import train_and_save
+
+    (out / "models").mkdir(parents=True, exist_ok=True)
+    paths = {}
+    for name in ("conv", "md", "plt"):
+        paths[name] = out / "models" / f"{name}.pt"
+        train_and_save(name, folder / "demos", paths[name], epochs=200 if fast else None, progress=False)
+    return paths
+
+
+def _autonomy(out: Path, fast: bool, retrain: bool) -> dict:
+    import matplotlib.pyplot as plt
+
+    from lettersim import plotting
+    from lettersim.experiments import height_change, height_sweep, table_markdown
+
+    paths = _checkpoints(out, fast, retrain)
+    sweep = FAST_SWEEP if fast else FULL_SWEEP
+    names = {"conv": "CONV", "md": "MD", "plt": "PLT"}
+    summaries, trials = height_sweep({names[k]: p for k, p in paths.items()}, progress=False, **sweep)
+    atomic_write_text(out / "table.md", table_markdown(summaries))
+    fig, axes = plt.subplots(3, len(sweep["heights_mm"]), figsize=(2.2 * len(sweep["heights_mm"]), 7), squeeze=False)
+    plotting.ink_grid(trials, axes=axes)
+    _save_figure(fig, out / "ink_grid.png")
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    plotting.sweep_f1(summaries, ax=ax)
+    _save_figure(fig, out / "sweep_f1.png")
+    plt.close(fig)
+    change = height_change(paths["plt"], seeds=1 if fast else 5, progress=False)
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    plotting.height_change(change.moved[0], change.at_s, axes=axes)
+    _save_figure(fig, out / "height_change.png")
+    plt.close(fig)
+    per_model = {
+        name: {h: {k: row[k] for k in ("f1_mean", "f1_std", "success_rate", "force_mean_n")} for h, row in s.items()}
+        for name, s in summaries.items()
+    }
+    return {"sweep": dict(sweep), "per_model": per_model, "height_change_plt": change.to_dict()}
+
+
+def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = False) -> dict:
+    """Run every stage; write ``out/summary.json``, ``out/table.md`` and figures. Returns the summary."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    summary = {"fast": bool(fast), "stages": {}}
+    summary = {"fast": bool(fast), "retrain": bool(retrain), "stages": {}}
     summary["stages"]["foundation"] = _foundation(out)
     summary["stages"]["identification"] = _identification(out, fast)
     summary["stages"]["control"] = _control(out)
     summary["stages"]["demonstrations"] = _demonstrations(out)
     summary["stages"]["models"] = _models()
+    summary["stages"]["autonomy"] = _autonomy(out, fast, retrain)
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
     return summary

@@ -62,3 +62,53 @@ def test_a_replay_of_the_wrong_size_is_a_clear_error(demo40):
             reference_strokes_mm=demo40.reference_strokes_mm,
             progress=False,
         )
+
+
+class CountingPolicy:
+    """Says 'go to the start pose + 0.1 rad on joint 1' and counts its resets."""
+
+    def __init__(self, theta0):
+        self.theta0, self.resets, self.steps = np.asarray(theta0), 0, 0
+
+    def reset(self, n):
+        self.resets += 1
+
+    def step(self, theta_s, dtheta_s, tau_s):
+        self.steps += 1
+        out = np.zeros((len(theta_s), 9))
+        out[:, :3] = self.theta0 + [0.1, 0.0, 0.0]
+        return out
+
+
+def test_warm_up_holds_the_start_pose_and_letters_restart_the_policy(demo40):
+    pol = CountingPolicy(demo40.theta_s[0])
+    (tr,) = run_autonomous(
+        pol,
+        [40.0],
+        2.0,
+        theta0=demo40.theta_s[0],
+        reference_strokes_mm=demo40.reference_strokes_mm,
+        letter_s=1.0,
+        warmup_s=0.2,
+        progress=False,
+    )
+    assert pol.resets == 2 and pol.steps == 100  # one reset per letter; stepped in the warm-up too
+    np.testing.assert_array_equal(tr.reference[:10, :3], np.repeat(tr.slave[:1, :3], 10, axis=0))
+    np.testing.assert_array_equal(tr.reference[:10, 3:], 0.0)
+    np.testing.assert_allclose(tr.reference[10:50, 0], demo40.theta_s[0, 0] + 0.1)  # then the policy's
+    np.testing.assert_array_equal(tr.reference[50:60, :3], np.repeat(tr.slave[50:51, :3], 10, axis=0))
+    assert len(tr.ink_t_s) == len(tr.ink_xy_mm)
+
+
+def test_warm_up_longer_than_a_letter_is_a_clear_error(demo40):
+    with pytest.raises(ValueError, match="warmup_s = 2.0 s must be shorter than letter_s = 1.0 s"):
+        run_autonomous(
+            CountingPolicy(demo40.theta_s[0]),
+            [40.0],
+            2.0,
+            theta0=demo40.theta_s[0],
+            reference_strokes_mm=demo40.reference_strokes_mm,
+            letter_s=1.0,
+            warmup_s=2.0,
+            progress=False,
+        )

@@ -6,8 +6,16 @@ import pytest
 
 from lettersim.__main__ import main
 from lettersim.data import Dataset
-from lettersim.experiments import SUCCESS_F1, TrialScore, evaluate_model, start_pose, summarise
-from lettersim.metrics import n_strokes
+from lettersim.experiments import (
+    SUCCESS_F1,
+    TrialScore,
+    evaluate_model,
+    height_change,
+    start_pose,
+    summarise,
+    table_markdown,
+)
+from lettersim.metrics import Registration, letter_score, n_strokes, registered_letter_score
 from lettersim.operator import LETTER_A
 from lettersim.params import TRUE_SLAVE
 from lettersim.sim.kinematics import forward_kinematics
@@ -37,10 +45,71 @@ def test_success_threshold_is_calibrated_on_the_demonstrations():
     assert min(f1) >= 0.97 > SUCCESS_F1  # every human letter clears the bar with room to spare
 
 
+@pytest.fixture(scope="module")
+def human_scores():
+    ds = Dataset.load(ROOT / "data" / "demos" / "demos_20ms")
+    inks = [d.pen_xy_mm[d.f_contact_n > 0.05] for d in ds]
+    raw = np.array([letter_score(ink, LETTER_A.strokes_mm).f1 for ink in inks])
+    registered = np.array([registered_letter_score(ink, LETTER_A.strokes_mm)[0].f1 for ink in inks])
+    return raw, registered
+
+
+def test_human_letters_against_the_one_canonical_a_need_registration(human_scores):
+    raw, registered = human_scores
+    # the person's letters vary in place, size and slant: against one fixed A at 2 mm, half fail
+    assert np.median(raw) < SUCCESS_F1
+    # registered within the operator's own range, every one of them is an A again
+    assert registered.min() >= 0.97
+
+
+def test_registration_recovers_a_known_transform():
+    true = Registration((3.0, -2.0), 1.08, 0.05)
+    strokes = true.apply(LETTER_A.strokes_mm)
+    ink = np.concatenate([a + np.linspace(0, 1, 200)[:, None] * (b - a) for a, b in strokes])
+    score, fit = registered_letter_score(ink, LETTER_A.strokes_mm)
+    assert score.f1 > 0.99 and letter_score(ink, LETTER_A.strokes_mm).f1 < 0.8
+    np.testing.assert_allclose(fit.shift_mm, true.shift_mm, atol=0.3)
+    assert fit.scale == pytest.approx(1.08, abs=0.01) and fit.rotation_rad == pytest.approx(0.05, abs=0.01)
+
+
+@pytest.mark.parametrize(
+    "what",
+    ["one leg", "shifted 15 mm", "a V"],
+)
+def test_registration_does_not_turn_a_wrong_letter_into_an_a(what):
+    s = LETTER_A.strokes_mm
+    if what == "one leg":
+        strokes = s[:1]
+    elif what == "shifted 15 mm":  # beyond the operator's +-6 mm
+        strokes = s + np.array([15.0, 0.0])
+    else:  # the A upside down, without its bar
+        strokes = s[:2] * np.array([1.0, -1.0])
+    ink = np.concatenate([a + np.linspace(0, 1, 200)[:, None] * (b - a) for a, b in strokes])
+    assert registered_letter_score(ink, s)[0].f1 < SUCCESS_F1
+
+
 def test_summarise():
-    rows = [TrialScore("plt", 25.0, s, f1, 1.0, 1.0, 1.0, 3) for s, f1 in enumerate([0.9, 0.5, 0.85, 0.1])]
+    rows = [TrialScore("plt", 25.0, s, f1, 1.0, 1.0, 0.5, 1.0, 3) for s, f1 in enumerate([0.9, 0.5, 0.85, 0.1])]
     out = summarise(rows)["25"]
     assert out["success_rate"] == 0.5 and out["f1_mean"] == pytest.approx(0.5875)
+    table = table_markdown({"PLT": summarise(rows)})
+    assert "25 mm" in table and "0.59 ± 0.32 (50%)" in table and table.count("\n") == 3
+
+
+def test_height_change_compares_with_the_same_run_unmoved():
+    hc = height_change(
+        ROOT / "data" / "models" / "plt.pt", 55.0, 40.0, at_s=0.8, seeds=2, duration_s=3.0, window_s=0.5, progress=False
+    )
+    t = hc.moved[0].t_s
+    for m, u in zip(hc.moved, hc.unmoved, strict=True):
+        before = t < 0.8
+        np.testing.assert_array_equal(m.slave[before], u.slave[before])  # one run until the move
+        assert not np.array_equal(m.slave[~before], u.slave[~before])
+    d = hc.to_dict()
+    assert d["seeds"] == 2 and set(d) >= {"dtheta2_rad", "dtau2_nm", "force_moved_n", "force_unmoved_n"}
+    with pytest.raises(ValueError, match="to_mm = 150"):
+        height_change(ROOT / "data" / "models" / "plt.pt", 55.0, 150.0, progress=False)
+
 
 
 def test_evaluate_runs_a_checkpoint_and_saves_trials(tmp_path):

@@ -168,12 +168,17 @@ class MDModel(SeqModel):
         j0 = torch.clamp(torch.div(start + r - 1, r, rounding_mode="floor"), max=pairs - n_low)
         return j0, n_low
 
-    def window_loss(self, streams: dict, trial: torch.Tensor, start: torch.Tensor, length: int) -> torch.Tensor:
+    def window_loss(
+        self, streams: dict, trial: torch.Tensor, start: torch.Tensor, length: int, burn_in: int = 0
+    ) -> torch.Tensor:
+        """Sum of both RNNs' mean squared errors, leaving out the first ``burn_in`` 20 ms steps
+        (RNN_LOW: the 400 ms steps that start within them, at most all but one)."""
         j0, n_low = self.low_window(streams, start, length)
         high = self.rnn_high(gather(streams["x_high"], trial, start, length))  # (B, L, 9)
         low = self.rnn_low(gather(streams["x_low"], trial, j0, n_low))  # (B, L / 20, 9)
-        return F.mse_loss(high, gather(streams["y_high"], trial, start, length)) + F.mse_loss(
-            low, gather(streams["y_low"], trial, j0, n_low)
+        b_low = min(-(-burn_in // self.config.ratio), n_low - 1)
+        return F.mse_loss(high[:, burn_in:], gather(streams["y_high"], trial, start, length)[:, burn_in:]) + (
+            F.mse_loss(low[:, b_low:], gather(streams["y_low"], trial, j0, n_low)[:, b_low:])
         )
 
     def predict_bands(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

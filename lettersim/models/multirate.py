@@ -135,10 +135,13 @@ class MultiRateLSTM(SeqModel):
         xn = self.hold(norm["x"](x))
         return {"x": to_tensor(xn[:, :-1]), "y": to_tensor(norm["y"](y)[:, 1:])}
 
-    def window_loss(self, streams: dict, trial: torch.Tensor, start: torch.Tensor, length: int) -> torch.Tensor:
+    def window_loss(
+        self, streams: dict, trial: torch.Tensor, start: torch.Tensor, length: int, burn_in: int = 0
+    ) -> torch.Tensor:
+        """Mean squared error over windows, leaving out each window's first ``burn_in`` steps."""
         xb = gather(streams["x"], trial, start, length)  # (B, L, 9)
         yb = gather(streams["y"], trial, start, length)  # (B, L, 9)
-        return F.mse_loss(self.net(xb), yb)
+        return F.mse_loss(self.net(xb)[:, burn_in:], yb[:, burn_in:])
 
     def predict(self, x: np.ndarray) -> np.ndarray:
         norm = self._require_normaliser()

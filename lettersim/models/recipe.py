@@ -24,22 +24,34 @@ DATASET_NAME = "demos_20ms"  # the dataset file inside --data, at the model peri
 
 
 def train_and_save(
-    model: str, data: str | Path, out: str | Path, epochs: int | None = None, seed: int = 0, progress: bool = True
+    model: str,
+    data: str | Path,
+    out: str | Path,
+    epochs: int | None = None,
+    seed: int = 0,
+    input_noise: float | None = None,
+    progress: bool = True,
 ) -> dict:
     """Train ``model`` ("conv", "md", "plt") on ``data``/demos_20ms, save ``out`` (+ ``.json``); return the summary."""
     data, out = Path(data), Path(out)
     dataset_path = data / DATASET_NAME
     dataset = Dataset.load(dataset_path)
-    cfg = TrainConfig(seed=seed) if epochs is None else TrainConfig(epochs=epochs, seed=seed)
+    changes = {"seed": seed}
+    if epochs is not None:
+        changes["epochs"] = epochs
+    if input_noise is not None:
+        changes["input_noise"] = input_noise
+    cfg = TrainConfig(**changes)
     net = build_model(model, seed=seed)
     history = fit(net, dataset, cfg, progress=progress)
     errors = evaluate(net, dataset, history.val_trials)
     summary = {
         "model": net.name,
         "command": f"python -m lettersim train --model {model} --data {data} --out {out} "
-        f"--epochs {cfg.epochs} --seed {seed}",
+        f"--epochs {cfg.epochs} --seed {seed} --input-noise {cfg.input_noise:g}",
         "epochs": cfg.epochs,
         "seed": seed,
+        "input_noise": cfg.input_noise,
         "wall_s": round(history.wall_s, 1),
         "ms_per_epoch": round(1e3 * history.wall_s / cfg.epochs, 1),
         "final_train_loss": history.final_train_loss,

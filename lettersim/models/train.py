@@ -68,6 +68,8 @@ class TrainConfig:
     val_per_height: int = 1  # not in the paper: held-out trials per paper height (0: none)
     val_every: int = 20  # epochs between validations
     chunks: int = 2  # parts of a mini-batch run at once, one thread each (results depend on it, not on cores)
+    input_noise: float = 0.3  # not in the paper: std of Gaussian noise on the normalised inputs (0: none)
+    burn_in: int = 0  # not in the paper: steps at each window's start left out of the loss (the LSTM's warm-up)
 
     def __post_init__(self) -> None:
         check_size("epochs", self.epochs, 1, 10_000_000)
@@ -79,6 +81,11 @@ class TrainConfig:
         check_size("val_per_height", self.val_per_height, 0, 1000)
         check_size("val_every", self.val_every, 1, 10_000_000)
         check_size("chunks", self.chunks, 1, 64)
+        check_size("burn_in", self.burn_in, 0, self.window_len - 1)
+        if not (isinstance(self.input_noise, int | float) and math.isfinite(self.input_noise)):
+            raise ValueError(f"input_noise = {self.input_noise!r} must be a number in [0, 2] (normalised units)")
+        if not 0 <= self.input_noise <= 2:
+            raise ValueError(f"input_noise = {self.input_noise!r} is out of range; allowed: [0, 2] (normalised units)")
         if self.chunks > self.batch_windows:
             raise ValueError(f"chunks = {self.chunks} must not exceed batch_windows = {self.batch_windows}")
 
@@ -209,6 +216,7 @@ class Trainer:
 
     def __init__(self, model: SeqModel, streams: dict, cfg: TrainConfig) -> None:
         self.model, self.streams, self.cfg = model, streams, cfg
+        self.noise_gen = torch.Generator().manual_seed(cfg.seed + 1)  # apart from the windows' generator
         self.params = [p for p in model.parameters() if p.requires_grad]
         self.opt = torch.optim.Adam(self.params, lr=cfg.lr)
         workers = min(cfg.chunks, _cpus()) - 1
@@ -222,11 +230,29 @@ class Trainer:
 
     def _grad(self, trial: torch.Tensor, start: torch.Tensor) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]:
         weight = len(trial) / self.cfg.batch_windows  # chunk means add up to the batch mean
-        loss = self.model.window_loss(self.streams, trial, start, self.cfg.window_len) * weight
+        loss = self.model.window_loss(self._noisy, trial, start, self.cfg.window_len, self.cfg.burn_in) * weight
         return loss.detach(), torch.autograd.grad(loss, self.params)
+
+    def noisy_streams(self) -> dict:
+        """The training streams with fresh Gaussian noise on every input stream (keys ``x...``).
+
+        Why: the simulated demonstrations are so clean that the slave's state at step k already
+        tells the master's at k + 1 (copying it is nearly as good as the model); a network trained
+        on them copies, and in the closed loop, where its own output becomes its next input, any
+        error then stays or grows. Noisy inputs with clean targets make it lean on its memory of
+        the letter and pull a perturbed state back towards the demonstrated one (notebook 06).
+        """
+        sigma = self.cfg.input_noise
+        if sigma == 0:
+            return self.streams
+        return {
+            k: v + sigma * torch.randn(v.shape, generator=self.noise_gen) if k.startswith("x") else v
+            for k, v in self.streams.items()
+        }
 
     def step(self, trial: torch.Tensor, start: torch.Tensor) -> float:
         """Loss (before the update) of the mini-batch of windows (trial (B,), start (B,)); one Adam step."""
+        self._noisy = self.noisy_streams()
         results = self._chunks(self._grad, trial, start)
         for i, p in enumerate(self.params):
             g = results[0][1][i]
@@ -242,7 +268,7 @@ class Trainer:
 
         def part(t: torch.Tensor, s: torch.Tensor) -> torch.Tensor:
             with torch.inference_mode():
-                return self.model.window_loss(streams, t, s, self.cfg.window_len) * (len(t) / n)
+                return self.model.window_loss(streams, t, s, self.cfg.window_len, self.cfg.burn_in) * (len(t) / n)
 
         return float(sum(self._chunks(part, trial, start)))
 
