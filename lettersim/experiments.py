@@ -65,6 +65,7 @@ class TrialScore:
     f1_unregistered: float  # against the canonical A as it stands
     force_mean_n: float
     strokes: int
+    theta_outside: float = 0.0  # share of ticks with a slave angle outside the training range (+-5 %)
 
 
 def evaluate_model(
@@ -101,15 +102,24 @@ def evaluate_model(
         seed=0,
         progress=progress,
     )
-    scores = [score_trial(tr, str(name), s) for tr, s in zip(trials, grid_s, strict=True)]
+    lo, hi = theta_range(ckpt.model)
+    scores = [score_trial(tr, str(name), s, lo, hi) for tr, s in zip(trials, grid_s, strict=True)]
     if save_trials is not None:
         for tr, sc in zip(trials, scores, strict=True):
             tr.save(Path(save_trials) / f"{name}_{sc.height_mm:g}mm_seed{sc.seed}")
     return (scores, trials) if return_trials else scores
 
 
-def score_trial(trial, model: str, seed: int) -> TrialScore:
-    """The letter score (registered and not), writing force and strokes of one autonomous run."""
+def theta_range(model) -> tuple[np.ndarray, np.ndarray]:
+    """The slave angles' (3,) min and max [rad] in the model's training data (its normaliser)."""
+    norm = model.normaliser
+    mm = norm["x"] if "x" in norm else norm["x_low"]  # MD: the low band of theta is theta, slowly
+    return np.asarray(mm.lo[:3]), np.asarray(mm.hi[:3])
+
+
+def score_trial(trial, model: str, seed: int, theta_lo=None, theta_hi=None) -> TrialScore:
+    """The letter score (registered and not), writing force and strokes of one autonomous run;
+    with the training range of the angles, the share of ticks outside it by more than 5 %."""
     sc, _ = registered_letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
     raw = letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
     dt = float(trial.t_s[1] - trial.t_s[0]) if len(trial.t_s) > 1 else 0.02
@@ -125,7 +135,15 @@ def score_trial(trial, model: str, seed: int) -> TrialScore:
         raw.f1,
         force.mean_n,
         n_strokes(trial.contact_force_n, dt, window_s=0.02),
+        _outside(trial.slave[:, :3], theta_lo, theta_hi),
     )
+
+
+def _outside(theta: np.ndarray, lo, hi) -> float:
+    if lo is None or hi is None:
+        return 0.0
+    margin = 0.05 * (np.asarray(hi) - np.asarray(lo))
+    return float(np.any((theta < lo - margin) | (theta > hi + margin), axis=1).mean())
 
 
 def summarise(scores: list[TrialScore]) -> dict:
@@ -139,6 +157,7 @@ def summarise(scores: list[TrialScore]) -> dict:
             "f1_std": round(float(f1.std()), 4),
             "success_rate": round(float((f1 >= SUCCESS_F1).mean()), 3),
             "force_mean_n": round(float(np.mean([r.force_mean_n for r in rows])), 3),
+            "theta_outside": round(float(np.mean([r.theta_outside for r in rows])), 3),
             "trials": [asdict(r) for r in rows],
         }
     return out
@@ -182,10 +201,11 @@ def table_markdown(summaries: dict[str, dict]) -> str:
 class HeightChange:
     """The paper moved from ``from_mm`` to ``to_mm`` at ``at_s``: the run and the same run unmoved.
 
-    Per seed (arrays (seeds,)): over the ``window_s`` after the change, the mean difference of the
-    slave's theta2 [rad] and tau_res2 [N m] between the moved and the unmoved run, and the writing
-    force [N] in each; ``theta2_before_rad`` etc. give the same difference in the window before
-    (zero up to noise: both runs are the same until the change).
+    Per seed (arrays (seeds,)), over the ``window_s`` after the change and only at the ticks when
+    *both* runs have the pen on the paper (> 0.3 N): the mean difference (moved - unmoved) of the
+    slave's theta2 [rad] and tau_res2 [N m], and how long that was [s]; and the mean pen force
+    [N] of each run over its own writing ticks in the window. ``tau2_writing_nm``: the unmoved
+    run's mean |tau_res2| while writing, for scale.
     """
 
     from_mm: float
@@ -196,12 +216,19 @@ class HeightChange:
     unmoved: list
     dtheta2_rad: np.ndarray
     dtau2_nm: np.ndarray
+    both_writing_s: np.ndarray
     force_moved_n: np.ndarray
     force_unmoved_n: np.ndarray
-    tau2_writing_nm: np.ndarray  # the unmoved run's |tau_res2| while writing, for scale
+    tau2_writing_nm: np.ndarray
 
     def to_dict(self) -> dict:
+        """Means and spreads over the seeds whose two runs wrote together for at least 0.2 s."""
+        ok = self.both_writing_s >= 0.2
+
         def stat(x: np.ndarray) -> dict:
+            x = x[ok]
+            if not len(x):
+                return {"mean": None, "std": None}
             return {"mean": round(float(np.mean(x)), 4), "std": round(float(np.std(x)), 4)}
 
         return {
@@ -210,8 +237,10 @@ class HeightChange:
             "at_s": self.at_s,
             "window_s": self.window_s,
             "seeds": len(self.moved),
+            "seeds_writing_in_both": int(ok.sum()),
             "dtheta2_rad": stat(self.dtheta2_rad),
             "dtau2_nm": stat(self.dtau2_nm),
+            "both_writing_s": stat(self.both_writing_s),
             "force_moved_n": stat(self.force_moved_n),
             "force_unmoved_n": stat(self.force_unmoved_n),
             "tau2_writing_nm": stat(self.tau2_writing_nm),
@@ -225,7 +254,7 @@ def height_change(
     at_s: float = 7.0,
     seeds: int = 5,
     duration_s: float = 15.0,
-    window_s: float = 1.0,
+    window_s: float = 4.0,
     progress: bool = True,
 ) -> HeightChange:
     """Fig. 11: write at ``from_mm``, move the paper to ``to_mm`` at ``at_s``; compare with no move.
@@ -237,8 +266,8 @@ def height_change(
 
     for name, v in (("from_mm", from_mm), ("to_mm", to_mm)):
         check_range(name, v, *PAPER_HEIGHT_RANGE_MM, "mm")
+    check_range("window_s", window_s, 0.1, 30.0, "s")
     check_range("at_s", at_s, 0.5, duration_s - window_s, "s")
-    check_range("window_s", window_s, 0.1, 10.0, "s")
     if not isinstance(seeds, (int, np.integer)) or seeds < 1:
         raise ValueError(f"seeds = {seeds!r} must be an integer >= 1")
     ckpt = load_checkpoint(model_path)
@@ -250,23 +279,22 @@ def height_change(
     )
     unmoved = run_autonomous(ckpt.model.stepper(), heights, duration_s, progress=progress, **kw)
     t = moved[0].t_s
-    after = (t >= at_s) & (t < at_s + window_s)
     dt = float(t[1] - t[0])
-
-    def mean_force(tr) -> float:
-        f = tr.contact_force_n[after]
-        return float(f.mean())
-
-    return HeightChange(
-        float(from_mm),
-        float(to_mm),
-        float(at_s),
-        float(window_s),
-        moved,
-        unmoved,
-        np.array([np.mean(m.slave[after, 1] - u.slave[after, 1]) for m, u in zip(moved, unmoved, strict=True)]),
-        np.array([np.mean(m.slave[after, 7] - u.slave[after, 7]) for m, u in zip(moved, unmoved, strict=True)]),
-        np.array([mean_force(m) for m in moved]),
-        np.array([mean_force(u) for u in unmoved]),
-        np.array([np.mean(np.abs(u.slave[u.contact_force_n > 0.3, 7])) if dt else 0.0 for u in unmoved]),
-    )
+    after = (t >= at_s) & (t < at_s + window_s)
+    rows = []
+    for m, u in zip(moved, unmoved, strict=True):
+        wm, wu = m.contact_force_n > 0.3, u.contact_force_n > 0.3
+        both = after & wm & wu
+        n = int(both.sum())
+        rows.append(
+            (
+                float(np.mean(m.slave[both, 1] - u.slave[both, 1])) if n else 0.0,
+                float(np.mean(m.slave[both, 7] - u.slave[both, 7])) if n else 0.0,
+                n * dt,
+                float(m.contact_force_n[after & wm].mean()) if (after & wm).any() else 0.0,
+                float(u.contact_force_n[after & wu].mean()) if (after & wu).any() else 0.0,
+                float(np.abs(u.slave[wu, 7]).mean()) if wu.any() else 0.0,
+            )
+        )
+    cols = [np.array(c) for c in zip(*rows, strict=True)]
+    return HeightChange(float(from_mm), float(to_mm), float(at_s), float(window_s), moved, unmoved, *cols)

@@ -190,10 +190,8 @@ def _autonomy(out: Path, fast: bool, retrain: bool) -> dict:
     plotting.height_change(change.moved[0], change.at_s, axes=axes)
     _save_figure(fig, out / "height_change.png")
     plt.close(fig)
-    per_model = {
-        name: {h: {k: row[k] for k in ("f1_mean", "f1_std", "success_rate", "force_mean_n")} for h, row in s.items()}
-        for name, s in summaries.items()
-    }
+    keys = ("f1_mean", "f1_std", "success_rate", "force_mean_n", "theta_outside")
+    per_model = {name: {h: {k: row[k] for k in keys} for h, row in s.items()} for name, s in summaries.items()}
     return {"sweep": dict(sweep), "per_model": per_model, "height_change_plt": change.to_dict()}
 
 

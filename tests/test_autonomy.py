@@ -112,3 +112,44 @@ def test_warm_up_longer_than_a_letter_is_a_clear_error(demo40):
             warmup_s=2.0,
             progress=False,
         )
+
+
+MODELS = SHIPPED.parents[1] / "models"
+
+
+@pytest.fixture(scope="module")
+def plt_letters():
+    """One letter at 40 mm (a trained height) by the shipped PLT and by the paper's plain recipe."""
+    from lettersim.experiments import start_pose
+    from lettersim.models import load_checkpoint
+    from lettersim.operator import LETTER_A
+
+    out = {}
+    for name, path in (("noise", MODELS / "plt.pt"), ("plain", MODELS / "plain" / "plt.pt")):
+        (out[name],) = run_autonomous(
+            load_checkpoint(path).model.stepper(),
+            [40.0],
+            15.0,
+            theta0=start_pose([40.0]),
+            reference_strokes_mm=LETTER_A.strokes_mm,
+            progress=False,
+        )
+    return out
+
+
+def test_the_shipped_plt_writes_an_a_alone_at_a_trained_height(plt_letters):
+    from lettersim.experiments import SUCCESS_F1
+    from lettersim.metrics import registered_letter_score
+
+    tr = plt_letters["noise"]
+    assert registered_letter_score(tr.ink_xy_mm, tr.reference_strokes_mm)[0].f1 >= SUCCESS_F1
+
+
+def test_the_papers_plain_recipe_does_not(plt_letters):
+    # notebook 06: without input noise the network copies the slave and loses the letter; if
+    # this starts to pass, the notebook's explanation needs a new look
+    from lettersim.experiments import SUCCESS_F1
+    from lettersim.metrics import registered_letter_score
+
+    tr = plt_letters["plain"]
+    assert registered_letter_score(tr.ink_xy_mm, tr.reference_strokes_mm)[0].f1 < SUCCESS_F1

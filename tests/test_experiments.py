@@ -111,7 +111,6 @@ def test_height_change_compares_with_the_same_run_unmoved():
         height_change(ROOT / "data" / "models" / "plt.pt", 55.0, 150.0, progress=False)
 
 
-
 def test_evaluate_runs_a_checkpoint_and_saves_trials(tmp_path):
     scores = evaluate_model(
         ROOT / "data" / "models" / "plt.pt", [40.0], seeds=2, duration_s=1.0, save_trials=tmp_path, progress=False

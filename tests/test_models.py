@@ -299,3 +299,50 @@ def test_evaluate_reports_errors_in_units(trained, small):
     ev = evaluate(model, small, hist.val_trials)
     assert ev["units"] == {"theta": "rad", "dtheta": "rad/s", "tau": "N m"}
     assert all(v > 0 for v in ev["rmse"].values()) and all(v > 0 for v in ev["copy_rmse"].values())
+
+
+def _streams(model, small):
+    x, y = slave_master_arrays(small)
+    model.normaliser = model.fit_normaliser(x, y)
+    return model.prepare(x, y)
+
+
+@pytest.mark.parametrize("name", ["plt", "md"])
+def test_input_noise_perturbs_the_inputs_only_and_is_seeded(small, name):
+    from lettersim.models.train import Trainer
+
+    model = build_model(name)
+    streams = _streams(model, small)
+    cfg = TrainConfig(epochs=1, input_noise=0.3)
+    a, b = Trainer(model, streams, cfg), Trainer(model, streams, cfg)
+    try:
+        na, nb = a.noisy_streams(), b.noisy_streams()
+        for key, clean in streams.items():
+            if key.startswith("x"):
+                assert float((na[key] - clean).std()) == pytest.approx(0.3, rel=0.05), key
+                assert torch.equal(na[key], nb[key]), key  # the same seed, the same noise
+            else:
+                assert na[key] is clean, key  # targets stay clean
+        assert not torch.equal(a.noisy_streams()[model.main_stream], na[model.main_stream])  # fresh every step
+        quiet = Trainer(model, streams, TrainConfig(epochs=1, input_noise=0.0))
+        assert quiet.noisy_streams() is streams
+    finally:
+        for t in (a, b):
+            t.close()
+
+
+@pytest.mark.parametrize("name", ["conv", "md"])
+def test_burn_in_leaves_the_first_steps_of_each_window_out(small, name):
+    model = build_model(name)
+    streams = _streams(model, small)
+    trial, start = torch.tensor([0, 1]), torch.tensor([0, 40])
+    full = model.window_loss(streams, trial, start, 100)
+    assert torch.equal(model.window_loss(streams, trial, start, 100, 0), full)
+    assert not torch.equal(model.window_loss(streams, trial, start, 100, 60), full)
+
+
+def test_noise_and_burn_in_bad_values_are_clear_errors():
+    with pytest.raises(ValueError, match=r"input_noise = -0.1 is out of range; allowed: \[0, 2\]"):
+        TrainConfig(input_noise=-0.1)
+    with pytest.raises(ValueError, match="burn_in = 300"):
+        TrainConfig(burn_in=300)

@@ -1,4 +1,8 @@
-"""The shipped checkpoints are what `python -m lettersim train` makes from the shipped dataset."""
+"""The shipped checkpoints are what `python -m lettersim train` makes from the shipped dataset.
+
+data/models/NAME.pt: the recipe with input noise (sigma 0.3); data/models/plain/NAME.pt: the
+paper's recipe as written (no noise), kept to show why the noise is there (notebook 06).
+"""
 
 import json
 from dataclasses import replace
@@ -21,16 +25,21 @@ def shipped():
     return Dataset.load(DATASET)
 
 
-@pytest.mark.parametrize("name", ["conv", "md", "plt"])
-def test_shipped_checkpoint_is_a_full_default_training(shipped, name):
-    ck = load_checkpoint(MODELS / f"{name}.pt", expect=name)
+CHECKPOINTS = [("conv", ""), ("md", ""), ("plt", ""), ("conv", "plain/"), ("md", "plain/"), ("plt", "plain/")]
+
+
+@pytest.mark.parametrize("name, folder", CHECKPOINTS)
+def test_shipped_checkpoint_is_a_full_default_training(shipped, name, folder):
+    ck = load_checkpoint(MODELS / f"{folder}{name}.pt", expect=name)
     assert ck.train_config.epochs == 2000 and ck.train_config.seed == 0
+    assert ck.train_config.input_noise == (0.0 if folder else 0.3) and ck.train_config.burn_in == 0
     assert len(ck.history.train_loss) == 2000
-    retrain = f"python -m lettersim train --model {name} --data data/demos --out data/models/{name}.pt"
+    noise = " --input-noise 0" if folder else ""
+    retrain = f"python -m lettersim train --model {name} --data data/demos --out data/models/{folder}{name}.pt{noise}"
     assert ck.meta["dataset"]["npz_sha256"] == _sha256(DATASET.with_suffix(".npz")), (
         f"the shipped dataset changed since data/models/{name}.pt was trained: run `{retrain}`"
     )
-    summary = json.loads((MODELS / f"{name}.json").read_text())
+    summary = json.loads((MODELS / f"{folder}{name}.json").read_text())
     assert summary["final_val_loss"] == pytest.approx(ck.history.final_val_loss)
     # it learned: on the held-out trials its one-step predictions explain more than half of the
     # variance of every group (R^2 > 0.5, variance about the training trials' mean)
@@ -43,10 +52,10 @@ def test_shipped_checkpoint_is_a_full_default_training(shipped, name):
         assert 1 - residual / spread > 0.5, group
 
 
-@pytest.mark.parametrize("name", ["conv", "md", "plt"])
-def test_shipped_history_is_what_this_code_trains(shipped, name):
-    """The first 10 epochs again, from the same seeds: the stored losses come back."""
-    ck = load_checkpoint(MODELS / f"{name}.pt", expect=name)
+@pytest.mark.parametrize("name, folder", CHECKPOINTS)
+def test_shipped_history_is_what_this_code_trains(shipped, name, folder):
+    """The first 10 epochs again, from the same seeds (noise included): the stored losses come back."""
+    ck = load_checkpoint(MODELS / f"{folder}{name}.pt", expect=name)
     again = fit(
         build_model(name, seed=ck.train_config.seed), shipped, replace(ck.train_config, epochs=10), progress=False
     )
@@ -55,4 +64,4 @@ def test_shipped_history_is_what_this_code_trains(shipped, name):
 
 
 def test_shipped_checkpoints_are_small():
-    assert sum(p.stat().st_size for p in MODELS.glob("*.pt")) < 5e6
+    assert sum(p.stat().st_size for p in MODELS.rglob("*.pt")) < 5e6
