@@ -134,9 +134,18 @@ def score_trial(trial, model: str, seed: int, theta_lo=None, theta_hi=None) -> T
         sc.precision,
         raw.f1,
         force.mean_n,
-        n_strokes(trial.contact_force_n, dt, window_s=0.02),
+        _strokes(trial),
         _outside(trial.slave[:, :3], theta_lo, theta_hi),
     )
+
+
+def _strokes(trial) -> int:
+    """Pen-downs of at least 0.1 s from the 1 kHz ink (the 20 ms force samples alias the pen's
+    ~150 Hz micro-bounce into false lifts)."""
+    ms = np.round(np.asarray(trial.ink_t_s) * 1e3).astype(int)
+    f = np.zeros(int(round(trial.t_s[-1] * 1e3)) + 21 if len(trial.t_s) else 1)
+    f[ms[ms < len(f)]] = np.asarray(trial.ink_force_n)[ms < len(f)]
+    return n_strokes(f, 1e-3, window_s=0.02)
 
 
 def _outside(theta: np.ndarray, lo, hi) -> float:

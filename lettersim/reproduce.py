@@ -148,6 +148,7 @@ def _models() -> dict:
     return rows
 
 
+RETRAIN_FAST_EPOCHS = 200  # --retrain --fast: enough to run the pipeline, not to write well
 FAST_SWEEP = {"heights_mm": (10.0, 55.0), "seeds": 1, "duration_s": 15.0}
 FULL_SWEEP = {"heights_mm": (10.0, 25.0, 40.0, 55.0, 70.0, 85.0, 100.0), "seeds": 5, "duration_s": 45.0}
 
@@ -162,7 +163,8 @@ def _checkpoints(out: Path, fast: bool, retrain: bool) -> dict[str, Path]:
     paths = {}
     for name in ("conv", "md", "plt"):
         paths[name] = out / "models" / f"{name}.pt"
-        train_and_save(name, folder / "demos", paths[name], epochs=200 if fast else None, progress=False)
+        epochs = RETRAIN_FAST_EPOCHS if fast else None
+        train_and_save(name, folder / "demos", paths[name], epochs=epochs, progress=False)
     return paths
 
 

@@ -38,3 +38,15 @@ def test_reproduce_writes_summary_and_figures(tmp_path):
     for png in ("touch_pair.png", "workspace.png"):
         assert (out / png).stat().st_size > 10_000
     assert not list(out.glob(".*.tmp"))  # atomic writes leave no temporaries
+
+
+def test_reproduce_retrain_trains_all_three_into_out(tmp_path, monkeypatch):
+    from lettersim import reproduce as rep
+    from lettersim.models import load_checkpoint
+
+    monkeypatch.setattr(rep, "RETRAIN_FAST_EPOCHS", 2)
+    paths = rep._checkpoints(tmp_path, fast=True, retrain=True)
+    assert set(paths) == {"conv", "md", "plt"}
+    for name, path in paths.items():
+        assert path.parent == tmp_path / "models" and path.with_suffix(".json").exists()
+        assert load_checkpoint(path, expect=name).train_config.epochs == 2
