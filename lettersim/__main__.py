@@ -1,4 +1,4 @@
-"""Command line: ``python -m lettersim {bench,collect,evaluate,reproduce,sysid,train} ...``."""
+"""Command line: ``python -m lettersim {bench,collect,evaluate,reproduce,sweep,sysid,train} ...``."""
 
 from __future__ import annotations
 
@@ -72,6 +72,34 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     summary = reproduce(args.out, fast=args.fast, retrain=args.retrain)
     print(json.dumps(summary, indent=1))
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from lettersim.sweep import SweepConfig, run_sweep
+
+    backend = args.backend or ("dask" if args.scheduler else "joblib")
+    if args.scheduler is not None and backend != "dask":
+        raise ValueError(f"--scheduler applies to --backend dask only, not to {backend!r}")
+    cfg = SweepConfig(
+        theta_periods_s=tuple(ms / 1e3 for ms in args.theta_periods_ms),
+        tau_periods_s=tuple(ms / 1e3 for ms in args.tau_periods_ms),
+        heights_mm=tuple(args.heights_mm),
+        epochs=args.epochs,
+        duration_s=args.duration_s,
+        seed=args.seed,
+    )
+    summary = run_sweep(
+        cfg, args.out, backend, n_jobs=args.jobs, client=args.scheduler, data=args.data, progress=not args.json
+    )
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        taus = "".join(f"{f'tau {tau * 1e3:g} ms':>14}" for tau in summary["tau_periods_s"])
+        print(f"mean F1 over {cfg.heights_mm} mm\n{'':>14}{taus}")
+        for theta, row in zip(summary["theta_periods_s"], summary["f1_mean"], strict=True):
+            print(f"{f'theta {theta * 1e3:g} ms':>14}" + "".join(f"{f1:>14.3f}" for f1 in row))
+        print(f"computed {len(summary['computed'])}, skipped {len(summary['skipped'])} cells; wrote {args.out}")
     return 0
 
 
@@ -171,6 +199,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
     p.add_argument("--retrain", action="store_true", help="train CONV, MD and PLT afresh instead of the shipped ones")
     p.set_defaults(func=_reproduce)
+    p = sub.add_parser("sweep", help="train and score a multi-rate LSTM per (theta, tau) sampling period")
+    p.add_argument("--out", default="results/sweep", help="output folder, one JSON per cell (default: results/sweep)")
+    p.add_argument("--data", default="data/demos", help="dataset folder holding demos_20ms (default: data/demos)")
+    p.add_argument("--theta-periods-ms", type=float, nargs="+", default=[20.0, 200.0, 400.0])
+    p.add_argument("--tau-periods-ms", type=float, nargs="+", default=[20.0, 100.0])
+    p.add_argument("--epochs", type=int, default=2000, help="mini-batch updates per cell (default 2000)")
+    p.add_argument("--heights-mm", type=float, nargs="+", default=[25.0, 55.0, 85.0])
+    p.add_argument("--duration-s", type=float, default=45.0, help="three letters (default 45 s)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--backend", choices=["joblib", "dask", "serial"], default=None, help="default: joblib")
+    p.add_argument("--jobs", type=int, default=2, help="cells at once (joblib; dask without --scheduler)")
+    p.add_argument("--scheduler", default=None, help="a Dask scheduler address, e.g. tcp://host:8786")
+    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    p.set_defaults(func=_sweep)
     p = sub.add_parser("sysid", help="identify both arms (Sec. III) and write data/identified_params.json")
     p.add_argument("--json", action="store_true", help="print one JSON line")
     p.add_argument("--out", default=None, help="params file (default: data/identified_params.json)")

@@ -1,0 +1,379 @@
+"""Sampling-period sweep: how well does a multi-rate LSTM write alone, per (theta, tau) hold period?
+
+A *cell* is one pair (theta_period_s, tau_period_s): a ``MultiRateLSTM`` that holds the angle
+and velocity for ``theta_period_s`` and the torque for ``tau_period_s`` (CONV is 20 ms / 20 ms,
+PLT 400 ms / 20 ms, Sec. IV-D-2) is trained on ``demos_20ms`` and then writes alone at the
+unlearned heights; its score is the registered letter F1 (``metrics.registered_letter_score``)
+per height and their mean. Every cell uses the same seed (initial weights, mini-batches,
+encoder noise), so cells differ only in their periods.
+
+Cells run through an existing engine, never a home-made pool:
+
+- ``backend="joblib"``: ``joblib.Parallel`` (loky processes) on this machine, ``n_jobs`` at once.
+- ``backend="dask"``: a ``dask.distributed`` cluster. Pass a ``Client``, a scheduler address,
+  or nothing (a ``LocalCluster`` of ``n_jobs`` one-thread workers is started and closed).
+- ``backend="serial"``: one after the other in this process (debugging, notebooks).
+
+Each cell runs with one torch thread, so the backends give the same numbers bit for bit.
+Results go to ``out_dir/cell_<theta_ms>_<tau_ms>.json`` atomically as each cell finishes (the
+process that called ``run_sweep`` writes them: Dask workers need no shared disk). A rerun skips
+the cells already done with the same configuration (periods, heights, epochs, duration, seed,
+model and training configs, dataset hash, control parameters), so an interrupted sweep resumes
+and a grown grid only trains its new cells; a corrupted cell file is redone with a warning.
+``out_dir/summary.json`` holds the grid; ``load_sweep`` returns it as arrays for a heat map.
+
+A real cluster::
+
+    dask scheduler                                   # on host, listens on tcp://host:8786
+    PYTHONPATH=/path/to/repo dask worker tcp://host:8786 --nworkers 8 --nthreads 1   # per node
+    python -m lettersim sweep --backend dask --scheduler tcp://host:8786 --out results/sweep
+
+Workers need only the same lettersim, torch and dask versions importable: the dataset and the
+identified control parameters are loaded once here and sent to them. Give each worker process
+one thread (``--nthreads 1``): torch's thread settings are per process, and every cell already
+uses two (its mini-batch is trained in ``TrainConfig.chunks`` = 2 parts at once).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import warnings
+from collections.abc import Iterator
+from contextlib import closing, contextmanager
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from lettersim._io import atomic_write_text
+from lettersim.models.multirate import period_steps
+from lettersim.models.net import check_size
+from lettersim.params import check_range
+from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
+
+__all__ = ["BACKENDS", "SweepConfig", "SweepGrid", "cell_path", "load_sweep", "run_cell", "run_sweep"]
+
+BACKENDS = ("joblib", "dask", "serial")
+MODEL_PERIOD_S = 0.02  # Sec. IV-A: the LSTM runs every 20 ms; hold periods are whole multiples of it
+MAX_PERIOD_S = 10.0  # not in the paper: longer holds than 10 s leave a 15 s letter almost open loop
+SUMMARY_NAME = "summary.json"
+
+
+def _floats(name: str, values, unit: str) -> tuple[float, ...]:
+    """A non-empty tuple of distinct floats from a sequence, or a ValueError naming ``name``."""
+    if isinstance(values, str | bytes) or not hasattr(values, "__iter__"):
+        raise ValueError(f"{name} = {values!r} must be a sequence of numbers in {unit}, e.g. (0.02, 0.4)")
+    out = []
+    for i, v in enumerate(values):
+        if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating):
+            raise ValueError(f"{name}[{i}] = {v!r} must be a number in {unit}")
+        out.append(float(round(float(v), 9)))  # 0.06000000000000001 (from 60 * 1e-3) -> 0.06
+    if not out:
+        raise ValueError(f"{name} is empty; give at least one value in {unit}")
+    if len(set(out)) != len(out):
+        raise ValueError(f"{name} = {tuple(out)} {unit} has repeated values; give each once")
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """The grid of hold periods, where each cell's model writes, and how long it trains."""
+
+    theta_periods_s: tuple[float, ...] = (0.02, 0.2, 0.4)  # theta (and dtheta) hold [s]: CONV's 20 ms .. PLT's 400 ms
+    tau_periods_s: tuple[float, ...] = (0.02, 0.1)  # tau_res hold [s]: Sec. IV-D-2 keeps force at 20 ms
+    heights_mm: tuple[float, ...] = (25.0, 55.0, 85.0)  # unlearned heights (trained: 10, 40, 70 mm)
+    epochs: int = 2000  # Sec. IV-C: 2000 mini-batch updates
+    duration_s: float = 45.0  # three 15 s letters, as in experiments.evaluate_model
+    seed: int = 0  # initial weights, validation split, mini-batches and encoder noise of every cell
+
+    def __post_init__(self) -> None:
+        for name, unit in (("theta_periods_s", "s"), ("tau_periods_s", "s"), ("heights_mm", "mm")):
+            object.__setattr__(self, name, _floats(name, getattr(self, name), unit))
+        for name in ("theta_periods_s", "tau_periods_s"):
+            for i, p in enumerate(getattr(self, name)):
+                period_steps(f"{name}[{i}]", p, MODEL_PERIOD_S, MAX_PERIOD_S)
+        for i, h in enumerate(self.heights_mm):
+            check_range(f"heights_mm[{i}]", h, *PAPER_HEIGHT_RANGE_MM, "mm")
+        check_size("epochs", self.epochs, 1, 10_000_000)
+        if isinstance(self.duration_s, bool) or not isinstance(self.duration_s, int | float):
+            raise ValueError(f"duration_s = {self.duration_s!r} must be a number in s; allowed: [0.02, 600] s")
+        check_range("duration_s", self.duration_s, MODEL_PERIOD_S, 600.0, "s")
+        check_size("seed", self.seed, 0, 2**63 - 1)
+
+    @property
+    def cells(self) -> list[tuple[float, float]]:
+        """Every (theta_period_s, tau_period_s), theta-major: row i of the grid is theta_periods_s[i]."""
+        return [(th, tau) for th in self.theta_periods_s for tau in self.tau_periods_s]
+
+
+class SweepGrid(NamedTuple):
+    """A sweep as arrays for a heat map: axes [s] and the mean F1 (n_theta, n_tau), NaN where not run."""
+
+    theta_periods_s: np.ndarray  # (n_theta,)
+    tau_periods_s: np.ndarray  # (n_tau,)
+    f1: np.ndarray  # (n_theta, n_tau)
+
+
+def cell_path(out_dir: str | Path, theta_period_s: float, tau_period_s: float) -> Path:
+    """``out_dir/cell_<theta_ms>_<tau_ms>.json``, e.g. cell_400_20.json for PLT."""
+    return Path(out_dir) / f"cell_{round(theta_period_s * 1e3)}_{round(tau_period_s * 1e3)}.json"
+
+
+def _model_and_train_configs(cfg: SweepConfig, theta_period_s: float, tau_period_s: float):
+    from lettersim.models import MultiRateConfig, TrainConfig
+
+    theta, tau = theta_period_s, tau_period_s
+    model_cfg = MultiRateConfig(theta_period_s=theta, dtheta_period_s=theta, tau_period_s=tau)
+    return model_cfg, TrainConfig(epochs=cfg.epochs, seed=cfg.seed)
+
+
+def run_cell(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, dataset, control=None) -> dict:
+    """Train one multi-rate LSTM on ``dataset`` (20 ms) and let it write alone at ``cfg.heights_mm``.
+
+    control: (master, slave) ArmParams for the DOB/RFOB (default: the identified ones, as
+    ``run_autonomous``). Returns the periods [s], the per-height and mean F1, the wall times [s],
+    the final training loss and the model's name. Runs with the caller's torch threads.
+    """
+    from lettersim.autonomy import run_autonomous
+    from lettersim.experiments import start_pose
+    from lettersim.metrics import registered_letter_score
+    from lettersim.models import MultiRateLSTM, fit
+    from lettersim.operator import LETTER_A
+
+    model_cfg, train_cfg = _model_and_train_configs(cfg, theta_period_s, tau_period_s)
+    model = MultiRateLSTM(model_cfg, seed=cfg.seed)
+    history = fit(model, dataset, train_cfg, progress=False)
+    t0 = time.perf_counter()
+    master, slave = control if control is not None else (None, None)
+    trials = run_autonomous(
+        model.stepper(),
+        cfg.heights_mm,
+        cfg.duration_s,
+        theta0=start_pose(cfg.heights_mm),
+        reference_strokes_mm=LETTER_A.strokes_mm,
+        seed=cfg.seed,
+        control_master=master,
+        control_slave=slave,
+        progress=False,
+    )
+    f1 = [float(registered_letter_score(tr.ink_xy_mm, tr.reference_strokes_mm)[0].f1) for tr in trials]
+    return {
+        "theta_period_s": theta_period_s,
+        "tau_period_s": tau_period_s,
+        "heights_mm": list(cfg.heights_mm),
+        "f1": f1,
+        "f1_mean": float(np.mean(f1)),
+        "train_wall_s": round(float(history.wall_s), 3),
+        "eval_wall_s": round(time.perf_counter() - t0, 3),
+        "final_train_loss": float(history.final_train_loss),
+        "model": model.name,
+    }
+
+
+@contextmanager
+def _one_torch_thread() -> Iterator[None]:
+    import torch
+
+    saved = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(saved)
+
+
+def _cell_task(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, dataset, control) -> dict:
+    """What a worker runs: one cell with one torch thread (the same numbers on every backend)."""
+    with _one_torch_thread():
+        return run_cell(cfg, theta_period_s, tau_period_s, dataset, control)
+
+
+def _cell_config(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, dataset_sha256: str, control) -> dict:
+    """Everything a cell's numbers depend on, as JSON would give it back (tuples as lists)."""
+    model_cfg, train_cfg = _model_and_train_configs(cfg, theta_period_s, tau_period_s)
+    spec = {
+        "theta_period_s": theta_period_s,
+        "tau_period_s": tau_period_s,
+        "heights_mm": cfg.heights_mm,
+        "epochs": cfg.epochs,
+        "duration_s": cfg.duration_s,
+        "seed": cfg.seed,
+        "model_config": asdict(model_cfg),
+        "train_config": asdict(train_cfg),
+        "dataset_npz_sha256": dataset_sha256,
+        "control_params": {"master": asdict(control[0]), "slave": asdict(control[1])},
+    }
+    return json.loads(json.dumps(spec))
+
+
+def _finished(path: Path, spec: dict) -> dict | None:
+    """The cell's record if ``path`` holds a finished cell made with ``spec``; None (and why) otherwise."""
+    if not path.exists():
+        return None
+    try:
+        record = json.loads(path.read_text())
+        if not isinstance(record, dict) or not isinstance(record.get("f1"), list) or "f1_mean" not in record:
+            raise ValueError("not a cell record")
+    except (ValueError, UnicodeDecodeError) as err:
+        warnings.warn(f"{path} is corrupted ({err}); redoing the cell", stacklevel=3)
+        return None
+    if record.get("config") != spec:
+        warnings.warn(f"{path} was made with another configuration; redoing the cell", stacklevel=3)
+        return None
+    return record
+
+
+def _write_cell(out_dir: Path, record: dict, spec: dict) -> Path:
+    path = cell_path(out_dir, record["theta_period_s"], record["tau_period_s"])
+    return atomic_write_text(path, json.dumps({**record, "config": spec}, indent=1) + "\n")
+
+
+def _run_joblib(todo, cfg, dataset, control, n_jobs) -> Iterator[dict]:
+    from joblib import Parallel, delayed
+
+    parallel = Parallel(n_jobs=n_jobs, backend="loky", return_as="generator_unordered")
+    yield from parallel(delayed(_cell_task)(cfg, th, tau, dataset, control) for th, tau in todo)
+
+
+def _run_dask(todo, cfg, dataset, control, n_jobs, client) -> Iterator[dict]:
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    own_cluster = own_client = None
+    if client is None:
+        own_cluster = LocalCluster(n_workers=n_jobs, threads_per_worker=1, dashboard_address=None)
+        client = own_client = Client(own_cluster)
+    elif isinstance(client, str):
+        client = own_client = Client(client)
+    elif not isinstance(client, Client):
+        raise ValueError(f"client = {client!r} must be a dask.distributed.Client, a scheduler address or None")
+    futures = []
+    try:
+        data = client.scatter(dataset, broadcast=True)  # one copy per worker, not one per task (8 MB)
+        futures = [client.submit(_cell_task, cfg, th, tau, data, control, pure=False) for th, tau in todo]
+        for future in as_completed(futures):
+            yield future.result()
+    finally:
+        client.cancel([f for f in futures if not f.done()])
+        if own_client is not None:
+            own_client.close()
+        if own_cluster is not None:
+            own_cluster.close()
+
+
+def run_sweep(
+    cfg: SweepConfig,
+    out_dir: str | Path,
+    backend: str = "joblib",
+    n_jobs: int = 2,
+    client=None,
+    data: str | Path = "data/demos",
+    progress: bool = True,
+) -> dict:
+    """Run every cell of ``cfg`` not already in ``out_dir``; write each cell, then ``summary.json``.
+
+    backend: "joblib" (``n_jobs`` loky processes), "dask" (``client``: a Client, a scheduler
+    address such as "tcp://host:8786", or None for a local cluster of ``n_jobs`` workers) or
+    "serial". data: the folder holding ``demos_20ms``. Returns the summary: the axes [s], the
+    mean F1 (n_theta, n_tau), the per-height F1 (n_theta, n_tau, n_heights), the training wall
+    times [s], which cells were computed and which skipped.
+    """
+    from lettersim.data import Dataset
+    from lettersim.data.dataset import _sha256
+    from lettersim.models.recipe import DATASET_NAME
+    from lettersim.sysid import identified_or_nominal
+
+    if not isinstance(cfg, SweepConfig):
+        raise ValueError(f"cfg = {cfg!r} must be a SweepConfig")
+    if backend not in BACKENDS:
+        raise ValueError(f"backend = {backend!r} is not known; allowed: {', '.join(BACKENDS)}")
+    check_size("n_jobs", n_jobs, 1, 4096)
+    if client is not None and backend != "dask":
+        raise ValueError(f"client = {client!r} applies to backend 'dask' only, not to {backend!r}")
+    t0 = time.perf_counter()
+    out_dir = Path(out_dir)
+    dataset_path = Path(data) / DATASET_NAME
+    dataset = Dataset.load(dataset_path)
+    sha = _sha256(dataset_path.with_suffix(".npz"))
+    control = identified_or_nominal()
+    specs = {cell: _cell_config(cfg, *cell, sha, control) for cell in cfg.cells}
+    records = {}
+    for cell, spec in specs.items():
+        record = _finished(cell_path(out_dir, *cell), spec)
+        if record is not None:
+            records[cell] = record
+    todo = [cell for cell in cfg.cells if cell not in records]
+    skipped = [cell_path("", *c).name for c in cfg.cells if c in records]
+    if not todo:
+        results = (r for r in ())  # nothing to do: no pool, no cluster
+    elif backend == "serial":
+        results = (_cell_task(cfg, th, tau, dataset, control) for th, tau in todo)
+    elif backend == "joblib":
+        results = _run_joblib(todo, cfg, dataset, control, n_jobs)
+    else:
+        results = _run_dask(todo, cfg, dataset, control, n_jobs, client)
+    with closing(results), tqdm(total=len(todo), desc="sweep cells", unit="cell", disable=not progress) as bar:
+        for record in results:  # as each cell finishes, in any order
+            cell = (record["theta_period_s"], record["tau_period_s"])
+            _write_cell(out_dir, record, specs[cell])
+            records[cell] = record
+            bar.update()
+    summary = _summary(cfg, records, backend, sha, dataset_path)
+    summary["computed"] = [cell_path("", *c).name for c in todo]
+    summary["skipped"] = skipped
+    summary["wall_s"] = round(time.perf_counter() - t0, 2)
+    atomic_write_text(out_dir / SUMMARY_NAME, json.dumps(summary, indent=1) + "\n")
+    return summary
+
+
+def _summary(cfg: SweepConfig, records: dict, backend: str, sha: str, dataset_path: Path) -> dict:
+    def grid(key: str) -> list:
+        return [[records[(th, tau)][key] for tau in cfg.tau_periods_s] for th in cfg.theta_periods_s]
+
+    return {
+        "theta_periods_s": list(cfg.theta_periods_s),
+        "tau_periods_s": list(cfg.tau_periods_s),
+        "heights_mm": list(cfg.heights_mm),
+        "f1_mean": grid("f1_mean"),  # (n_theta, n_tau)
+        "f1": grid("f1"),  # (n_theta, n_tau, n_heights)
+        "train_wall_s": grid("train_wall_s"),
+        "cells": [[cell_path("", th, tau).name for tau in cfg.tau_periods_s] for th in cfg.theta_periods_s],
+        "config": asdict(cfg),
+        "dataset": {"path": str(dataset_path), "npz_sha256": sha},
+        "backend": backend,
+    }
+
+
+def load_sweep(out_dir: str | Path) -> SweepGrid:
+    """The sweep in ``out_dir`` as (theta_periods_s, tau_periods_s, mean F1 (n_theta, n_tau)).
+
+    Reads ``summary.json``; without one (a sweep still running or interrupted) assembles the
+    grid from the cell files there, NaN where a cell is missing.
+    """
+    out_dir = Path(out_dir)
+    summary = out_dir / SUMMARY_NAME
+    if summary.exists():
+        s = json.loads(summary.read_text())
+        return SweepGrid(np.array(s["theta_periods_s"]), np.array(s["tau_periods_s"]), np.array(s["f1_mean"], float))
+    records, configs = [], set()
+    for path in sorted(out_dir.glob("cell_*.json")):
+        try:
+            r = json.loads(path.read_text())
+            cell_cfg = {k: v for k, v in r["config"].items() if k not in ("theta_period_s", "tau_period_s")}
+            cell_cfg.pop("model_config")
+            configs.add(json.dumps(cell_cfg, sort_keys=True))
+            records.append((float(r["theta_period_s"]), float(r["tau_period_s"]), float(r["f1_mean"])))
+        except (ValueError, KeyError, TypeError, UnicodeDecodeError) as err:
+            warnings.warn(f"{path} is corrupted ({err}); left out", stacklevel=2)
+    if not records:
+        raise FileNotFoundError(f"{out_dir} holds neither {SUMMARY_NAME} nor any cell_*.json: run run_sweep first")
+    if len(configs) > 1:
+        raise ValueError(f"the cell files in {out_dir} come from {len(configs)} different sweeps; rerun run_sweep")
+    thetas = np.array(sorted({r[0] for r in records}))
+    taus = np.array(sorted({r[1] for r in records}))
+    f1 = np.full((len(thetas), len(taus)), np.nan)
+    for th, tau, value in records:
+        f1[np.searchsorted(thetas, th), np.searchsorted(taus, tau)] = value
+    return SweepGrid(thetas, taus, f1)

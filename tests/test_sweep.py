@@ -1,0 +1,167 @@
+"""The sampling-period sweep at tiny sizes: 2 x 1 cells, 2 epochs, one height, 1 s of writing."""
+
+import json
+import shutil
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lettersim import sweep
+from lettersim.__main__ import main
+from lettersim.sweep import SweepConfig, cell_path, load_sweep, run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "data" / "demos"
+TINY = SweepConfig(theta_periods_s=(0.02, 0.4), tau_periods_s=(0.02,), heights_mm=(55.0,), epochs=2, duration_s=1.0)
+CELLS = ["cell_20_20.json", "cell_400_20.json"]
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial")
+    return out, run_sweep(TINY, out, backend="serial", data=DATA, progress=False)
+
+
+def _copy(serial, tmp_path) -> Path:
+    out = tmp_path / "sweep"
+    shutil.copytree(serial[0], out)
+    return out
+
+
+def _fake_cell(calls: list):
+    def run_cell(cfg, theta_period_s, tau_period_s, dataset, control=None):
+        calls.append((theta_period_s, tau_period_s))
+        record = {"theta_period_s": theta_period_s, "tau_period_s": tau_period_s, "heights_mm": list(cfg.heights_mm)}
+        return record | {"f1": [0.5] * len(cfg.heights_mm), "f1_mean": 0.5, "train_wall_s": 0.0}
+
+    return run_cell
+
+
+def test_each_cell_is_written_atomically_with_its_config(serial):
+    out, summary = serial
+    assert sorted(p.name for p in out.iterdir()) == CELLS + ["summary.json"]  # no leftover temporaries
+    cell = json.loads(cell_path(out, 0.4, 0.02).read_text())
+    assert (cell["theta_period_s"], cell["tau_period_s"], cell["heights_mm"]) == (0.4, 0.02, [55.0])
+    assert len(cell["f1"]) == 1 and 0.0 <= cell["f1_mean"] <= 1.0 and cell["train_wall_s"] > 0
+    assert cell["config"]["epochs"] == 2 and cell["config"]["model_config"]["dtheta_period_s"] == 0.4
+    assert cell["model"] == "PLT"
+    assert summary["computed"] == CELLS and summary["skipped"] == []
+    grid = load_sweep(out)
+    np.testing.assert_array_equal(grid.theta_periods_s, [0.02, 0.4])
+    np.testing.assert_array_equal(grid.tau_periods_s, [0.02])
+    assert grid.f1.shape == (2, 1)
+    np.testing.assert_array_equal(grid.f1, summary["f1_mean"])
+
+
+def test_load_sweep_without_summary_assembles_the_cells(serial, tmp_path):
+    out = _copy(serial, tmp_path)
+    (out / "summary.json").unlink()
+    cell_path(out, 0.02, 0.02).unlink()
+    theta, tau, f1 = load_sweep(out)
+    np.testing.assert_array_equal(theta, [0.4])
+    assert f1.shape == (1, 1) and f1[0, 0] == serial[1]["f1_mean"][1][0]
+
+
+def test_rerun_skips_finished_cells(serial, tmp_path, monkeypatch):
+    out = _copy(serial, tmp_path)
+    mtimes = {p.name: p.stat().st_mtime_ns for p in out.glob("cell_*.json")}
+    calls = []
+    monkeypatch.setattr(sweep, "run_cell", _fake_cell(calls))
+    summary = run_sweep(TINY, out, backend="serial", data=DATA, progress=False)
+    assert calls == [] and summary["computed"] == [] and summary["skipped"] == CELLS
+    assert {p.name: p.stat().st_mtime_ns for p in out.glob("cell_*.json")} == mtimes
+    assert summary["f1_mean"] == serial[1]["f1_mean"]
+
+
+def test_a_grown_grid_trains_only_its_new_cells(serial, tmp_path, monkeypatch):
+    out = _copy(serial, tmp_path)
+    calls = []
+    monkeypatch.setattr(sweep, "run_cell", _fake_cell(calls))
+    grown = replace(TINY, tau_periods_s=(0.02, 0.1))
+    summary = run_sweep(grown, out, backend="serial", data=DATA, progress=False)
+    assert sorted(calls) == [(0.02, 0.1), (0.4, 0.1)] and summary["skipped"] == CELLS
+    assert np.shape(summary["f1_mean"]) == (2, 2)
+
+
+def test_a_cell_made_with_another_config_is_redone(serial, tmp_path, monkeypatch):
+    out = _copy(serial, tmp_path)
+    calls = []
+    monkeypatch.setattr(sweep, "run_cell", _fake_cell(calls))
+    with pytest.warns(UserWarning, match="another configuration"):
+        run_sweep(replace(TINY, epochs=3), out, backend="serial", data=DATA, progress=False)
+    assert len(calls) == 2
+
+
+def test_a_corrupted_cell_is_redone_with_a_warning(serial, tmp_path):
+    out = _copy(serial, tmp_path)
+    cell_path(out, 0.4, 0.02).write_text('{"theta_period_s": 0.4, "f1"')  # cut off mid-write
+    with pytest.warns(UserWarning, match="corrupted"):
+        summary = run_sweep(TINY, out, backend="serial", data=DATA, progress=False)
+    assert summary["computed"] == ["cell_400_20.json"] and summary["skipped"] == ["cell_20_20.json"]
+    assert summary["f1"] == serial[1]["f1"]  # the same seed gives the same cell again
+
+
+def test_joblib_gives_the_serial_numbers(serial, tmp_path):
+    summary = run_sweep(TINY, tmp_path, backend="joblib", n_jobs=2, data=DATA, progress=False)
+    assert summary["f1"] == serial[1]["f1"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == CELLS + ["summary.json"]
+
+
+def test_dask_at_a_scheduler_address_gives_the_serial_numbers(serial, tmp_path):
+    from dask.distributed import LocalCluster
+
+    kw = dict(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1")
+    with LocalCluster(dashboard_address=None, **kw) as cluster:
+        summary = run_sweep(TINY, tmp_path, backend="dask", client=cluster.scheduler_address, data=DATA, progress=False)
+    assert summary["f1"] == serial[1]["f1"]
+    assert summary["backend"] == "dask"
+
+
+@pytest.mark.parametrize(
+    "changes, match",
+    [
+        ({"theta_periods_s": (0.03,)}, r"theta_periods_s\[0\] = 0.03 s must be a whole multiple of the 0.02 s"),
+        ({"tau_periods_s": ()}, "tau_periods_s is empty"),
+        ({"tau_periods_s": 0.02}, "tau_periods_s = 0.02 must be a sequence"),
+        ({"theta_periods_s": (0.4, 0.4)}, "repeated"),
+        ({"theta_periods_s": (20.0,)}, r"up to 10 s"),
+        ({"heights_mm": (55.0, 200.0)}, r"heights_mm\[1\] = 200.0 mm is out of range; allowed: \[0.0, 110.0\] mm"),
+        ({"heights_mm": ("55",)}, r"heights_mm\[0\] = '55' must be a number in mm"),
+        ({"epochs": 0}, r"epochs = 0 is out of range; allowed: whole numbers in \[1, "),
+        ({"duration_s": 0.0}, r"duration_s = 0.0 s is out of range; allowed: \[0.02, 600.0\] s"),
+        ({"seed": -1}, r"seed = -1 is out of range"),
+    ],
+)
+def test_bad_config_is_a_clear_error(changes, match):
+    with pytest.raises(ValueError, match=match):
+        replace(TINY, **changes)
+
+
+def test_bad_run_arguments_are_clear_errors(tmp_path):
+    with pytest.raises(ValueError, match="backend = 'ray' is not known; allowed: joblib, dask, serial"):
+        run_sweep(TINY, tmp_path, backend="ray")
+    with pytest.raises(ValueError, match="n_jobs = 0 is out of range"):
+        run_sweep(TINY, tmp_path, n_jobs=0)
+    with pytest.raises(ValueError, match="applies to backend 'dask' only"):
+        run_sweep(TINY, tmp_path, backend="joblib", client="tcp://127.0.0.1:8786")
+
+
+def test_cli_prints_one_json_line(serial, tmp_path, capsys):
+    out = _copy(serial, tmp_path)  # the CLI's millisecond periods give the very same config: nothing to redo
+    argv = ["sweep", "--out", str(out), "--data", str(DATA), "--theta-periods-ms", "20", "400"]
+    argv += ["--tau-periods-ms", "20", "--epochs", "2", "--heights-mm", "55", "--duration-s", "1", "--json"]
+    assert main(argv) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 1
+    result = json.loads(lines[0])
+    assert result["skipped"] == CELLS and result["f1_mean"] == serial[1]["f1_mean"]
+    assert result["backend"] == "joblib"
+
+
+def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
+    assert main(["sweep", "--out", str(tmp_path), "--theta-periods-ms", "30"]) == 2
+    assert "theta_periods_s[0] = 0.03 s" in capsys.readouterr().err
+    assert main(["sweep", "--out", str(tmp_path), "--backend", "joblib", "--scheduler", "tcp://h:8786"]) == 2
+    assert "--scheduler applies to --backend dask only" in capsys.readouterr().err
