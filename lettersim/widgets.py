@@ -1,13 +1,35 @@
-"""ipywidgets panels. Every panel calls library functions and draws with ``plotting``."""
+"""ipywidgets panels. Every panel calls library functions and draws with ``plotting``.
+
+- ``band_split_explorer``: the LPF_LOW cut-off and a resampling period over one channel.
+- ``sampling_period_panel``: the per-group hold periods and g_LOW over one demonstration: what
+  CONV, PLT (or anything between) and MD would see of it.
+- ``train_and_try``: train a multi-rate LSTM with chosen hold periods, then let it write alone.
+
+Panels are ``ipywidgets.VBox`` es that carry their controls as attributes (``panel.theta_ms``,
+``panel.label``, ...), so a test or a notebook cell can drive them; callbacks run synchronously.
+"""
 
 from __future__ import annotations
 
+import html
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
+import lettersim
 from lettersim import plotting
+from lettersim.control.filters import check_cutoff
 from lettersim.data.preprocess import band_split, g_low_rad_s, resample, subsample
+from lettersim.data.windows import hold_index
 
-__all__ = ["band_split_explorer"]
+__all__ = ["TryResult", "band_split_explorer", "period_settings_text", "sampling_period_panel", "train_and_try"]
+
+MODEL_PERIOD_MS = 20  # Sec. IV-A: the LSTM runs every 20 ms; hold periods are whole multiples of it
+PERIOD_RANGE_MS = (20, 1000)  # the sliders' range [ms], in 20 ms steps
+PLT_PERIODS_MS = (400, 400, 20)  # Sec. IV-D-2: position (theta, dtheta) every 400 ms, force every 20 ms
+CONV_PERIODS_MS = (20, 20, 20)  # Sec. V-B: every input every 20 ms
+MD_CUTOFF_RAD_S = g_low_rad_s(0.4)  # eq. 10: pi / st_d with st_d = 400 ms: 7.85 rad/s
 
 
 def band_split_explorer(demo, channel: str = "theta_s", joint: int = 0):
@@ -52,4 +74,283 @@ def band_split_explorer(demo, channel: str = "theta_s", joint: int = 0):
     draw()
     panel = w.VBox([w.HBox([cutoff, period]), label, out])
     display(panel)
+    return panel
+
+
+# ---------------------------------------------------------------- sampling periods (Explorer)
+def _check_period_ms(name: str, period_ms) -> int:
+    """A hold period [ms] as an int, or a ValueError naming the allowed values."""
+    lo, hi = PERIOD_RANGE_MS
+    ok = isinstance(period_ms, int | float | np.integer | np.floating) and not isinstance(period_ms, bool)
+    ok = ok and math.isfinite(period_ms) and lo <= period_ms <= hi and float(period_ms) % MODEL_PERIOD_MS == 0
+    if not ok:
+        raise ValueError(
+            f"{name} = {period_ms!r} ms is not allowed; allowed: {lo}, {lo + MODEL_PERIOD_MS}, ... {hi} ms "
+            f"(whole multiples of the {MODEL_PERIOD_MS} ms model period)"
+        )
+    return int(period_ms)
+
+
+def _model_name(periods_ms: tuple[int, int, int]) -> str | None:
+    return {CONV_PERIODS_MS: "CONV", PLT_PERIODS_MS: "PLT"}.get(tuple(periods_ms))
+
+
+def period_settings_text(theta_ms: int, dtheta_ms: int, tau_ms: int, cutoff_rad_s: float) -> str:
+    """The settings in words, naming the paper's model they make (CONV: all 20 ms; PLT: 400, 400, 20 ms).
+
+    theta_ms, dtheta_ms, tau_ms: hold periods [ms] (20 .. 1000, multiples of 20); cutoff_rad_s:
+    MD's g_LOW [rad/s] in (0, pi / 20 ms), with its st_d = pi / g_LOW (eq. 10).
+    """
+    periods = tuple(
+        _check_period_ms(n, v) for n, v in (("theta_ms", theta_ms), ("dtheta_ms", dtheta_ms), ("tau_ms", tau_ms))
+    )
+    check_cutoff("cutoff_rad_s", cutoff_rad_s, MODEL_PERIOD_MS * 1e-3)
+    st_d_ms = math.pi / cutoff_rad_s * 1e3
+    text = (
+        f"θ period {periods[0]} ms · θ̇ period {periods[1]} ms · τ period {periods[2]} ms · "
+        f"g_LOW {cutoff_rad_s:.2f} rad/s (st_d {st_d_ms:.0f} ms)"
+    )
+    name = _model_name(periods)
+    if name == "CONV":
+        return text + " — that is the CONV model (every input every 20 ms)"
+    if name == "PLT":
+        return text + " — that is the PLT model"
+    return text + " — neither CONV nor PLT: a multi-rate LSTM of your own"
+
+
+def _period_sliders(theta_ms: int, dtheta_ms: int, tau_ms: int):
+    """Three IntSliders [ms] for the theta, dtheta and tau hold periods (20 ms steps)."""
+    import ipywidgets as w
+
+    lo, hi = PERIOD_RANGE_MS
+    style = {"description_width": "initial"}
+    return tuple(
+        w.IntSlider(
+            value=_check_period_ms(name, v),
+            min=lo,
+            max=hi,
+            step=MODEL_PERIOD_MS,
+            description=desc,
+            continuous_update=False,
+            style=style,
+        )
+        for name, v, desc in (
+            ("theta_ms", theta_ms, "θ period [ms]"),
+            ("dtheta_ms", dtheta_ms, "θ̇ period [ms]"),
+            ("tau_ms", tau_ms, "τ period [ms]"),
+        )
+    )
+
+
+def _check_dataset_20ms(dataset) -> None:
+    if abs(dataset.period_s - MODEL_PERIOD_MS * 1e-3) > 1e-9:
+        raise ValueError(
+            f"the dataset is sampled every {dataset.period_s * 1e3:g} ms; the models run every {MODEL_PERIOD_MS} ms: "
+            'load Dataset.load("data/demos/demos_20ms")'
+        )
+
+
+def _show(out, fig) -> None:
+    """Replace what ``out`` shows by ``fig`` (then closed, so that pyplot does not show it twice)."""
+    import matplotlib.pyplot as plt
+    from IPython import get_ipython
+    from IPython.display import display
+
+    if get_ipython() is not None:  # outside IPython there is nothing to show it in
+        with out:
+            out.clear_output(wait=True)
+            display(fig)
+    plt.close(fig)
+
+
+def sampling_period_panel(
+    dataset,
+    trial: int = 0,
+    *,
+    joint: int = 1,
+    theta_ms: int = PLT_PERIODS_MS[0],
+    dtheta_ms: int = PLT_PERIODS_MS[1],
+    tau_ms: int = PLT_PERIODS_MS[2],
+    cutoff_rad_s: float = MD_CUTOFF_RAD_S,
+):
+    """Sliders for the hold periods of θ, θ̇, τ [ms] and MD's g_LOW [rad/s] over one trial of a 20 ms dataset.
+
+    Shows the held θ, θ̇, τ of ``joint`` (0-based; 1 is θ2) against the slave's raw signals, and
+    the band split of θ and τ at g_LOW (``band_split``, causal, as MD uses it). Defaults: PLT's
+    periods (400, 400, 20 ms) and g_LOW = pi / 0.4 s = 7.85 rad/s (eq. 10). Returns a VBox with
+    attributes ``theta_ms``, ``dtheta_ms``, ``tau_ms``, ``cutoff_rad_s`` (the sliders), ``label``
+    (an HTML of class "lettersim-periods" stating the settings), ``out`` and ``figure`` (the
+    last drawn matplotlib figure). Every change redraws at once.
+    """
+    import ipywidgets as w
+    import matplotlib.pyplot as plt
+
+    _check_dataset_20ms(dataset)
+    if isinstance(trial, bool) or not isinstance(trial, int | np.integer) or not 0 <= trial < len(dataset):
+        raise ValueError(f"trial = {trial!r} is out of range; allowed: 0 .. {len(dataset) - 1}")
+    if joint not in (0, 1, 2):
+        raise ValueError(f"joint = {joint!r} is out of range; allowed: 0, 1, 2 (0-based: 1 is θ2)")
+    period_settings_text(theta_ms, dtheta_ms, tau_ms, cutoff_rad_s)  # validates them all
+    demo = dataset[int(trial)]
+    t = demo.t_s  # (T,) [s]
+    raw = np.stack([np.asarray(getattr(demo, c))[:, joint] for c in ("theta_s", "dtheta_s", "tau_res_s")])  # (3, T)
+    j = joint + 1
+    labels = (rf"$\theta_{j}$ [rad]", rf"$\dot\theta_{j}$ [rad/s]", rf"$\tau^{{res}}_{j}$ [N m]")
+
+    sliders = _period_sliders(theta_ms, dtheta_ms, tau_ms)
+    nyquist = math.pi / (MODEL_PERIOD_MS * 1e-3)  # 157.08 rad/s
+    cutoff = w.FloatLogSlider(
+        value=cutoff_rad_s,
+        base=10,
+        min=min(-1.0, math.floor(math.log10(cutoff_rad_s))),
+        max=math.log10(0.99 * nyquist),
+        step=0.01,
+        description="g_LOW [rad/s]",
+        readout_format=".2f",
+        continuous_update=False,
+        style={"description_width": "initial"},
+    )
+    label = w.HTML()
+    label.add_class("lettersim-periods")
+    out = w.Output()
+    panel = w.VBox([w.HBox(list(sliders)), cutoff, label, out])
+    panel.theta_ms, panel.dtheta_ms, panel.tau_ms = sliders
+    panel.cutoff_rad_s, panel.label, panel.out, panel.figure = cutoff, label, out, None
+
+    def draw(*_) -> None:
+        periods = [s.value for s in sliders]
+        try:
+            label.value = html.escape(period_settings_text(*periods, cutoff.value))
+        except ValueError as err:
+            label.value = f'<span style="color:#b00">{html.escape(str(err))}</span>'
+            return
+        held = np.stack([raw[c, hold_index(raw.shape[1], p // MODEL_PERIOD_MS)] for c, p in enumerate(periods)])
+        low, high = band_split(raw[[0, 2]], demo.period_s, cutoff.value, axis=1)  # (2, T) each
+        fig, axes = plt.subplots(5, 1, figsize=(9, 9.5), sharex=True, layout="constrained")
+        periods_s = [p * 1e-3 for p in periods]
+        plotting.period_panel(t, raw, held, low, high, labels, periods_s, cutoff.value, split_rows=(0, 2), axes=axes)
+        fig.suptitle(f"trial {trial}: paper at {demo.paper_height_mm:g} mm", fontsize=10)
+        panel.figure = fig
+        _show(out, fig)
+
+    for control in (*sliders, cutoff):
+        control.observe(draw, "value")
+    draw()
+    return panel
+
+
+# ---------------------------------------------------------------- train and try (Explorer)
+@dataclass(frozen=True, eq=False)
+class TryResult:
+    """One train-and-try run: the model, its training losses, its letter and the letter's score."""
+
+    model: object  # the trained MultiRateLSTM
+    history: object  # models.History
+    trial: object  # autonomy.Trial: the ink [mm] and the 20 ms logs
+    score: object  # metrics.LetterScore against the registered letter
+    height_mm: float
+
+
+def train_and_try(dataset, heights_mm=(25.0, 55.0, 85.0), *, duration_s: float = 15.0, seed: int = 0):
+    """A panel: choose hold periods [ms], a paper height [mm] and epochs; train, then write alone.
+
+    "Train and try" (or ``panel.run()``) trains a ``MultiRateLSTM`` with the chosen periods on
+    ``dataset`` (20 ms), lets it write one letter (``duration_s``, 15 s) at the chosen height and
+    shows the ink over the letter and its registered F1. Errors (an invalid period, too few
+    epochs) appear as a message in the panel. Returns a VBox with attributes ``theta_ms``,
+    ``dtheta_ms``, ``tau_ms``, ``height_mm``, ``epochs``, ``button``, ``progress``, ``status``,
+    ``out``, ``figure``, ``result`` (the last ``TryResult``) and ``run``.
+    """
+    import ipywidgets as w
+
+    from lettersim.params import check_range
+    from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
+
+    _check_dataset_20ms(dataset)
+    heights = [float(h) for h in np.atleast_1d(np.asarray(heights_mm, dtype=float))]
+    if not heights:
+        raise ValueError("heights_mm is empty; give at least one paper height in mm")
+    for i, h in enumerate(heights):
+        check_range(f"heights_mm[{i}]", h, *PAPER_HEIGHT_RANGE_MM, "mm")
+    check_range("duration_s", duration_s, MODEL_PERIOD_MS * 1e-3, 600.0, "s")
+
+    sliders = _period_sliders(*PLT_PERIODS_MS)
+    height = w.Dropdown(options=[(f"{h:g} mm", h) for h in heights], value=heights[0], description="paper height")
+    epochs = w.IntText(
+        value=30 if lettersim.FAST else 300, description="epochs", style={"description_width": "initial"}
+    )
+    button = w.Button(description="Train and try", button_style="primary", icon="play")
+    progress = w.IntProgress(value=0, min=0, max=3, description="", bar_style="")
+    status = w.HTML("Choose the periods, a height and the epochs, then train.")
+    status.add_class("lettersim-try-status")
+    out = w.Output()
+    panel = w.VBox([w.HBox(list(sliders)), w.HBox([height, epochs, button]), w.HBox([progress, status]), out])
+    panel.theta_ms, panel.dtheta_ms, panel.tau_ms = sliders
+    panel.height_mm, panel.epochs, panel.button, panel.progress = height, epochs, button, progress
+    panel.status, panel.out, panel.figure, panel.result = status, out, None, None
+
+    def stage(value: int, text: str) -> None:
+        progress.value = value
+        status.value = html.escape(text)
+
+    def run() -> TryResult | None:
+        """Train, write and score with the panel's settings; returns the result (None on an error)."""
+        import matplotlib.pyplot as plt
+
+        from lettersim.autonomy import run_autonomous
+        from lettersim.experiments import start_pose
+        from lettersim.metrics import registered_letter_score
+        from lettersim.models import MultiRateConfig, MultiRateLSTM, TrainConfig, fit
+        from lettersim.operator import LETTER_A
+        from lettersim.sim import SimulationDiverged
+
+        button.disabled = True
+        progress.bar_style = "info"
+        try:
+            periods_s = [s.value * 1e-3 for s in sliders]
+            cfg = MultiRateConfig(theta_period_s=periods_s[0], dtheta_period_s=periods_s[1], tau_period_s=periods_s[2])
+            train_cfg = TrainConfig(epochs=epochs.value, seed=seed)
+            model = MultiRateLSTM(cfg, seed=seed)
+            h = float(height.value)
+            stage(0, f"training {model.name} for {train_cfg.epochs} epochs on {len(dataset)} demonstrations …")
+            history = fit(model, dataset, train_cfg, progress=False)
+            stage(1, f"trained in {history.wall_s:.1f} s; writing alone for {duration_s:g} s at {h:g} mm …")
+            (trial,) = run_autonomous(
+                model.stepper(),
+                [h],
+                duration_s,
+                theta0=start_pose([h]),
+                reference_strokes_mm=LETTER_A.strokes_mm,
+                seed=seed,
+                progress=False,
+            )
+            stage(2, "scoring the letter …")
+            score, reg = registered_letter_score(trial.ink_xy_mm, LETTER_A.strokes_mm)
+        except (ValueError, SimulationDiverged) as err:
+            progress.bar_style = "danger"
+            status.value = f'<span style="color:#b00">Could not train and try: {html.escape(str(err))}</span>'
+            return None
+        except Exception as err:
+            progress.bar_style = "danger"
+            status.value = f'<span style="color:#b00">Unexpected {type(err).__name__}: {html.escape(str(err))}</span>'
+            raise
+        finally:
+            button.disabled = False
+        fig, ax = plt.subplots(figsize=(4.5, 4.5), layout="constrained")
+        plotting.ink_against_letter(
+            trial.ink_xy_mm, reg.apply(LETTER_A.strokes_mm), ax=ax, title=f"{model.name} at {h:g} mm: F1 {score.f1:.2f}"
+        )
+        panel.figure = fig
+        _show(out, fig)
+        progress.bar_style = "success"
+        stage(
+            3,
+            f"{model.name}, {train_cfg.epochs} epochs, paper at {h:g} mm: registered F1 {score.f1:.2f} "
+            f"(coverage {score.coverage:.2f}, precision {score.precision:.2f}; the demonstrations score about 1)",
+        )
+        panel.result = TryResult(model, history, trial, score, h)
+        return panel.result
+
+    panel.run = run
+    button.on_click(lambda _: run())
     return panel

@@ -1,0 +1,78 @@
+"""Checks for the classroom exercises of notebook 07: each takes a student's answer, returns a message.
+
+An answer left at ``None`` gets a hint instead of a verdict, so a notebook run unattended (CI)
+prints the same text every time. The expected answers are computed from the package (eq. 10,
+the shipped sweep), never typed in.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields
+
+import numpy as np
+
+__all__ = ["breaking_period_ms", "check_breaking_period", "check_g_low", "check_make_conv_write"]
+
+
+def check_g_low(answer_rad_s: float | None, st_d_s: float = 0.4) -> str:
+    """Exercise 1: the largest LPF_LOW cut-off [rad/s] a 400 ms low stream allows (eq. 10)."""
+    expected = math.pi / st_d_s
+    if answer_rad_s is None:
+        return f"not answered yet: which cut-off keeps the low band below the Nyquist frequency of {st_d_s:g} s?"
+    if not np.isfinite(answer_rad_s) or answer_rad_s <= 0:
+        return f"{answer_rad_s!r} rad/s is not a cut-off: it must be a positive number"
+    if abs(answer_rad_s - expected) <= 0.01 * expected:
+        return f"correct: eq. 10, g_LOW = pi / st_d = {expected:.2f} rad/s"
+    side = "above" if answer_rad_s > expected else "below"
+    return (
+        f"not quite: {answer_rad_s:.2f} rad/s is {side} the limit; "
+        f"sampled every {st_d_s:g} s, what is the Nyquist frequency?"
+    )
+
+
+def breaking_period_ms(grid, success_f1: float = 0.8, tau_period_s: float = 0.02) -> float | None:
+    """The shortest theta period [ms] in a sweep (``sweep.load_sweep``) whose mean F1 at the given
+    tau period falls below ``success_f1``, above a period that succeeds; None if none breaks."""
+    taus = np.asarray(grid.tau_periods_s, dtype=float)
+    col = int(np.argmin(np.abs(taus - tau_period_s)))
+    if abs(taus[col] - tau_period_s) > 1e-9:
+        raise ValueError(f"tau_period_s = {tau_period_s} s is not in the sweep; it has {sorted(taus.tolist())} s")
+    f1 = np.asarray(grid.f1, dtype=float)[:, col]
+    thetas = np.asarray(grid.theta_periods_s, dtype=float)
+    order = np.argsort(thetas)
+    ok_seen = False
+    for i in order:
+        if np.isnan(f1[i]):
+            return None
+        if f1[i] >= success_f1:
+            ok_seen = True
+        elif ok_seen:
+            return float(round(thetas[i] * 1e3))
+    return None
+
+
+def check_breaking_period(answer_ms: float | None, grid, success_f1: float = 0.8) -> str:
+    """Exercise 2: the theta period [ms] at which PLT (tau every 20 ms) stops writing, in the sweep."""
+    expected = breaking_period_ms(grid, success_f1)
+    if answer_ms is None:
+        return "not answered yet: read the heat map's tau = 20 ms column from short theta periods to long ones"
+    if expected is None:
+        return "this sweep has no period at which a writing model breaks: run a wider grid"
+    if abs(float(answer_ms) - expected) < 1e-6:
+        return f"correct: with theta held {expected:.0f} ms the letter score falls below {success_f1}"
+    return f"not quite: at {float(answer_ms):.0f} ms look again at the mean F1 against the threshold {success_f1}"
+
+
+def check_make_conv_write(answer: str | None) -> str:
+    """Exercise 3: which ``TrainConfig`` field turns the paper's failing CONV into one that writes?"""
+    from lettersim.models import TrainConfig
+
+    names = [f.name for f in fields(TrainConfig)]
+    if answer is None:
+        return "not answered yet: compare data/models/plain/conv.json with data/models/conv.json"
+    if answer not in names:
+        return f"{answer!r} is not a TrainConfig field; they are: {', '.join(names)}"
+    if answer == "input_noise":
+        return "correct: noise on the inputs stops the network from copying the slave (notebook 06)"
+    return f"not quite: {answer} is the same in both checkpoints"

@@ -1,0 +1,199 @@
+"""The Explorer panels (sampling periods, train and try) and the sweep heat map, driven without a browser."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from lettersim import plotting, widgets  # noqa: E402
+from lettersim.data import Dataset  # noqa: E402
+
+DEMOS_20MS = Path(__file__).resolve().parents[1] / "data" / "demos" / "demos_20ms"
+
+
+@pytest.fixture(scope="module")
+def dataset() -> Dataset:
+    return Dataset.load(DEMOS_20MS)
+
+
+@pytest.fixture(scope="module")
+def small(dataset) -> Dataset:
+    """Six trials: two per trained height (one trains, one validates)."""
+    demos = [d for h in sorted(set(dataset.heights_mm.tolist())) for d in dataset.at_height(h)[:2]]
+    return Dataset(tuple(demos), dataset.meta)
+
+
+@pytest.fixture(scope="module")
+def panel(dataset):
+    return widgets.sampling_period_panel(dataset, trial=0)
+
+
+def _held_theta(panel) -> np.ndarray:
+    return np.asarray(panel.figure.axes[0].lines[1].get_ydata())
+
+
+# ---------------------------------------------------------------- sampling_period_panel
+def test_panel_defaults_are_plt_and_md(panel):
+    assert (panel.theta_ms.value, panel.dtheta_ms.value, panel.tau_ms.value) == (400, 400, 20)
+    assert panel.cutoff_rad_s.value == pytest.approx(math.pi / 0.4)
+    assert "lettersim-periods" in panel.label._dom_classes
+    assert panel.label.value == (
+        "θ period 400 ms · θ̇ period 400 ms · τ period 20 ms · g_LOW 7.85 rad/s (st_d 400 ms) — that is the PLT model"
+    )
+    assert all(not s.continuous_update for s in (panel.theta_ms, panel.dtheta_ms, panel.tau_ms, panel.cutoff_rad_s))
+    assert len(panel.figure.axes) == 5
+
+
+def test_moving_a_slider_updates_label_and_figure(panel, dataset):
+    before_text, before_held = panel.label.value, _held_theta(panel)
+    panel.theta_ms.value = 200
+    assert panel.label.value != before_text
+    assert panel.label.value.startswith("θ period 200 ms")
+    assert "neither CONV nor PLT" in panel.label.value
+    held = _held_theta(panel)
+    assert not np.array_equal(held, before_held)
+    # what MultiRateLSTM.hold gives: x[k - k % 10] for 200 ms; and the same as the model's own hold
+    from lettersim.models import MultiRateConfig, MultiRateLSTM
+
+    x = np.concatenate([dataset[0].theta_s, dataset[0].dtheta_s, dataset[0].tau_res_s], axis=1)[None]  # (1, T, 9)
+    model = MultiRateLSTM(MultiRateConfig(theta_period_s=0.2, dtheta_period_s=0.4, tau_period_s=0.02))
+    np.testing.assert_allclose(held, model.hold(x)[0, :, 1])
+    k = np.arange(len(held))
+    np.testing.assert_allclose(held, dataset[0].theta_s[k - k % 10, 1])
+
+
+def test_conv_is_named_and_cutoff_moves_the_split(panel):
+    for s in (panel.theta_ms, panel.dtheta_ms, panel.tau_ms):
+        s.value = 20
+    assert panel.label.value.endswith("that is the CONV model (every input every 20 ms)")
+    low_before = np.asarray(panel.figure.axes[3].lines[1].get_ydata())
+    panel.cutoff_rad_s.value = 2.0
+    assert "g_LOW 2.00 rad/s (st_d 1571 ms)" in panel.label.value
+    assert not np.allclose(np.asarray(panel.figure.axes[3].lines[1].get_ydata()), low_before)
+    panel.theta_ms.value, panel.dtheta_ms.value = 400, 400
+    assert panel.label.value.endswith("that is the PLT model")
+
+
+def test_a_period_off_the_grid_shows_a_message(dataset):
+    p = widgets.sampling_period_panel(dataset, trial=1)
+    fig = p.figure
+    p.tau_ms.value = 30  # only code can do this: the slider steps by 20 ms
+    assert "tau_ms = 30 ms is not allowed" in p.label.value
+    assert p.figure is fig  # the last valid figure stays
+
+
+@pytest.mark.parametrize("cutoff", [0.0, -1.0, math.pi / 0.02, 200.0, float("nan")])
+def test_bad_cutoff_is_rejected(dataset, cutoff):
+    with pytest.raises(ValueError, match="cutoff_rad_s"):
+        widgets.period_settings_text(400, 400, 20, cutoff)
+    with pytest.raises(ValueError, match="allowed"):
+        widgets.sampling_period_panel(dataset, cutoff_rad_s=cutoff)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"trial": 45}, "trial = 45"), ({"theta_ms": 10}, "theta_ms = 10 ms"), ({"joint": 3}, "joint = 3")],
+)
+def test_bad_panel_arguments(dataset, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        widgets.sampling_period_panel(dataset, **kwargs)
+
+
+def test_band_split_explorer_still_works(dataset):
+    assert widgets.band_split_explorer(dataset[0]) is not None
+    plt.close("all")
+
+
+def test_period_panel_checks_shapes():
+    t = np.arange(10) * 0.02
+    raw = np.zeros((3, 10))
+    with pytest.raises(ValueError, match="low"):
+        plotting.period_panel(t, raw, raw, np.zeros((1, 10)), np.zeros((1, 10)), ["a", "b", "c"])
+    with pytest.raises(ValueError, match="labels"):
+        plotting.period_panel(t, raw, raw, raw[:2], raw[:2], ["a", "b"])
+
+
+# ---------------------------------------------------------------- train_and_try
+def test_train_and_try_trains_writes_and_scores(small):
+    p = widgets.train_and_try(small, heights_mm=(25.0,))
+    assert p.epochs.value == 30  # LETTERSIM_FAST=1 (conftest)
+    p.epochs.value = 2
+    result = p.run()
+    assert result is p.result and result.height_mm == 25.0
+    assert result.model.name == "PLT" and len(result.history.train_loss) == 2
+    assert 0.0 <= result.score.f1 <= 1.0
+    assert f"registered F1 {result.score.f1:.2f}" in p.status.value
+    assert p.progress.value == p.progress.max and p.progress.bar_style == "success"
+    assert not p.button.disabled and p.figure is not None
+    plt.close("all")
+
+
+def test_train_and_try_shows_errors_in_the_panel(small):
+    p = widgets.train_and_try(small, heights_mm=(25.0,))
+    p.epochs.value = 0
+    assert p.run() is None
+    assert "epochs = 0" in p.status.value and p.progress.bar_style == "danger"
+    p.epochs.value, p.theta_ms.value = 2, 30  # off the 20 ms grid
+    assert p.run() is None
+    assert "theta_period_s = 0.03 s must be a whole multiple" in p.status.value
+    assert not p.button.disabled and p.result is None
+
+
+def test_train_and_try_rejects_bad_heights(small):
+    with pytest.raises(ValueError, match="heights_mm"):
+        widgets.train_and_try(small, heights_mm=(500.0,))
+
+
+# ---------------------------------------------------------------- sweep_heatmap
+def test_sweep_heatmap_annotates_cells_and_nan():
+    f1 = np.array([[0.91, np.nan], [0.42, 0.05], [np.nan, 0.8]])  # (n_theta=3, n_tau=2)
+    ax = plotting.sweep_heatmap([0.02, 0.2, 0.4], [0.02, 0.1], f1)
+    texts = sorted(t.get_text() for t in ax.texts)
+    assert texts == sorted(["0.91", "–", "0.42", "0.05", "–", "0.80"])
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["20", "100"]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["20", "200", "400"]
+    assert len(ax.patches) == 2  # boxed: 0.91 and 0.80 reach success_f1 = 0.8
+    assert len(ax.figure.axes) == 2  # the colour bar
+    plt.close("all")
+
+
+def test_sweep_heatmap_shows_a_load_sweep_result(tmp_path):
+    import json
+
+    from lettersim.sweep import cell_path, load_sweep
+
+    cfg = {"heights_mm": [25.0], "epochs": 2, "model_config": {}}
+    for th, tau, f1 in ((0.02, 0.02, 0.5), (0.4, 0.02, 0.7), (0.4, 0.1, 0.2)):
+        record = {"theta_period_s": th, "tau_period_s": tau, "f1_mean": f1, "config": dict(cfg)}
+        cell_path(tmp_path, th, tau).write_text(json.dumps(record))
+    grid = load_sweep(tmp_path)
+    ax = plotting.sweep_heatmap(*grid)
+    assert "–" in [t.get_text() for t in ax.texts]  # the (20 ms, 100 ms) cell has not run
+    plt.close("all")
+
+
+@pytest.mark.parametrize(
+    ("theta", "tau", "f1", "match"),
+    [
+        ([0.02, 0.4], [0.02], np.zeros((1, 2)), r"f1 has shape \(1, 2\); expected \(n_theta, n_tau\) = \(2, 1\)"),
+        ([], [0.02], np.zeros((0, 1)), "non-empty 1-D"),
+        ([0.02], [0.02], [[1.5]], r"outside \[0, 1\]"),
+        ([0.0], [0.02], [[0.5]], "positive"),
+    ],
+)
+def test_sweep_heatmap_rejects_bad_input(theta, tau, f1, match):
+    with pytest.raises(ValueError, match=match):
+        plotting.sweep_heatmap(theta, tau, f1)
+
+
+def test_sweep_heatmap_rejects_bad_success_f1():
+    with pytest.raises(ValueError, match="success_f1"):
+        plotting.sweep_heatmap([0.02], [0.02], [[0.5]], success_f1=1.5)
