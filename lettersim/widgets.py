@@ -296,6 +296,7 @@ def train_and_try(dataset, heights_mm=(25.0, 55.0, 85.0), *, duration_s: float =
     def run() -> TryResult | None:
         """Train, write and score with the panel's settings; returns the result (None on an error)."""
         import matplotlib.pyplot as plt
+        from IPython import get_ipython
 
         from lettersim.autonomy import run_autonomous
         from lettersim.experiments import start_pose
@@ -313,17 +314,20 @@ def train_and_try(dataset, heights_mm=(25.0, 55.0, 85.0), *, duration_s: float =
             model = MultiRateLSTM(cfg, seed=seed)
             h = float(height.value)
             stage(0, f"training {model.name} for {train_cfg.epochs} epochs on {len(dataset)} demonstrations …")
-            history = fit(model, dataset, train_cfg, progress=False)
-            stage(1, f"trained in {history.wall_s:.1f} s; writing alone for {duration_s:g} s at {h:g} mm …")
-            (trial,) = run_autonomous(
-                model.stepper(),
-                [h],
-                duration_s,
-                theta0=start_pose([h]),
-                reference_strokes_mm=LETTER_A.strokes_mm,
-                seed=seed,
-                progress=False,
-            )
+            live = get_ipython() is not None  # in a notebook: tqdm's bars, epoch by epoch, in the output
+            with out:
+                out.clear_output()
+                history = fit(model, dataset, train_cfg, progress=live)
+                stage(1, f"trained in {history.wall_s:.1f} s; writing alone for {duration_s:g} s at {h:g} mm …")
+                (trial,) = run_autonomous(
+                    model.stepper(),
+                    [h],
+                    duration_s,
+                    theta0=start_pose([h]),
+                    reference_strokes_mm=LETTER_A.strokes_mm,
+                    seed=seed,
+                    progress=live,
+                )
             stage(2, "scoring the letter …")
             score, reg = registered_letter_score(trial.ink_xy_mm, LETTER_A.strokes_mm)
         except (ValueError, SimulationDiverged) as err:
