@@ -12,7 +12,14 @@ from dataclasses import fields
 
 import numpy as np
 
-__all__ = ["breaking_period_ms", "check_breaking_period", "check_g_low", "check_make_conv_write"]
+__all__ = [
+    "best_cell_ms",
+    "breaking_period_ms",
+    "check_best_cell",
+    "check_breaking_period",
+    "check_g_low",
+    "check_make_conv_write",
+]
 
 
 def check_g_low(answer_rad_s: float | None, st_d_s: float = 0.4) -> str:
@@ -62,6 +69,29 @@ def check_breaking_period(answer_ms: float | None, grid, success_f1: float = 0.8
     if abs(float(answer_ms) - expected) < 1e-6:
         return f"correct: with theta held {expected:.0f} ms the letter score falls below {success_f1}"
     return f"not quite: at {float(answer_ms):.0f} ms look again at the mean F1 against the threshold {success_f1}"
+
+
+def best_cell_ms(grid) -> tuple[float, float] | None:
+    """The (theta, tau) periods [ms] of the sweep's best mean F1; None while a cell is missing."""
+    f1 = np.asarray(grid.f1, dtype=float)
+    if np.isnan(f1).any():
+        return None
+    i, j = np.unravel_index(int(np.argmax(f1)), f1.shape)
+    return float(round(grid.theta_periods_s[i] * 1e3)), float(round(grid.tau_periods_s[j] * 1e3))
+
+
+def check_best_cell(answer_ms: tuple[float, float] | None, grid) -> str:
+    """Exercise 2: which (theta period, tau period) [ms] of the sweep writes best at unlearned heights?"""
+    expected = best_cell_ms(grid)
+    if answer_ms is None:
+        return "not answered yet: read the heat map; give (theta period, tau period) in ms"
+    if expected is None:
+        return "the sweep is not finished: some cells have no score yet"
+    if len(answer_ms) != 2:
+        return f"{answer_ms!r}: give two periods, (theta ms, tau ms)"
+    if all(abs(float(a) - e) < 1e-6 for a, e in zip(answer_ms, expected, strict=True)):
+        return f"correct: theta {expected[0]:.0f} ms, tau {expected[1]:.0f} ms has the highest mean F1"
+    return f"not quite: ({float(answer_ms[0]):.0f}, {float(answer_ms[1]):.0f}) ms is not the highest cell"
 
 
 def check_make_conv_write(answer: str | None) -> str:

@@ -3,7 +3,14 @@ import math
 import numpy as np
 import pytest
 
-from lettersim.exercises import breaking_period_ms, check_breaking_period, check_g_low, check_make_conv_write
+from lettersim.exercises import (
+    best_cell_ms,
+    breaking_period_ms,
+    check_best_cell,
+    check_breaking_period,
+    check_g_low,
+    check_make_conv_write,
+)
 from lettersim.sweep import SweepGrid
 
 
@@ -28,6 +35,10 @@ def test_breaking_period_is_read_from_the_grid():
         breaking_period_ms(grid, tau_period_s=0.1)
     unfinished = SweepGrid(grid.theta_periods_s, grid.tau_periods_s, np.full((4, 2), np.nan))
     assert breaking_period_ms(unfinished) is None
+    assert best_cell_ms(grid) == (400.0, 20.0) and best_cell_ms(unfinished) is None
+    assert check_best_cell((400, 20), grid).startswith("correct")
+    assert check_best_cell((20, 20), grid).startswith("not quite")
+    assert check_best_cell(None, grid).startswith("not answered yet")
 
 
 def test_make_conv_write_check():

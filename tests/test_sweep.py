@@ -165,3 +165,28 @@ def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
     assert "theta_periods_s[0] = 0.03 s" in capsys.readouterr().err
     assert main(["sweep", "--out", str(tmp_path), "--backend", "joblib", "--scheduler", "tcp://h:8786"]) == 2
     assert "--scheduler applies to --backend dask only" in capsys.readouterr().err
+
+
+def test_the_shipped_sweep_is_what_this_code_computes_from_the_shipped_data():
+    """data/sweep: made by the README's command on the shipped dataset; a rerun with the same
+    configuration finds every cell done (nothing retrained), so its numbers are this code's."""
+    import tempfile
+
+    from lettersim.data.dataset import _sha256
+
+    root = Path(__file__).resolve().parents[1]
+    shipped = root / "data" / "sweep"
+    summary = json.loads((shipped / "summary.json").read_text())
+    assert summary["dataset"]["npz_sha256"] == _sha256(root / "data" / "demos" / "demos_20ms.npz"), (
+        "the shipped dataset changed since data/sweep was made: rerun the sweep command in the README"
+    )
+    cfg = SweepConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in summary["config"].items()})
+    assert cfg.epochs == 2000 and cfg.duration_s == 45.0
+    grid = load_sweep(shipped)
+    assert np.isfinite(grid.f1).all() and grid.f1.shape == (len(cfg.theta_periods_s), len(cfg.tau_periods_s))
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp) / "sweep"
+        shutil.copytree(shipped, copy)
+        again = run_sweep(cfg, copy, backend="serial", data=root / "data" / "demos", progress=False)
+    assert again["computed"] == [] and len(again["skipped"]) == len(cfg.cells)
+    np.testing.assert_allclose(np.array(again["f1_mean"], dtype=float), grid.f1)
