@@ -87,7 +87,7 @@ def _sweep(args: argparse.Namespace) -> int:
         heights_mm=tuple(args.heights_mm),
         epochs=args.epochs,
         duration_s=args.duration_s,
-        seed=args.seed,
+        seeds=tuple(args.seeds),
     )
     summary = run_sweep(
         cfg, args.out, backend, n_jobs=args.jobs, client=args.scheduler, data=args.data, progress=not args.json
@@ -95,10 +95,12 @@ def _sweep(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary))
     else:
-        taus = "".join(f"{f'tau {tau * 1e3:g} ms':>14}" for tau in summary["tau_periods_s"])
-        print(f"mean F1 over {cfg.heights_mm} mm\n{'':>14}{taus}")
-        for theta, row in zip(summary["theta_periods_s"], summary["f1_mean"], strict=True):
-            print(f"{f'theta {theta * 1e3:g} ms':>14}" + "".join(f"{f1:>14.3f}" for f1 in row))
+        taus = "".join(f"{f'tau {tau * 1e3:g} ms':>16}" for tau in summary["tau_periods_s"])
+        print(f"mean F1 over {cfg.heights_mm} mm, ± std over seeds {cfg.seeds}\n{'':>16}{taus}")
+        rows = zip(summary["theta_periods_s"], summary["f1_mean"], summary["f1_std"], strict=True)
+        for theta, means, stds in rows:
+            cells = "".join(f"{f'{m:.3f} ± {sd:.3f}':>16}" for m, sd in zip(means, stds, strict=True))
+            print(f"{f'theta {theta * 1e3:g} ms':>16}" + cells)
         print(f"computed {len(summary['computed'])}, skipped {len(summary['skipped'])} cells; wrote {args.out}")
     return 0
 
@@ -207,7 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--epochs", type=int, default=2000, help="mini-batch updates per cell (default 2000)")
     p.add_argument("--heights-mm", type=float, nargs="+", default=[25.0, 55.0, 85.0])
     p.add_argument("--duration-s", type=float, default=45.0, help="three letters (default 45 s)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds, one run each (default 0)")
     p.add_argument("--backend", choices=["joblib", "dask", "serial"], default=None, help="default: joblib")
     p.add_argument("--jobs", type=int, default=2, help="cells at once (joblib; dask without --scheduler)")
     p.add_argument("--scheduler", default=None, help="a Dask scheduler address, e.g. tcp://host:8786")

@@ -622,16 +622,21 @@ def ink_against_letter(ink_xy_mm: np.ndarray, strokes_mm: np.ndarray, ax=None, t
     return ax
 
 
-def sweep_heatmap(theta_periods_s, tau_periods_s, f1, ax=None, success_f1: float = 0.8):
+def sweep_heatmap(theta_periods_s, tau_periods_s, f1, f1_seeds=None, ax=None, success_f1: float = 0.8):
     """Mean F1 per (θ hold, τ hold) cell of a sampling-period sweep (``sweep.load_sweep``).
 
     theta_periods_s (n_theta,) [s]: rows; tau_periods_s (n_tau,) [s]: columns; f1 (n_theta, n_tau)
-    in [0, 1], NaN where a cell has not run yet (drawn grey, marked "–"). Cells with
+    in [0, 1], NaN where a cell has not run yet (drawn grey, marked "–"). f1_seeds
+    (n_theta, n_tau, n_seeds), optional: the per-seed means; with two or more seeds each cell
+    also shows the spread over seeds and how many seeds reach ``success_f1``. Cells whose mean
     F1 >= ``success_f1`` are boxed. Axes in ms, a colour bar beside. Returns the axes.
     """
     theta = np.asarray(theta_periods_s, dtype=float)
     tau = np.asarray(tau_periods_s, dtype=float)
     f1 = np.asarray(f1, dtype=float)
+    seeds = None if f1_seeds is None else np.asarray(f1_seeds, dtype=float)
+    if seeds is not None and (seeds.ndim != 3 or seeds.shape[:2] != f1.shape):
+        raise ValueError(f"f1_seeds has shape {seeds.shape}; expected (n_theta, n_tau, n_seeds) with {f1.shape} first")
     if theta.ndim != 1 or tau.ndim != 1 or not len(theta) or not len(tau):
         raise ValueError(
             f"theta_periods_s {theta.shape} and tau_periods_s {tau.shape} must be non-empty 1-D arrays in s"
@@ -645,14 +650,18 @@ def sweep_heatmap(theta_periods_s, tau_periods_s, f1, ax=None, success_f1: float
         raise ValueError(f"f1 holds values outside [0, 1] (NaN is allowed for cells not run): {f1}")
     if not (np.isfinite(success_f1) and 0.0 <= success_f1 <= 1.0):
         raise ValueError(f"success_f1 = {success_f1!r} is out of range; allowed: [0, 1]")
-    ax = _axes(ax, (1.1 * len(tau) + 3, 0.8 * len(theta) + 1.8))
+    over = f" over {seeds.shape[2]} training seeds" if seeds is not None and seeds.shape[2] > 1 else ""
+    ax = _axes(ax, ((1.1 if not over else 1.7) * len(tau) + 3, 0.8 * len(theta) + 1.8))
     cmap = plt.get_cmap("viridis").with_extremes(bad="0.88")
     im = ax.imshow(np.ma.masked_invalid(f1), cmap=cmap, vmin=0.0, vmax=1.0, origin="lower", aspect="auto")
     for i in range(len(theta)):
         for j in range(len(tau)):
             v = f1[i, j]
             text, color = ("–", "0.3") if np.isnan(v) else (f"{v:.2f}", "k" if v > 0.6 else "w")
-            ax.text(j, i, text, ha="center", va="center", fontsize=9, color=color)
+            if seeds is not None and seeds.shape[2] > 1 and not np.isnan(v):
+                ok = int((seeds[i, j] >= success_f1).sum())
+                text += f" ± {np.std(seeds[i, j]):.2f}\n{ok}/{seeds.shape[2]} seeds"
+            ax.text(j, i, text, ha="center", va="center", fontsize=8 if "\n" in text else 9, color=color)
             if v >= success_f1:
                 ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="tab:red", lw=2))
     ax.set_xticks(np.arange(len(tau)), [f"{p * 1e3:.0f}" for p in tau])
@@ -661,7 +670,7 @@ def sweep_heatmap(theta_periods_s, tau_periods_s, f1, ax=None, success_f1: float
     ax.set_ylabel(r"$\theta$, $\dot\theta$ hold period [ms]")
     n_left = int(np.isnan(f1).sum())
     left = f" ({n_left} of {f1.size} cells still to run)" if n_left else ""
-    ax.set_title(f"mean F1 writing alone; boxed: F1 >= {success_f1:g}{left}", fontsize=9)
+    ax.set_title(f"mean F1 writing alone{over}; boxed: F1 >= {success_f1:g}{left}", fontsize=9)
     bar = ax.figure.colorbar(im, ax=ax)
     bar.set_label("mean F1")
     bar.ax.axhline(success_f1, color="tab:red", lw=1.5)

@@ -4,8 +4,10 @@ A *cell* is one pair (theta_period_s, tau_period_s): a ``MultiRateLSTM`` that ho
 and velocity for ``theta_period_s`` and the torque for ``tau_period_s`` (CONV is 20 ms / 20 ms,
 PLT 400 ms / 20 ms, Sec. IV-D-2) is trained on ``demos_20ms`` and then writes alone at the
 unlearned heights; its score is the registered letter F1 (``metrics.registered_letter_score``)
-per height and their mean. Every cell uses the same seed (initial weights, mini-batches,
-encoder noise), so cells differ only in their periods.
+per height and their mean. A cell is trained once per seed in ``seeds`` (initial weights,
+mini-batches, encoder noise); every cell uses the same seeds, so cells differ only in their
+periods, and the spread over seeds says how far one training run can be trusted (notebook 06:
+a second seed of one recipe can land on the other side of the threshold).
 
 Cells run through an existing engine, never a home-made pool:
 
@@ -15,7 +17,7 @@ Cells run through an existing engine, never a home-made pool:
 - ``backend="serial"``: one after the other in this process (debugging, notebooks).
 
 Each cell runs with one torch thread, so the backends give the same numbers bit for bit.
-Results go to ``out_dir/cell_<theta_ms>_<tau_ms>.json`` atomically as each cell finishes (the
+Results go to ``out_dir/cell_<theta_ms>_<tau_ms>_seed<k>.json`` atomically as each cell finishes (the
 process that called ``run_sweep`` writes them: Dask workers need no shared disk). A rerun skips
 the cells already done with the same configuration (periods, heights, epochs, duration, seed,
 model and training configs, dataset hash, control parameters), so an interrupted sweep resumes
@@ -87,7 +89,7 @@ class SweepConfig:
     heights_mm: tuple[float, ...] = (25.0, 55.0, 85.0)  # unlearned heights (trained: 10, 40, 70 mm)
     epochs: int = 2000  # Sec. IV-C: 2000 mini-batch updates
     duration_s: float = 45.0  # three 15 s letters, as in experiments.evaluate_model
-    seed: int = 0  # initial weights, validation split, mini-batches and encoder noise of every cell
+    seeds: tuple[int, ...] = (0,)  # one training run per seed: weights, validation split, batches, noise
 
     def __post_init__(self) -> None:
         for name, unit in (("theta_periods_s", "s"), ("tau_periods_s", "s"), ("heights_mm", "mm")):
@@ -101,41 +103,55 @@ class SweepConfig:
         if isinstance(self.duration_s, bool) or not isinstance(self.duration_s, int | float):
             raise ValueError(f"duration_s = {self.duration_s!r} must be a number in s; allowed: [0.02, 600] s")
         check_range("duration_s", self.duration_s, MODEL_PERIOD_S, 600.0, "s")
-        check_size("seed", self.seed, 0, 2**63 - 1)
+        if isinstance(self.seeds, str | bytes) or not hasattr(self.seeds, "__iter__"):
+            raise ValueError(f"seeds = {self.seeds!r} must be a sequence of whole numbers, e.g. (0, 1, 2)")
+        seeds = tuple(self.seeds)
+        if not seeds:
+            raise ValueError("seeds is empty; give at least one seed, e.g. (0,)")
+        for i, seed in enumerate(seeds):
+            check_size(f"seeds[{i}]", seed, 0, 2**63 - 1)
+        if len(set(seeds)) != len(seeds):
+            raise ValueError(f"seeds = {seeds} has repeated values; give each once")
+        object.__setattr__(self, "seeds", tuple(int(k) for k in seeds))
 
     @property
-    def cells(self) -> list[tuple[float, float]]:
-        """Every (theta_period_s, tau_period_s), theta-major: row i of the grid is theta_periods_s[i]."""
-        return [(th, tau) for th in self.theta_periods_s for tau in self.tau_periods_s]
+    def cells(self) -> list[tuple[float, float, int]]:
+        """Every (theta_period_s, tau_period_s, seed), theta-major: row i of the grid is theta_periods_s[i]."""
+        return [(th, tau, k) for th in self.theta_periods_s for tau in self.tau_periods_s for k in self.seeds]
 
 
 class SweepGrid(NamedTuple):
-    """A sweep as arrays for a heat map: axes [s] and the mean F1 (n_theta, n_tau), NaN where not run."""
+    """A sweep as arrays for a heat map: axes [s], the F1 averaged over heights and seeds, and per
+    seed; NaN where a cell has not run. ``plotting.sweep_heatmap(*grid)`` draws it."""
 
     theta_periods_s: np.ndarray  # (n_theta,)
     tau_periods_s: np.ndarray  # (n_tau,)
-    f1: np.ndarray  # (n_theta, n_tau)
+    f1: np.ndarray  # (n_theta, n_tau): mean over heights and seeds
+    f1_seeds: np.ndarray  # (n_theta, n_tau, n_seeds): mean over heights, per training seed
 
 
-def cell_path(out_dir: str | Path, theta_period_s: float, tau_period_s: float) -> Path:
-    """``out_dir/cell_<theta_ms>_<tau_ms>.json``, e.g. cell_400_20.json for PLT."""
-    return Path(out_dir) / f"cell_{round(theta_period_s * 1e3)}_{round(tau_period_s * 1e3)}.json"
+def cell_path(out_dir: str | Path, theta_period_s: float, tau_period_s: float, seed: int = 0) -> Path:
+    """``out_dir/cell_<theta_ms>_<tau_ms>_seed<k>.json``, e.g. cell_400_20_seed0.json for PLT."""
+    return Path(out_dir) / f"cell_{round(theta_period_s * 1e3)}_{round(tau_period_s * 1e3)}_seed{seed}.json"
 
 
-def _model_and_train_configs(cfg: SweepConfig, theta_period_s: float, tau_period_s: float):
+def _model_and_train_configs(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, seed: int):
     from lettersim.models import MultiRateConfig, TrainConfig
 
     theta, tau = theta_period_s, tau_period_s
     model_cfg = MultiRateConfig(theta_period_s=theta, dtheta_period_s=theta, tau_period_s=tau)
-    return model_cfg, TrainConfig(epochs=cfg.epochs, seed=cfg.seed)
+    return model_cfg, TrainConfig(epochs=cfg.epochs, seed=seed)
 
 
-def run_cell(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, dataset, control=None) -> dict:
-    """Train one multi-rate LSTM on ``dataset`` (20 ms) and let it write alone at ``cfg.heights_mm``.
+def run_cell(
+    cfg: SweepConfig, theta_period_s: float, tau_period_s: float, dataset, control=None, seed: int = 0
+) -> dict:
+    """Train one multi-rate LSTM on ``dataset`` (20 ms) with ``seed`` and let it write alone at ``cfg.heights_mm``.
 
     control: (master, slave) ArmParams for the DOB/RFOB (default: the identified ones, as
-    ``run_autonomous``). Returns the periods [s], the per-height and mean F1, the wall times [s],
-    the final training loss and the model's name. Runs with the caller's torch threads.
+    ``run_autonomous``). The seed sets the initial weights, the mini-batches, the input noise and
+    the writing's sensor noise. Returns the periods [s], the seed, the per-height and mean F1, the
+    wall times [s], the final training loss and the model's name. Runs with the caller's torch threads.
     """
     from lettersim.autonomy import run_autonomous
     from lettersim.experiments import start_pose
@@ -143,8 +159,8 @@ def run_cell(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, datas
     from lettersim.models import MultiRateLSTM, fit
     from lettersim.operator import LETTER_A
 
-    model_cfg, train_cfg = _model_and_train_configs(cfg, theta_period_s, tau_period_s)
-    model = MultiRateLSTM(model_cfg, seed=cfg.seed)
+    model_cfg, train_cfg = _model_and_train_configs(cfg, theta_period_s, tau_period_s, seed)
+    model = MultiRateLSTM(model_cfg, seed=seed)
     history = fit(model, dataset, train_cfg, progress=False)
     t0 = time.perf_counter()
     master, slave = control if control is not None else (None, None)
@@ -154,7 +170,7 @@ def run_cell(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, datas
         cfg.duration_s,
         theta0=start_pose(cfg.heights_mm),
         reference_strokes_mm=LETTER_A.strokes_mm,
-        seed=cfg.seed,
+        seed=seed,
         control_master=master,
         control_slave=slave,
         progress=False,
@@ -163,6 +179,7 @@ def run_cell(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, datas
     return {
         "theta_period_s": theta_period_s,
         "tau_period_s": tau_period_s,
+        "seed": seed,
         "heights_mm": list(cfg.heights_mm),
         "f1": f1,
         "f1_mean": float(np.mean(f1)),
@@ -185,22 +202,23 @@ def _one_torch_thread() -> Iterator[None]:
         torch.set_num_threads(saved)
 
 
-def _cell_task(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, dataset, control) -> dict:
+def _cell_task(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, seed: int, dataset, control) -> dict:
     """What a worker runs: one cell with one torch thread (the same numbers on every backend)."""
     with _one_torch_thread():
-        return run_cell(cfg, theta_period_s, tau_period_s, dataset, control)
+        return run_cell(cfg, theta_period_s, tau_period_s, dataset, control, seed=seed)
 
 
-def _cell_config(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, dataset_sha256: str, control) -> dict:
+def _cell_config(cfg: SweepConfig, cell: tuple[float, float, int], dataset_sha256: str, control) -> dict:
     """Everything a cell's numbers depend on, as JSON would give it back (tuples as lists)."""
-    model_cfg, train_cfg = _model_and_train_configs(cfg, theta_period_s, tau_period_s)
+    theta_period_s, tau_period_s, seed = cell
+    model_cfg, train_cfg = _model_and_train_configs(cfg, theta_period_s, tau_period_s, seed)
     spec = {
         "theta_period_s": theta_period_s,
         "tau_period_s": tau_period_s,
         "heights_mm": cfg.heights_mm,
         "epochs": cfg.epochs,
         "duration_s": cfg.duration_s,
-        "seed": cfg.seed,
+        "seed": seed,
         "model_config": asdict(model_cfg),
         "train_config": asdict(train_cfg),
         "dataset_npz_sha256": dataset_sha256,
@@ -227,15 +245,19 @@ def _finished(path: Path, spec: dict) -> dict | None:
 
 
 def _write_cell(out_dir: Path, record: dict, spec: dict) -> Path:
-    path = cell_path(out_dir, record["theta_period_s"], record["tau_period_s"])
+    path = cell_path(out_dir, *_key(record))
     return atomic_write_text(path, json.dumps({**record, "config": spec}, indent=1) + "\n")
+
+
+def _key(record: dict) -> tuple[float, float, int]:
+    return record["theta_period_s"], record["tau_period_s"], record["seed"]
 
 
 def _run_joblib(todo, cfg, dataset, control, n_jobs) -> Iterator[dict]:
     from joblib import Parallel, delayed
 
     parallel = Parallel(n_jobs=n_jobs, backend="loky", return_as="generator_unordered")
-    yield from parallel(delayed(_cell_task)(cfg, th, tau, dataset, control) for th, tau in todo)
+    yield from parallel(delayed(_cell_task)(cfg, *cell, dataset, control) for cell in todo)
 
 
 def _run_dask(todo, cfg, dataset, control, n_jobs, client) -> Iterator[dict]:
@@ -252,7 +274,7 @@ def _run_dask(todo, cfg, dataset, control, n_jobs, client) -> Iterator[dict]:
     futures = []
     try:
         data = client.scatter(dataset, broadcast=True)  # one copy per worker, not one per task (8 MB)
-        futures = [client.submit(_cell_task, cfg, th, tau, data, control, pure=False) for th, tau in todo]
+        futures = [client.submit(_cell_task, cfg, *cell, data, control, pure=False) for cell in todo]
         for future in as_completed(futures):
             yield future.result()
     finally:
@@ -277,8 +299,10 @@ def run_sweep(
     backend: "joblib" (``n_jobs`` loky processes), "dask" (``client``: a Client, a scheduler
     address such as "tcp://host:8786", or None for a local cluster of ``n_jobs`` workers) or
     "serial". data: the folder holding ``demos_20ms``. Returns the summary: the axes [s], the
-    mean F1 (n_theta, n_tau), the per-height F1 (n_theta, n_tau, n_heights), the training wall
-    times [s], which cells were computed and which skipped.
+    mean F1 over heights and seeds (n_theta, n_tau) and its spread over seeds, the mean F1 per
+    seed (n_theta, n_tau, n_seeds), the per-height F1 (n_theta, n_tau, n_seeds, n_heights), the
+    share of letters with F1 >= 0.8, the training wall times [s], which cells were computed and
+    which skipped.
     """
     from lettersim.data import Dataset
     from lettersim.data.dataset import _sha256
@@ -298,7 +322,7 @@ def run_sweep(
     dataset = Dataset.load(dataset_path)
     sha = _sha256(dataset_path.with_suffix(".npz"))
     control = identified_or_nominal()
-    specs = {cell: _cell_config(cfg, *cell, sha, control) for cell in cfg.cells}
+    specs = {cell: _cell_config(cfg, cell, sha, control) for cell in cfg.cells}
     records = {}
     for cell, spec in specs.items():
         record = _finished(cell_path(out_dir, *cell), spec)
@@ -309,14 +333,14 @@ def run_sweep(
     if not todo:
         results = (r for r in ())  # nothing to do: no pool, no cluster
     elif backend == "serial":
-        results = (_cell_task(cfg, th, tau, dataset, control) for th, tau in todo)
+        results = (_cell_task(cfg, *cell, dataset, control) for cell in todo)
     elif backend == "joblib":
         results = _run_joblib(todo, cfg, dataset, control, n_jobs)
     else:
         results = _run_dask(todo, cfg, dataset, control, n_jobs, client)
     with closing(results), tqdm(total=len(todo), desc="sweep cells", unit="cell", disable=not progress) as bar:
         for record in results:  # as each cell finishes, in any order
-            cell = (record["theta_period_s"], record["tau_period_s"])
+            cell = _key(record)
             _write_cell(out_dir, record, specs[cell])
             records[cell] = record
             bar.update()
@@ -329,17 +353,29 @@ def run_sweep(
 
 
 def _summary(cfg: SweepConfig, records: dict, backend: str, sha: str, dataset_path: Path) -> dict:
-    def grid(key: str) -> list:
-        return [[records[(th, tau)][key] for tau in cfg.tau_periods_s] for th in cfg.theta_periods_s]
+    from lettersim.experiments import SUCCESS_F1
+
+    def grid(fn) -> list:
+        return [
+            [fn([records[(th, tau, k)] for k in cfg.seeds]) for tau in cfg.tau_periods_s] for th in cfg.theta_periods_s
+        ]
+
+    def success(rs: list) -> float:
+        return round(float((np.array([r["f1"] for r in rs]) >= SUCCESS_F1).mean()), 3)
 
     return {
         "theta_periods_s": list(cfg.theta_periods_s),
         "tau_periods_s": list(cfg.tau_periods_s),
+        "seeds": list(cfg.seeds),
         "heights_mm": list(cfg.heights_mm),
-        "f1_mean": grid("f1_mean"),  # (n_theta, n_tau)
-        "f1": grid("f1"),  # (n_theta, n_tau, n_heights)
-        "train_wall_s": grid("train_wall_s"),
-        "cells": [[cell_path("", th, tau).name for tau in cfg.tau_periods_s] for th in cfg.theta_periods_s],
+        "f1_mean": grid(lambda rs: float(np.mean([r["f1_mean"] for r in rs]))),  # (n_theta, n_tau)
+        "f1_std": grid(lambda rs: float(np.std([r["f1_mean"] for r in rs]))),  # over seeds
+        "f1_seeds": grid(lambda rs: [r["f1_mean"] for r in rs]),  # (n_theta, n_tau, n_seeds)
+        "f1": grid(lambda rs: [r["f1"] for r in rs]),  # (n_theta, n_tau, n_seeds, n_heights)
+        "success_f1": SUCCESS_F1,
+        "success_rate": grid(success),  # share of (seed, height) letters with F1 >= success_f1
+        "train_wall_s": grid(lambda rs: [r["train_wall_s"] for r in rs]),
+        "cells": grid(lambda rs: [cell_path("", *_key(r)).name for r in rs]),
         "config": asdict(cfg),
         "dataset": {"path": str(dataset_path), "npz_sha256": sha},
         "backend": backend,
@@ -347,7 +383,7 @@ def _summary(cfg: SweepConfig, records: dict, backend: str, sha: str, dataset_pa
 
 
 def load_sweep(out_dir: str | Path) -> SweepGrid:
-    """The sweep in ``out_dir`` as (theta_periods_s, tau_periods_s, mean F1 (n_theta, n_tau)).
+    """The sweep in ``out_dir`` as axes [s], mean F1 (n_theta, n_tau) and F1 per seed (n_theta, n_tau, n_seeds).
 
     Reads ``summary.json``; without one (a sweep still running or interrupted) assembles the
     grid from the cell files there, NaN where a cell is missing.
@@ -356,16 +392,22 @@ def load_sweep(out_dir: str | Path) -> SweepGrid:
     summary = out_dir / SUMMARY_NAME
     if summary.exists():
         s = json.loads(summary.read_text())
-        return SweepGrid(np.array(s["theta_periods_s"]), np.array(s["tau_periods_s"]), np.array(s["f1_mean"], float))
+        return SweepGrid(
+            np.array(s["theta_periods_s"]),
+            np.array(s["tau_periods_s"]),
+            np.array(s["f1_mean"], float),
+            np.array(s["f1_seeds"], float),
+        )
     records, configs = [], set()
     for path in sorted(out_dir.glob("cell_*.json")):
         try:
             r = json.loads(path.read_text())
-            cell_cfg = {k: v for k, v in r["config"].items() if k not in ("theta_period_s", "tau_period_s")}
+            cell_cfg = {k: v for k, v in r["config"].items() if k not in ("theta_period_s", "tau_period_s", "seed")}
             cell_cfg.pop("model_config")
+            cell_cfg["train_config"].pop("seed")
             configs.add(json.dumps(cell_cfg, sort_keys=True))
-            records.append((float(r["theta_period_s"]), float(r["tau_period_s"]), float(r["f1_mean"])))
-        except (ValueError, KeyError, TypeError, UnicodeDecodeError) as err:
+            records.append((float(r["theta_period_s"]), float(r["tau_period_s"]), int(r["seed"]), float(r["f1_mean"])))
+        except (ValueError, KeyError, TypeError, AttributeError, UnicodeDecodeError) as err:
             warnings.warn(f"{path} is corrupted ({err}); left out", stacklevel=2)
     if not records:
         raise FileNotFoundError(f"{out_dir} holds neither {SUMMARY_NAME} nor any cell_*.json: run run_sweep first")
@@ -373,7 +415,8 @@ def load_sweep(out_dir: str | Path) -> SweepGrid:
         raise ValueError(f"the cell files in {out_dir} come from {len(configs)} different sweeps; rerun run_sweep")
     thetas = np.array(sorted({r[0] for r in records}))
     taus = np.array(sorted({r[1] for r in records}))
-    f1 = np.full((len(thetas), len(taus)), np.nan)
-    for th, tau, value in records:
-        f1[np.searchsorted(thetas, th), np.searchsorted(taus, tau)] = value
-    return SweepGrid(thetas, taus, f1)
+    seeds = sorted({r[2] for r in records})
+    f1_seeds = np.full((len(thetas), len(taus), len(seeds)), np.nan)
+    for th, tau, seed, value in records:
+        f1_seeds[np.searchsorted(thetas, th), np.searchsorted(taus, tau), seeds.index(seed)] = value
+    return SweepGrid(thetas, taus, f1_seeds.mean(axis=2), f1_seeds)  # NaN until every seed of a cell is done

@@ -26,6 +26,7 @@ def test_breaking_period_is_read_from_the_grid():
         np.array([0.02, 0.2, 0.4, 0.8]),
         np.array([0.02, 0.2]),
         np.array([[0.6, 0.5], [0.85, 0.7], [0.9, 0.8], [0.5, 0.4]]),
+        np.full((4, 2, 1), np.nan),
     )
     assert breaking_period_ms(grid) == 800.0  # the first failure after a success
     assert check_breaking_period(800, grid).startswith("correct")
@@ -33,7 +34,8 @@ def test_breaking_period_is_read_from_the_grid():
     assert check_breaking_period(None, grid).startswith("not answered yet")
     with pytest.raises(ValueError, match="tau_period_s = 0.1 s is not in the sweep"):
         breaking_period_ms(grid, tau_period_s=0.1)
-    unfinished = SweepGrid(grid.theta_periods_s, grid.tau_periods_s, np.full((4, 2), np.nan))
+    nan = np.full((4, 2), np.nan)
+    unfinished = SweepGrid(grid.theta_periods_s, grid.tau_periods_s, nan, nan[..., None])
     assert breaking_period_ms(unfinished) is None
     assert best_cell_ms(grid) == (400.0, 20.0) and best_cell_ms(unfinished) is None
     assert check_best_cell((400, 20), grid).startswith("correct")

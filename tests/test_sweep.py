@@ -15,7 +15,7 @@ from lettersim.sweep import SweepConfig, cell_path, load_sweep, run_sweep
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "demos"
 TINY = SweepConfig(theta_periods_s=(0.02, 0.4), tau_periods_s=(0.02,), heights_mm=(55.0,), epochs=2, duration_s=1.0)
-CELLS = ["cell_20_20.json", "cell_400_20.json"]
+CELLS = ["cell_20_20_seed0.json", "cell_400_20_seed0.json"]
 
 
 @pytest.fixture(scope="module")
@@ -31,9 +31,10 @@ def _copy(serial, tmp_path) -> Path:
 
 
 def _fake_cell(calls: list):
-    def run_cell(cfg, theta_period_s, tau_period_s, dataset, control=None):
-        calls.append((theta_period_s, tau_period_s))
-        record = {"theta_period_s": theta_period_s, "tau_period_s": tau_period_s, "heights_mm": list(cfg.heights_mm)}
+    def run_cell(cfg, theta_period_s, tau_period_s, dataset, control=None, seed=0):
+        calls.append((theta_period_s, tau_period_s, seed))
+        record = {"theta_period_s": theta_period_s, "tau_period_s": tau_period_s, "seed": seed}
+        record["heights_mm"] = list(cfg.heights_mm)
         return record | {"f1": [0.5] * len(cfg.heights_mm), "f1_mean": 0.5, "train_wall_s": 0.0}
 
     return run_cell
@@ -44,6 +45,7 @@ def test_each_cell_is_written_atomically_with_its_config(serial):
     assert sorted(p.name for p in out.iterdir()) == CELLS + ["summary.json"]  # no leftover temporaries
     cell = json.loads(cell_path(out, 0.4, 0.02).read_text())
     assert (cell["theta_period_s"], cell["tau_period_s"], cell["heights_mm"]) == (0.4, 0.02, [55.0])
+    assert cell["seed"] == 0 and cell["config"]["seed"] == 0 and cell["config"]["train_config"]["seed"] == 0
     assert len(cell["f1"]) == 1 and 0.0 <= cell["f1_mean"] <= 1.0 and cell["train_wall_s"] > 0
     assert cell["config"]["epochs"] == 2 and cell["config"]["model_config"]["dtheta_period_s"] == 0.4
     assert cell["model"] == "PLT"
@@ -51,15 +53,17 @@ def test_each_cell_is_written_atomically_with_its_config(serial):
     grid = load_sweep(out)
     np.testing.assert_array_equal(grid.theta_periods_s, [0.02, 0.4])
     np.testing.assert_array_equal(grid.tau_periods_s, [0.02])
-    assert grid.f1.shape == (2, 1)
+    assert grid.f1.shape == (2, 1) and grid.f1_seeds.shape == (2, 1, 1)
     np.testing.assert_array_equal(grid.f1, summary["f1_mean"])
+    np.testing.assert_array_equal(grid.f1_seeds[..., 0], grid.f1)
+    assert summary["f1_std"] == [[0.0], [0.0]] and np.shape(summary["f1"]) == (2, 1, 1, 1)
 
 
 def test_load_sweep_without_summary_assembles_the_cells(serial, tmp_path):
     out = _copy(serial, tmp_path)
     (out / "summary.json").unlink()
     cell_path(out, 0.02, 0.02).unlink()
-    theta, tau, f1 = load_sweep(out)
+    theta, tau, f1, f1_seeds = load_sweep(out)
     np.testing.assert_array_equal(theta, [0.4])
     assert f1.shape == (1, 1) and f1[0, 0] == serial[1]["f1_mean"][1][0]
 
@@ -81,8 +85,28 @@ def test_a_grown_grid_trains_only_its_new_cells(serial, tmp_path, monkeypatch):
     monkeypatch.setattr(sweep, "run_cell", _fake_cell(calls))
     grown = replace(TINY, tau_periods_s=(0.02, 0.1))
     summary = run_sweep(grown, out, backend="serial", data=DATA, progress=False)
-    assert sorted(calls) == [(0.02, 0.1), (0.4, 0.1)] and summary["skipped"] == CELLS
+    assert sorted(calls) == [(0.02, 0.1, 0), (0.4, 0.1, 0)] and summary["skipped"] == CELLS
     assert np.shape(summary["f1_mean"]) == (2, 2)
+
+
+def test_more_seeds_train_only_the_new_seeds_and_give_the_spread(serial, tmp_path, monkeypatch):
+    out = _copy(serial, tmp_path)
+    calls = []
+    monkeypatch.setattr(sweep, "run_cell", _fake_cell(calls))
+    summary = run_sweep(replace(TINY, seeds=(0, 3)), out, backend="serial", data=DATA, progress=False)
+    assert sorted(calls) == [(0.02, 0.02, 3), (0.4, 0.02, 3)] and summary["skipped"] == CELLS
+    assert (out / "cell_400_20_seed3.json").exists()
+    first = np.array(serial[1]["f1_mean"])[:, 0]
+    np.testing.assert_allclose(np.array(summary["f1_mean"])[:, 0], (first + 0.5) / 2)  # the fake scores 0.5
+    np.testing.assert_allclose(np.array(summary["f1_std"])[:, 0], np.abs(first - 0.5) / 2)
+    assert np.shape(summary["f1_seeds"]) == (2, 1, 2) and np.shape(summary["success_rate"]) == (2, 1)
+    grid = load_sweep(out)
+    np.testing.assert_allclose(grid.f1_seeds[:, 0, 1], 0.5)
+    (out / "summary.json").unlink()
+    (out / "cell_400_20_seed3.json").unlink()  # a cell with one seed of two done is not yet a result
+    partial = load_sweep(out)
+    assert np.isnan(partial.f1[1, 0]) and partial.f1[0, 0] == grid.f1[0, 0]
+    assert partial.f1_seeds[1, 0, 0] == first[1] and np.isnan(partial.f1_seeds[1, 0, 1])
 
 
 def test_a_cell_made_with_another_config_is_redone(serial, tmp_path, monkeypatch):
@@ -99,7 +123,7 @@ def test_a_corrupted_cell_is_redone_with_a_warning(serial, tmp_path):
     cell_path(out, 0.4, 0.02).write_text('{"theta_period_s": 0.4, "f1"')  # cut off mid-write
     with pytest.warns(UserWarning, match="corrupted"):
         summary = run_sweep(TINY, out, backend="serial", data=DATA, progress=False)
-    assert summary["computed"] == ["cell_400_20.json"] and summary["skipped"] == ["cell_20_20.json"]
+    assert summary["computed"] == ["cell_400_20_seed0.json"] and summary["skipped"] == ["cell_20_20_seed0.json"]
     assert summary["f1"] == serial[1]["f1"]  # the same seed gives the same cell again
 
 
@@ -131,7 +155,10 @@ def test_dask_at_a_scheduler_address_gives_the_serial_numbers(serial, tmp_path):
         ({"heights_mm": ("55",)}, r"heights_mm\[0\] = '55' must be a number in mm"),
         ({"epochs": 0}, r"epochs = 0 is out of range; allowed: whole numbers in \[1, "),
         ({"duration_s": 0.0}, r"duration_s = 0.0 s is out of range; allowed: \[0.02, 600.0\] s"),
-        ({"seed": -1}, r"seed = -1 is out of range"),
+        ({"seeds": (-1,)}, r"seeds\[0\] = -1 is out of range"),
+        ({"seeds": ()}, "seeds is empty"),
+        ({"seeds": (0, 0)}, r"seeds = \(0, 0\) has repeated values"),
+        ({"seeds": 1}, "seeds = 1 must be a sequence of whole numbers"),
     ],
 )
 def test_bad_config_is_a_clear_error(changes, match):

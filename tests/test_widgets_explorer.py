@@ -165,14 +165,26 @@ def test_sweep_heatmap_annotates_cells_and_nan():
     plt.close("all")
 
 
+def test_sweep_heatmap_shows_the_spread_over_seeds():
+    f1_seeds = np.array([[[0.9, 0.7, 0.85]], [[0.3, 0.5, np.nan]]])  # (n_theta=2, n_tau=1, n_seeds=3)
+    f1 = f1_seeds.mean(axis=2)  # the second cell is not finished: NaN
+    ax = plotting.sweep_heatmap([0.02, 0.4], [0.02], f1, f1_seeds)
+    texts = sorted(t.get_text() for t in ax.texts)
+    assert texts == ["0.82 ± 0.08\n2/3 seeds", "–"]
+    assert "over 3 training seeds" in ax.get_title()
+    with pytest.raises(ValueError, match=r"f1_seeds has shape \(2, 3\)"):
+        plotting.sweep_heatmap([0.02, 0.4], [0.02], f1, f1_seeds[:, 0])
+    plt.close("all")
+
+
 def test_sweep_heatmap_shows_a_load_sweep_result(tmp_path):
     import json
 
     from lettersim.sweep import cell_path, load_sweep
 
-    cfg = {"heights_mm": [25.0], "epochs": 2, "model_config": {}}
     for th, tau, f1 in ((0.02, 0.02, 0.5), (0.4, 0.02, 0.7), (0.4, 0.1, 0.2)):
-        record = {"theta_period_s": th, "tau_period_s": tau, "f1_mean": f1, "config": dict(cfg)}
+        cfg = {"heights_mm": [25.0], "epochs": 2, "model_config": {}, "train_config": {"seed": 0}}
+        record = {"theta_period_s": th, "tau_period_s": tau, "seed": 0, "f1_mean": f1, "config": cfg}
         cell_path(tmp_path, th, tau).write_text(json.dumps(record))
     grid = load_sweep(tmp_path)
     ax = plotting.sweep_heatmap(*grid)
