@@ -67,7 +67,14 @@ def check_breaking_period(answer_ms: float | None, grid, success_f1: float = 0.8
     if expected is None:
         return "this sweep has no period at which a writing model breaks: run a wider grid"
     if abs(float(answer_ms) - expected) < 1e-6:
-        return f"correct: with theta held {expected:.0f} ms the letter score falls below {success_f1}"
+        verdict = f"correct: with theta held {expected:.0f} ms the mean letter score falls below {success_f1}"
+        seeds = np.asarray(grid.f1_seeds, dtype=float)
+        if seeds.shape[2] > 1:
+            taus = np.asarray(grid.tau_periods_s, dtype=float)
+            i = int(np.argmin(np.abs(np.asarray(grid.theta_periods_s) * 1e3 - expected)))
+            per_seed = seeds[i, int(np.argmin(np.abs(taus - 0.02)))]
+            verdict += f" ({int((per_seed < success_f1).sum())} of {len(per_seed)} training seeds fail there)"
+        return verdict
     return f"not quite: at {float(answer_ms):.0f} ms look again at the mean F1 against the threshold {success_f1}"
 
 
@@ -81,7 +88,7 @@ def best_cell_ms(grid) -> tuple[float, float] | None:
 
 
 def check_best_cell(answer_ms: tuple[float, float] | None, grid) -> str:
-    """Exercise 2: which (theta period, tau period) [ms] of the sweep writes best at unlearned heights?"""
+    """Exercise 4: which (theta period, tau period) [ms] of the sweep writes best at unlearned heights?"""
     expected = best_cell_ms(grid)
     if answer_ms is None:
         return "not answered yet: read the heat map; give (theta period, tau period) in ms"

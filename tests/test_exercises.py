@@ -43,6 +43,13 @@ def test_breaking_period_is_read_from_the_grid():
     assert check_best_cell(None, grid).startswith("not answered yet")
 
 
+def test_breaking_period_check_counts_the_failing_seeds():
+    f1_seeds = np.array([[[0.9, 0.85, 0.7]], [[0.6, 0.85, 0.5]]])  # (theta 20/400 ms, tau 20 ms, 3 seeds)
+    grid = SweepGrid(np.array([0.02, 0.4]), np.array([0.02]), f1_seeds.mean(axis=2), f1_seeds)
+    assert breaking_period_ms(grid) == 400.0
+    assert check_breaking_period(400, grid).endswith("(2 of 3 training seeds fail there)")
+
+
 def test_make_conv_write_check():
     assert check_make_conv_write("input_noise").startswith("correct")
     assert check_make_conv_write("epochs").startswith("not quite")
