@@ -13,6 +13,7 @@ from dataclasses import fields
 import numpy as np
 
 __all__ = [
+    "NO_BREAK",
     "best_cell_ms",
     "breaking_period_ms",
     "check_best_cell",
@@ -38,44 +39,70 @@ def check_g_low(answer_rad_s: float | None, st_d_s: float = 0.4) -> str:
     )
 
 
-def breaking_period_ms(grid, success_f1: float = 0.8, tau_period_s: float = 0.02) -> float | None:
-    """The shortest theta period [ms] in a sweep (``sweep.load_sweep``) whose mean F1 at the given
-    tau period falls below ``success_f1``, above a period that succeeds; None if none breaks."""
+NO_BREAK = "none"  # the answer to exercise 2 when no period in the sweep breaks PLT
+
+
+def _tau_column(grid, tau_period_s: float) -> int:
     taus = np.asarray(grid.tau_periods_s, dtype=float)
     col = int(np.argmin(np.abs(taus - tau_period_s)))
     if abs(taus[col] - tau_period_s) > 1e-9:
         raise ValueError(f"tau_period_s = {tau_period_s} s is not in the sweep; it has {sorted(taus.tolist())} s")
-    f1 = np.asarray(grid.f1, dtype=float)[:, col]
+    return col
+
+
+def breaking_period_ms(grid, tau_period_s: float = 0.02, n_se: float = 2.0) -> float | None:
+    """The shortest theta period [ms] of a sweep (``sweep.load_sweep``) at which holding theta
+    makes the model write worse than not holding it: its mean F1 over the training seeds lies
+    more than ``n_se`` standard errors below the shortest theta period's (CONV's 20 ms), at the
+    given tau period. None if no period does so: then the sweep cannot tell a break from the
+    spread between seeds. Needs at least two seeds per cell, and every cell finished."""
+    col = _tau_column(grid, tau_period_s)
+    seeds = np.asarray(grid.f1_seeds, dtype=float)[:, col, :]  # (n_theta, n_seeds)
+    if seeds.shape[1] < 2:
+        raise ValueError(
+            f"the sweep has {seeds.shape[1]} training seed per cell; a break needs at least 2 to be told from chance"
+        )
+    if np.isnan(seeds).any():
+        return None
     thetas = np.asarray(grid.theta_periods_s, dtype=float)
     order = np.argsort(thetas)
-    ok_seen = False
-    for i in order:
-        if np.isnan(f1[i]):
-            return None
-        if f1[i] >= success_f1:
-            ok_seen = True
-        elif ok_seen:
+    ref = seeds[order[0]]
+    for i in order[1:]:
+        se = np.sqrt(ref.var(ddof=1) / len(ref) + seeds[i].var(ddof=1) / seeds.shape[1])
+        if ref.mean() - seeds[i].mean() > n_se * se:
             return float(round(thetas[i] * 1e3))
     return None
 
 
-def check_breaking_period(answer_ms: float | None, grid, success_f1: float = 0.8) -> str:
-    """Exercise 2: the theta period [ms] at which PLT (tau every 20 ms) stops writing, in the sweep."""
-    expected = breaking_period_ms(grid, success_f1)
+def check_breaking_period(answer_ms: float | str | None, grid) -> str:
+    """Exercise 2: the theta period [ms] at which PLT (tau every 20 ms) writes worse than CONV
+    beyond the seeds' spread, or ``"none"`` if no period of the sweep does."""
+    expected = breaking_period_ms(grid)
     if answer_ms is None:
-        return "not answered yet: read the heat map's tau = 20 ms column from short theta periods to long ones"
+        return (
+            "not answered yet: in the tau = 20 ms column, compare each theta period's seeds with the 20 ms cell's; "
+            f"give a period in ms, or {NO_BREAK!r}"
+        )
+    said_none = isinstance(answer_ms, str) and answer_ms.strip().lower() == NO_BREAK
+    if isinstance(answer_ms, str) and not said_none:
+        return f"{answer_ms!r}: give a theta period in ms, or {NO_BREAK!r}"
+    col = _tau_column(grid, 0.02)
+    seeds = np.asarray(grid.f1_seeds, dtype=float)[:, col, :]
+    worst = int(np.argmin(seeds.mean(axis=1)))
+    worst_ms = float(grid.theta_periods_s[worst]) * 1e3
+    if expected is None and said_none:
+        return (
+            f"correct: no theta period is worse than 20 ms beyond two standard errors over {seeds.shape[1]} seeds; "
+            f"the lowest mean ({worst_ms:.0f} ms: seeds {np.round(seeds[worst], 2).tolist()}) is within the spread"
+        )
     if expected is None:
-        return "this sweep has no period at which a writing model breaks: run a wider grid"
-    if abs(float(answer_ms) - expected) < 1e-6:
-        verdict = f"correct: with theta held {expected:.0f} ms the mean letter score falls below {success_f1}"
-        seeds = np.asarray(grid.f1_seeds, dtype=float)
-        if seeds.shape[2] > 1:
-            taus = np.asarray(grid.tau_periods_s, dtype=float)
-            i = int(np.argmin(np.abs(np.asarray(grid.theta_periods_s) * 1e3 - expected)))
-            per_seed = seeds[i, int(np.argmin(np.abs(taus - 0.02)))]
-            verdict += f" ({int((per_seed < success_f1).sum())} of {len(per_seed)} training seeds fail there)"
-        return verdict
-    return f"not quite: at {float(answer_ms):.0f} ms look again at the mean F1 against the threshold {success_f1}"
+        return (
+            f"not quite: {float(answer_ms):.0f} ms is lower on average, but its seeds overlap the 20 ms cell's: "
+            "is the difference larger than the spread between seeds?"
+        )
+    if not said_none and abs(float(answer_ms) - expected) < 1e-6:
+        return f"correct: with theta held {expected:.0f} ms the model writes worse than CONV, beyond the seeds' spread"
+    return "not quite: compare each cell's mean with the 20 ms cell's, against their standard errors"
 
 
 def best_cell_ms(grid) -> tuple[float, float] | None:

@@ -660,7 +660,7 @@ def sweep_heatmap(theta_periods_s, tau_periods_s, f1, f1_seeds=None, ax=None, su
             text, color = ("–", "0.3") if np.isnan(v) else (f"{v:.2f}", "k" if v > 0.6 else "w")
             if seeds is not None and seeds.shape[2] > 1 and not np.isnan(v):
                 ok = int((seeds[i, j] >= success_f1).sum())
-                text += f" ± {np.std(seeds[i, j]):.2f}\n{ok}/{seeds.shape[2]} seeds"
+                text += f" ± {np.std(seeds[i, j]):.2f}\n{ok}/{seeds.shape[2]} seeds ≥ {success_f1:g}"
             ax.text(j, i, text, ha="center", va="center", fontsize=8 if "\n" in text else 9, color=color)
             if v >= success_f1:
                 ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="tab:red", lw=2))

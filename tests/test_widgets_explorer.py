@@ -170,7 +170,7 @@ def test_sweep_heatmap_shows_the_spread_over_seeds():
     f1 = f1_seeds.mean(axis=2)  # the second cell is not finished: NaN
     ax = plotting.sweep_heatmap([0.02, 0.4], [0.02], f1, f1_seeds)
     texts = sorted(t.get_text() for t in ax.texts)
-    assert texts == ["0.82 ± 0.08\n2/3 seeds", "–"]
+    assert texts == ["0.82 ± 0.08\n2/3 seeds ≥ 0.8", "–"]
     assert "over 3 training seeds" in ax.get_title()
     with pytest.raises(ValueError, match=r"f1_seeds has shape \(2, 3\)"):
         plotting.sweep_heatmap([0.02, 0.4], [0.02], f1, f1_seeds[:, 0])
