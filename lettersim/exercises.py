@@ -42,12 +42,13 @@ def check_g_low(answer_rad_s: float | None, st_d_s: float = 0.4) -> str:
 NO_BREAK = "none"  # the answer to exercise 2 when no period in the sweep breaks PLT
 
 
-def _tau_column(grid, tau_period_s: float) -> int:
+def _seeds_at_tau(grid, tau_period_s: float) -> np.ndarray:
+    """The per-seed mean F1 (n_theta, n_seeds) of the sweep's column at ``tau_period_s``."""
     taus = np.asarray(grid.tau_periods_s, dtype=float)
     col = int(np.argmin(np.abs(taus - tau_period_s)))
     if abs(taus[col] - tau_period_s) > 1e-9:
         raise ValueError(f"tau_period_s = {tau_period_s} s is not in the sweep; it has {sorted(taus.tolist())} s")
-    return col
+    return np.asarray(grid.f1_seeds, dtype=float)[:, col, :]
 
 
 def breaking_period_ms(grid, tau_period_s: float = 0.02, n_se: float = 2.0) -> float | None:
@@ -56,19 +57,17 @@ def breaking_period_ms(grid, tau_period_s: float = 0.02, n_se: float = 2.0) -> f
     more than ``n_se`` standard errors below the shortest theta period's (CONV's 20 ms), at the
     given tau period. None if no period does so: then the sweep cannot tell a break from the
     spread between seeds. Needs at least two seeds per cell, and every cell finished."""
-    col = _tau_column(grid, tau_period_s)
-    seeds = np.asarray(grid.f1_seeds, dtype=float)[:, col, :]  # (n_theta, n_seeds)
-    if seeds.shape[1] < 2:
-        raise ValueError(
-            f"the sweep has {seeds.shape[1]} training seed per cell; a break needs at least 2 to be told from chance"
-        )
+    seeds = _seeds_at_tau(grid, tau_period_s)  # (n_theta, n_seeds)
+    n = seeds.shape[1]
+    if n < 2:
+        raise ValueError(f"the sweep has {n} training seed per cell; a break needs at least 2 to be told from chance")
     if np.isnan(seeds).any():
         return None
     thetas = np.asarray(grid.theta_periods_s, dtype=float)
     order = np.argsort(thetas)
     ref = seeds[order[0]]
     for i in order[1:]:
-        se = np.sqrt(ref.var(ddof=1) / len(ref) + seeds[i].var(ddof=1) / seeds.shape[1])
+        se = np.sqrt((ref.var(ddof=1) + seeds[i].var(ddof=1)) / n)
         if ref.mean() - seeds[i].mean() > n_se * se:
             return float(round(thetas[i] * 1e3))
     return None
@@ -86,8 +85,7 @@ def check_breaking_period(answer_ms: float | str | None, grid) -> str:
     said_none = isinstance(answer_ms, str) and answer_ms.strip().lower() == NO_BREAK
     if isinstance(answer_ms, str) and not said_none:
         return f"{answer_ms!r}: give a theta period in ms, or {NO_BREAK!r}"
-    col = _tau_column(grid, 0.02)
-    seeds = np.asarray(grid.f1_seeds, dtype=float)[:, col, :]
+    seeds = _seeds_at_tau(grid, 0.02)
     worst = int(np.argmin(seeds.mean(axis=1)))
     worst_ms = float(grid.theta_periods_s[worst]) * 1e3
     if expected is None and said_none:

@@ -64,20 +64,37 @@ MAX_PERIOD_S = 10.0  # not in the paper: longer holds than 10 s leave a 15 s let
 SUMMARY_NAME = "summary.json"
 
 
+def _distinct(name: str, values, item, what: str, example: str, unit: str = "") -> tuple:
+    """A non-empty tuple of distinct ``item(f"{name}[i]", v)`` from a sequence, or a ValueError naming ``name``."""
+    if isinstance(values, str | bytes) or not hasattr(values, "__iter__"):
+        raise ValueError(f"{name} = {values!r} must be a sequence of {what}, e.g. {example}")
+    out = tuple(item(f"{name}[{i}]", v) for i, v in enumerate(values))
+    if not out:
+        raise ValueError(f"{name} is empty; give at least one value{f' in {unit}' if unit else ''}, e.g. {example}")
+    if len(set(out)) != len(out):
+        raise ValueError(f"{name} = {out}{f' {unit}' if unit else ''} has repeated values; give each once")
+    return out
+
+
 def _floats(name: str, values, unit: str) -> tuple[float, ...]:
     """A non-empty tuple of distinct floats from a sequence, or a ValueError naming ``name``."""
-    if isinstance(values, str | bytes) or not hasattr(values, "__iter__"):
-        raise ValueError(f"{name} = {values!r} must be a sequence of numbers in {unit}, e.g. (0.02, 0.4)")
-    out = []
-    for i, v in enumerate(values):
+
+    def number(label: str, v) -> float:
         if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating):
-            raise ValueError(f"{name}[{i}] = {v!r} must be a number in {unit}")
-        out.append(float(round(float(v), 9)))  # 0.06000000000000001 (from 60 * 1e-3) -> 0.06
-    if not out:
-        raise ValueError(f"{name} is empty; give at least one value in {unit}")
-    if len(set(out)) != len(out):
-        raise ValueError(f"{name} = {tuple(out)} {unit} has repeated values; give each once")
-    return tuple(out)
+            raise ValueError(f"{label} = {v!r} must be a number in {unit}")
+        return float(round(float(v), 9))  # 0.06000000000000001 (from 60 * 1e-3) -> 0.06
+
+    return _distinct(name, values, number, f"numbers in {unit}", "(0.02, 0.4)", unit)
+
+
+def _seeds(name: str, values) -> tuple[int, ...]:
+    """A non-empty tuple of distinct whole-number seeds, or a ValueError naming ``name``."""
+
+    def seed(label: str, v) -> int:
+        check_size(label, v, 0, 2**63 - 1)
+        return int(v)
+
+    return _distinct(name, values, seed, "whole numbers", "(0, 1, 2)")
 
 
 @dataclass(frozen=True)
@@ -103,16 +120,7 @@ class SweepConfig:
         if isinstance(self.duration_s, bool) or not isinstance(self.duration_s, int | float):
             raise ValueError(f"duration_s = {self.duration_s!r} must be a number in s; allowed: [0.02, 600] s")
         check_range("duration_s", self.duration_s, MODEL_PERIOD_S, 600.0, "s")
-        if isinstance(self.seeds, str | bytes) or not hasattr(self.seeds, "__iter__"):
-            raise ValueError(f"seeds = {self.seeds!r} must be a sequence of whole numbers, e.g. (0, 1, 2)")
-        seeds = tuple(self.seeds)
-        if not seeds:
-            raise ValueError("seeds is empty; give at least one seed, e.g. (0,)")
-        for i, seed in enumerate(seeds):
-            check_size(f"seeds[{i}]", seed, 0, 2**63 - 1)
-        if len(set(seeds)) != len(seeds):
-            raise ValueError(f"seeds = {seeds} has repeated values; give each once")
-        object.__setattr__(self, "seeds", tuple(int(k) for k in seeds))
+        object.__setattr__(self, "seeds", _seeds("seeds", self.seeds))
 
     @property
     def cells(self) -> list[tuple[float, float, int]]:
