@@ -1,4 +1,4 @@
-"""How well a letter was written: ink against the planned strokes, and writing force.
+"""How well a letter was written: ink against the planned strokes (the whole-ink score).
 
 Coverage: the share of the planned strokes' length that has ink within ``tol_mm``.
 Precision: the share of the ink that lies within ``tol_mm`` of some planned stroke.
@@ -9,7 +9,10 @@ A person never writes the same A twice: trial to trial the operator's letter is 
 2 mm, the demonstrations themselves score a median F1 of only 0.67. ``registered_letter_score``
 first fits the canonical strokes to the ink with a shift, scale and rotation inside that range
 (``Registration``) and then scores: "an A of the kind the person wrote". The demonstrations
-score >= 0.97 that way (notebook 06), which calibrates the success threshold.
+score >= 0.97 that way (notebook 06).
+
+These scores look at all the ink at once and count samples; the success criterion of the course
+is the stricter per-letter score of ``lettersim.metrics.strict``.
 """
 
 from __future__ import annotations
@@ -20,16 +23,12 @@ import numpy as np
 
 __all__ = [
     "LetterScore",
-    "TeleopReport",
-    "WritingForce",
-    "letter_score",
-    "n_strokes",
-    "point_to_segments_mm",
     "Registration",
+    "letter_score",
+    "point_to_segments_mm",
     "register_letter",
     "registered_letter_score",
-    "teleop_report",
-    "writing_force",
+    "stroke_samples",
 ]
 
 
@@ -52,7 +51,7 @@ class LetterScore:
     n_ink: int
 
     def legible(self, coverage_min: float = 0.95, precision_min: float = 0.95) -> bool:
-        """The Control issue's criterion: >= 95% of the strokes inked, <= 5% stray ink."""
+        """Teleoperation legibility: >= 95 % of the strokes inked and <= 5 % stray ink."""
         return self.coverage >= coverage_min and self.precision >= precision_min
 
 
@@ -96,7 +95,8 @@ class Registration:
         return np.asarray(strokes_mm, dtype=float) * self.scale @ rot.T + np.asarray(self.shift_mm)
 
 
-def _stroke_samples(strokes_mm: np.ndarray, step_mm: float) -> np.ndarray:
+def stroke_samples(strokes_mm: np.ndarray, step_mm: float) -> np.ndarray:
+    """Points every ``step_mm`` along each stroke (S, 2, 2), ends included, concatenated (P, 2) [mm]."""
     pts = []
     for a, b in strokes_mm:
         n = max(2, int(np.ceil(np.linalg.norm(b - a) / step_mm)) + 1)
@@ -120,7 +120,7 @@ def register_letter(
     if len(ink) == 0:
         return bounds
     ink = ink[:: max(1, int(np.ceil(len(ink) / 600)))]
-    samples = _stroke_samples(strokes, 1.0)
+    samples = stroke_samples(strokes, 1.0)
 
     def transform(p: np.ndarray) -> Registration:
         shift = (float(p[0]), float(p[1]))
@@ -150,93 +150,3 @@ def registered_letter_score(
     """``letter_score`` against the strokes after ``register_letter``: (score, the fitted transform)."""
     reg = register_letter(ink_xy_mm, strokes_mm, bounds)
     return letter_score(ink_xy_mm, reg.apply(strokes_mm), tol_mm), reg
-
-
-@dataclass(frozen=True)
-class WritingForce:
-    """Pen force while writing [N], smoothed over ``window_s`` (a hand's time scale)."""
-
-    mean_n: float
-    std_n: float
-    p5_n: float
-    p95_n: float
-    contact_s: float  # time spent writing
-    in_band: float  # share of the writing time with 0.5 N <= force <= 2 N
-
-
-def writing_force(
-    f_contact_n: np.ndarray, period_s: float = 1e-3, window_s: float = 0.01, edge_s: float = 0.25
-) -> WritingForce:
-    """Statistics of the pen force (T,) [N] while writing.
-
-    The simulated ballpoint micro-bounces at ~150 Hz while it slides (single samples of zero
-    force), so the force is first averaged over ``window_s``. Landings and lifts are not
-    writing: the first and last ``edge_s`` of every contact phase are left out (through the
-    bilateral link the force takes about 0.2 s to build up after a landing and to fall at a
-    lift).
-    """
-    f = np.asarray(f_contact_n, dtype=float)
-    w = max(1, int(round(window_s / period_s)))
-    smooth = np.convolve(f, np.ones(w) / w, mode="same")
-    down = smooth > 0.05
-    e = int(round(edge_s / period_s))
-    inner = down & (np.convolve(~down, np.ones(2 * e + 1), mode="same") == 0)
-    if not inner.any():
-        return WritingForce(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    x = smooth[inner]
-    p5, p95 = np.percentile(x, [5, 95])
-    band = float(((x >= 0.5) & (x <= 2.0)).mean())
-    return WritingForce(float(x.mean()), float(x.std()), float(p5), float(p95), float(inner.sum() * period_s), band)
-
-
-@dataclass(frozen=True)
-class TeleopReport:
-    """The Control issue's figures for one demonstration."""
-
-    sync_free_rms_rad: np.ndarray  # (3,) RMS |theta_m - theta_s| at least 0.3 s from any contact
-    sync_contact_rms_rad: np.ndarray  # (3,) the same while the pen is on the paper
-    action_reaction: float  # RMS(tau_res_m + tau_res_s) / RMS(tau_res_s) while writing
-    force: WritingForce
-    rfob_force_corr: float  # correlation of the RFOB's pen-force estimate with the true force
-    letter: LetterScore
-
-
-def teleop_report(demo, slave_params) -> TeleopReport:
-    """Measure one ``Demo`` (see ``lettersim.data.Demo``) against the Control issue's targets."""
-    from lettersim.control.observers import tip_force_estimate
-
-    c = demo.f_contact_n > 1e-6
-    e = demo.theta_m - demo.theta_s
-    period = demo.period_s
-    near = np.convolve(c, np.ones(2 * int(round(0.3 / period)) + 1), mode="same") > 0
-    free = np.sqrt((e[~near] ** 2).mean(axis=0)) if (~near).any() else np.full(3, np.nan)
-    contact = np.sqrt((e[c] ** 2).mean(axis=0)) if c.any() else np.full(3, np.nan)
-    edge = int(round(0.05 / period))
-    inner = c & (np.convolve(~c, np.ones(2 * edge + 1), mode="same") == 0)
-    if inner.any():
-        ar = float(
-            np.sqrt(((demo.tau_res_m + demo.tau_res_s)[inner] ** 2).mean())
-            / np.sqrt((demo.tau_res_s[inner] ** 2).mean())
-        )
-    else:
-        ar = float("nan")
-    fz = tip_force_estimate(demo.theta_s, demo.tau_res_s, slave_params)[:, 2]
-    corr = float(np.corrcoef(fz, demo.f_contact_n)[0, 1]) if demo.f_contact_n.std() > 0 else float("nan")
-    return TeleopReport(
-        sync_free_rms_rad=free,
-        sync_contact_rms_rad=contact,
-        action_reaction=ar,
-        force=writing_force(demo.f_contact_n, period),
-        rfob_force_corr=corr,
-        letter=letter_score(demo.ink_xy_mm, demo.reference_strokes_mm),
-    )
-
-
-def n_strokes(force_n: np.ndarray, period_s: float, min_s: float = 0.1, window_s: float = 0.01) -> int:
-    """How many times the pen went down and wrote for at least ``min_s`` (10 ms-averaged force)."""
-    f = np.asarray(force_n, dtype=float)
-    w = max(1, int(round(window_s / period_s)))
-    down = np.convolve(f, np.ones(w) / w, mode="same") > 0.05
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], down.astype(int), [0]])))
-    starts, stops = edges[::2], edges[1::2]
-    return int(((stops - starts) * period_s >= min_s).sum())

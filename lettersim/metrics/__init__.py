@@ -1,0 +1,52 @@
+"""How well a letter was written and how the pair behaved: letter scores, writing force, teleoperation.
+
+- ``strict``: the course's success criterion, each 15 s letter on its own (every stroke, in order).
+- ``letter``: the whole-ink scores (coverage, precision, F1; registered or not).
+- ``force``: the pen force while writing, pen-downs.
+- ``teleop``: one demonstration's sync, action-reaction and RFOB figures.
+"""
+
+from lettersim.metrics.force import WritingForce, n_strokes, writing_force
+from lettersim.metrics.letter import (
+    LetterScore,
+    Registration,
+    letter_score,
+    point_to_segments_mm,
+    register_letter,
+    registered_letter_score,
+    stroke_samples,
+)
+from lettersim.metrics.strict import (
+    Criteria,
+    LetterVerdict,
+    RunScore,
+    check_ink,
+    check_strokes,
+    ink_cells,
+    score_letter,
+    score_run,
+)
+from lettersim.metrics.teleop import TeleopReport, teleop_report
+
+__all__ = [
+    "Criteria",
+    "LetterScore",
+    "LetterVerdict",
+    "Registration",
+    "RunScore",
+    "TeleopReport",
+    "WritingForce",
+    "check_ink",
+    "check_strokes",
+    "ink_cells",
+    "letter_score",
+    "n_strokes",
+    "point_to_segments_mm",
+    "register_letter",
+    "registered_letter_score",
+    "score_letter",
+    "score_run",
+    "stroke_samples",
+    "teleop_report",
+    "writing_force",
+]

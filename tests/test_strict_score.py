@@ -1,0 +1,186 @@
+"""The strict letter score on synthetic ink: each case with its expected verdict."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lettersim.metrics import Criteria, check_ink, ink_cells, letter_score, score_letter, score_run
+from lettersim.operator import LETTER_A
+
+A = LETTER_A.strokes_mm  # (3, 2, 2): apex->left, apex->right, crossbar
+APEX, LEFT, RIGHT = A[0, 0], A[0, 1], A[1, 1]
+BAR = A[2]
+
+
+def trace(strokes, speed_mm_s: float = 20.0, pause_s: float = 1.0, t0_s: float = 0.2, dwell_s: float = 0.0):
+    """Ink of a pen drawing each segment (S, 2, 2) in turn at 1 kHz, lifted for ``pause_s`` between
+    strokes; ``dwell_s``: the pen rests that long at each stroke's start first. (ink (K, 2), t (K,))."""
+    xy, ts, t = [], [], t0_s
+    for a, b in np.asarray(strokes, dtype=float):
+        n_dwell = int(round(dwell_s * 1e3))
+        n = max(2, int(np.linalg.norm(b - a) / speed_mm_s * 1e3))
+        pts = np.concatenate([np.repeat(a[None], n_dwell, 0), a + np.linspace(0, 1, n)[:, None] * (b - a)])
+        xy.append(pts)
+        ts.append(t + np.arange(len(pts)) * 1e-3)
+        t = ts[-1][-1] + pause_s
+    return np.concatenate(xy), np.concatenate(ts)
+
+
+def raster(inside, lo, hi, spacing_mm: float = 1.0):
+    """A pen filling the region ``inside(x, y)`` within the box lo..hi with lines ``spacing_mm`` apart."""
+    segs = []
+    for y in np.arange(lo[1], hi[1], spacing_mm):
+        xs = np.arange(lo[0], hi[0], 0.25)
+        xs = xs[inside(xs, np.full_like(xs, y))]
+        if len(xs) > 1:
+            segs.append([[xs[0], y], [xs[-1], y]])
+    return trace(segs, speed_mm_s=200.0, pause_s=0.001)
+
+
+def scribble(rng, lo, hi, n: int = 4000):
+    """A random walk of the pen inside lo..hi, 1 kHz."""
+    steps = rng.normal(0, 0.6, (n, 2))
+    xy = np.clip(np.cumsum(steps, 0) + (np.asarray(lo) + hi) / 2, lo, hi)
+    return xy, 0.2 + np.arange(n) * 1e-3
+
+
+def verdict(ink, t):
+    return score_letter(ink, t, A)
+
+
+def in_triangle(x, y):
+    h = APEX[1]
+    w = RIGHT[0]
+    return (y >= LEFT[1]) & (y <= h) & (np.abs(x) <= w * (h - y) / (2 * h))
+
+
+CASES = {
+    "exact A": (lambda: trace(A), True),
+    "A shifted 4 mm": (lambda: trace(A + [4.0, -2.0]), True),
+    "no crossbar": (lambda: trace(A[:2]), False),
+    "left leg plus bar": (lambda: trace(A[[0, 2]]), False),
+    "V": (lambda: trace([[[-20, 25], [0, -25]], [[0, -25], [20, 25]]]), False),
+    "H": (lambda: trace([[[-20, 25], [-20, -25]], [[20, 25], [20, -25]], [[-20, 0], [20, 0]]]), False),
+    "filled box": (lambda: raster(lambda x, y: np.ones_like(x, bool), (-20, -25), (20, 25)), False),
+    "filled triangle": (lambda: raster(in_triangle, (-20, -25), (20, 25)), False),
+    "random scribble": (lambda: scribble(np.random.default_rng(0), (-20, -25), (20, 25)), False),
+    "the letter twice 3 mm apart": (lambda: trace(np.concatenate([A, A + [3.0, 0.0]])), False),
+    "scribble box plus a dwelling pen": (lambda: dwelling_scribble(), False),
+    "right strokes in the wrong order": (lambda: trace(A[[2, 1, 0]]), False),
+}
+
+
+def dwelling_scribble():
+    """The letter, the pen resting 5 s at each stroke's start, and a box of scribble in a corner."""
+    return _concat(trace(A, dwell_s=5.0), scribble(np.random.default_rng(1), (24, 26), (40, 42), n=6000))
+
+
+def _concat(first, second):
+    (x1, t1), (x2, t2) = first, second
+    return np.concatenate([x1, x2]), np.concatenate([t1, t2 + t1[-1] + 0.5])
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_synthetic_ink_verdicts(case):
+    make, expected = CASES[case]
+    v = verdict(*make())
+    assert v.success is expected, (case, v.reasons, v.f1, v.stroke_coverage, v.order, v.ink_ratio)
+    if expected:
+        assert v.reasons == () and v.order == "right"
+    else:
+        assert v.reasons, case
+
+
+def test_why_each_fails():
+    """Each failure is for its own reason, named in words."""
+    no_bar = verdict(*trace(A[:2]))
+    assert no_bar.f1 >= 0.8  # the whole-ink F1 alone would pass it (it did: 0.93)
+    assert no_bar.stroke_coverage[2] < 0.5 and min(no_bar.stroke_coverage[:2]) > 0.95
+    assert any("crossbar covered" in r for r in no_bar.reasons)
+    wrong = verdict(*trace(A[[2, 1, 0]]))
+    assert wrong.f1 > 0.95 and min(wrong.stroke_coverage) > 0.95 and wrong.order == "wrong"
+    assert wrong.reasons == ("strokes in the order crossbar, apex to lower right, apex to lower left",)
+    twice = verdict(*trace(np.concatenate([A, A + [3.0, 0.0]])))
+    assert twice.ink_ratio > 1.6 and any("written twice" in r for r in twice.reasons)
+    dwell = verdict(*dwelling_scribble())
+    old = letter_score(*dwelling_scribble()[:1], A)  # by samples, the resting pen outweighs the scribble
+    assert old.f1 > 0.8  # the whole-ink score passes it
+    assert dwell.precision < 0.6 and not dwell.success  # by covered cells, 15 s of resting pen weigh nothing
+
+
+def test_exact_letter_scores_one():
+    v = verdict(*trace(A))
+    assert v.f1 == pytest.approx(1.0, abs=0.01)
+    assert v.stroke_coverage == pytest.approx((1.0, 1.0, 1.0), abs=0.01)
+    assert v.stroke_time_s[0] < v.stroke_time_s[1] < v.stroke_time_s[2]
+    assert 0.9 < v.ink_ratio < 1.1
+
+
+def test_a_dwelling_pen_counts_once():
+    """Resting 5 s at each stroke's start changes nothing: the ink covers the same cells."""
+    plain, dwelt = verdict(*trace(A)), verdict(*trace(A, dwell_s=5.0))
+    assert dwelt.n_cells == plain.n_cells
+    assert dwelt.precision == plain.precision and dwelt.success
+
+
+def test_each_letter_of_a_run_on_its_own():
+    """Three 15 s letters, the second without its crossbar: two of three succeed, though the
+    overlaid ink of the whole run covers every stroke."""
+    parts = [trace(A, t0_s=0.5), trace(A[:2], t0_s=15.5), trace(A, t0_s=30.5)]
+    ink = np.concatenate([p[0] for p in parts])
+    t = np.concatenate([p[1] for p in parts])
+    run = score_run(ink, t, A, duration_s=45.0)
+    assert [v.success for v in run.letters] == [True, False, True]
+    assert run.success_rate == pytest.approx(2 / 3)
+    assert score_letter(ink, t, A).stroke_coverage[2] == pytest.approx(1.0, abs=0.01)  # all at once hides it
+    d = run.to_dict()
+    assert d["n_letters"] == 3 and d["letters"][1]["success"] is False
+    assert len(d["letters"][1]["stroke_coverage"]) == 3
+
+
+def test_a_run_without_ink_in_a_letter_fails_that_letter():
+    ink, t = trace(A, t0_s=0.5)
+    run = score_run(ink, t, A, duration_s=45.0)
+    assert [v.success for v in run.letters] == [True, False, False]
+    assert run.letters[2].reasons == ("no ink",)
+
+
+def test_cells_keep_the_first_time():
+    xy = np.array([[0.1, 0.1], [0.2, 0.2], [3.0, 3.0], [0.3, 0.3]])
+    cells, first = ink_cells(xy, np.array([1.0, 2.0, 3.0, 4.0]), 0.5)
+    assert cells.tolist() == [[0.25, 0.25], [3.25, 3.25]]
+    assert first.tolist() == [1.0, 3.0]
+
+
+@pytest.mark.parametrize(
+    "ink, t, strokes, match",
+    [
+        (np.full((10, 2), np.nan), np.arange(10.0), A, r"10 NaN or infinite rows of 10"),
+        (np.zeros((10, 3)), np.arange(10.0), A, r"shape \(10, 3\); expected \(K, 2\)"),
+        (trace(A)[0], trace(A)[1], A * 1e-3, r"looks like metres"),
+        (trace(A)[0] * 1e-3, trace(A)[1], A, r"looks like metres"),
+        (trace(A)[0] * 1e3, trace(A)[1], A, r"allowed: within ±100 mm"),
+        (trace(A)[0], trace(A)[1][:-1], A, r"ink_t_s has shape"),
+        (trace(A)[0], trace(A)[1][::-1], A, r"goes back in time"),
+        (trace(A)[0], None, A, r"ink_t_s is required"),
+        (trace(A)[0], trace(A)[1], A[:, 0], r"expected \(S, 2, 2\)"),
+    ],
+)
+def test_bad_input_is_refused(ink, t, strokes, match):
+    with pytest.raises(ValueError, match=match):
+        score_run(ink, t, strokes, duration_s=45.0)
+
+
+def test_nan_rows_among_good_ink_are_refused():
+    ink, t = trace(A)
+    ink[::10] = np.nan
+    with pytest.raises(ValueError, match=r"NaN or infinite rows"):
+        check_ink(ink, t)
+
+
+def test_criteria_validate():
+    with pytest.raises(ValueError, match=r"Criteria.stroke_coverage_min = 1.5 is out of range; allowed: \[0.0, 1.0\]"):
+        Criteria(stroke_coverage_min=1.5)
+    with pytest.raises(ValueError, match=r"duration_s = -1"):
+        score_run(*trace(A), A, duration_s=-1.0)
