@@ -1,4 +1,4 @@
-"""Command line: ``python -m lettersim {bench,collect,evaluate,reproduce,sweep,sysid,train} ...``."""
+"""Command line: ``python -m lettersim {bench,collect,evaluate,reproduce,score,sweep,sysid,train} ...``."""
 
 from __future__ import annotations
 
@@ -72,6 +72,20 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     summary = reproduce(args.out, fast=args.fast, retrain=args.retrain)
     print(json.dumps(summary, indent=1))
+    return 0
+
+
+def _score(args: argparse.Namespace) -> int:
+    from lettersim.experiments import score_files
+
+    result = score_files(args.path)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for rec in result["files"]:
+            verdicts = " | ".join("ok" if v["success"] else "; ".join(v["reasons"]) for v in rec["letters"])
+            print(f"{rec['file']}: {rec['success_rate']:.0%} of {rec['n_letters']} letters ({verdicts})")
+        print(f"all: {result['success_rate']:.0%} of {result['n_letters']} letters succeed")
     return 0
 
 
@@ -201,6 +215,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
     p.add_argument("--retrain", action="store_true", help="train CONV, MD and PLT afresh instead of the shipped ones")
     p.set_defaults(func=_reproduce)
+    p = sub.add_parser("score", help="the strict letter score of saved trials (one .npz or a folder)")
+    p.add_argument("path", help="a .npz with ink_xy_mm, ink_t_s, reference_strokes_mm, or a folder of them")
+    p.add_argument("--json", action="store_true", help="print one JSON line")
+    p.set_defaults(func=_score)
     p = sub.add_parser("sweep", help="train and score a multi-rate LSTM per (theta, tau) sampling period")
     p.add_argument("--out", default="results/sweep", help="output folder, one JSON per cell (default: results/sweep)")
     p.add_argument("--data", default="data/demos", help="dataset folder holding demos_20ms (default: data/demos)")

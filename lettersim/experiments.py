@@ -2,10 +2,11 @@
 
 One world per (height, seed); the seed sets the encoder noise and a small random offset of
 the start pose (±2 mm), so that seeds are real repetitions. A run lasts 45 s: three 15 s letters,
-as long as the demonstrations' trials, meant to land in the same place. Its ink is scored
-against the letter A after registration (``metrics.registered_letter_score``: a shift, scale and
-slant within the operator's own trial-to-trial range); a run is a success when that F1 reaches
-``SUCCESS_F1`` (the human demonstrations score >= 0.97 the same way).
+as long as the demonstrations' trials, meant to land in the same place. Each letter is judged on
+its own by the strict score (``metrics.score_run``: registered within the operator's own range,
+precision by covered cells, every stroke covered, the strokes in Fig. 9's order); a letter is a
+success when it meets all of ``metrics.Criteria`` (F1 >= ``SUCCESS_F1`` among them; the 45
+human letters all do), and a height's success rate is the share of its letters that succeed.
 
 - ``height_sweep``: models x heights x seeds, one batch per model.
 - ``height_change``: the paper's Fig. 11, the paper moved mid-letter, measured against the same
@@ -20,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from lettersim.autonomy import run_autonomous
-from lettersim.metrics import letter_score, n_strokes, registered_letter_score, writing_force
+from lettersim.metrics import Criteria, letter_score, n_strokes, registered_letter_score, score_run, writing_force
 from lettersim.operator.letters import LETTER_A, Letter
 from lettersim.params import TRUE_SLAVE, check_range
 from lettersim.sim.kinematics import inverse_kinematics
@@ -33,12 +34,13 @@ __all__ = [
     "evaluate_model",
     "height_change",
     "height_sweep",
+    "score_files",
     "start_pose",
     "summarise",
     "table_markdown",
 ]
 
-SUCCESS_F1 = 0.8
+SUCCESS_F1 = Criteria().f1_min
 
 
 def start_pose(heights_mm, letter: Letter = LETTER_A, above_mm: float = 15.0, jitter_mm=None) -> np.ndarray:
@@ -56,16 +58,27 @@ def start_pose(heights_mm, letter: Letter = LETTER_A, above_mm: float = 15.0, ji
 
 @dataclass(frozen=True)
 class TrialScore:
+    """One run scored: the strict per-letter figures (means over its letters) and the older ones."""
+
     model: str
     height_mm: float
     seed: int
-    f1: float  # after registration: the success criterion
-    coverage: float
-    precision: float
-    f1_unregistered: float  # against the canonical A as it stands
+    f1: float  # strict: mean over the run's letters of each letter's registered F1
+    coverage: float  # strict, mean over letters
+    precision: float  # strict (covered cells), mean over letters
+    letters_ok: int  # letters that succeed (metrics.Criteria)
+    n_letters: int
+    f1_whole: float  # the whole run's ink as one letter, registered, by samples (the score before Trust)
+    f1_unregistered: float  # the same against the canonical A as it stands
     force_mean_n: float
     strokes: int
     theta_outside: float = 0.0  # share of ticks with a slave angle outside the training range (+-5 %)
+    letters: tuple = ()  # per letter: success, f1, stroke_coverage, order, reasons
+
+    @property
+    def success_rate(self) -> float:
+        """The share of this run's letters that succeed."""
+        return self.letters_ok / self.n_letters
 
 
 def evaluate_model(
@@ -117,26 +130,84 @@ def theta_range(model) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(mm.lo[:3]), np.asarray(mm.hi[:3])
 
 
-def score_trial(trial, model: str, seed: int, theta_lo=None, theta_hi=None) -> TrialScore:
-    """The letter score (registered and not), writing force and strokes of one autonomous run;
-    with the training range of the angles, the share of ticks outside it by more than 5 %."""
-    sc, _ = registered_letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
-    raw = letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
+def score_trial(
+    trial, model: str, seed: int, theta_lo=None, theta_hi=None, criteria: Criteria = Criteria()
+) -> TrialScore:
+    """The strict per-letter score, the older whole-run scores, writing force and strokes of one
+    autonomous run; with the training range of the angles, the share of ticks outside it by more
+    than 5 %."""
     dt = float(trial.t_s[1] - trial.t_s[0]) if len(trial.t_s) > 1 else 0.02
+    run = score_run(trial.ink_xy_mm, trial.ink_t_s, trial.reference_strokes_mm, len(trial.t_s) * dt, criteria)
+    whole, _ = registered_letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
+    raw = letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
     edge = min(0.1, 0.25 * len(trial.t_s) * dt)
     force = writing_force(trial.contact_force_n, dt, window_s=0.02, edge_s=edge)
+    letters = tuple(
+        {k: d[k] for k in ("success", "f1", "stroke_coverage", "order", "reasons")}
+        for d in (v.to_dict() for v in run.letters)
+    )
     return TrialScore(
         model,
         float(trial.paper_height_mm),
         int(seed),
-        sc.f1,
-        sc.coverage,
-        sc.precision,
+        run.f1_mean,
+        float(np.mean([v.coverage for v in run.letters])),
+        float(np.mean([v.precision for v in run.letters])),
+        run.n_success,
+        run.n_letters,
+        whole.f1,
         raw.f1,
         force.mean_n,
         _strokes(trial),
         _outside(trial.slave[:, :3], theta_lo, theta_hi),
+        letters,
     )
+
+
+SCORE_KEYS = ("ink_xy_mm", "ink_t_s", "reference_strokes_mm")
+
+
+def score_files(path: str | Path, criteria: Criteria = Criteria()) -> dict:
+    """The strict score of saved runs: one ``.npz`` or every ``.npz`` in a folder (sorted by name).
+
+    A file needs ``ink_xy_mm`` (K, 2) [mm], ``ink_t_s`` (K,) [s from the run's start] and
+    ``reference_strokes_mm`` (S, 2, 2) [mm]; the run's length comes from ``duration_s`` or the
+    20 ms ticks ``t_s`` if present (a ``Trial.save`` file has them), else from the ink's last time.
+    Returns {"files": [{file, success_rate, n_letters, f1_mean, letters: [...]}, ...],
+    "success_rate": over all letters}.
+    """
+    path = Path(path)
+    if path.is_dir():
+        files = sorted(path.glob("*.npz"))
+        if not files:
+            raise ValueError(f"{path} holds no .npz files to score")
+    elif path.exists():
+        files = [path]
+    else:
+        raise ValueError(f"{path} does not exist: give a saved trial (.npz) or a folder of them")
+    records, ok, total = [], 0, 0
+    for f in files:
+        try:
+            with np.load(f, allow_pickle=False) as z:
+                missing = [k for k in SCORE_KEYS if k not in z.files]
+                if missing:
+                    raise ValueError(f"{f} lacks {', '.join(missing)}; a scored file needs {', '.join(SCORE_KEYS)}")
+                arrays = {k: z[k] for k in (*SCORE_KEYS, "duration_s", "t_s") if k in z.files}
+        except (OSError, EOFError) as err:  # not an npz, truncated
+            raise ValueError(f"{f} is not a readable .npz ({err})") from err
+        duration = None
+        if "duration_s" in arrays:
+            duration = float(arrays["duration_s"])
+        elif "t_s" in arrays and len(arrays["t_s"]) > 1:
+            t = arrays["t_s"]
+            duration = len(t) * float(t[1] - t[0])
+        try:
+            run = score_run(arrays["ink_xy_mm"], arrays["ink_t_s"], arrays["reference_strokes_mm"], duration, criteria)
+        except ValueError as err:
+            raise ValueError(f"{f}: {err}") from err
+        records.append({"file": str(f), **run.to_dict()})
+        ok, total = ok + run.n_success, total + run.n_letters
+    return {"files": records, "success_rate": round(ok / total, 4), "n_letters": total}
 
 
 def _strokes(trial) -> int:
@@ -156,15 +227,21 @@ def _outside(theta: np.ndarray, lo, hi) -> float:
 
 
 def summarise(scores: list[TrialScore]) -> dict:
-    """Per height: F1 mean and std, success rate (F1 >= SUCCESS_F1), mean writing force."""
+    """Per height: the letters' strict F1 mean and its std over runs, the success rate (the share
+    of all letters that succeed), the same by the score before Trust (the whole run's registered
+    F1 >= SUCCESS_F1: ``*_whole``), mean writing force."""
     out = {}
     for h in sorted({s.height_mm for s in scores}):
         rows = [s for s in scores if s.height_mm == h]
         f1 = np.array([r.f1 for r in rows])
+        whole = np.array([r.f1_whole for r in rows])
         out[f"{h:g}"] = {
             "f1_mean": round(float(f1.mean()), 4),
             "f1_std": round(float(f1.std()), 4),
-            "success_rate": round(float((f1 >= SUCCESS_F1).mean()), 3),
+            "success_rate": round(sum(r.letters_ok for r in rows) / sum(r.n_letters for r in rows), 3),
+            "letters": sum(r.n_letters for r in rows),
+            "f1_whole_mean": round(float(whole.mean()), 4),
+            "success_rate_whole": round(float((whole >= SUCCESS_F1).mean()), 3),
             "force_mean_n": round(float(np.mean([r.force_mean_n for r in rows])), 3),
             "theta_outside": round(float(np.mean([r.theta_outside for r in rows])), 3),
             "trials": [asdict(r) for r in rows],
