@@ -23,7 +23,7 @@ import numpy as np
 from lettersim.autonomy import run_autonomous
 from lettersim.metrics import Criteria, letter_score, n_strokes, registered_letter_score, score_run, writing_force
 from lettersim.operator.letters import LETTER_A, Letter
-from lettersim.params import TRUE_SLAVE, check_range
+from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM, TRUE_SLAVE, check_range
 from lettersim.sim.kinematics import inverse_kinematics
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM, PEN_RADIUS_M, SHOULDER_HEIGHT_M, PairLayout
 
@@ -39,8 +39,6 @@ __all__ = [
     "summarise",
     "table_markdown",
 ]
-
-SUCCESS_F1 = Criteria().f1_min
 
 
 def start_pose(heights_mm, letter: Letter = LETTER_A, above_mm: float = 15.0, jitter_mm=None) -> np.ndarray:
@@ -269,7 +267,7 @@ def height_sweep(
 def table_markdown(summaries: dict[str, dict]) -> str:
     """Models x heights: F1 mean ± std and success rate, as a Markdown table (trained heights marked)."""
     heights = sorted({float(h) for s in summaries.values() for h in s}, key=float)
-    head = " | ".join(f"{h:g} mm{' (trained)' if h in (10.0, 40.0, 70.0) else ''}" for h in heights)
+    head = " | ".join(f"{h:g} mm{' (trained)' if h in TRAINED_HEIGHTS_MM else ''}" for h in heights)
     lines = [f"| model | {head} |", "|---" * (len(heights) + 1) + "|"]
     for name, s in summaries.items():
         cells = []

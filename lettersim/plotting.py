@@ -5,6 +5,8 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
+from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM
+
 __all__ = [
     "band_split_view",
     "closed_loop_envelope",
@@ -371,7 +373,6 @@ def one_step_predictions(t_s, target, predictions: dict, joint: int = 1, axes=No
 
 
 # ---------------------------------------------------------------- writing alone (autonomy)
-TRAINED_HEIGHTS_MM = (10.0, 40.0, 70.0)  # the demonstrations' paper heights (Sec. V-A; data.collect.PAPER_HEIGHTS_MM)
 
 
 def _height_title(h: float, trained_mm) -> str:
@@ -421,7 +422,7 @@ def ink_grid(trials: dict[str, list], heights_mm=None, seed: int = 0, axes=None,
     return axes
 
 
-def sweep_f1(summaries: dict[str, dict], success_f1: float = 0.8, ax=None, trained_mm=TRAINED_HEIGHTS_MM):
+def sweep_f1(summaries: dict[str, dict], success_f1: float = SUCCESS_F1, ax=None, trained_mm=TRAINED_HEIGHTS_MM):
     """F1 mean +- std against paper height per model, from ``experiments.summarise`` outputs.
 
     summaries: {model name: {"10": {"f1_mean": ..., "f1_std": ...}, ...}}. Grey bands: the
@@ -622,7 +623,7 @@ def ink_against_letter(ink_xy_mm: np.ndarray, strokes_mm: np.ndarray, ax=None, t
     return ax
 
 
-def sweep_heatmap(theta_periods_s, tau_periods_s, f1, f1_seeds=None, ax=None, success_f1: float = 0.8):
+def sweep_heatmap(theta_periods_s, tau_periods_s, f1, f1_seeds=None, ax=None, success_f1: float = SUCCESS_F1):
     """Mean F1 per (θ hold, τ hold) cell of a sampling-period sweep (``sweep.load_sweep``).
 
     theta_periods_s (n_theta,) [s]: rows; tau_periods_s (n_tau,) [s]: columns; f1 (n_theta, n_tau)

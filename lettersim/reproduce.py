@@ -3,7 +3,9 @@
 Each stage writes its figures as PNG and its numbers into ``results/summary.json``: the
 simulated Touch pair, identification, bilateral control, the demonstrations with their spectra,
 the trained models, and the models writing alone (the height sweep as ``results/table.md``,
-Figs. 8/10 as ``ink_grid.png``, the F1 sweep, and the sudden height change of Fig. 11).
+Figs. 8/10 as ``ink_grid.png``, the F1 sweep, and the sudden height change of Fig. 11), and the
+README's headline figures into ``results/headline.json`` (``tools/readme_results.py`` ships them
+to ``data/results/`` and writes the README's results section from them).
 ``--retrain`` trains CONV, MD and PLT afresh into ``results/models/`` first (about 8 min; with
 ``--fast`` a few hundred updates, enough to run the pipeline, not to write well).
 """
@@ -16,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from lettersim._io import atomic_write, atomic_write_text
+from lettersim.results import headline
 
 __all__ = ["reproduce"]
 
@@ -187,14 +190,25 @@ def _autonomy(out: Path, fast: bool, retrain: bool) -> dict:
     plotting.sweep_f1(summaries, ax=ax)
     _save_figure(fig, out / "sweep_f1.png")
     plt.close(fig)
+    plain_dir = Path(__file__).resolve().parents[1] / "data" / "models" / "plain"
+    plain, _ = height_sweep({names[k]: plain_dir / f"{k}.pt" for k in paths}, progress=False, **sweep)
     change = height_change(paths["plt"], seeds=1 if fast else 5, progress=False)
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     plotting.height_change(change.moved[0], change.at_s, axes=axes)
     _save_figure(fig, out / "height_change.png")
     plt.close(fig)
-    keys = ("f1_mean", "f1_std", "success_rate", "force_mean_n", "theta_outside")
-    per_model = {name: {h: {k: row[k] for k in keys} for h, row in s.items()} for name, s in summaries.items()}
-    return {"sweep": dict(sweep), "per_model": per_model, "height_change_plt": change.to_dict()}
+    keys = ("f1_mean", "f1_std", "success_rate", "letters", "f1_whole_mean", "success_rate_whole", "force_mean_n")
+    keys += ("theta_outside",)
+
+    def per_model(summ: dict) -> dict:
+        return {name: {h: {k: row[k] for k in keys} for h, row in s.items()} for name, s in summ.items()}
+
+    return {
+        "sweep": dict(sweep),
+        "per_model": per_model(summaries),
+        "per_model_plain": per_model(plain),
+        "height_change_plt": change.to_dict(),
+    }
 
 
 def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = False) -> dict:
@@ -209,4 +223,5 @@ def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = F
     summary["stages"]["models"] = _models()
     summary["stages"]["autonomy"] = _autonomy(out, fast, retrain)
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
+    atomic_write_text(out / "headline.json", json.dumps(headline(summary), indent=1) + "\n")
     return summary

@@ -3,11 +3,14 @@
 A *cell* is one pair (theta_period_s, tau_period_s): a ``MultiRateLSTM`` that holds the angle
 and velocity for ``theta_period_s`` and the torque for ``tau_period_s`` (CONV is 20 ms / 20 ms,
 PLT 400 ms / 20 ms, Sec. IV-D-2) is trained on ``demos_20ms`` and then writes alone at the
-unlearned heights; its score is the registered letter F1 (``metrics.registered_letter_score``)
-per height and their mean. A cell is trained once per seed in ``seeds`` (initial weights,
-mini-batches, encoder noise); every cell uses the same seeds, so cells differ only in their
-periods, and the spread over seeds says how far one training run can be trusted (notebook 06:
-a second seed of one recipe can land on the other side of the threshold).
+unlearned heights; its score is the strict letter score (``metrics.score_run``: each 15 s letter
+on its own, every stroke, in order): per height the letters' mean F1 and the share of letters
+that succeed, and their means over the heights. (Cells made before the strict score hold the
+whole run's registered F1 and no ``score`` key; a rerun redoes them.) A cell is trained once per
+seed in ``seeds`` (initial weights, mini-batches, encoder noise); every cell uses the same seeds,
+so cells differ only in their periods, and the spread over seeds says how far one training run
+can be trusted (notebook 06: a second seed of one recipe can land on the other side of the
+threshold).
 
 Cells run through an existing engine, never a home-made pool:
 
@@ -62,6 +65,8 @@ BACKENDS = ("joblib", "dask", "serial")
 MODEL_PERIOD_S = 0.02  # Sec. IV-A: the LSTM runs every 20 ms; hold periods are whole multiples of it
 MAX_PERIOD_S = 10.0  # not in the paper: longer holds than 10 s leave a 15 s letter almost open loop
 SUMMARY_NAME = "summary.json"
+SCORE = "strict"  # metrics.score_run: each letter on its own, every stroke, in order
+LEGACY_SCORE = "whole-run registered F1 (before the strict score; not yet re-scored)"
 
 
 def _distinct(name: str, values, item, what: str, example: str, unit: str = "") -> tuple:
@@ -163,7 +168,7 @@ def run_cell(
     """
     from lettersim.autonomy import run_autonomous
     from lettersim.experiments import start_pose
-    from lettersim.metrics import registered_letter_score
+    from lettersim.metrics import score_run
     from lettersim.models import MultiRateLSTM, fit
     from lettersim.operator import LETTER_A
 
@@ -183,14 +188,19 @@ def run_cell(
         control_slave=slave,
         progress=False,
     )
-    f1 = [float(registered_letter_score(tr.ink_xy_mm, tr.reference_strokes_mm)[0].f1) for tr in trials]
+    runs = [score_run(tr.ink_xy_mm, tr.ink_t_s, tr.reference_strokes_mm, cfg.duration_s) for tr in trials]
+    f1 = [run.f1_mean for run in runs]
+    success = [run.success_rate for run in runs]
     return {
+        "score": SCORE,
         "theta_period_s": theta_period_s,
         "tau_period_s": tau_period_s,
         "seed": seed,
         "heights_mm": list(cfg.heights_mm),
         "f1": f1,
         "f1_mean": float(np.mean(f1)),
+        "success": success,
+        "success_mean": float(np.mean(success)),
         "train_wall_s": round(float(history.wall_s), 3),
         "eval_wall_s": round(time.perf_counter() - t0, 3),
         "final_train_loss": float(history.final_train_loss),
@@ -230,6 +240,7 @@ def _cell_config(cfg: SweepConfig, cell: tuple[float, float, int], dataset_sha25
         "model_config": asdict(model_cfg),
         "train_config": asdict(train_cfg),
         "dataset_npz_sha256": dataset_sha256,
+        "score": SCORE,
         "control_params": {"master": asdict(control[0]), "slave": asdict(control[1])},
     }
     return json.loads(json.dumps(spec))
@@ -369,7 +380,11 @@ def _summary(cfg: SweepConfig, records: dict, backend: str, sha: str, dataset_pa
         ]
 
     def success(rs: list) -> float:
-        return round(float((np.array([r["f1"] for r in rs]) >= SUCCESS_F1).mean()), 3)
+        if all("success" in r for r in rs):  # strict: the share of letters that succeed
+            return round(float(np.mean([r["success"] for r in rs])), 3)
+        return round(float((np.array([r["f1"] for r in rs]) >= SUCCESS_F1).mean()), 3)  # before the strict score
+
+    strict = all(r.get("score") == SCORE for r in records.values())
 
     return {
         "theta_periods_s": list(cfg.theta_periods_s),
@@ -380,8 +395,9 @@ def _summary(cfg: SweepConfig, records: dict, backend: str, sha: str, dataset_pa
         "f1_std": grid(lambda rs: float(np.std([r["f1_mean"] for r in rs]))),  # over seeds
         "f1_seeds": grid(lambda rs: [r["f1_mean"] for r in rs]),  # (n_theta, n_tau, n_seeds)
         "f1": grid(lambda rs: [r["f1"] for r in rs]),  # (n_theta, n_tau, n_seeds, n_heights)
+        "score": SCORE if strict else LEGACY_SCORE,
         "success_f1": SUCCESS_F1,
-        "success_rate": grid(success),  # share of (seed, height) letters with F1 >= success_f1
+        "success_rate": grid(success),  # strict: share of letters that succeed; before: of runs with F1 >= success_f1
         "train_wall_s": grid(lambda rs: [r["train_wall_s"] for r in rs]),
         "cells": grid(lambda rs: [cell_path("", *_key(r)).name for r in rs]),
         "config": asdict(cfg),

@@ -247,7 +247,7 @@ class TryResult:
     model: object  # the trained MultiRateLSTM
     history: object  # models.History
     trial: object  # autonomy.Trial: the ink [mm] and the 20 ms logs
-    score: object  # metrics.LetterScore against the registered letter
+    score: object  # metrics.LetterVerdict of the first letter (the strict score)
     height_mm: float
 
 
@@ -300,7 +300,7 @@ def train_and_try(dataset, heights_mm=(25.0, 55.0, 85.0), *, duration_s: float =
 
         from lettersim.autonomy import run_autonomous
         from lettersim.experiments import start_pose
-        from lettersim.metrics import registered_letter_score
+        from lettersim.metrics import score_run
         from lettersim.models import MultiRateConfig, MultiRateLSTM, TrainConfig, fit
         from lettersim.operator import LETTER_A
         from lettersim.sim import SimulationDiverged
@@ -329,7 +329,8 @@ def train_and_try(dataset, heights_mm=(25.0, 55.0, 85.0), *, duration_s: float =
                     progress=live,
                 )
             stage(2, "scoring the letter …")
-            score, reg = registered_letter_score(trial.ink_xy_mm, LETTER_A.strokes_mm)
+            score = score_run(trial.ink_xy_mm, trial.ink_t_s, LETTER_A.strokes_mm, duration_s).letters[0]
+            reg = score.registration
         except (ValueError, SimulationDiverged) as err:
             progress.bar_style = "danger"
             status.value = f'<span style="color:#b00">Could not train and try: {html.escape(str(err))}</span>'
@@ -342,7 +343,10 @@ def train_and_try(dataset, heights_mm=(25.0, 55.0, 85.0), *, duration_s: float =
             button.disabled = False
         fig, ax = plt.subplots(figsize=(4.5, 4.5), layout="constrained")
         plotting.ink_against_letter(
-            trial.ink_xy_mm, reg.apply(LETTER_A.strokes_mm), ax=ax, title=f"{model.name} at {h:g} mm: F1 {score.f1:.2f}"
+            trial.ink_xy_mm,
+            reg.apply(LETTER_A.strokes_mm),
+            ax=ax,
+            title=f"{model.name} at {h:g} mm: F1 {score.f1:.2f}, {'written' if score.success else 'not written'}",
         )
         panel.figure = fig
         _show(out, fig)
@@ -350,7 +354,8 @@ def train_and_try(dataset, heights_mm=(25.0, 55.0, 85.0), *, duration_s: float =
         stage(
             3,
             f"{model.name}, {train_cfg.epochs} epochs, paper at {h:g} mm: registered F1 {score.f1:.2f} "
-            f"(coverage {score.coverage:.2f}, precision {score.precision:.2f}; the demonstrations score about 1)",
+            f"(coverage {score.coverage:.2f}, precision {score.precision:.2f}; the demonstrations score about 1): "
+            + ("written: every stroke, in order" if score.success else "not written: " + "; ".join(score.reasons)),
         )
         panel.result = TryResult(model, history, trial, score, h)
         return panel.result

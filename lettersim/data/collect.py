@@ -11,11 +11,11 @@ from lettersim.data.dataset import Dataset
 from lettersim.data.demo import Demo
 from lettersim.metrics import letter_score, writing_force
 from lettersim.operator.teleop import teleoperate
-from lettersim.params import Gains, Timing, check_range
+from lettersim.params import TRAINED_HEIGHTS_MM, Gains, Timing, check_range
 
 __all__ = ["collect", "PAPER_HEIGHTS_MM"]
 
-PAPER_HEIGHTS_MM = (10.0, 40.0, 70.0)  # Sec. V-A
+PAPER_HEIGHTS_MM = TRAINED_HEIGHTS_MM  # Sec. V-A
 
 
 def _with_scores(demo: Demo) -> Demo:

@@ -28,6 +28,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from lettersim.metrics.letter import Registration, point_to_segments_mm, register_letter, stroke_samples
+from lettersim.params import SUCCESS_F1
 
 __all__ = [
     "Criteria",
@@ -50,7 +51,7 @@ class Criteria:
 
     tol_mm: float = 2.0  # the pen's distance to a stroke that still counts as on it (as the whole-ink score)
     cell_mm: float = 0.5  # a ballpoint's line is ~0.5 mm wide: one cell is one line width
-    f1_min: float = 0.8  # the whole-ink score's threshold, kept (the 45 human letters: F1 >= 0.97)
+    f1_min: float = SUCCESS_F1  # the whole-ink score's threshold, kept (the 45 human letters: F1 >= 0.97)
     # A missing stroke still shows some "coverage" where the others cross or touch it (the
     # crossbar's ends lie on the legs; tests/test_strict_score.py); the human letters cover every
     # stroke >= 97 %. 70 % lies well between: a stroke must be mostly there, a hook or a late

@@ -1,0 +1,151 @@
+"""The headline figures: computed by ``reproduce``, shipped in ``data/results/headline.json``,
+and written into the README's results section from there (never typed).
+
+``headline(summary)`` picks the figures out of ``reproduce``'s summary; ``readme_section`` renders
+them (with the shipped sampling-period sweep's summary) as Markdown; ``update_readme`` replaces the
+text between the README's markers and ``readme_mismatch`` says whether the README disagrees with
+the shipped file (a test calls it). ``python tools/readme_results.py`` does the writing.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from lettersim.params import TRAINED_HEIGHTS_MM
+
+__all__ = ["BEGIN", "END", "headline", "readme_mismatch", "readme_section", "update_readme"]
+
+BEGIN = "<!-- results:begin (made by tools/readme_results.py from data/results/headline.json; do not edit) -->"
+END = "<!-- results:end -->"
+
+
+def headline(summary: dict) -> dict:
+    """The README's figures from ``reproduce``'s summary: per model and height the strict F1 and
+    success rate (and the whole-run success before Trust), the plain recipe's, the height change."""
+    auto = summary["stages"]["autonomy"]
+    keep = ("f1_mean", "f1_std", "success_rate", "letters", "f1_whole_mean", "success_rate_whole")
+
+    def table(per_model: dict) -> dict:
+        return {name: {h: {k: row[k] for k in keep} for h, row in rows.items()} for name, rows in per_model.items()}
+
+    change = auto["height_change_plt"]
+    return {
+        "fast": summary["fast"],
+        "sweep": auto["sweep"],
+        "models": table(auto["per_model"]),
+        "plain": table(auto["per_model_plain"]),
+        "height_change_plt": {
+            "from_mm": change["from_mm"],
+            "to_mm": change["to_mm"],
+            "seeds_writing_in_both": change["seeds_writing_in_both"],
+            "seeds": change["seeds"],
+            "dtheta2_rad": change["dtheta2_rad"]["mean"],
+            "dtau2_nm": change["dtau2_nm"]["mean"],
+            "tau2_writing_nm": change["tau2_writing_nm"]["mean"],
+        },
+    }
+
+
+def _cell(row: dict | None) -> str:
+    if row is None:
+        return "–"
+    return f"{row['f1_mean']:.2f} ({row['success_rate']:.0%}; before: {row['success_rate_whole']:.0%})"
+
+
+def _model_table(models: dict) -> list[str]:
+    heights = sorted({float(h) for rows in models.values() for h in rows})
+    head = " | ".join(f"{h:g} mm{' (trained)' if h in TRAINED_HEIGHTS_MM else ''}" for h in heights)
+    lines = [f"| model | {head} |", "|---" * (len(heights) + 1) + "|"]
+    for name, rows in models.items():
+        lines.append(f"| {name} | " + " | ".join(_cell(rows.get(f"{h:g}")) for h in heights) + " |")
+    return lines
+
+
+def readme_section(head: dict, sweep_summary: dict | None = None) -> str:
+    """The README's results section (Markdown, between the markers)."""
+    s = head["sweep"]
+    lines = [
+        f"Measured (`python -m lettersim reproduce`: {s['seeds']} evaluation seeds × {s['duration_s']:g} s = "
+        f"{int(s['duration_s'] // 15)} letters per height; strict score: the letters' mean F1, and in brackets the "
+        "share of letters that succeed, then the share of runs that passed the whole-run score used before):",
+        "",
+        *_model_table(head["models"]),
+        "",
+        "The paper's recipe without input noise (`data/models/plain`):",
+        "",
+        *_model_table(head["plain"]),
+    ]
+    c = head["height_change_plt"]
+    if c["dtheta2_rad"] is not None:
+        share = abs(c["dtau2_nm"]) / c["tau2_writing_nm"] if c["tau2_writing_nm"] else float("nan")
+        lines += [
+            "",
+            f"Sudden height change (PLT, {c['from_mm']:g} → {c['to_mm']:g} mm, {c['seeds_writing_in_both']} of "
+            f"{c['seeds']} seeds writing in both runs): θ2 moves by {c['dtheta2_rad']:+.3f} rad while τ2 changes by "
+            f"{c['dtau2_nm'] * 1e3:+.1f} mN m ({share:.0%} of |τ2| while writing).",
+        ]
+    if sweep_summary is not None:
+        lines += ["", *_sweep_lines(sweep_summary)]
+    return "\n".join(lines)
+
+
+def _sweep_lines(sw: dict) -> list[str]:
+    taus = sw["tau_periods_s"]
+    j = taus.index(0.02) if 0.02 in taus else 0
+    means = " / ".join(f"{row[j]:.2f}" for row in sw["f1_mean"])
+    thetas = " / ".join(f"{t * 1e3:g}" for t in sw["theta_periods_s"])
+    stds = [row[j] for row in sw["f1_std"]]
+    score = sw.get("score", "whole-run registered F1 (before the strict score; not yet re-scored)")
+    score = "the strict score; in brackets the share of letters that succeed" if score == "strict" else score
+    heights = "/".join(f"{h:g}" for h in sw["heights_mm"])
+    return [
+        f"Sampling periods (`data/sweep`, notebook 07; mean F1 at {heights} mm over "
+        f"training seeds {', '.join(str(k) for k in sw['seeds'])}; score: {score}): with τ held {taus[j] * 1e3:g} ms, "
+        f"θ (and θ̇) held {thetas} ms give {means}, with a spread over seeds of {min(stds):.2f}–{max(stds):.2f}.",
+    ]
+
+
+def _split(text: str) -> tuple[str, str, str]:
+    if text.count(BEGIN) != 1 or text.count(END) != 1 or text.index(BEGIN) > text.index(END):
+        raise ValueError(f"the README needs exactly one {BEGIN!r} ... {END!r} pair")
+    before, rest = text.split(BEGIN)
+    middle, after = rest.split(END)
+    return before, middle, after
+
+
+def _load(headline_path: Path, sweep_summary_path: Path | None) -> tuple[dict, dict | None]:
+    head = json.loads(Path(headline_path).read_text())
+    sweep = None
+    if sweep_summary_path is not None and Path(sweep_summary_path).exists():
+        sweep = json.loads(Path(sweep_summary_path).read_text())
+    return head, sweep
+
+
+def update_readme(readme: str | Path, headline_path: str | Path, sweep_summary_path: str | Path | None = None) -> bool:
+    """Rewrite the README's results section from the files; True if the README changed."""
+    from lettersim._io import atomic_write_text
+
+    readme = Path(readme)
+    text = readme.read_text()
+    before, middle, after = _split(text)
+    new = "\n" + readme_section(*_load(Path(headline_path), sweep_summary_path)) + "\n"
+    if new == middle:
+        return False
+    atomic_write_text(readme, before + BEGIN + new + END + after)
+    return True
+
+
+def readme_mismatch(
+    readme: str | Path, headline_path: str | Path, sweep_summary_path: str | Path | None = None
+) -> str | None:
+    """None if the README's results section is what the files give; else the first differing line."""
+    _, middle, _ = _split(Path(readme).read_text())
+    want = readme_section(*_load(Path(headline_path), sweep_summary_path)).splitlines()
+    have = middle.strip("\n").splitlines()
+    for i, (a, b) in enumerate(zip(have, want, strict=False)):
+        if a != b:
+            return f"line {i + 1} of the results section: README has {a!r}, the results give {b!r}"
+    if len(have) != len(want):
+        return f"the results section has {len(have)} lines, the results give {len(want)}"
+    return None
