@@ -89,9 +89,15 @@ def test_registration_does_not_turn_a_wrong_letter_into_an_a(what):
 
 
 def test_summarise():
-    rows = [TrialScore("plt", 25.0, s, f1, 1.0, 1.0, 0.5, 1.0, 3) for s, f1 in enumerate([0.9, 0.5, 0.85, 0.1])]
+    """Success: the share of all letters that succeed (not of runs); the older whole-run rate beside it."""
+    rows = [
+        TrialScore("plt", 25.0, s, f1, 1.0, 1.0, ok, 3, whole, 0.5, 1.0, 3)
+        for s, (f1, ok, whole) in enumerate([(0.9, 3, 0.9), (0.5, 1, 0.85), (0.85, 2, 0.7), (0.1, 0, 0.1)])
+    ]
     out = summarise(rows)["25"]
-    assert out["success_rate"] == 0.5 and out["f1_mean"] == pytest.approx(0.5875)
+    assert out["success_rate"] == 0.5 and out["letters"] == 12 and out["f1_mean"] == pytest.approx(0.5875)
+    assert out["success_rate_whole"] == 0.5 and out["f1_whole_mean"] == pytest.approx(0.6375)
+    assert [r.success_rate for r in rows] == [1.0, 1 / 3, 2 / 3, 0.0]
     table = table_markdown({"PLT": summarise(rows)})
     assert "25 mm" in table and "0.59 ± 0.32 (50%)" in table and table.count("\n") == 3
 

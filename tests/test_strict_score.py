@@ -184,3 +184,52 @@ def test_criteria_validate():
         Criteria(stroke_coverage_min=1.5)
     with pytest.raises(ValueError, match=r"duration_s = -1"):
         score_run(*trace(A), A, duration_s=-1.0)
+
+
+def test_the_human_letters_succeed():
+    """Calibration: all 45 demonstrations (the shipped 20 ms copy) are letters that succeed."""
+    from pathlib import Path
+
+    from lettersim.data import Dataset
+
+    ds = Dataset.load(Path(__file__).resolve().parents[1] / "data" / "demos" / "demos_20ms")
+    verdicts = [score_run(d.ink_xy_mm, d.t_s[d.ink_mask], A, d.duration_s).letters[0] for d in ds]
+    assert len(verdicts) == 45 and all(v.success for v in verdicts), [v.reasons for v in verdicts if not v.success]
+    # at 20 ms the ink is sparser than at 1 kHz (there: every stroke >= 97 %), still far above 70 %
+    assert min(v.f1 for v in verdicts) > 0.9 and min(min(v.stroke_coverage) for v in verdicts) > 0.85
+    assert max(v.ink_ratio for v in verdicts) < Criteria().ink_ratio_max
+
+
+def test_score_cli_scores_a_folder(tmp_path, capsys):
+    import json
+
+    from lettersim.__main__ import main
+
+    good, t = trace(A, t0_s=0.5)
+    np.savez(tmp_path / "a_good.npz", ink_xy_mm=good, ink_t_s=t, reference_strokes_mm=A, duration_s=15.0)
+    bar, t_bar = trace(A[:2], t0_s=0.5)
+    np.savez(tmp_path / "b_no_bar.npz", ink_xy_mm=bar, ink_t_s=t_bar, reference_strokes_mm=A)
+    assert main(["score", str(tmp_path), "--json"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 1
+    out = json.loads(lines[0])
+    assert [r["file"].rsplit("/", 1)[-1] for r in out["files"]] == ["a_good.npz", "b_no_bar.npz"]
+    assert [r["success_rate"] for r in out["files"]] == [1.0, 0.0] and out["success_rate"] == 0.5
+    letter = out["files"][1]["letters"][0]
+    assert letter["success"] is False and letter["stroke_coverage"][2] < 0.7 and letter["order"] == "incomplete"
+    assert {"f1", "stroke_coverage", "order", "success"} <= set(letter)
+
+
+def test_score_cli_says_what_is_wrong(tmp_path, capsys):
+    from lettersim.__main__ import main
+
+    np.savez(tmp_path / "x.npz", ink_xy_mm=np.zeros((3, 2)))
+    assert main(["score", str(tmp_path / "x.npz")]) == 2
+    assert "lacks ink_t_s, reference_strokes_mm" in capsys.readouterr().err
+    ink, t = trace(A)
+    ink[5] = np.nan
+    np.savez(tmp_path / "x.npz", ink_xy_mm=ink, ink_t_s=t, reference_strokes_mm=A)
+    assert main(["score", str(tmp_path / "x.npz")]) == 2
+    assert "x.npz: ink_xy_mm has 1 NaN or infinite rows" in capsys.readouterr().err
+    assert main(["score", str(tmp_path / "missing")]) == 2
+    assert "does not exist" in capsys.readouterr().err

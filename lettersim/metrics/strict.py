@@ -11,7 +11,7 @@ letter is judged on the ink laid in its own 15 s window:
    share of the stroke's length with ink within ``tol_mm``; F1 from the length-weighted coverage;
 4. stroke order: each stroke's time is the median, over its covered length, of the first time
    ink lay there; the order is right when the times rise in the plan's order (Fig. 9: apex to
-   lower left, apex to lower right, crossbar);
+   lower left, apex to lower right, crossbar); judged only when every stroke is covered;
 5. ink ratio: the cells inked over the cells of the registered letter drawn once; an A written
    twice side by side has about 2.
 
@@ -152,7 +152,7 @@ class LetterVerdict:
     precision: float  # share of the inked cells near a stroke
     stroke_coverage: tuple[float, ...]  # per planned stroke
     stroke_time_s: tuple[float | None, ...]  # per stroke: median first-ink time over its covered length
-    order: str  # "right", "wrong" or "incomplete" (a stroke has no ink at all)
+    order: str  # "right", "wrong" or "incomplete" (a stroke is not covered enough to be judged)
     ink_ratio: float  # inked cells / cells of the registered letter drawn once
     n_cells: int
     success: bool
@@ -207,7 +207,7 @@ def score_letter(
     dense = stroke_samples(placed, criteria.cell_mm / 10)
     letter_cells = len(ink_cells(dense, np.zeros(len(dense)), criteria.cell_mm)[0])
     ratio = len(cells) / letter_cells
-    if any(x is None for x in times):
+    if min(cover) < criteria.stroke_coverage_min:  # the order of strokes that are not there means nothing
         order = "incomplete"
     else:
         order = "right" if all(t1 < t2 for t1, t2 in zip(times[:-1], times[1:], strict=True)) else "wrong"
@@ -220,8 +220,6 @@ def score_letter(
     if order == "wrong":
         ranked = np.argsort(times)
         reasons.append("strokes in the order " + ", ".join(names[j] for j in ranked))
-    elif order == "incomplete":
-        reasons.append("a stroke has no ink: the order cannot be judged")
     if ratio > criteria.ink_ratio_max:
         reasons.append(f"ink covers {ratio:.1f}x the letter's length > {criteria.ink_ratio_max:g}x (written twice?)")
     return LetterVerdict(
