@@ -13,7 +13,8 @@ import pytest
 
 from lettersim.data import Dataset
 from lettersim.data.dataset import _sha256
-from lettersim.models import build_model, fit, load_checkpoint, slave_master_arrays
+from lettersim.experiments import evaluate_model
+from lettersim.models import build_model, fit, load_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 DATASET = ROOT / "data" / "demos" / "demos_20ms"
@@ -29,7 +30,7 @@ CHECKPOINTS = [("conv", ""), ("md", ""), ("plt", ""), ("conv", "plain/"), ("md",
 
 
 @pytest.mark.parametrize("name, folder", CHECKPOINTS)
-def test_shipped_checkpoint_is_a_full_default_training(shipped, name, folder):
+def test_shipped_checkpoint_is_a_full_default_training(name, folder):
     ck = load_checkpoint(MODELS / f"{folder}{name}.pt", expect=name)
     assert ck.train_config.epochs == 2000 and ck.train_config.seed == 0
     assert ck.train_config.input_noise == (0.0 if folder else 0.3) and ck.train_config.burn_in == 0
@@ -41,15 +42,23 @@ def test_shipped_checkpoint_is_a_full_default_training(shipped, name, folder):
     )
     summary = json.loads((MODELS / f"{folder}{name}.json").read_text())
     assert summary["final_val_loss"] == pytest.approx(ck.history.final_val_loss)
-    # it learned: on the held-out trials its one-step predictions explain more than half of the
-    # variance of every group (R^2 > 0.5, variance about the training trials' mean)
-    x, y = slave_master_arrays(shipped)
-    train, val = list(ck.history.train_trials), list(ck.history.val_trials)
-    pred, target = ck.model.predict(x[val])[:, :-1], y[val][:, 1:]
-    for group, cols in (("theta", slice(0, 3)), ("dtheta", slice(3, 6)), ("tau", slice(6, 9))):
-        residual = np.mean((pred[..., cols] - target[..., cols]) ** 2)
-        spread = np.mean((target[..., cols] - y[train][..., cols].mean(axis=(0, 1))) ** 2)
-        assert 1 - residual / spread > 0.5, group
+
+
+# A trained height where each shipped model writes (the README's table): PLT and CONV at 40 mm, MD
+# at 70 mm (it writes at 10 and 70 mm, not at 40).
+WRITES_AT_MM = {"conv": 40.0, "md": 70.0, "plt": 40.0}
+
+
+@pytest.mark.parametrize("name, folder", CHECKPOINTS)
+def test_shipped_models_do_what_they_are_for(name, folder):
+    """With input noise each model writes one letter alone at a trained height (strict: every
+    stroke, in order, F1 >= 0.8); the paper's plain recipe, at the same height, does not."""
+    h = WRITES_AT_MM[name]
+    (score,) = evaluate_model(MODELS / f"{folder}{name}.pt", [h], seeds=1, duration_s=15.0, progress=False)
+    if folder:
+        assert score.letters_ok == 0, score.letters
+    else:
+        assert score.letters_ok == 1, score.letters
 
 
 @pytest.mark.parametrize("name, folder", CHECKPOINTS)
