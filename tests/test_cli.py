@@ -35,6 +35,8 @@ def test_reproduce_writes_summary_and_figures(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     slave = summary["stages"]["foundation"]["effective_params_1e-3"]["slave"]
     assert slave["gc1_nm"]["model"] == pytest.approx(139.0, rel=0.01)
+    head = json.loads((out / "headline.json").read_text())
+    assert head["fast"] is True and set(head["models"]) == set(head["plain"]) == {"CONV", "MD", "PLT"}
     for png in ("touch_pair.png", "workspace.png"):
         assert (out / png).stat().st_size > 10_000
     assert not list(out.glob(".*.tmp"))  # atomic writes leave no temporaries

@@ -1,0 +1,92 @@
+"""The README's headline figures are the shipped results file's, and reproduce writes that file."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from lettersim.results import BEGIN, END, headline, readme_mismatch, readme_section, update_readme
+
+ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = ROOT / "data" / "results" / "headline.json"
+SWEEP = ROOT / "data" / "sweep" / "summary.json"
+
+
+def test_readme_agrees_with_the_shipped_results():
+    problem = readme_mismatch(ROOT / "README.md", SHIPPED, SWEEP)
+    assert problem is None, f"{problem}: run `python tools/readme_results.py results/headline.json` after reproduce"
+
+
+def test_the_shipped_results_come_from_a_full_run():
+    head = json.loads(SHIPPED.read_text())
+    assert head["fast"] is False and head["sweep"]["seeds"] == 5 and head["sweep"]["duration_s"] == 45.0
+    assert set(head["models"]) == set(head["plain"]) == {"CONV", "MD", "PLT"}
+    assert len(head["models"]["PLT"]) == 7  # 10-100 mm
+
+
+def test_a_changed_figure_is_noticed(tmp_path):
+    readme = tmp_path / "README.md"
+    shutil.copy(ROOT / "README.md", readme)
+    head = json.loads(SHIPPED.read_text())
+    head["models"]["PLT"]["85"]["success_rate"] = 0.123
+    changed = tmp_path / "headline.json"
+    changed.write_text(json.dumps(head))
+    problem = readme_mismatch(readme, changed, SWEEP)
+    assert problem is not None and "12%" in problem
+    assert update_readme(readme, changed, SWEEP) is True
+    assert readme_mismatch(readme, changed, SWEEP) is None
+    assert update_readme(readme, changed, SWEEP) is False  # nothing left to change
+    text = readme.read_text()
+    assert text.count(BEGIN) == 1 and text.count(END) == 1 and text.endswith((ROOT / "README.md").read_text()[-200:])
+
+
+def test_readme_without_markers_is_a_clear_error(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text("# no markers\n")
+    with pytest.raises(ValueError, match="needs exactly one"):
+        readme_mismatch(readme, SHIPPED, SWEEP)
+
+
+def test_the_tool_refuses_a_fast_run(tmp_path):
+    head = json.loads(SHIPPED.read_text())
+    head["fast"] = True
+    fast = tmp_path / "headline.json"
+    fast.write_text(json.dumps(head))
+    proc = subprocess.run(
+        [sys.executable, "tools/readme_results.py", str(fast)], cwd=ROOT, capture_output=True, text=True
+    )
+    assert proc.returncode == 2 and "reproduce --fast" in proc.stderr
+
+
+def test_section_text_from_known_figures():
+    head = json.loads(SHIPPED.read_text())
+    head["models"] = {"PLT": {"85": {"f1_mean": 0.5, "f1_std": 0.1, "success_rate": 0.2, "letters": 15,
+                                     "f1_whole_mean": 0.7, "success_rate_whole": 0.4}}}  # fmt: skip
+    text = readme_section(head)
+    assert "| PLT | 0.50 (20%; before: 40%) |" in text
+
+
+def test_headline_of_a_reproduce_summary():
+    row = {"f1_mean": 0.9, "f1_std": 0.0, "success_rate": 1.0, "letters": 3, "f1_whole_mean": 0.9}
+    row |= {"success_rate_whole": 1.0, "force_mean_n": 1.0, "theta_outside": 0.0}
+    change = {"from_mm": 55.0, "to_mm": 40.0, "seeds": 1, "seeds_writing_in_both": 1}
+    change |= {k: {"mean": 0.1, "std": 0.0} for k in ("dtheta2_rad", "dtau2_nm", "tau2_writing_nm")}
+    summary = {
+        "fast": True,
+        "stages": {
+            "autonomy": {
+                "sweep": {"heights_mm": [40.0], "seeds": 1, "duration_s": 15.0},
+                "per_model": {"PLT": {"40": row}},
+                "per_model_plain": {"PLT": {"40": row}},
+                "height_change_plt": change,
+            }
+        },
+    }
+    head = headline(summary)
+    assert head["models"]["PLT"]["40"]["letters"] == 3 and "force_mean_n" not in head["models"]["PLT"]["40"]
+    assert head["height_change_plt"]["dtheta2_rad"] == 0.1
