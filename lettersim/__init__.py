@@ -11,6 +11,7 @@ from lettersim._gl import choose_backend
 
 GL_BACKEND = choose_backend()  # before mujoco is imported anywhere below
 
+from lettersim._version import __version__  # noqa: E402
 from lettersim.params import (  # noqa: E402
     PAPER_MASTER,
     PAPER_SLAVE,
@@ -21,6 +22,7 @@ from lettersim.params import (  # noqa: E402
     Gains,
     Timing,
 )
+from lettersim.paths import data_dir, data_path  # noqa: E402
 from lettersim.sim import (  # noqa: E402
     Ink,
     PairLayout,
@@ -32,7 +34,6 @@ from lettersim.sim import (  # noqa: E402
     inverse_kinematics,
 )
 
-__version__ = "0.1.0"
 FAST = os.environ.get("LETTERSIM_FAST", "0") not in ("", "0", "false", "False")
 
 __all__ = [
@@ -51,6 +52,8 @@ __all__ = [
     "Timing",
     "TouchPairWorld",
     "build_pair_model",
+    "data_dir",
+    "data_path",
     "effective_params",
     "forward_kinematics",
     "inverse_kinematics",

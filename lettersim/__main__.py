@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+from lettersim.paths import DataNotFound
+
 __all__ = ["main"]
 
 
@@ -35,11 +37,12 @@ def _collect(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from lettersim.data.collect import collect
+    from lettersim.paths import data_dir
 
+    out = Path(args.out) if args.out is not None else data_dir() / "demos"
     t0 = time.perf_counter()
     ds = collect(args.heights_mm, args.trials, args.duration_s, seed=args.seed, progress=not args.json)
     elapsed = time.perf_counter() - t0
-    out = Path(args.out)
     written = [str(p) for p in ds.save(out / "demos_1ms")]
     if args.period_ms:
         short = ds.__class__(tuple(d.resample(args.period_ms * 1e-3) for d in ds), ds.meta)
@@ -148,10 +151,11 @@ def _sysid(args: argparse.Namespace) -> int:
 
 def _train(args: argparse.Namespace) -> int:
     from lettersim.models.recipe import train_and_save
+    from lettersim.paths import data_path
 
     summary = train_and_save(
         args.model,
-        args.data,
+        args.data if args.data is not None else data_path("demos"),
         args.out,
         epochs=args.epochs,
         seed=args.seed,
@@ -177,10 +181,10 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="steps per measured block (sim, teleop, rollout: 1 ms steps; train: updates)",
     )
-    p.add_argument("--model", default=None, help="rollout: the checkpoint (default: data/models/plt.pt)")
+    p.add_argument("--model", default=None, help="rollout: the checkpoint (default: the shipped models/plt.pt)")
     p.set_defaults(func=_bench)
     p = sub.add_parser("collect", help="teleoperate the training letters and write a dataset")
-    p.add_argument("--out", default="data/demos", help="output folder (default: data/demos)")
+    p.add_argument("--out", default=None, help="output folder (default: demos/ in lettersim.data_dir())")
     p.add_argument("--heights-mm", type=float, nargs="+", default=[10.0, 40.0, 70.0])
     p.add_argument("--trials", type=int, default=15, help="trials per height (default 15)")
     p.add_argument("--duration-s", type=float, default=15.0)
@@ -203,7 +207,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_reproduce)
     p = sub.add_parser("sweep", help="train and score a multi-rate LSTM per (theta, tau) sampling period")
     p.add_argument("--out", default="results/sweep", help="output folder, one JSON per cell (default: results/sweep)")
-    p.add_argument("--data", default="data/demos", help="dataset folder holding demos_20ms (default: data/demos)")
+    p.add_argument("--data", default=None, help="dataset folder holding demos_20ms (default: the shipped demos/)")
     p.add_argument("--theta-periods-ms", type=float, nargs="+", default=[20.0, 200.0, 400.0])
     p.add_argument("--tau-periods-ms", type=float, nargs="+", default=[20.0, 100.0])
     p.add_argument("--epochs", type=int, default=2000, help="mini-batch updates per cell (default 2000)")
@@ -217,14 +221,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_sweep)
     p = sub.add_parser("sysid", help="identify both arms (Sec. III) and write data/identified_params.json")
     p.add_argument("--json", action="store_true", help="print one JSON line")
-    p.add_argument("--out", default=None, help="params file (default: data/identified_params.json)")
+    p.add_argument("--out", default=None, help="params file (default: identified_params.json in lettersim.data_dir())")
     p.add_argument("--seed", type=int, default=0, help="encoder noise and excitation seed")
     p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
     p.add_argument("--peer", action="store_true", help="also fit with mujoco.sysid (about 10 s more)")
     p.set_defaults(func=_sysid)
     p = sub.add_parser("train", help="train CONV, MD or PLT (Table III) and write a checkpoint")
     p.add_argument("--model", required=True, choices=["conv", "md", "plt"])
-    p.add_argument("--data", default="data/demos", help="dataset folder holding demos_20ms (default: data/demos)")
+    p.add_argument("--data", default=None, help="dataset folder holding demos_20ms (default: the shipped demos/)")
     p.add_argument("--out", required=True, help="checkpoint file, e.g. data/models/plt.pt (a .json summary beside it)")
     p.add_argument("--epochs", type=int, default=None, help="mini-batch updates (default 2000, as in the paper)")
     p.add_argument("--seed", type=int, default=0, help="initial weights, validation split and mini-batches")
@@ -243,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except ValueError as err:
+    except (ValueError, DataNotFound) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
 

@@ -19,12 +19,12 @@ import mujoco
 import numpy as np
 
 from lettersim.control.observers import friction_gravity
+from lettersim.paths import data_path
 from lettersim.sim.kinematics import tip_jacobian
 from lettersim.sim.world import TouchPairWorld
 
 __all__ = ["bench_rollout", "bench_sim", "bench_teleop", "bench_train", "BENCHES"]
 
-MODELS_DIR = Path(__file__).resolve().parents[1] / "data" / "models"  # the shipped checkpoints
 SWEEP_HEIGHTS_MM = (10.0, 25.0, 40.0, 55.0, 70.0, 85.0, 100.0)  # the height sweep (Figs. 8 and 10)
 SWEEP_MODELS = ("conv", "md", "plt")
 SWEEP_SEEDS = 5  # 7 heights x 5 seeds: one batch of 35 worlds per model
@@ -335,7 +335,7 @@ def bench_rollout(
     last = first + -(-steps // every)
     steps = (last - first) * every
 
-    path = Path(model_path) if model_path is not None else MODELS_DIR / "plt.pt"
+    path = Path(model_path) if model_path is not None else data_path("models", "plt.pt")
     ckpt = load_checkpoint(path)
     clock = _TickClock(ckpt.model.stepper(), first, last)
     heights = np.resize(SWEEP_HEIGHTS_MM, n_worlds).astype(float)
@@ -363,7 +363,7 @@ def bench_rollout(
     sweep_ticks = int(round(sweep_sim_s / period_s))
     batch_s = {}
     for name in SWEEP_MODELS:
-        sweep_path = MODELS_DIR / f"{name}.pt"
+        sweep_path = data_path("models", f"{name}.pt")  # the shipped checkpoints
         sweep_clock = _TickClock(load_checkpoint(sweep_path).model.stepper(), 0, sweep_ticks)
         runs = []
         for _ in range(sweep_repeats):

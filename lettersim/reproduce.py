@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from lettersim._io import atomic_write, atomic_write_text
+from lettersim.paths import data_path
 
 __all__ = ["reproduce"]
 
@@ -99,7 +100,7 @@ def _demonstrations(out: Path) -> dict:
     from lettersim import plotting, spectrum
     from lettersim.data import Dataset, g_low_rad_s
 
-    path = Path(__file__).resolve().parents[1] / "data" / "demos" / "demos_20ms"
+    path = data_path("demos", "demos_20ms")
     ds = Dataset.load(path)
     fig, axes = plt.subplots(1, 3, figsize=(12, 4))
     plotting.letters_overlay(ds, axes=axes)
@@ -138,7 +139,7 @@ def _identification(out: Path, fast: bool) -> dict:
 def _models() -> dict:
     import json as _json
 
-    folder = Path(__file__).resolve().parents[1] / "data" / "models"
+    folder = data_path("models")
     rows = {}
     for name in ("conv", "md", "plt"):
         info = _json.loads((folder / f"{name}.json").read_text())
@@ -154,9 +155,8 @@ FULL_SWEEP = {"heights_mm": (10.0, 25.0, 40.0, 55.0, 70.0, 85.0, 100.0), "seeds"
 
 
 def _checkpoints(out: Path, fast: bool, retrain: bool) -> dict[str, Path]:
-    folder = Path(__file__).resolve().parents[1] / "data"
     if not retrain:
-        return {name: folder / "models" / f"{name}.pt" for name in ("conv", "md", "plt")}
+        return {name: data_path("models", f"{name}.pt") for name in ("conv", "md", "plt")}
     from lettersim.models.recipe import train_and_save
 
     (out / "models").mkdir(parents=True, exist_ok=True)
@@ -164,7 +164,7 @@ def _checkpoints(out: Path, fast: bool, retrain: bool) -> dict[str, Path]:
     for name in ("conv", "md", "plt"):
         paths[name] = out / "models" / f"{name}.pt"
         epochs = RETRAIN_FAST_EPOCHS if fast else None
-        train_and_save(name, folder / "demos", paths[name], epochs=epochs, progress=False)
+        train_and_save(name, data_path("demos"), paths[name], epochs=epochs, progress=False)
     return paths
 
 

@@ -299,14 +299,14 @@ def run_sweep(
     backend: str = "joblib",
     n_jobs: int = 2,
     client=None,
-    data: str | Path = "data/demos",
+    data: str | Path | None = None,
     progress: bool = True,
 ) -> dict:
     """Run every cell of ``cfg`` not already in ``out_dir``; write each cell, then ``summary.json``.
 
     backend: "joblib" (``n_jobs`` loky processes), "dask" (``client``: a Client, a scheduler
     address such as "tcp://host:8786", or None for a local cluster of ``n_jobs`` workers) or
-    "serial". data: the folder holding ``demos_20ms``. Returns the summary: the axes [s], the
+    "serial". data: the folder holding ``demos_20ms`` (None: the shipped one). Returns the summary: the axes [s], the
     mean F1 over heights and seeds (n_theta, n_tau) and its spread over seeds, the mean F1 per
     seed (n_theta, n_tau, n_seeds), the per-height F1 (n_theta, n_tau, n_seeds, n_heights), the
     share of letters with F1 >= 0.8, the training wall times [s], which cells were computed and
@@ -315,6 +315,7 @@ def run_sweep(
     from lettersim.data import Dataset
     from lettersim.data.dataset import _sha256
     from lettersim.models.recipe import DATASET_NAME
+    from lettersim.paths import data_path
     from lettersim.sysid import identified_or_nominal
 
     if not isinstance(cfg, SweepConfig):
@@ -326,7 +327,7 @@ def run_sweep(
         raise ValueError(f"client = {client!r} applies to backend 'dask' only, not to {backend!r}")
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
-    dataset_path = Path(data) / DATASET_NAME
+    dataset_path = (Path(data) if data is not None else data_path("demos")) / DATASET_NAME
     dataset = Dataset.load(dataset_path)
     sha = _sha256(dataset_path.with_suffix(".npz"))
     control = identified_or_nominal()

@@ -146,7 +146,7 @@ def _check_dataset_20ms(dataset) -> None:
     if abs(dataset.period_s - MODEL_PERIOD_MS * 1e-3) > 1e-9:
         raise ValueError(
             f"the dataset is sampled every {dataset.period_s * 1e3:g} ms; the models run every {MODEL_PERIOD_MS} ms: "
-            'load Dataset.load("data/demos/demos_20ms")'
+            'load Dataset.load(lettersim.data_path("demos", "demos_20ms"))'
         )
 
 

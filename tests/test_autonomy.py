@@ -1,15 +1,14 @@
 """The autonomous loop itself, checked with open-loop replay (motion copying) of demonstrations."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from lettersim.autonomy import ReplayPolicy, run_autonomous
 from lettersim.data import Dataset
 from lettersim.metrics import letter_score
+from lettersim.paths import data_path
 
-SHIPPED = Path(__file__).resolve().parents[1] / "data" / "demos" / "demos_20ms"
+SHIPPED = data_path("demos", "demos_20ms")
 
 
 @pytest.fixture(scope="module")
@@ -114,7 +113,7 @@ def test_warm_up_longer_than_a_letter_is_a_clear_error(demo40):
         )
 
 
-MODELS = SHIPPED.parents[1] / "models"
+MODELS = data_path("models")
 
 
 @pytest.fixture(scope="module")

@@ -1,5 +1,4 @@
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,10 +17,11 @@ from lettersim.experiments import (
 from lettersim.metrics import Registration, letter_score, n_strokes, registered_letter_score
 from lettersim.operator import LETTER_A
 from lettersim.params import TRUE_SLAVE
+from lettersim.paths import data_dir
 from lettersim.sim.kinematics import forward_kinematics
 from lettersim.sim.touch import PEN_RADIUS_M, SHOULDER_HEIGHT_M
 
-ROOT = Path(__file__).resolve().parents[1]
+DATA = data_dir()
 
 
 def test_start_pose_hovers_over_the_first_stroke():
@@ -40,14 +40,14 @@ def test_n_strokes_counts_pen_downs():
 
 
 def test_success_threshold_is_calibrated_on_the_demonstrations():
-    ds = Dataset.load(ROOT / "data" / "demos" / "demos_20ms")
+    ds = Dataset.load(DATA / "demos" / "demos_20ms")
     f1 = [2 * m["coverage"] * m["precision"] / (m["coverage"] + m["precision"]) for m in (d.meta["letter"] for d in ds)]
     assert min(f1) >= 0.97 > SUCCESS_F1  # every human letter clears the bar with room to spare
 
 
 @pytest.fixture(scope="module")
 def human_scores():
-    ds = Dataset.load(ROOT / "data" / "demos" / "demos_20ms")
+    ds = Dataset.load(DATA / "demos" / "demos_20ms")
     inks = [d.pen_xy_mm[d.f_contact_n > 0.05] for d in ds]
     raw = np.array([letter_score(ink, LETTER_A.strokes_mm).f1 for ink in inks])
     registered = np.array([registered_letter_score(ink, LETTER_A.strokes_mm)[0].f1 for ink in inks])
@@ -98,7 +98,7 @@ def test_summarise():
 
 def test_height_change_compares_with_the_same_run_unmoved():
     hc = height_change(
-        ROOT / "data" / "models" / "plt.pt", 55.0, 40.0, at_s=0.8, seeds=2, duration_s=3.0, window_s=0.5, progress=False
+        DATA / "models" / "plt.pt", 55.0, 40.0, at_s=0.8, seeds=2, duration_s=3.0, window_s=0.5, progress=False
     )
     t = hc.moved[0].t_s
     for m, u in zip(hc.moved, hc.unmoved, strict=True):
@@ -108,12 +108,12 @@ def test_height_change_compares_with_the_same_run_unmoved():
     d = hc.to_dict()
     assert d["seeds"] == 2 and set(d) >= {"dtheta2_rad", "dtau2_nm", "force_moved_n", "force_unmoved_n"}
     with pytest.raises(ValueError, match="to_mm = 150"):
-        height_change(ROOT / "data" / "models" / "plt.pt", 55.0, 150.0, progress=False)
+        height_change(DATA / "models" / "plt.pt", 55.0, 150.0, progress=False)
 
 
 def test_evaluate_runs_a_checkpoint_and_saves_trials(tmp_path):
     scores = evaluate_model(
-        ROOT / "data" / "models" / "plt.pt", [40.0], seeds=2, duration_s=1.0, save_trials=tmp_path, progress=False
+        DATA / "models" / "plt.pt", [40.0], seeds=2, duration_s=1.0, save_trials=tmp_path, progress=False
     )
     assert [s.seed for s in scores] == [0, 1] and all(0.0 <= s.f1 <= 1.0 for s in scores)
     saved = sorted(tmp_path.glob("*.npz"))
@@ -126,7 +126,7 @@ def test_evaluate_cli_prints_one_json_line(capsys):
     args = [
         "evaluate",
         "--model",
-        str(ROOT / "data" / "models" / "conv.pt"),
+        str(DATA / "models" / "conv.pt"),
         "--heights-mm",
         "25",
         "--seeds",
@@ -146,4 +146,4 @@ def test_evaluate_cli_prints_one_json_line(capsys):
 )
 def test_evaluate_bad_input(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        evaluate_model(ROOT / "data" / "models" / "plt.pt", duration_s=0.5, progress=False, **kwargs)
+        evaluate_model(DATA / "models" / "plt.pt", duration_s=0.5, progress=False, **kwargs)

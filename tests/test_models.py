@@ -1,7 +1,6 @@
 """Models and training: CONV, PLT, MD (Table III), fit, checkpoints, the one-step form."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,8 +26,9 @@ from lettersim.models import (
     split_trials,
 )
 from lettersim.models import checkpoint as checkpoint_module
+from lettersim.paths import data_path
 
-SHIPPED = Path(__file__).resolve().parents[1] / "data" / "demos" / "demos_20ms"
+SHIPPED = data_path("demos", "demos_20ms")
 TINY = TrainConfig(epochs=40, batch_windows=20, window_len=100, lr=1e-2, val_every=10)
 
 

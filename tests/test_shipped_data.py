@@ -1,15 +1,14 @@
 """The shipped dataset is what `python -m lettersim collect` makes: regenerate one trial and compare."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from lettersim.data import CHANNELS, Dataset
 from lettersim.operator import teleoperate
 from lettersim.params import ArmParams, Gains
+from lettersim.paths import data_path
 
-SHIPPED = Path(__file__).resolve().parents[1] / "data" / "demos" / "demos_20ms"
+SHIPPED = data_path("demos", "demos_20ms")
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,6 @@ paper's recipe as written (no noise), kept to show why the noise is there (noteb
 
 import json
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,10 +13,10 @@ import pytest
 from lettersim.data import Dataset
 from lettersim.data.dataset import _sha256
 from lettersim.models import build_model, fit, load_checkpoint, slave_master_arrays
+from lettersim.paths import data_path
 
-ROOT = Path(__file__).resolve().parents[1]
-DATASET = ROOT / "data" / "demos" / "demos_20ms"
-MODELS = ROOT / "data" / "models"
+DATASET = data_path("demos", "demos_20ms")
+MODELS = data_path("models")
 
 
 @pytest.fixture(scope="module")

@@ -10,10 +10,10 @@ import pytest
 
 from lettersim import sweep
 from lettersim.__main__ import main
+from lettersim.paths import data_path
 from lettersim.sweep import SweepConfig, cell_path, load_sweep, run_sweep
 
-ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT / "data" / "demos"
+DATA = data_path("demos")
 TINY = SweepConfig(theta_periods_s=(0.02, 0.4), tau_periods_s=(0.02,), heights_mm=(55.0,), epochs=2, duration_s=1.0)
 CELLS = ["cell_20_20_seed0.json", "cell_400_20_seed0.json"]
 
@@ -201,10 +201,9 @@ def test_the_shipped_sweep_is_what_this_code_computes_from_the_shipped_data():
 
     from lettersim.data.dataset import _sha256
 
-    root = Path(__file__).resolve().parents[1]
-    shipped = root / "data" / "sweep"
+    shipped = data_path("sweep")
     summary = json.loads((shipped / "summary.json").read_text())
-    assert summary["dataset"]["npz_sha256"] == _sha256(root / "data" / "demos" / "demos_20ms.npz"), (
+    assert summary["dataset"]["npz_sha256"] == _sha256(data_path("demos", "demos_20ms.npz")), (
         "the shipped dataset changed since data/sweep was made: rerun the sweep command in the README"
     )
     cfg = SweepConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in summary["config"].items()})
@@ -214,6 +213,6 @@ def test_the_shipped_sweep_is_what_this_code_computes_from_the_shipped_data():
     with tempfile.TemporaryDirectory() as tmp:
         copy = Path(tmp) / "sweep"
         shutil.copytree(shipped, copy)
-        again = run_sweep(cfg, copy, backend="serial", data=root / "data" / "demos", progress=False)
+        again = run_sweep(cfg, copy, backend="serial", data=DATA, progress=False)
     assert again["computed"] == [] and len(again["skipped"]) == len(cfg.cells)
     np.testing.assert_allclose(np.array(again["f1_mean"], dtype=float), grid.f1)

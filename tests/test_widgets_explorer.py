@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import matplotlib
 
@@ -15,8 +14,9 @@ import pytest  # noqa: E402
 
 from lettersim import plotting, widgets  # noqa: E402
 from lettersim.data import Dataset  # noqa: E402
+from lettersim.paths import data_path
 
-DEMOS_20MS = Path(__file__).resolve().parents[1] / "data" / "demos" / "demos_20ms"
+DEMOS_20MS = data_path("demos", "demos_20ms")
 
 
 @pytest.fixture(scope="module")

@@ -44,7 +44,7 @@ class Checkpoint:
 
 
 def _version() -> str:
-    from lettersim import __version__
+    from lettersim._version import __version__
 
     return __version__
 

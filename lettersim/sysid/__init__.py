@@ -4,7 +4,7 @@ The flow of Sec. III: design the experiments (``Campaign``), perform them under 
 control (``run_campaign``), pre-process (LPF and decimation, ``Preprocess``) and identify
 (``identify_pair``); ``multi_decimation`` is the MD method and ``md_demo`` its
 demonstration; ``peer_identify`` fits the same recordings with ``mujoco.sysid``.
-``run_sysid`` does it all; ``load_identified`` reads ``data/identified_params.json``.
+``run_sysid`` does it all; ``load_identified`` reads ``identified_params.json`` in ``lettersim.data_dir()``.
 """
 
 from lettersim.sysid.experiments import (
@@ -51,9 +51,9 @@ from lettersim.sysid.multidecimation import (
 from lettersim.sysid.peer import PeerConfig, PeerResult, peer_identify
 from lettersim.sysid.peer import available as peer_available
 from lettersim.sysid.pipeline import (
-    DEFAULT_PATH,
     PARAM_NAMES,
     SysidReport,
+    default_path,
     format_table_ii,
     identified_or_nominal,
     load_identified,
@@ -65,7 +65,6 @@ from lettersim.sysid.pipeline import (
 )
 
 __all__ = [
-    "DEFAULT_PATH",
     "HIGH_BAND",
     "LOW_BAND",
     "PARAM_NAMES",
@@ -113,6 +112,7 @@ __all__ = [
     "run_plans",
     "run_sysid",
     "save_identified",
+    "default_path",
     "table_ii",
     "true_params",
 ]

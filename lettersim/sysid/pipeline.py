@@ -16,13 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from lettersim.params import PAPER_MASTER, PAPER_SLAVE, TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig
+from lettersim.paths import data_dir
 from lettersim.sim.touch import build_pair_model, effective_params
 from lettersim.sysid.experiments import Campaign, Recording, run_campaign
 from lettersim.sysid.identify import Identification, Preprocess, identify_pair
 from lettersim.sysid.multidecimation import MDDemo, MDDemoConfig, md_demo
 
 __all__ = [
-    "DEFAULT_PATH",
+    "default_path",
     "PARAM_NAMES",
     "SysidReport",
     "format_table_ii",
@@ -35,7 +36,12 @@ __all__ = [
     "true_params",
 ]
 
-DEFAULT_PATH = Path(__file__).resolve().parents[2] / "data" / "identified_params.json"
+
+def default_path() -> Path:
+    """``identified_params.json`` in the data folder (``lettersim.data_dir()``)."""
+    return data_dir() / "identified_params.json"
+
+
 FORMAT = "lettersim.identified_params"
 VERSION = 1
 ARMS = ("master", "slave")
@@ -157,7 +163,7 @@ def save_identified(master: ArmParams, slave: ArmParams, path: Path | str | None
     """Write the identified parameters as JSON (temp file + rename: never half-written)."""
     from lettersim._io import atomic_write_text
 
-    path = Path(path) if path is not None else DEFAULT_PATH
+    path = Path(path) if path is not None else default_path()
     doc = {"format": FORMAT, "version": VERSION, "master": master.as_dict(), "slave": slave.as_dict()}
     doc["provenance"] = provenance
     atomic_write_text(path, json.dumps(doc, indent=1, sort_keys=False) + "\n")
@@ -170,7 +176,7 @@ def load_identified(path: Path | str | None = None) -> tuple[ArmParams, ArmParam
     Raises ``FileNotFoundError`` if it is missing and ``ValueError`` naming the problem if it
     is corrupted or was written for other arms (kinematics, ranges or motor limits differ).
     """
-    path = Path(path) if path is not None else DEFAULT_PATH
+    path = Path(path) if path is not None else default_path()
     regen = "regenerate it with: python -m lettersim sysid"
     try:
         doc = json.loads(path.read_text())
@@ -209,8 +215,8 @@ def identified_or_nominal(path: Path | str | None = None) -> tuple[ArmParams, Ar
     """The identified (master, slave) if the file exists, else the model's design values, with a warning."""
     try:
         return load_identified(path)
-    except FileNotFoundError:
-        where = Path(path) if path is not None else DEFAULT_PATH
+    except FileNotFoundError as err:  # the file, or (lettersim.paths.DataNotFound) the data folder
+        where = err.filename or err
         warnings.warn(
             f"{where} not found: using the nominal parameters TRUE_MASTER / TRUE_SLAVE; "
             "run `python -m lettersim sysid` to identify them",
