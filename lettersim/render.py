@@ -1,8 +1,8 @@
 """Offscreen pictures of a world: both arms, the paper and the ink on it.
 
-Uses ``MUJOCO_GL`` (``egl`` by default, ``osmesa`` where only that is installed; see
-``lettersim._gl``). Shadows and reflections are off: a CPU renderer is several times faster
-without them.
+Uses ``MUJOCO_GL`` (chosen per OS unless set: on Linux ``egl``, or ``osmesa`` where only that is
+installed; ``cgl`` on macOS; ``glfw`` on Windows; see ``lettersim._gl``). Shadows and reflections
+are off: a CPU renderer is several times faster without them.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import os
 import mujoco
 import numpy as np
 
+from lettersim._gl import GLUnavailable, install_hint, require_backend
 from lettersim.sim.world import INK_THRESHOLD_N, TouchPairWorld
 
 __all__ = ["RenderError", "render_world"]
@@ -21,17 +22,14 @@ class RenderError(RuntimeError):
     """Offscreen rendering is not available; the message says what to install."""
 
 
-_HINT = (
-    "Offscreen rendering needs EGL (apt: libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0 libgbm1) "
-    "or OSMesa (apt: libosmesa6, then set MUJOCO_GL=osmesa before importing lettersim)."
-)
-
-
 def _renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
     try:
+        require_backend()
         return mujoco.Renderer(model, height=height, width=width, max_geom=12000)
+    except GLUnavailable as err:
+        raise RenderError(str(err)) from err
     except Exception as err:  # the GL stack raises many kinds of errors
-        raise RenderError(f"MUJOCO_GL={os.environ.get('MUJOCO_GL')!r} failed: {err}. {_HINT}") from err
+        raise RenderError(f"MUJOCO_GL={os.environ.get('MUJOCO_GL')!r} failed: {err}. {install_hint()}") from err
 
 
 def _camera(view: str, world: TouchPairWorld) -> mujoco.MjvCamera:
