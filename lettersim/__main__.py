@@ -1,4 +1,4 @@
-"""Command line: ``python -m lettersim {bench,collect,evaluate,reproduce,sweep,sysid,train} ...``."""
+"""Command line: ``python -m lettersim {bench,collect,evaluate,export,reproduce,sweep,sysid,train} ...``."""
 
 from __future__ import annotations
 
@@ -75,6 +75,17 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     summary = reproduce(args.out, fast=args.fast, retrain=args.retrain)
     print(json.dumps(summary, indent=1))
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from lettersim.data import Dataset
+    from lettersim.data.export import export_lerobot
+    from lettersim.paths import data_path
+
+    source = args.data if args.data is not None else data_path("demos", "demos_20ms")
+    out = export_lerobot(Dataset.load(source), args.out)
+    print(json.dumps({"format": args.format, "source": str(source), "out": str(out)}))
     return 0
 
 
@@ -200,6 +211,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--save-trials", default=None, help="folder for one .npz per trial")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_evaluate)
+    p = sub.add_parser("export", help="write the shipped demonstrations in another format (LeRobot v3.0)")
+    p.add_argument("--format", required=True, choices=["lerobot"])
+    p.add_argument("--out", required=True, help="a new, empty folder")
+    p.add_argument("--data", default=None, help="a dataset to export (default: the shipped demos/demos_20ms)")
+    p.set_defaults(func=_export)
     p = sub.add_parser("reproduce", help="run every implemented stage and write results/")
     p.add_argument("--out", default="results", help="output folder (default: results/)")
     p.add_argument("--fast", action="store_true", help="small sizes, as in CI")

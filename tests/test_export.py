@@ -1,0 +1,168 @@
+"""python -m lettersim export --format lerobot: the shipped demonstrations in LeRobot's v3.0 layout.
+
+Read back with pyarrow against the published v3.0 schema (huggingface/lerobot,
+``src/lerobot/datasets/utils.py``: path templates, DEFAULT_FEATURES, info.json keys, the
+episodes table's columns) and, where LeRobot itself is importable, with its own
+``LeRobotDataset``. LeRobot is a test-only extra: its releases here pin torch < 2.11, the
+course pins 2.13, so it is usually absent and that check is skipped with the reason.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from lettersim.__main__ import main
+from lettersim.data import Dataset
+from lettersim.data.export import LEROBOT_FEATURES, TASK
+from lettersim.paths import data_path
+
+pq = pytest.importorskip("pyarrow.parquet", reason="pyarrow is needed to read parquet: pip install pyarrow")
+
+INFO_KEYS = {  # LeRobot's create_empty_dataset_info
+    "codebase_version",
+    "robot_type",
+    "total_episodes",
+    "total_frames",
+    "total_tasks",
+    "chunks_size",
+    "data_files_size_in_mb",
+    "video_files_size_in_mb",
+    "fps",
+    "splits",
+    "data_path",
+    "video_path",
+    "features",
+}
+DEFAULT_FEATURES = {"timestamp": "float32", "frame_index": "int64", "episode_index": "int64"}
+DEFAULT_FEATURES |= {"index": "int64", "task_index": "int64"}
+EPISODE_COLUMNS = {
+    "episode_index",
+    "tasks",
+    "length",
+    "data/chunk_index",
+    "data/file_index",
+    "dataset_from_index",
+    "dataset_to_index",
+    "meta/episodes/chunk_index",
+    "meta/episodes/file_index",
+}
+STATS = {"min", "max", "mean", "std", "count", "q01", "q10", "q50", "q90", "q99"}
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return Dataset.load(data_path("demos", "demos_20ms"))
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    out = tmp_path_factory.mktemp("export") / "lerobot"
+    assert main(["export", "--format", "lerobot", "--out", str(out)]) == 0
+    return out
+
+
+def test_layout_and_info(exported, shipped):
+    files = sorted(p.relative_to(exported).as_posix() for p in exported.rglob("*") if p.is_file())
+    assert files == [
+        "data/chunk-000/file-000.parquet",
+        "meta/episodes/chunk-000/file-000.parquet",
+        "meta/info.json",
+        "meta/stats.json",
+        "meta/tasks.parquet",
+    ]
+    info = json.loads((exported / "meta" / "info.json").read_text())
+    assert set(info) == INFO_KEYS
+    assert info["codebase_version"] == "v3.0"
+    assert info["fps"] == 50 == round(1 / shipped.period_s)
+    assert info["total_episodes"] == len(shipped) == 45
+    assert info["total_frames"] == sum(len(d) for d in shipped)
+    assert info["splits"] == {"train": "0:45"}
+    assert info["data_path"] == "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
+    for name, dtype in DEFAULT_FEATURES.items():
+        assert info["features"][name] == {"dtype": dtype, "shape": [1], "names": None}
+    for name, (_, names) in LEROBOT_FEATURES.items():
+        ft = info["features"][name]
+        assert ft["dtype"] == "float32" and ft["shape"] == [len(names)] and len(ft["names"]) == len(names)
+
+
+def test_frames_hold_both_arms_the_paper_and_the_pen(exported, shipped):
+    info = json.loads((exported / "meta" / "info.json").read_text())
+    table = pq.read_table(exported / info["data_path"].format(chunk_index=0, file_index=0))
+    assert set(table.column_names) == set(info["features"])
+    assert table.num_rows == info["total_frames"]
+    for name, ft in info["features"].items():  # LeRobot: shape (1,) a plain value, (n,) a list of n
+        typ = table.schema.field(name).type
+        if ft["shape"] == [1]:
+            assert str(typ) == {"float32": "float", "int64": "int64"}[ft["dtype"]], name
+        else:
+            assert typ.list_size == ft["shape"][0] and str(typ.value_type) == "float", name
+
+    ep = table.filter(table["episode_index"].to_numpy() == 7)
+    demo = shipped[7]
+
+    state = np.asarray(np.stack(ep["observation.state"].to_pylist()))
+    action = np.asarray(np.stack(ep["action"].to_pylist()))
+    np.testing.assert_allclose(state, np.hstack([demo.theta_s, demo.dtheta_s, demo.tau_res_s]), rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(action, np.hstack([demo.theta_m, demo.dtheta_m, demo.tau_res_m]), rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(ep["observation.paper_height"].to_numpy(), demo.paper_height_mm)
+    np.testing.assert_allclose(np.stack(ep["observation.pen_position"].to_pylist()), demo.pen_xy_mm, atol=1e-4)
+    np.testing.assert_allclose(ep["observation.pen_force"].to_numpy(), demo.f_contact_n, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(ep["timestamp"].to_numpy(), demo.t_s, atol=1e-5)
+    assert ep["frame_index"].to_pylist() == list(range(len(demo)))
+    assert ep["index"].to_pylist() == list(range(7 * len(demo), 8 * len(demo)))
+    assert set(ep["task_index"].to_pylist()) == {0}
+
+
+def test_episodes_tasks_and_stats(exported, shipped):
+    episodes = pq.read_table(exported / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
+    assert EPISODE_COLUMNS <= set(episodes.column_names)
+    assert episodes["episode_index"].to_pylist() == list(range(len(shipped)))
+    assert episodes["tasks"].to_pylist() == [[TASK]] * len(shipped)
+    n = len(shipped[0])
+    assert episodes["dataset_from_index"].to_pylist() == [i * n for i in range(len(shipped))]
+    assert episodes["dataset_to_index"].to_pylist() == [(i + 1) * n for i in range(len(shipped))]
+    assert episodes["stats/observation.paper_height/mean"].to_pylist()[0] == pytest.approx([shipped[0].paper_height_mm])
+
+    tasks = pq.read_table(exported / "meta" / "tasks.parquet")
+    assert tasks["task_index"].to_pylist() == [0]
+    assert json.loads(tasks.schema.metadata[b"pandas"])["index_columns"] == ["__index_level_0__"]
+    assert tasks["__index_level_0__"].to_pylist() == [TASK]  # pandas reads it as LeRobot's task-indexed frame
+
+    stats = json.loads((exported / "meta" / "stats.json").read_text())
+    info = json.loads((exported / "meta" / "info.json").read_text())
+    assert set(stats) == set(info["features"])
+    for name, ft in info["features"].items():
+        assert set(stats[name]) == STATS
+        assert all(len(stats[name][k]) == ft["shape"][0] for k in STATS - {"count"})
+    theta_s = shipped.stack("theta_s").reshape(-1, 3)
+    np.testing.assert_allclose(stats["observation.state"]["mean"][:3], theta_s.mean(0), atol=1e-6)
+    assert stats["observation.state"]["count"] == [info["total_frames"]]
+
+
+def test_refuses_a_folder_in_use(tmp_path, shipped, capsys):
+    (tmp_path / "keep.txt").write_text("mine")
+    assert main(["export", "--format", "lerobot", "--out", str(tmp_path)]) == 2
+    assert "not empty" in capsys.readouterr().err
+
+
+def _lerobot_dataset_class():
+    for module in ("lerobot.datasets.lerobot_dataset", "lerobot.common.datasets.lerobot_dataset"):
+        try:
+            return __import__(module, fromlist=["LeRobotDataset"]).LeRobotDataset
+        except Exception as err:  # absent, or present but broken (it pulls in torchvision, av, datasets)
+            reason = f"{module}: {type(err).__name__}: {err}"
+    return reason
+
+
+def test_lerobot_reads_it(exported, shipped):
+    cls = _lerobot_dataset_class()
+    if isinstance(cls, str):
+        print(f"LeRobot not importable, skipped: {cls}")
+        pytest.skip(f"LeRobot is not importable here (test-only dependency; it pins torch < 2.11): {cls}")
+    ds = cls("local/lettersim", root=exported)
+    assert len(ds) == sum(len(d) for d in shipped) and ds.num_episodes == len(shipped) and ds.fps == 50
+    item = ds[len(shipped[0]) + 1]  # episode 1, frame 1
+    assert int(item["episode_index"]) == 1 and int(item["frame_index"]) == 1
+    np.testing.assert_allclose(item["action"].numpy()[:3], shipped[1].theta_m[1], atol=1e-6)
+    assert item["task"] == TASK
