@@ -147,7 +147,9 @@ def test_refuses_a_folder_in_use(tmp_path, shipped, capsys):
 
 
 def _lerobot_dataset_class():
-    for module in ("lerobot.datasets.lerobot_dataset", "lerobot.common.datasets.lerobot_dataset"):
+    modules = ("lerobot.datasets.lerobot_dataset", "lerobot.common.datasets.lerobot_dataset")
+    modules += ("ledataset.datasets.lerobot_dataset",)  # the standalone lerobot-dataset package
+    for module in modules:
         try:
             return __import__(module, fromlist=["LeRobotDataset"]).LeRobotDataset
         except Exception as err:  # absent, or present but broken (it pulls in torchvision, av, datasets)
