@@ -10,11 +10,12 @@ from pathlib import Path
 
 import pytest
 
+from lettersim.paths import data_path
 from lettersim.results import BEGIN, END, headline, readme_mismatch, readme_section, update_readme
 
 ROOT = Path(__file__).resolve().parents[1]
-SHIPPED = ROOT / "data" / "results" / "headline.json"
-SWEEP = ROOT / "data" / "sweep" / "summary.json"
+SHIPPED = data_path("results", "headline.json")
+SWEEP = data_path("sweep", "summary.json")
 
 
 def test_readme_agrees_with_the_shipped_results():

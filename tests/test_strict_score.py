@@ -188,11 +188,10 @@ def test_criteria_validate():
 
 def test_the_human_letters_succeed():
     """Calibration: all 45 demonstrations (the shipped 20 ms copy) are letters that succeed."""
-    from pathlib import Path
-
     from lettersim.data import Dataset
+    from lettersim.paths import data_path
 
-    ds = Dataset.load(Path(__file__).resolve().parents[1] / "data" / "demos" / "demos_20ms")
+    ds = Dataset.load(data_path("demos", "demos_20ms"))
     verdicts = [score_run(d.ink_xy_mm, d.t_s[d.ink_mask], A, d.duration_s).letters[0] for d in ds]
     assert len(verdicts) == 45 and all(v.success for v in verdicts), [v.reasons for v in verdicts if not v.success]
     # at 20 ms the ink is sparser than at 1 kHz (there: every stroke >= 97 %), still far above 70 %
