@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
+
+from lettersim._io import NotWritableError, writable_dir
 
 __all__ = ["main"]
 
@@ -32,14 +35,13 @@ def _bench(args: argparse.Namespace) -> int:
 
 def _collect(args: argparse.Namespace) -> int:
     import time
-    from pathlib import Path
 
     from lettersim.data.collect import collect
 
+    out = writable_dir(args.out)  # before the simulation, not after it
     t0 = time.perf_counter()
     ds = collect(args.heights_mm, args.trials, args.duration_s, seed=args.seed, progress=not args.json)
     elapsed = time.perf_counter() - t0
-    out = Path(args.out)
     written = [str(p) for p in ds.save(out / "demos_1ms")]
     if args.period_ms:
         short = ds.__class__(tuple(d.resample(args.period_ms * 1e-3) for d in ds), ds.meta)
@@ -52,6 +54,8 @@ def _collect(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     from lettersim.experiments import evaluate_model, summarise
 
+    if args.save_trials is not None:
+        writable_dir(args.save_trials)
     scores = evaluate_model(
         args.model, args.heights_mm, args.seeds, args.duration_s, save_trials=args.save_trials, progress=not args.json
     )
@@ -70,6 +74,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     from lettersim.reproduce import reproduce
 
+    writable_dir(args.out)
     summary = reproduce(args.out, fast=args.fast, retrain=args.retrain)
     print(json.dumps(summary, indent=1))
     return 0
@@ -107,7 +112,9 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _sysid(args: argparse.Namespace) -> int:
     from lettersim.sysid import format_table_ii, param_values, peer_identify, run_sysid, save_identified, table_ii
+    from lettersim.sysid.pipeline import DEFAULT_PATH
 
+    writable_dir(Path(args.out if args.out is not None else DEFAULT_PATH).parent)
     report = run_sysid(seed=args.seed, fast=args.fast)
     result = report.to_json()
     extra = None
@@ -149,6 +156,7 @@ def _sysid(args: argparse.Namespace) -> int:
 def _train(args: argparse.Namespace) -> int:
     from lettersim.models.recipe import train_and_save
 
+    writable_dir(Path(args.out).parent)
     summary = train_and_save(
         args.model,
         args.data,
@@ -239,12 +247,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _os_error(err: OSError) -> str:
+    """One line naming the path: ``cannot write /x/y: Permission denied``, ``/x/y: No such file or directory``."""
+    if err.filename is None:
+        return str(err)
+    what = "cannot write " if isinstance(err, NotWritableError) else ""
+    return f"{what}{err.filename}: {err.strerror or err}"
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one subcommand. Returns 0; 2 on bad input or a file that cannot be written or read (one
+    ``error: ...`` line on stderr, no traceback)."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        print(f"error: {_os_error(err)}", file=sys.stderr)
         return 2
 
 

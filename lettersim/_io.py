@@ -10,24 +10,32 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["atomic_write", "atomic_write_text"]
+__all__ = ["NotWritableError", "atomic_write", "atomic_write_text", "writable_dir"]
 
 
 def atomic_write(path: str | Path, write: Callable[[str], None], suffix: str = ".tmp") -> Path:
     """Call ``write(tmp_path)`` then rename the result onto ``path`` (mode 0644). Returns ``path``.
 
+    An ``OSError`` on the way (the folder cannot be made or written, the disk is full) comes out
+    as ``NotWritableError`` naming ``path``.
+
     ``suffix`` lets writers that infer the format from the name (matplotlib) see the right one.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
+    except OSError as err:
+        raise NotWritableError(err.errno, err.strerror or str(err), str(path)) from err
     os.close(fd)
     try:
         write(tmp)
         os.chmod(tmp, 0o644)  # mkstemp makes it private; our files are for reading
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(err, OSError) and not isinstance(err, NotWritableError):  # disk full, quota, ...
+            raise NotWritableError(err.errno, err.strerror or str(err), str(path)) from err
         raise
     return path
 
@@ -35,3 +43,27 @@ def atomic_write(path: str | Path, write: Callable[[str], None], suffix: str = "
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """Write ``text`` to ``path`` atomically."""
     return atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+
+
+class NotWritableError(OSError):
+    """A file or folder that cannot be created or written; ``filename`` names it, ``strerror`` says why."""
+
+
+def writable_dir(path: str | Path) -> Path:
+    """Create the folder ``path`` if missing and prove it writable by writing and removing a probe file.
+
+    Call it before long work whose results go there, so that a read-only or impossible folder
+    fails in a second, not after an hour of simulation. Raises ``NotWritableError`` naming
+    ``path`` (its ``strerror``: Permission denied, Not a directory, Read-only file system, ...).
+    Checking the mode bits would not do: root may write where they say no, a read-only mount
+    refuses whatever they say.
+    """
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=path, prefix=".write-probe.", suffix=".tmp")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as err:
+        raise NotWritableError(err.errno, err.strerror or str(err), str(path)) from err
+    return path

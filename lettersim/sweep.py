@@ -50,7 +50,7 @@ from typing import NamedTuple
 import numpy as np
 from tqdm.auto import tqdm
 
-from lettersim._io import atomic_write_text
+from lettersim._io import atomic_write_text, writable_dir
 from lettersim.models.multirate import period_steps
 from lettersim.models.net import check_size
 from lettersim.params import check_range
@@ -325,7 +325,7 @@ def run_sweep(
     if client is not None and backend != "dask":
         raise ValueError(f"client = {client!r} applies to backend 'dask' only, not to {backend!r}")
     t0 = time.perf_counter()
-    out_dir = Path(out_dir)
+    out_dir = writable_dir(out_dir)  # a read-only folder fails now, not after the first cell's training
     dataset_path = Path(data) / DATASET_NAME
     dataset = Dataset.load(dataset_path)
     sha = _sha256(dataset_path.with_suffix(".npz"))

@@ -1,6 +1,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -50,3 +51,87 @@ def test_reproduce_retrain_trains_all_three_into_out(tmp_path, monkeypatch):
     for name, path in paths.items():
         assert path.parent == tmp_path / "models" and path.with_suffix(".json").exists()
         assert load_checkpoint(path, expect=name).train_config.epochs == 2
+
+
+def _must_not_run(*args, **kwargs):
+    raise AssertionError("the long work started before the output folder was checked")
+
+
+# (argv after the subcommand, with {out} for the impossible path; the long work that must not start)
+WRITERS = {
+    "collect": (["--out", "{out}", "--trials", "1"], "lettersim.data.collect.collect"),
+    "sweep": (["--out", "{out}", "--backend", "serial"], "lettersim.sweep.run_cell"),
+    "train": (["--model", "plt", "--out", "{out}/plt.pt"], "lettersim.models.recipe.train_and_save"),
+    "evaluate": (["--model", "data/models/plt.pt", "--save-trials", "{out}"], "lettersim.experiments.evaluate_model"),
+    "reproduce": (["--out", "{out}"], "lettersim.reproduce.reproduce"),
+    "sysid": (["--out", "{out}/params.json"], "lettersim.sysid.run_sysid"),
+}
+
+
+@pytest.mark.parametrize("command", sorted(WRITERS))
+def test_an_unwritable_output_is_one_line_before_any_work(command, tmp_path, monkeypatch, capsys):
+    # tests run as root, for whom chmod 0o500 stops nothing: a folder under a regular file cannot be made
+    (tmp_path / "file.txt").write_text("not a folder")
+    out = tmp_path / "file.txt" / "out"
+    args, work = WRITERS[command]
+    monkeypatch.setattr(work, _must_not_run)
+    assert main([command, *(a.format(out=out) for a in args)]) == 2
+    captured = capsys.readouterr()
+    assert captured.err == f"error: cannot write {out}: Not a directory\n" and captured.out == ""
+
+
+def test_collect_into_a_read_only_folder_is_one_line_and_exit_2(tmp_path):
+    """The real command, in its own process: a read-only folder, as a non-root user sees it
+    (tempfile.mkstemp is made to fail there with EACCES, since root may write into a 0o555 folder)."""
+    script = (
+        "import errno, os, sys, tempfile\n"
+        "real = tempfile.mkstemp\n"
+        "def mkstemp(*a, dir=None, **k):\n"
+        "    if str(dir).startswith(sys.argv[1]):\n"
+        "        raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(dir))\n"
+        "    return real(*a, dir=dir, **k)\n"
+        "tempfile.mkstemp = mkstemp\n"
+        "from lettersim.__main__ import main\n"
+        "sys.exit(main(['collect', '--out', sys.argv[1], '--trials', '1', '--duration-s', '2']))\n"
+    )
+    out = tmp_path / "readonly"
+    out.mkdir()
+    proc = subprocess.run([sys.executable, "-c", script, str(out)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr == f"error: cannot write {out}: Permission denied\n"  # one line, no traceback
+    assert list(out.iterdir()) == []
+
+
+def test_an_os_error_while_writing_names_the_file(tmp_path, monkeypatch, capsys):
+    """A write that fails after the check (the disk fills up) is one line naming the file, exit 2."""
+    import errno
+    import os
+
+    from lettersim.data import Dataset
+
+    def full_disk(self, path):
+        from lettersim._io import atomic_write
+
+        def write(tmp):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), tmp)
+
+        atomic_write(Path(path).with_suffix(".npz"), write)
+
+    monkeypatch.setattr(Dataset, "save", full_disk)
+    args = ["collect", "--out", str(tmp_path), "--heights-mm", "40", "--trials", "1", "--duration-s", "1", "--json"]
+    assert main(args) == 2
+    captured = capsys.readouterr()
+    assert captured.err == f"error: cannot write {tmp_path / 'demos_1ms.npz'}: No space left on device\n"
+    assert captured.out == "" and list(tmp_path.iterdir()) == []  # the temporary file is gone too
+
+
+def test_a_file_that_cannot_be_read_is_one_line(monkeypatch, capsys):
+    import errno
+    import os
+
+    def missing(*args, **kwargs):
+        raise FileNotFoundError(errno.ENOENT, os.strerror(errno.ENOENT), "/x/y.pt")
+
+    monkeypatch.setattr("lettersim.experiments.evaluate_model", missing)
+    assert main(["evaluate", "--model", "/x/y.pt"]) == 2
+    assert capsys.readouterr().err == "error: /x/y.pt: No such file or directory\n"
