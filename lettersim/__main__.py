@@ -11,6 +11,8 @@ from lettersim._io import NotWritableError, writable_dir
 
 __all__ = ["main"]
 
+INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for a command stopped by Ctrl-C
+
 
 def _bench(args: argparse.Namespace) -> int:
     from lettersim.bench import BENCHES
@@ -81,7 +83,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from lettersim.sweep import SweepConfig, run_sweep
+    from lettersim.sweep import SweepConfig, SweepInterrupted, run_sweep
 
     backend = args.backend or ("dask" if args.scheduler else "joblib")
     if args.scheduler is not None and backend != "dask":
@@ -94,9 +96,13 @@ def _sweep(args: argparse.Namespace) -> int:
         duration_s=args.duration_s,
         seeds=tuple(args.seeds),
     )
-    summary = run_sweep(
-        cfg, args.out, backend, n_jobs=args.jobs, client=args.scheduler, data=args.data, progress=not args.json
-    )
+    try:
+        summary = run_sweep(
+            cfg, args.out, backend, n_jobs=args.jobs, client=args.scheduler, data=args.data, progress=not args.json
+        )
+    except SweepInterrupted as stop:  # the pool is shut down and every finished cell is on disk
+        print(stop, file=sys.stderr)
+        return INTERRUPTED
     if args.json:
         print(json.dumps(summary))
     else:
@@ -257,7 +263,7 @@ def _os_error(err: OSError) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run one subcommand. Returns 0; 2 on bad input or a file that cannot be written or read (one
-    ``error: ...`` line on stderr, no traceback)."""
+    ``error: ...`` line on stderr, no traceback); 130 when the sweep is stopped with Ctrl-C."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

@@ -22,6 +22,8 @@ process that called ``run_sweep`` writes them: Dask workers need no shared disk)
 the cells already done with the same configuration (periods, heights, epochs, duration, seed,
 model and training configs, dataset hash, control parameters), so an interrupted sweep resumes
 and a grown grid only trains its new cells; a corrupted cell file is redone with a warning.
+Ctrl-C stops the pool or cluster (the running cells are lost, the finished ones stay on disk) and
+raises ``SweepInterrupted``; ``python -m lettersim sweep`` then prints one line and exits 130.
 ``out_dir/summary.json`` holds the grid; ``load_sweep`` returns it as arrays for a heat map.
 
 A real cluster::
@@ -56,7 +58,16 @@ from lettersim.models.net import check_size
 from lettersim.params import check_range
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
-__all__ = ["BACKENDS", "SweepConfig", "SweepGrid", "cell_path", "load_sweep", "run_cell", "run_sweep"]
+__all__ = [
+    "BACKENDS",
+    "SweepConfig",
+    "SweepGrid",
+    "SweepInterrupted",
+    "cell_path",
+    "load_sweep",
+    "run_cell",
+    "run_sweep",
+]
 
 BACKENDS = ("joblib", "dask", "serial")
 MODEL_PERIOD_S = 0.02  # Sec. IV-A: the LSTM runs every 20 ms; hold periods are whole multiples of it
@@ -138,6 +149,17 @@ class SweepGrid(NamedTuple):
     f1_seeds: np.ndarray  # (n_theta, n_tau, n_seeds): mean over heights, per training seed
 
 
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during ``run_sweep``, after the workers were stopped: ``done`` of ``total`` cells are in ``out_dir``.
+
+    A KeyboardInterrupt still (so whatever stops on Ctrl-C stops here too); a rerun resumes.
+    """
+
+    def __init__(self, done: int, total: int, out_dir: Path) -> None:
+        super().__init__(f"interrupted: {done} cells done, run again to resume")
+        self.done, self.total, self.out_dir = done, total, out_dir
+
+
 def cell_path(out_dir: str | Path, theta_period_s: float, tau_period_s: float, seed: int = 0) -> Path:
     """``out_dir/cell_<theta_ms>_<tau_ms>_seed<k>.json``, e.g. cell_400_20_seed0.json for PLT."""
     return Path(out_dir) / f"cell_{round(theta_period_s * 1e3)}_{round(tau_period_s * 1e3)}_seed{seed}.json"
@@ -216,6 +238,21 @@ def _cell_task(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, see
         return run_cell(cfg, theta_period_s, tau_period_s, dataset, control, seed=seed)
 
 
+def _worker_cell_task(*args) -> dict:
+    """``_cell_task`` in a loky worker, with a thread lock for tqdm instead of its multiprocessing one.
+
+    tqdm makes a process-shared semaphore on first use (even disabled); a worker killed on Ctrl-C
+    cannot unregister it, and the resource tracker then warns of a leaked semaphore at exit.
+    """
+    import threading
+
+    from tqdm import tqdm as tqdm_std  # tqdm.auto's classes inherit its lock
+
+    if "_lock" not in vars(tqdm_std):
+        tqdm_std.set_lock(threading.RLock())
+    return _cell_task(*args)
+
+
 def _cell_config(cfg: SweepConfig, cell: tuple[float, float, int], dataset_sha256: str, control) -> dict:
     """Everything a cell's numbers depend on, as JSON would give it back (tuples as lists)."""
     theta_period_s, tau_period_s, seed = cell
@@ -264,8 +301,9 @@ def _key(record: dict) -> tuple[float, float, int]:
 def _run_joblib(todo, cfg, dataset, control, n_jobs) -> Iterator[dict]:
     from joblib import Parallel, delayed
 
+    # On Ctrl-C (or an early close) joblib aborts: it shuts the loky pool down, killing the running cells
     parallel = Parallel(n_jobs=n_jobs, backend="loky", return_as="generator_unordered")
-    yield from parallel(delayed(_cell_task)(cfg, *cell, dataset, control) for cell in todo)
+    yield from parallel(delayed(_worker_cell_task)(cfg, *cell, dataset, control) for cell in todo)
 
 
 def _run_dask(todo, cfg, dataset, control, n_jobs, client) -> Iterator[dict]:
@@ -346,12 +384,15 @@ def run_sweep(
         results = _run_joblib(todo, cfg, dataset, control, n_jobs)
     else:
         results = _run_dask(todo, cfg, dataset, control, n_jobs, client)
-    with closing(results), tqdm(total=len(todo), desc="sweep cells", unit="cell", disable=not progress) as bar:
-        for record in results:  # as each cell finishes, in any order
-            cell = _key(record)
-            _write_cell(out_dir, record, specs[cell])
-            records[cell] = record
-            bar.update()
+    try:
+        with closing(results), tqdm(total=len(todo), desc="sweep cells", unit="cell", disable=not progress) as bar:
+            for record in results:  # as each cell finishes, in any order
+                cell = _key(record)
+                _write_cell(out_dir, record, specs[cell])  # atomic: Ctrl-C leaves the cell whole or absent
+                records[cell] = record
+                bar.update()
+    except KeyboardInterrupt as err:  # closing() has stopped the pool or cluster by now
+        raise SweepInterrupted(len(records), len(cfg.cells), out_dir) from err
     summary = _summary(cfg, records, backend, sha, dataset_path)
     summary["computed"] = [cell_path("", *c).name for c in todo]
     summary["skipped"] = skipped

@@ -217,3 +217,39 @@ def test_the_shipped_sweep_is_what_this_code_computes_from_the_shipped_data():
         again = run_sweep(cfg, copy, backend="serial", data=root / "data" / "demos", progress=False)
     assert again["computed"] == [] and len(again["skipped"]) == len(cfg.cells)
     np.testing.assert_allclose(np.array(again["f1_mean"], dtype=float), grid.f1)
+
+
+def test_ctrl_c_stops_the_pool_and_says_how_far_it_got(tmp_path):
+    """Ctrl-C (SIGINT to the whole process group, as a terminal sends it) once a cell of four is
+    written, two loky workers busy: exit 130, one line that counts the cells on disk, those intact,
+    no traceback, no leaked semaphore (a killed worker's tqdm lock used to leave one each)."""
+    import os
+    import re
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "sweep"
+    argv = [sys.executable, "-m", "lettersim", "sweep", "--out", str(out), "--data", str(DATA), "--jobs", "2"]
+    argv += ["--theta-periods-ms", "20", "400", "--tau-periods-ms", "20", "--seeds", "0", "1", "--epochs", "30"]
+    argv += ["--heights-mm", "55", "--duration-s", "1", "--json"]
+    proc = subprocess.Popen(
+        argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not list(out.glob("cell_*.json")) and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert proc.poll() is None, proc.communicate()
+        os.killpg(proc.pid, signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, stderr
+    done = sorted(out.iterdir())  # cells only: no temporaries, no summary (the sweep is not finished)
+    assert 1 <= len(done) < 4 and all(re.fullmatch(r"cell_(20|400)_20_seed[01]\.json", p.name) for p in done)
+    assert all(json.loads(p.read_text())["config"]["epochs"] == 30 for p in done)
+    assert stderr.strip() == f"interrupted: {len(done)} cells done, run again to resume"  # no traceback, no leak
+    assert stdout == ""
