@@ -10,6 +10,7 @@ import pytest
 
 from lettersim import sweep
 from lettersim.__main__ import main
+from lettersim.experiments import SUCCESS_F1
 from lettersim.sweep import SweepConfig, cell_path, load_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,7 +47,9 @@ def test_each_cell_is_written_atomically_with_its_config(serial):
     cell = json.loads(cell_path(out, 0.4, 0.02).read_text())
     assert (cell["theta_period_s"], cell["tau_period_s"], cell["heights_mm"]) == (0.4, 0.02, [55.0])
     assert cell["seed"] == 0 and cell["config"]["seed"] == 0 and cell["config"]["train_config"]["seed"] == 0
-    assert len(cell["f1"]) == 1 and 0.0 <= cell["f1_mean"] <= 1.0 and cell["train_wall_s"] > 0
+    assert len(cell["f1"]) == 1 and cell["f1_mean"] == cell["f1"][0] and cell["train_wall_s"] > 0
+    # two updates and 0.6 s of writing make a scribble, not an A: the success criterion must say so
+    assert cell["f1_mean"] < SUCCESS_F1 and summary["success_rate"] == [[0.0], [0.0]]
     assert cell["config"]["epochs"] == 2 and cell["config"]["model_config"]["dtheta_period_s"] == 0.4
     assert cell["model"] == "PLT"
     assert summary["computed"] == CELLS and summary["skipped"] == []
@@ -55,7 +58,8 @@ def test_each_cell_is_written_atomically_with_its_config(serial):
     np.testing.assert_array_equal(grid.tau_periods_s, [0.02])
     assert grid.f1.shape == (2, 1) and grid.f1_seeds.shape == (2, 1, 1)
     np.testing.assert_array_equal(grid.f1, summary["f1_mean"])
-    np.testing.assert_array_equal(grid.f1_seeds[..., 0], grid.f1)
+    cells = [json.loads(cell_path(out, th, 0.02).read_text())["f1_mean"] for th in (0.02, 0.4)]
+    np.testing.assert_array_equal(grid.f1_seeds[:, 0, 0], cells)  # summary.json holds what the cell files hold
     assert summary["f1_std"] == [[0.0], [0.0]] and np.shape(summary["f1"]) == (2, 1, 1, 1)
 
 
@@ -194,9 +198,24 @@ def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
     assert "--scheduler applies to --backend dask only" in capsys.readouterr().err
 
 
-def test_the_shipped_sweep_is_what_this_code_computes_from_the_shipped_data():
-    """data/sweep: made by the README's command on the shipped dataset; a rerun with the same
-    configuration finds every cell done (nothing retrained), so its numbers are this code's."""
+def test_a_reference_cell_recomputes_bit_for_bit():
+    """A tiny cell (PLT's periods, 3 updates, 1.5 s of writing at 55 mm) through run_sweep and
+    run_cell: training, closed loop and score equal tests/data/sweep_cell.json to the last bit, so
+    any change in them shows. Meant a change? Regenerate: python -m tools.sweep_reference"""
+    from tools.sweep_reference import REFERENCE, fingerprint
+
+    reference = json.loads(REFERENCE.read_text())
+    got = fingerprint(DATA)
+    assert got["dataset_npz_sha256"] == reference["dataset_npz_sha256"], "the shipped dataset changed"
+    for part in ("sweep_config", "training", "trial", "score"):  # the first that differs says where
+        assert got[part] == reference[part], f"{part} differs from {REFERENCE.name}: {reference['command']}?"
+
+
+def test_the_shipped_sweep_matches_this_codes_configuration_and_its_cells():
+    """data/sweep: made by the README's command on the shipped dataset. A rerun finds every cell
+    done, so every cell's configuration (periods, epochs, model and training configs, dataset hash,
+    control parameters) is the one this code would use, and summary.json is what its cells give.
+    It retrains nothing: that the numbers are this code's is test_a_reference_cell_recomputes_bit_for_bit's job."""
     import tempfile
 
     from lettersim.data.dataset import _sha256
@@ -216,7 +235,8 @@ def test_the_shipped_sweep_is_what_this_code_computes_from_the_shipped_data():
         shutil.copytree(shipped, copy)
         again = run_sweep(cfg, copy, backend="serial", data=root / "data" / "demos", progress=False)
     assert again["computed"] == [] and len(again["skipped"]) == len(cfg.cells)
-    np.testing.assert_allclose(np.array(again["f1_mean"], dtype=float), grid.f1)
+    for key in ("f1", "f1_mean", "f1_std", "f1_seeds", "success_rate", "success_f1", "cells"):
+        assert again[key] == summary[key], f"data/sweep/summary.json's {key} is not what its cell files give"
 
 
 def test_ctrl_c_stops_the_pool_and_says_how_far_it_got(tmp_path):
