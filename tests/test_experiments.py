@@ -5,17 +5,21 @@ import numpy as np
 import pytest
 
 from lettersim.__main__ import main
+from lettersim.autonomy import Trial
 from lettersim.data import Dataset
 from lettersim.experiments import (
     SUCCESS_F1,
     TrialScore,
     evaluate_model,
     height_change,
+    score_trial,
     start_pose,
     summarise,
     table_markdown,
+    theta_range,
 )
 from lettersim.metrics import Registration, letter_score, n_strokes, registered_letter_score
+from lettersim.models import load_checkpoint
 from lettersim.operator import LETTER_A
 from lettersim.params import TRUE_SLAVE
 from lettersim.sim.kinematics import forward_kinematics
@@ -105,8 +109,14 @@ def test_height_change_compares_with_the_same_run_unmoved():
         before = t < 0.8
         np.testing.assert_array_equal(m.slave[before], u.slave[before])  # one run until the move
         assert not np.array_equal(m.slave[~before], u.slave[~before])
+    # the paper drops 15 mm under a pen that was writing: for the 0.5 s after, the moved pen is in
+    # the air (no force, no tick where both write), the unmoved one goes on writing at about 0.44 N
+    np.testing.assert_array_equal(hc.force_moved_n, [0.0, 0.0])
+    assert (hc.force_unmoved_n > 0.3).all() and (hc.both_writing_s == 0.0).all()
     d = hc.to_dict()
-    assert d["seeds"] == 2 and set(d) >= {"dtheta2_rad", "dtau2_nm", "force_moved_n", "force_unmoved_n"}
+    assert d["seeds"] == 2 and d["seeds_writing_in_both"] == 0  # nothing to compare: no made-up means
+    for key in ("dtheta2_rad", "dtau2_nm", "force_moved_n", "force_unmoved_n"):
+        assert d[key] == {"mean": None, "std": None}, key
     with pytest.raises(ValueError, match="to_mm = 150"):
         height_change(ROOT / "data" / "models" / "plt.pt", 55.0, 150.0, progress=False)
 
@@ -115,11 +125,18 @@ def test_evaluate_runs_a_checkpoint_and_saves_trials(tmp_path):
     scores = evaluate_model(
         ROOT / "data" / "models" / "plt.pt", [40.0], seeds=2, duration_s=1.0, save_trials=tmp_path, progress=False
     )
-    assert [s.seed for s in scores] == [0, 1] and all(0.0 <= s.f1 <= 1.0 for s in scores)
+    assert [(s.model, s.height_mm, s.seed) for s in scores] == [("PLT", 40.0, 0), ("PLT", 40.0, 1)]
     saved = sorted(tmp_path.glob("*.npz"))
-    assert len(saved) == 2
-    with np.load(saved[0]) as z:
-        assert {"ink_xy_mm", "ink_force_n", "paper_height_mm", "reference_strokes_mm"} <= set(z.files)
+    assert [p.name for p in saved] == ["PLT_40mm_seed0.npz", "PLT_40mm_seed1.npz"]
+    lo, hi = theta_range(load_checkpoint(ROOT / "data" / "models" / "plt.pt").model)
+    starts = []
+    for path, score in zip(saved, scores, strict=True):
+        with np.load(path) as z:
+            trial = Trial(**{k: z[k] for k in z.files})
+        assert len(trial.ink_xy_mm) > 100  # it wrote (at 1 kHz, over 0.1 s of ink)
+        assert score_trial(trial, "PLT", score.seed, lo, hi) == score  # the score of the trial it saved
+        starts.append(trial.slave[0, :3])
+    assert not np.array_equal(*starts)  # the seeds start the pen in different places
 
 
 def test_evaluate_cli_prints_one_json_line(capsys):
@@ -137,7 +154,10 @@ def test_evaluate_cli_prints_one_json_line(capsys):
     ]
     assert main(args) == 0
     lines = capsys.readouterr().out.strip().splitlines()
-    assert len(lines) == 1 and "25" in json.loads(lines[0])["per_height"]
+    assert len(lines) == 1
+    scores = evaluate_model(ROOT / "data" / "models" / "conv.pt", [25.0], seeds=1, duration_s=0.5, progress=False)
+    want = {"model": args[2], "heights_mm": [25.0], "seeds": 1, "per_height": summarise(scores)}
+    assert json.loads(lines[0]) == json.loads(json.dumps(want))  # the library's numbers, as JSON
 
 
 @pytest.mark.parametrize(
