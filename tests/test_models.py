@@ -294,11 +294,33 @@ def test_bench_train_prints_one_json_line(capsys):
     assert set(result["ratio_to_plain_lstm"]) == {"conv", "md", "plt"}
 
 
+class _Oracle:
+    """A stand-in model whose one-step prediction is known: the master's next sample, or the copy."""
+
+    def __init__(self, dataset, how: str):
+        self.x, self.y, self.how = *slave_master_arrays(dataset), how
+
+    def predict(self, x):  # (N, T, 9) -> (N, T, 9); row k predicts y[:, k + 1]
+        idx = [i for i in range(len(self.x)) if np.array_equal(self.x[i], x[0])][0]
+        if self.how == "copy":  # the slave at k as the master at k + 1, torque negated
+            return x * np.array([1.0] * 6 + [-1.0] * 3)
+        return np.concatenate([self.y[idx : idx + len(x), 1:], self.y[idx : idx + len(x), -1:]], axis=1)
+
+
 def test_evaluate_reports_errors_in_units(trained, small):
     model, hist = trained["plt"]
     ev = evaluate(model, small, hist.val_trials)
     assert ev["units"] == {"theta": "rad", "dtheta": "rad/s", "tau": "N m"}
-    assert all(v > 0 for v in ev["rmse"].values()) and all(v > 0 for v in ev["copy_rmse"].values())
+    # known answers: the master's own next sample scores 0, the copy of the slave scores copy_rmse
+    perfect = evaluate(_Oracle(small, "next"), small, [2, 3])
+    assert perfect["rmse"] == {"theta": 0.0, "dtheta": 0.0, "tau": 0.0}
+    copy = evaluate(_Oracle(small, "copy"), small, [2, 3])
+    assert copy["rmse"] == copy["copy_rmse"] and min(copy["copy_rmse"].values()) > 0
+    # the tiny training halves the error of the same network untrained, in every group
+    untrained = build_model("plt", seed=0)
+    untrained.normaliser = model.normaliser
+    before = evaluate(untrained, small, hist.val_trials)["rmse"]
+    assert all(ev["rmse"][g] < 0.5 * before[g] for g in before), (ev["rmse"], before)
 
 
 def _streams(model, small):
