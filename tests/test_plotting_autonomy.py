@@ -71,11 +71,15 @@ def test_ink_grid_seed_picks_among_trials_and_heights_pick_columns():
 
 
 @pytest.mark.parametrize(
-    "kwargs",
-    [{"trials": {}}, {"trials": {"PLT": []}}, {"trials": {"PLT": [trial()]}, "seed": -1}],
+    "kwargs, match",
+    [
+        ({"trials": {}}, "trials is empty; expected {model name: "),
+        ({"trials": {"PLT": []}}, "no paper heights: every model's trial list is empty"),
+        ({"trials": {"PLT": [trial()]}, "seed": -1}, "seed = -1 must be an integer >= 0"),
+    ],
 )
-def test_ink_grid_rejects_bad_arguments(kwargs):
-    with pytest.raises(ValueError):
+def test_ink_grid_rejects_bad_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
         plotting.ink_grid(**kwargs)
 
 
@@ -107,11 +111,16 @@ def test_sweep_f1_draws_mean_and_std_per_model_with_threshold_and_trained_height
 
 
 @pytest.mark.parametrize(
-    "summaries, success_f1",
-    [({}, 0.8), ({"PLT": {}}, 0.8), ({"PLT": summary({10: 0.9})}, 1.5), ({"PLT": {"ten": {"f1_mean": 1}}}, 0.8)],
+    "summaries, success_f1, match",
+    [
+        ({}, 0.8, "summaries is empty"),
+        ({"PLT": {}}, 0.8, r"summaries\['PLT'\] is empty: no heights to plot"),
+        ({"PLT": summary({10: 0.9})}, 1.5, r"success_f1 = 1.5 is out of range; allowed: \[0, 1\]"),
+        ({"PLT": {"ten": {"f1_mean": 1}}}, 0.8, r"summaries\['PLT'\] must map height strings like '25'"),
+    ],
 )
-def test_sweep_f1_rejects_bad_arguments(summaries, success_f1):
-    with pytest.raises(ValueError):
+def test_sweep_f1_rejects_bad_arguments(summaries, success_f1, match):
+    with pytest.raises(ValueError, match=match):
         plotting.sweep_f1(summaries, success_f1=success_f1)
 
 
@@ -132,10 +141,17 @@ def test_height_change_shows_angle_and_torque_of_the_joint_around_the_change():
 
 
 @pytest.mark.parametrize(
-    "kwargs", [{"joint": 3}, {"joint": -1}, {"change_t_s": 100.0}, {"window_s": (-1.0, 1.0)}, {"window_s": (0, 0)}]
+    "kwargs, match",
+    [
+        ({"joint": 3}, "joint = 3 is out of range; allowed: 0, 1, 2"),
+        ({"joint": -1}, "joint = -1 is out of range"),
+        ({"change_t_s": 100.0}, r"change_t_s = 100.0 s is out of range; allowed: \[0, 19.98\] s"),
+        ({"window_s": (-1.0, 1.0)}, r"window_s = \(-1.0, 1.0\) s: both must be >= 0"),
+        ({"window_s": (0, 0)}, "and not both 0"),
+    ],
 )
-def test_height_change_rejects_bad_arguments(kwargs):
-    with pytest.raises(ValueError):
+def test_height_change_rejects_bad_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
         plotting.height_change(trial(), **{"change_t_s": 10.0, **kwargs})
 
 
@@ -156,8 +172,14 @@ def test_closed_loop_envelope_shades_the_demos_and_draws_the_trial_over_their_le
 
 
 @pytest.mark.parametrize(
-    "demos, joint", [([], 1), ([demo()], 5), ([demo(period_s=0.001)], 1)], ids=["no demos", "joint", "period"]
+    "demos, joint, match",
+    [
+        ([], 1, "demos is empty"),
+        ([demo()], 5, "joint = 5 is out of range"),
+        ([demo(period_s=0.001)], 1, r"demos\[0\].period_s = 0.001 s, the trial's period is 0.02 s: resample"),
+    ],
+    ids=["no demos", "joint", "period"],
 )
-def test_closed_loop_envelope_rejects_bad_arguments(demos, joint):
-    with pytest.raises(ValueError):
+def test_closed_loop_envelope_rejects_bad_arguments(demos, joint, match):
+    with pytest.raises(ValueError, match=match):
         plotting.closed_loop_envelope(trial(), demos, joint=joint)
