@@ -15,6 +15,9 @@ import pytest  # noqa: E402
 
 from lettersim import plotting, widgets  # noqa: E402
 from lettersim.data import Dataset  # noqa: E402
+from lettersim.experiments import SUCCESS_F1  # noqa: E402
+from lettersim.metrics import registered_letter_score  # noqa: E402
+from lettersim.operator import LETTER_A  # noqa: E402
 
 DEMOS_20MS = Path(__file__).resolve().parents[1] / "data" / "demos" / "demos_20ms"
 
@@ -108,7 +111,14 @@ def test_bad_panel_arguments(dataset, kwargs, match):
 
 
 def test_band_split_explorer_still_works(dataset):
-    assert widgets.band_split_explorer(dataset[0]) is not None
+    from lettersim.data import g_low_rad_s
+
+    panel = widgets.band_split_explorer(dataset[0])
+    (cutoff, period), label = panel.children[0].children, panel.children[1]
+    assert cutoff.value == pytest.approx(g_low_rad_s(0.4)) and period.value == 400
+    assert label.value.startswith("Nyquist of 400 ms: 7.85 rad/s")  # pi / 0.4 s
+    period.value = 200
+    assert label.value.startswith("Nyquist of 200 ms: 15.71 rad/s")  # redrawn on the slider's change
     plt.close("all")
 
 
@@ -129,10 +139,16 @@ def test_train_and_try_trains_writes_and_scores(small):
     result = p.run()
     assert result is p.result and result.height_mm == 25.0
     assert result.model.name == "PLT" and len(result.history.train_loss) == 2
-    assert 0.0 <= result.score.f1 <= 1.0
+    assert result.trial.paper_height_mm == 25.0 and len(result.trial.ink_xy_mm) > 0
+    # the score is its own letter's, and two updates make a scribble, not an A
+    assert result.score == registered_letter_score(result.trial.ink_xy_mm, LETTER_A.strokes_mm)[0]
+    assert result.score.f1 < SUCCESS_F1
     assert f"registered F1 {result.score.f1:.2f}" in p.status.value
     assert p.progress.value == p.progress.max and p.progress.bar_style == "success"
-    assert not p.button.disabled and p.figure is not None
+    (ax,) = p.figure.axes  # the figure shows that ink
+    assert ax.get_title() == f"PLT at 25 mm: F1 {result.score.f1:.2f}"
+    np.testing.assert_array_equal(ax.lines[0].get_xydata(), result.trial.ink_xy_mm)
+    assert not p.button.disabled
     plt.close("all")
 
 
