@@ -118,8 +118,7 @@ def _wait_answering(proc: subprocess.Popen, lab: Lab) -> None:
 @pytest.fixture
 def notebook() -> Path:
     path = ROOT / NOTEBOOK
-    if not path.exists():
-        pytest.skip("notebook 07 not written yet")  # remove this skip once notebook 07 lands
+    assert path.is_file(), f"{NOTEBOOK} is missing: this test drives its Explorer"
     return path
 
 
