@@ -207,7 +207,7 @@ def test_params_file_errors_are_clear(tmp_path):
     path.write_text(json.dumps(doc))
     with pytest.raises(ValueError, match="exactly the ArmParams fields"):
         load_identified(path)
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(FileNotFoundError, match="missing.json"):  # names the file it looked for
         load_identified(tmp_path / "missing.json")
     with pytest.warns(UserWarning, match="not found: using the nominal"):
         assert identified_or_nominal(tmp_path / "missing.json") == (TRUE_MASTER, TRUE_SLAVE)
