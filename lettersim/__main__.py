@@ -263,7 +263,8 @@ def _os_error(err: OSError) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run one subcommand. Returns 0; 2 on bad input or a file that cannot be written or read (one
-    ``error: ...`` line on stderr, no traceback); 130 when the sweep is stopped with Ctrl-C."""
+    ``error: ...`` line on stderr, no traceback); 130 on Ctrl-C (one line: ``interrupted``, and for
+    the sweep how many cells are done)."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
@@ -273,6 +274,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as err:
         print(f"error: {_os_error(err)}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C elsewhere: every file is written atomically, so none is left half-written
+        print("interrupted", file=sys.stderr)
+        return INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -135,3 +135,12 @@ def test_a_file_that_cannot_be_read_is_one_line(monkeypatch, capsys):
     monkeypatch.setattr("lettersim.experiments.evaluate_model", missing)
     assert main(["evaluate", "--model", "/x/y.pt"]) == 2
     assert capsys.readouterr().err == "error: /x/y.pt: No such file or directory\n"
+
+
+def test_ctrl_c_in_a_command_is_one_line_and_exit_130(monkeypatch, capsys):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("lettersim.experiments.evaluate_model", interrupted)
+    assert main(["evaluate", "--model", "data/models/plt.pt"]) == 130
+    assert capsys.readouterr().err == "interrupted\n"
