@@ -142,5 +142,9 @@ def test_ctrl_c_in_a_command_is_one_line_and_exit_130(monkeypatch, capsys):
         raise KeyboardInterrupt
 
     monkeypatch.setattr("lettersim.experiments.evaluate_model", interrupted)
-    assert main(["evaluate", "--model", "data/models/plt.pt"]) == 130
+    try:
+        code = main(["evaluate", "--model", "data/models/plt.pt"])
+    except KeyboardInterrupt:  # escaping, it would stop pytest itself
+        pytest.fail("Ctrl-C escaped main() as a traceback")
+    assert code == 130
     assert capsys.readouterr().err == "interrupted\n"
