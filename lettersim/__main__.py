@@ -5,10 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
+from lettersim._io import NotWritableError, writable_dir
 from lettersim.paths import DataNotFound
 
 __all__ = ["main"]
+
+INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for a command stopped by Ctrl-C
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -34,12 +38,11 @@ def _bench(args: argparse.Namespace) -> int:
 
 def _collect(args: argparse.Namespace) -> int:
     import time
-    from pathlib import Path
 
     from lettersim.data.collect import collect
     from lettersim.paths import data_dir
 
-    out = Path(args.out) if args.out is not None else data_dir() / "demos"
+    out = writable_dir(args.out if args.out is not None else data_dir() / "demos")  # before the simulation
     t0 = time.perf_counter()
     ds = collect(args.heights_mm, args.trials, args.duration_s, seed=args.seed, progress=not args.json)
     elapsed = time.perf_counter() - t0
@@ -55,6 +58,8 @@ def _collect(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     from lettersim.experiments import evaluate_model, summarise
 
+    if args.save_trials is not None:
+        writable_dir(args.save_trials)
     scores = evaluate_model(
         args.model, args.heights_mm, args.seeds, args.duration_s, save_trials=args.save_trials, progress=not args.json
     )
@@ -73,6 +78,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     from lettersim.reproduce import reproduce
 
+    writable_dir(args.out)
     summary = reproduce(args.out, fast=args.fast, retrain=args.retrain)
     print(json.dumps(summary, indent=1))
     return 0
@@ -104,7 +110,7 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from lettersim.sweep import SweepConfig, run_sweep
+    from lettersim.sweep import SweepConfig, SweepInterrupted, run_sweep
 
     backend = args.backend or ("dask" if args.scheduler else "joblib")
     if args.scheduler is not None and backend != "dask":
@@ -117,9 +123,13 @@ def _sweep(args: argparse.Namespace) -> int:
         duration_s=args.duration_s,
         seeds=tuple(args.seeds),
     )
-    summary = run_sweep(
-        cfg, args.out, backend, n_jobs=args.jobs, client=args.scheduler, data=args.data, progress=not args.json
-    )
+    try:
+        summary = run_sweep(
+            cfg, args.out, backend, n_jobs=args.jobs, client=args.scheduler, data=args.data, progress=not args.json
+        )
+    except SweepInterrupted as stop:  # the pool is shut down and every finished cell is on disk
+        print(stop, file=sys.stderr)
+        return INTERRUPTED
     if args.json:
         print(json.dumps(summary))
     else:
@@ -135,7 +145,9 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _sysid(args: argparse.Namespace) -> int:
     from lettersim.sysid import format_table_ii, param_values, peer_identify, run_sysid, save_identified, table_ii
+    from lettersim.sysid.pipeline import DEFAULT_PATH
 
+    writable_dir(Path(args.out if args.out is not None else DEFAULT_PATH).parent)
     report = run_sysid(seed=args.seed, fast=args.fast)
     result = report.to_json()
     extra = None
@@ -178,6 +190,7 @@ def _train(args: argparse.Namespace) -> int:
     from lettersim.models.recipe import train_and_save
     from lettersim.paths import data_path
 
+    writable_dir(Path(args.out).parent)
     summary = train_and_save(
         args.model,
         args.data if args.data is not None else data_path("demos"),
@@ -277,13 +290,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _os_error(err: OSError) -> str:
+    """One line naming the path: ``cannot write /x/y: Permission denied``, ``/x/y: No such file or directory``."""
+    if err.filename is None:
+        return str(err)
+    what = "cannot write " if isinstance(err, NotWritableError) else ""
+    return f"{what}{err.filename}: {err.strerror or err}"
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one subcommand. Returns 0; 2 on bad input or a file that cannot be written or read (one
+    ``error: ...`` line on stderr, no traceback); 130 on Ctrl-C (one line: ``interrupted``, and for
+    the sweep how many cells are done)."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except (ValueError, DataNotFound) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except OSError as err:
+        print(f"error: {_os_error(err)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:  # Ctrl-C elsewhere: every file is written atomically, so none is left half-written
+        print("interrupted", file=sys.stderr)
+        return INTERRUPTED
 
 
 if __name__ == "__main__":
