@@ -87,6 +87,7 @@ def run_autonomous(
     theta0: np.ndarray,
     reference_strokes_mm: np.ndarray,
     seed: int = 0,
+    world_ids=None,
     control_slave=None,
     control_master=None,
     gains: Gains = Gains(),
@@ -102,7 +103,10 @@ def run_autonomous(
     theta0 (N, 3) or (3,): the slave's start pose [rad] (the demonstrations' start, hovering over
     the first stroke). reference_strokes_mm (S, 2, 2) or (N, S, 2, 2): the letter to score against.
     control_slave / control_master: the DOB/RFOB parameters (the inertia of the law is their mean,
-    as in teleoperation); height_change: (time_s, new_height_mm) applied to every world.
+    as in teleoperation); world_ids (N,): the worlds' encoder-noise streams (default 0..N-1; world i's
+    noise depends on (seed, world_ids[i]) only). A world's run is bit for bit the same alone (with
+    its id) as in any batch: the world, the slave control and the policy (``models.CellNet``) do
+    no arithmetic across worlds. height_change: (time_s, new_height_mm) applied to every world.
     letter_s: every ``letter_s`` seconds the policy starts a new letter (``policy.reset``: its
     memory cleared, as at the start of a demonstration, which is one 15 s letter); None: never.
     warmup_s: for this long after every start the policy reads the slave but the slave holds the
@@ -119,7 +123,8 @@ def run_autonomous(
     n = len(heights)
     if control_slave is None or control_master is None:
         control_master, control_slave = identified_or_nominal()
-    world = TouchPairWorld(n, heights, encoder=encoder, seed=seed, world_ids=range(n))
+    world_ids = range(n) if world_ids is None else world_ids
+    world = TouchPairWorld(n, heights, encoder=encoder, seed=seed, world_ids=world_ids)
     theta0 = np.broadcast_to(np.asarray(theta0, dtype=float), (n, 3)).copy()
     world.reset(heights, theta0=theta0)
     ctl = SlaveController(control_slave, gains, timing, n, j_nominal=common_inertia(control_master, control_slave))

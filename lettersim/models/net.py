@@ -67,6 +67,14 @@ class CellNet:
     torch's gate order (i, f, g, o). The sigmoid gates use sigmoid(z) = (1 + tanh(z / 2)) / 2
     with the halving folded into their weights (exact in binary floating point), so one tanh
     covers all four gates.
+
+    Batch-invariant: stream i's outputs are bit for bit the same whatever else shares the batch
+    (alone, or beside other heights and seeds). A plain (n, in + H) @ W lets BLAS pick its kernel
+    and blocking by n (sgemv for one row, sgemm with size-dependent tiles for more), which rounds
+    a row's sums differently; here every product is a stack of row vectors (n, 1, in + H) @ W,
+    which NumPy's matmul runs as one sgemv per row: the same call on the same numbers for every
+    n. Everything else in a step is elementwise. [x, h] lives in a buffer per layer (the layer's
+    input written beside its own hidden state), so a step allocates no concatenation.
     """
 
     def __init__(self, net: LSTMNet) -> None:
@@ -85,26 +93,40 @@ class CellNet:
             self.head_w = np.ascontiguousarray(net.head.weight.T.numpy(), dtype=np.float32)  # (H, 9)
             self.head_b = net.head.bias.numpy().astype(np.float32)  # (9,)
         self.hidden_size = h
-        self.state: list[tuple[np.ndarray, np.ndarray]] = []
+        self.n_inputs = int(lstm.input_size)
+        self._z: list[np.ndarray] = []  # per layer (n, 1, in + H): [input | own h], the gates' operand
+        self._c: list[np.ndarray] = []  # per layer (n, H): the cell state
+
+    @property
+    def state(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(h, c) of each layer, (n, H) each (copies)."""
+        n_in = [self.n_inputs] + [self.hidden_size] * (len(self.weights) - 1)
+        return [(z[:, 0, k:].copy(), c.copy()) for z, c, k in zip(self._z, self._c, n_in, strict=True)]
 
     def reset(self, n: int) -> None:
-        zeros = np.zeros((n, self.hidden_size), dtype=np.float32)
-        self.state = [(zeros, zeros) for _ in self.weights]
+        self._z = [np.zeros((n, 1, w.shape[0]), dtype=np.float32) for w, _ in self.weights]
+        self._c = [np.zeros((n, self.hidden_size), dtype=np.float32) for _ in self.weights]
 
     def step(self, x: np.ndarray) -> np.ndarray:
         """x (n, 9) float32 -> (n, 9) float32; advances the hidden state by one step."""
         h_size = self.hidden_size
-        inp = x
+        z = self._z[0]
+        z[:, 0, : z.shape[2] - h_size] = x
         for i, (w, b) in enumerate(self.weights):
-            h, c = self.state[i]
-            t = np.tanh(np.concatenate([inp, h], axis=1) @ w + b)  # (n, 4H)
+            z = self._z[i]
+            t = z @ w  # (n, 1, 4H): one sgemv per row, whatever n is (see the class doc)
+            t += b
+            np.tanh(t, out=t)
+            t = t[:, 0]
             sig_i, sig_f = 0.5 + 0.5 * t[:, :h_size], 0.5 + 0.5 * t[:, h_size : 2 * h_size]
             g, sig_o = t[:, 2 * h_size : 3 * h_size], 0.5 + 0.5 * t[:, 3 * h_size :]
-            c = sig_f * c + sig_i * g
+            c = sig_f * self._c[i] + sig_i * g
             h = sig_o * np.tanh(c)
-            self.state[i] = (h, c)
-            inp = h
-        return inp @ self.head_w + self.head_b
+            self._c[i] = c
+            z[:, 0, z.shape[2] - h_size :] = h  # this layer's own h, for the next step
+            if i + 1 < len(self.weights):
+                self._z[i + 1][:, 0, :h_size] = h  # the next layer's input
+        return (h[:, None, :] @ self.head_w)[:, 0] + self.head_b
 
 
 class SeqModel(nn.Module):

@@ -1,0 +1,52 @@
+"""A world's closed-loop run is bit for bit the same alone and in a batch (the numbers of
+``evaluate_model`` must not depend on which heights share its batch)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from lettersim.autonomy import run_autonomous
+from lettersim.experiments import start_pose
+from lettersim.models import CellNet, LSTMNet, load_checkpoint
+from lettersim.operator import LETTER_A
+
+MODELS = Path(__file__).resolve().parents[1] / "data" / "models"
+DURATION_S = 2.5  # the pen lands at about 0.6-0.7 s (MD, PLT at 40 mm): 1.8 s of writing on the paper
+
+
+def test_cellnet_rows_do_not_depend_on_the_batch():
+    torch.manual_seed(0)
+    cell = CellNet(LSTMNet())
+    x = np.random.default_rng(0).uniform(0.0, 1.0, (30, 5, 9)).astype(np.float32)  # (T, n, 9)
+    outs = {}
+    for n in (1, 2, 5):
+        cell.reset(n)
+        outs[n] = np.stack([cell.step(xk[:n]) for xk in x])  # (T, n, 9)
+    assert np.array_equal(outs[1], outs[5][:, :1]) and np.array_equal(outs[2], outs[5][:, :2])
+
+
+def _write(model, heights_mm, world_ids):
+    heights = np.asarray(heights_mm, dtype=float)
+    return run_autonomous(
+        model.stepper(),
+        heights,
+        DURATION_S,
+        theta0=start_pose(heights),
+        reference_strokes_mm=LETTER_A.strokes_mm,
+        world_ids=world_ids,
+        progress=False,
+    )
+
+
+@pytest.mark.parametrize("name", ["plt", "md"])
+def test_a_world_writes_the_same_alone_and_beside_two_others(name):
+    model = load_checkpoint(MODELS / f"{name}.pt").model
+    alone = _write(model, [40.0], world_ids=[1])[0]
+    batch = _write(model, [25.0, 40.0, 85.0], world_ids=None)[1]  # world id 1 there too
+    # the compared span holds writing, not only free air: the pen on the paper, ink laid
+    assert (alone.contact_force_n > 0.0).sum() >= 50 and len(alone.ink_t_s) >= 500
+    assert alone.ink_t_s[-1] > DURATION_S - 0.5
+    for key in ("slave", "reference", "contact_force_n", "ink_xy_mm", "ink_force_n", "ink_t_s"):
+        assert np.array_equal(getattr(alone, key), getattr(batch, key)), key
