@@ -149,3 +149,14 @@ def test_divergence_stops_with_the_world_and_time():
     with pytest.raises(SimulationDiverged, match=r"world 2 diverged at t = 0\.\d+ s"):
         for _ in range(100):
             world.step(zero, zero, f_hand_m=kick)
+
+
+def test_batch_threads_stay_within_the_worlds_and_the_cpus(monkeypatch):
+    import os
+
+    from lettersim.sim.world import batch_threads
+
+    for n in (1, 2, 21):
+        assert 1 <= batch_threads(n) <= n
+    monkeypatch.setattr(os, "getloadavg", lambda: (50.0, 50.0, 50.0))
+    assert batch_threads(21) == 1  # every CPU busy with other work: one thread

@@ -7,6 +7,7 @@ motor limits. The true contact force and pen position are kept for evaluation on
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -28,7 +29,7 @@ from lettersim.sim.touch import (
     joint_to_device,
 )
 
-__all__ = ["Ink", "SimulationDiverged", "TouchPairWorld"]
+__all__ = ["Ink", "SimulationDiverged", "TouchPairWorld", "batch_threads"]
 
 MAX_SPEED_RAD_S = 50.0  # far above anything a hand does with a Touch: beyond it, the sim diverged
 INK_THRESHOLD_N = 0.05  # a ballpoint leaves a trace above about 5 gf
@@ -62,11 +63,28 @@ def _heights(value, n: int) -> np.ndarray:
     return h.copy()
 
 
+def batch_threads(n_worlds: int) -> int:
+    """Threads for a batch of ``n_worlds``: the CPUs not busy with other work now, at least 1.
+
+    A batch thread that has to wait for a core costs more than it saves (the whole step waits
+    for it): on 2 cores shared with other work (load average near 4), one thread stepped 21
+    worlds 1.3-2x faster than two. Busy CPUs are the 1-minute load average less this process's
+    own thread; the results are bit-identical at any thread count, only the speed changes.
+    """
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    try:
+        busy = os.getloadavg()[0]
+    except (AttributeError, OSError):  # no load average on this platform: assume idle
+        busy = 0.0
+    return max(1, min(int(n_worlds), cpus, round(cpus + 1 - busy)))
+
+
 class TouchPairWorld:
     """``n_worlds`` independent master/slave/paper worlds advancing 1 ms per ``step``.
 
     World i of a batch behaves bit-for-bit as the same world run alone (same height, seed
-    and ``world_ids=[i]``): ``mujoco.batch.Batch`` steps one MjData per world on a thread pool.
+    and ``world_ids=[i]``): ``mujoco.batch.Batch`` steps one MjData per world on a thread pool
+    of ``nthread`` threads (default ``batch_threads(n_worlds)``; any count gives the same bits).
     """
 
     def __init__(
@@ -89,7 +107,7 @@ class TouchPairWorld:
         self.master, self.slave, self.encoder, self.layout = master, slave, encoder, layout
         self.model = build_pair_model(master, slave, layout)
         self.dt_s = float(self.model.opt.timestep)
-        nthread = min(self.n, os.cpu_count() or 1) if nthread is None else nthread
+        nthread = batch_threads(self.n) if nthread is None else nthread
         self._batch = mujoco.batch.Batch(self.model, self.n, nthread=nthread, persistent=True)
         b = self._batch
         self._qpos, self._qvel, self._ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
@@ -141,6 +159,7 @@ class TouchPairWorld:
         self._qpos[:, self._qs] = q
         self._qvel[:] = 0.0
         self._ctrl[:] = 0.0
+        self._hand_on = False
         self._qfrc[:] = 0.0
         self._batch.forward()
         self.steps = 0
@@ -159,6 +178,7 @@ class TouchPairWorld:
         if state.shape != self._batch.state.shape:
             raise ValueError(f"snapshot state has shape {state.shape}, expected {self._batch.state.shape}")
         self._batch.state[:] = state
+        self._hand_on = True  # the snapshot's controls may hold a hand force
         self._batch.forward()
         self.steps = steps
         self._log_chunks = [np.empty((_LOG_CHUNK, self.n, 4), dtype=np.float32)]
@@ -228,7 +248,8 @@ class TouchPairWorld:
         theta += self._noise[:, self._noise_k]
         self._noise_k += 1
         if self._inv_res:
-            np.rint(theta * self._inv_res, out=theta)
+            theta *= self._inv_res
+            np.rint(theta, out=theta)
             theta *= self.encoder.resolution_rad
         return theta
 
@@ -254,12 +275,15 @@ class TouchPairWorld:
         np.minimum(tau_cmd, self._tau_hi, out=self._tau6)
         np.maximum(self._tau6, self._tau_lo, out=ctrl[:, :6])
         if f_hand_m is None:
-            ctrl[:, 6:] = 0.0
+            if self._hand_on:  # only step6 and reset write the hand force: zero it once
+                ctrl[:, 6:] = 0.0
+                self._hand_on = False
         else:
             if np.shape(f_hand_m) != (self.n, 3):
                 raise ValueError(f"f_hand_m must have shape ({self.n}, 3) in N, got {np.shape(f_hand_m)}")
             ctrl[:, 6:] = f_hand_m
-        if not np.isfinite(ctrl.sum()):  # one reduction: NaN or inf anywhere
+            self._hand_on = True
+        if not math.isfinite(ctrl.sum()):  # one reduction: NaN or inf anywhere
             world = int(np.flatnonzero(~np.isfinite(ctrl).all(axis=1))[0])
             raise ValueError(
                 f"world {world}: non-finite torque command or hand force at t = {self.time_s:.3f} s (N m, N)"
