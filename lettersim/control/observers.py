@@ -39,16 +39,14 @@ def friction_gravity(theta: np.ndarray, dtheta: np.ndarray, params) -> np.ndarra
     their (k, 4) coefficient rows from ``_coefficients`` (the fast path).
     """
     c = params if isinstance(params, np.ndarray) else _coefficients(params)
-    if theta.shape[-1] != 3 * len(c):
-        raise ValueError(f"theta has {theta.shape[-1]} joints; {len(c)} stacked arms have {3 * len(c)}")
-    # joint j of every arm is the column slice j::3, (..., k); one call per term, written in place
-    s3 = np.sin(theta[..., 2::3])
-    out = np.empty(theta.shape)
-    np.multiply(c[:, 0], dtheta[..., 0::3], out=out[..., 0::3])
-    np.multiply(c[:, 1], np.cos(theta[..., 1::3]), out=out[..., 1::3])
-    out[..., 1::3] += c[:, 2] * s3
-    np.multiply(c[:, 3], s3, out=out[..., 2::3])
-    return out
+    k = len(c)
+    th = theta.reshape(theta.shape[:-1] + (k, 3))
+    s3 = np.sin(th[..., 2])
+    out = np.empty(th.shape)
+    out[..., 0] = c[:, 0] * dtheta.reshape(th.shape)[..., 0]
+    out[..., 1] = c[:, 1] * np.cos(th[..., 1]) + c[:, 2] * s3
+    out[..., 2] = c[:, 3] * s3
+    return out.reshape(theta.shape)
 
 
 class DisturbanceObserver:
