@@ -1,4 +1,4 @@
-"""Command line: ``python -m lettersim {bench,collect,evaluate,export,reproduce,score,sweep,sysid,train} ...``."""
+"""Command line: ``python -m lettersim {bench,collect,course,evaluate,export,reproduce,score,sweep,sysid,train}``."""
 
 from __future__ import annotations
 
@@ -49,6 +49,28 @@ def _collect(args: argparse.Namespace) -> int:
         written += [str(p) for p in short.save(out / f"demos_{args.period_ms:g}ms")]
     result = {"demos": len(ds), "collect_s": round(elapsed, 2), "files": written}
     print(json.dumps(result) if args.json else "\n".join(f"{k}: {v}" for k, v in result.items()))
+    return 0
+
+
+def _course(args: argparse.Namespace) -> int:
+    from lettersim.course import grade_notebook, write_student_versions
+
+    if args.action == "student":
+        if args.out is None:
+            raise ValueError("course student needs --out DIR")
+        written = write_student_versions(args.out, args.notebooks or None)
+        print(json.dumps({"student_notebooks": [str(p) for p in written]}))
+        return 0
+    if len(args.notebooks) != 1 or args.out is not None:
+        raise ValueError("course grade takes one NOTEBOOK.ipynb and no --out")
+    result = grade_notebook(args.notebooks[0], source=args.source)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for r in result["records"]:
+            print(f"{r['id']:>16}: {r['points']:g}/{r['max_points']:g}  {r['verdict']}")
+        total = f"{result['points']:g}/{result['max_points']:g} points"
+        print(f"{result['passed']} of {result['exercises']} exercises passed, {total}")
     return 0
 
 
@@ -217,6 +239,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--period-ms", type=float, default=20.0, help="also write a copy resampled to this period")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_collect)
+    p = sub.add_parser("course", help="write the student notebooks, or grade one (see notebooks/README.md)")
+    p.add_argument("action", choices=["student", "grade"])
+    p.add_argument("notebooks", nargs="*", help="student: solution notebooks (default: all with exercises); grade: one")
+    p.add_argument("--out", default=None, help="student: the folder for the student notebooks")
+    p.add_argument("--source", default=None, help="grade: the solution notebook (default: notebooks/ of the same name)")
+    p.add_argument("--json", action="store_true", help="grade: print one JSON line")
+    p.set_defaults(func=_course)
     p = sub.add_parser("evaluate", help="let a trained model write alone at several heights and score it")
     p.add_argument("--model", required=True, help="a checkpoint, e.g. data/models/plt.pt")
     p.add_argument("--heights-mm", type=float, nargs="+", default=[25.0, 55.0, 85.0])

@@ -1,0 +1,278 @@
+"""Checks of notebook 02's exercises (four-channel bilateral control).
+
+Every expected answer is computed here at check time, from the student's own run where the
+exercise has one, and ties within the run's spread (figures per block of the run) are
+accepted. A missing answer gives ``not done yet`` and no points, never an error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lettersim.course.verdict import Verdict, compare_within_spread, not_done
+
+__all__ = [
+    "CHOICES",
+    "POINTS",
+    "RFOB_CORR_MIN",
+    "check_dob_step",
+    "check_rfob_cutoff",
+    "check_softer_dob",
+    "reference_dob",
+    "rfob_correlations",
+    "run_rfob_cutoffs",
+    "softer_dob_figures",
+]
+
+POINTS = {"softer_dob": 2.0, "rfob_cutoff": 2.0, "dob_step": 3.0}  # per exercise, as in the notebook's metadata
+CHOICES = ("larger", "same", "smaller")
+RFOB_CORR_MIN = 0.9  # notebook 02's target for the RFOB's pen-force estimate
+N_BLOCKS = 8  # a run is cut into this many consecutive blocks to measure its spread
+RESOLUTION = 1.5  # exercise 2: a failing cut-off must lie within this factor below the answer
+
+
+# -- exercise 1: a softer DOB ------------------------------------------------------------------
+
+
+def _contact_masks(demo) -> tuple[np.ndarray, np.ndarray]:
+    """(pen on paper, pen on paper at least 50 ms from a touch-down or lift-off), as teleop_report."""
+    c = demo.f_contact_n > 1e-6
+    edge = int(round(0.05 / demo.period_s))
+    inner = c & (np.convolve(~c, np.ones(2 * edge + 1), mode="same") == 0)
+    return c, inner
+
+
+def softer_dob_figures(demo) -> dict[str, np.ndarray]:
+    """Per block of the writing: joint 2's RMS sync error [mrad] and RMS(tau_m + tau_s) / RMS(tau_s)."""
+    c, inner = _contact_masks(demo)
+    e2 = (demo.theta_m - demo.theta_s)[c, 1] ** 2
+    s = ((demo.tau_res_m + demo.tau_res_s)[inner] ** 2).mean(axis=1)
+    r = (demo.tau_res_s[inner] ** 2).mean(axis=1)
+    sync = np.sqrt([b.mean() for b in np.array_split(e2, N_BLOCKS)]) * 1e3
+    blocks = zip(np.array_split(s, N_BLOCKS), np.array_split(r, N_BLOCKS), strict=True)
+    ar = np.array([np.sqrt(a.mean() / b.mean()) for a, b in blocks])
+    return {"sync_contact": sync, "action_reaction": ar}
+
+
+_NAMES = {"sync_contact": "position error while writing (joint 2)", "action_reaction": "action-reaction error"}
+_UNITS = {"sync_contact": (1.0, "{:.1f} mrad"), "action_reaction": (100.0, "{:.1f}%")}
+
+
+def check_softer_dob(prediction, demo_low, demo_ref, gains_low, g_dob_rad_s: float = 15.0) -> Verdict:
+    """Exercise 1: lowering g_DOB to ``g_dob_rad_s``, which figures grow, stay or shrink?
+
+    ``prediction``: {"sync_contact": choice, "action_reaction": choice}, each one of ``CHOICES``;
+    ``demo_low``: the student's run with ``gains_low``; ``demo_ref``: the notebook's run at Table I.
+    """
+    pts = POINTS["softer_dob"]
+    if not isinstance(prediction, dict) or any(prediction.get(k) is None for k in _NAMES):
+        return not_done(f"predict each of {list(_NAMES)} as one of {list(CHOICES)}", pts)
+    bad = {k: v for k, v in prediction.items() if k in _NAMES and v not in CHOICES}
+    if bad:
+        return Verdict(False, f"{bad}: each prediction must be one of {list(CHOICES)}", pts)
+    if demo_low is None or gains_low is None or abs(gains_low.g_dob_rad_s - g_dob_rad_s) > 1e-9:
+        used = None if gains_low is None else gains_low.g_dob_rad_s
+        return not_done(f"run the letter with g_dob_rad_s={g_dob_rad_s:g} (your gains have {used})", pts)
+    low, ref = softer_dob_figures(demo_low), softer_dob_figures(demo_ref)
+    lines, wrong = [], []
+    for key in _NAMES:
+        scale, fmt = _UNITS[key]
+        measured = compare_within_spread(low[key], ref[key])
+        se = np.sqrt(low[key].var(ddof=1) / N_BLOCKS) * scale
+        lines.append(
+            f"{_NAMES[key]}: {fmt.format(ref[key].mean() * scale)} -> {fmt.format(low[key].mean() * scale)} "
+            f"(+- {fmt.format(se)} between blocks): {measured}"
+        )
+        if prediction[key] != measured:
+            wrong.append(key)
+    if not wrong:
+        return Verdict(True, "correct: " + "; ".join(lines), pts)
+    hints = {
+        "sync_contact": "the DOB rejects friction and the paper's drag only below g_DOB: what is left, "
+        "the position loop (J Kp / 2) has to hold",
+        "action_reaction": "the force channel drives tau_res_m + tau_res_s to zero through the DOB's "
+        "acceleration control, so g_DOB also sets how fast that sum is driven: compare the change with its spread",
+    }
+    return Verdict(
+        False,
+        "not quite: " + "; ".join(lines) + ". Hint: " + "; ".join(hints[k] for k in wrong),
+        pts,
+    )
+
+
+# -- exercise 2: how slow may the RFOB be? -----------------------------------------------------
+
+
+def run_rfob_cutoffs(cutoffs_rad_s, duration_s: float = 8.0, height_mm: float = 40.0, seed: int = 0) -> dict:
+    """One teleoperated letter per RFOB cut-off [rad/s]: {cut-off: Demo, or None if the loop diverged}."""
+    from lettersim.control import ControlDiverged
+    from lettersim.operator import teleoperate
+    from lettersim.params import Gains
+
+    runs = {}
+    for g in sorted({float(g) for g in cutoffs_rad_s}, reverse=True):
+        try:
+            runs[g] = teleoperate([height_mm], duration_s, seed=seed, gains=Gains(g_rfob_rad_s=g), progress=False)[0]
+        except ControlDiverged:
+            runs[g] = None
+    return runs
+
+
+def rfob_correlations(runs: dict) -> dict[float, tuple[float, float] | None]:
+    """{cut-off: (correlation of the slave's RFOB pen-force estimate with the true force, its
+    standard error: delete-a-block jackknife over ``N_BLOCKS`` blocks), or None if it diverged}."""
+    from lettersim.control.observers import tip_force_estimate
+    from lettersim.params import TRUE_SLAVE
+
+    out = {}
+    for g, demo in runs.items():
+        if demo is None:
+            out[g] = None
+            continue
+        fz = tip_force_estimate(demo.theta_s, demo.tau_res_s, TRUE_SLAVE)[:, 2]
+        f = demo.f_contact_n
+        whole = float(np.corrcoef(fz, f)[0, 1])
+        blocks = np.array_split(np.arange(len(f)), N_BLOCKS)
+        keep = [np.setdiff1d(np.arange(len(f)), b) for b in blocks]
+        jack = np.array([np.corrcoef(fz[k], f[k])[0, 1] for k in keep])
+        se = float(np.sqrt((N_BLOCKS - 1) / N_BLOCKS * ((jack - jack.mean()) ** 2).sum()))
+        out[g] = (whole, se)
+    return out
+
+
+def check_rfob_cutoff(answer_rad_s, runs: dict | None, predicted_rad_s=None) -> Verdict:
+    """Exercise 2: the lowest g_RFOB [rad/s] among the student's runs whose pen-force estimate
+    still correlates >= 0.9 with the true force, within two standard errors; no lower run
+    passes beyond them, and one that fails beyond them (or diverges) lies less than
+    ``RESOLUTION`` times below it."""
+    pts = POINTS["rfob_cutoff"]
+    if predicted_rad_s is None:
+        return not_done("write your prediction (predicted_g_rfob) before you run the sweep", pts)
+    if answer_rad_s is None or not runs:
+        return not_done("run the sweep, then give the lowest cut-off that still passes (lowest_g_rfob)", pts)
+    corr = rfob_correlations(runs)
+    answer = float(answer_rad_s)
+    if answer not in corr:
+        return Verdict(False, f"not quite: {answer:g} rad/s is not among your runs {sorted(corr)}: add it and run", pts)
+
+    def passes(g, clearly=False):  # clearly: beyond the spread, not just within it
+        if corr[g] is None:
+            return False
+        c, se = corr[g]
+        return c - 2 * se >= RFOB_CORR_MIN if clearly else c + 2 * se >= RFOB_CORR_MIN
+
+    def show(g):
+        return f"{g:g} rad/s: " + ("diverged" if corr[g] is None else f"{corr[g][0]:.3f} +- {corr[g][1]:.3f}")
+
+    table = "; ".join(show(g) for g in sorted(corr))
+    if not passes(answer):
+        return Verdict(False, f"not quite: at {show(answer)} the estimate misses 0.9. Your runs: {table}", pts)
+    lower_pass = [g for g in corr if g < answer and passes(g, clearly=True)]
+    if lower_pass:
+        lower = show(max(lower_pass))
+        return Verdict(False, f"not quite: {lower} also passes, and it is lower. Your runs: {table}", pts)
+    near_fail = [g for g in corr if answer / RESOLUTION <= g < answer and not passes(g)]
+    if not near_fail:
+        return Verdict(
+            False,
+            f"not quite: nothing you ran between {answer / RESOLUTION:.3g} and {answer:g} rad/s fails beyond the "
+            "spread; narrow it down (hint: the RFOB's estimate feeds the force channel: a slow one feeds it late). "
+            f"Your runs: {table}",
+            pts,
+        )
+    return Verdict(
+        True,
+        f"correct: {show(answer)}, and {max(near_fail):g} rad/s fails (you predicted {float(predicted_rad_s):g} "
+        f"rad/s). Within the spread the estimate ties with 0.9 over a wide band; the edge is the loop. Runs: {table}",
+        pts,
+    )
+
+
+# -- exercise 3: build one DOB step ------------------------------------------------------------
+
+
+def _step_disturbance_inputs(period_s: float, duration_s: float = 0.5, seed: int = 0):
+    """Inputs to a DOB: a free inertia (TRUE_SLAVE's J) driven by a known torque and a step
+    disturbance of 0.02 N m at 0.1 s. Returns (tau_cmd (T, 3), dtheta (T, 3), tau_dis (T, 3))."""
+    from lettersim.params import TRUE_SLAVE
+
+    rng = np.random.default_rng(seed)
+    steps = int(round(duration_s / period_s))
+    t = np.arange(steps) * period_s
+    tau_cmd = 0.01 * np.sin(2 * np.pi * 1.5 * t[:, None] + rng.uniform(0, np.pi, 3))
+    tau_dis = np.where(t[:, None] >= 0.1, 0.02, 0.0) * np.ones(3)
+    dtheta = np.cumsum((tau_cmd - tau_dis) / TRUE_SLAVE.j * period_s, axis=0)
+    return tau_cmd, dtheta, tau_dis
+
+
+def reference_dob(cutoff_rad_s: float, period_s: float) -> np.ndarray:
+    """The library's DOB estimate (T, 3) on ``_step_disturbance_inputs``: what a student's step must give."""
+    from lettersim.control import DisturbanceObserver
+    from lettersim.params import TRUE_SLAVE
+
+    tau_cmd, dtheta, _ = _step_disturbance_inputs(period_s)
+    dob = DisturbanceObserver(TRUE_SLAVE, cutoff_rad_s, period_s, n=1)
+    return np.array([dob.step(u[None], w[None])[0] for u, w in zip(tau_cmd, dtheta, strict=True)])
+
+
+def _run_student_dob(dob_step, cutoff_rad_s: float, period_s: float) -> np.ndarray | None:
+    from lettersim.params import TRUE_SLAVE
+
+    tau_cmd, dtheta, _ = _step_disturbance_inputs(period_s)
+    state, out = (np.zeros(3), np.zeros(3)), []
+    for u, w in zip(tau_cmd, dtheta, strict=True):
+        result = dob_step(u, w, state, TRUE_SLAVE.j, cutoff_rad_s, period_s)
+        if result is None:
+            return None
+        tau_dis, state = result
+        out.append(np.asarray(tau_dis, dtype=float).reshape(3))
+    return np.array(out)
+
+
+CASES = ((40.0, 1e-3), (15.0, 1e-3), (40.0, 4e-3))  # (g_DOB [rad/s], period [s]) the step is checked at
+
+
+def check_dob_step(dob_step) -> Verdict:
+    """Exercise 3: the student's ``dob_step(tau_cmd, dtheta, state, j_n, g_rad_s, period_s) ->
+    (tau_dis_hat, state)`` against ``lettersim.control.DisturbanceObserver`` on given inputs."""
+    pts = POINTS["dob_step"]
+    if dob_step is None:
+        return not_done("write dob_step", pts)
+    for g, period in CASES:
+        try:
+            mine = _run_student_dob(dob_step, g, period)
+        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
+            return Verdict(False, f"not quite: dob_step raised {type(err).__name__}: {err}", pts)
+        if mine is None:
+            return not_done("dob_step returns None: write its body and return (tau_dis_hat, (u, y))", pts)
+        ref = reference_dob(g, period)
+        err = np.abs(mine - ref).max()
+        if not err <= 1e-9 + 1e-6 * np.abs(ref).max():
+            k = int(np.argmax(np.abs(mine - ref).max(axis=1) > 1e-9 + 1e-6 * np.abs(ref).max()))
+            return Verdict(
+                False,
+                f"not quite: at g = {g:g} rad/s, T = {period * 1e3:g} ms your estimate first differs at step {k} "
+                f"({np.round(mine[k], 5).tolist()} vs {np.round(ref[k], 5).tolist()} N m). Hint: "
+                + _dob_hint(mine, ref, g, period),
+                pts,
+            )
+    ref = reference_dob(*CASES[0])
+    return Verdict(True, f"correct: your DOB finds the 0.02 N m step (estimate {ref[-1].mean():.4f} N m at 0.5 s)", pts)
+
+
+def _dob_hint(mine: np.ndarray, ref: np.ndarray, g: float, period: float) -> str:
+    """Name the usual mistake: backward Euler instead of Tustin, or the J g dtheta left in."""
+    from lettersim.params import TRUE_SLAVE
+
+    tau_cmd, dtheta, _ = _step_disturbance_inputs(period)
+    jgd = TRUE_SLAVE.j * g * dtheta
+    if np.allclose(mine, ref + jgd, atol=1e-9):
+        return "the estimate is LPF(tau_cmd + J g dtheta) minus J g dtheta"
+    a = g * period
+    y, euler = np.zeros(3), []
+    for u in tau_cmd + jgd:
+        y = (y + a * u) / (1 + a)
+        euler.append(y)
+    if np.allclose(mine, np.array(euler) - jgd, atol=1e-9):
+        return "that is backward Euler; substitute s <- (2/T)(1 - z^-1)/(1 + z^-1) (Tustin) into g/(s + g)"
+    return "y[k] = b0 (u[k] + u[k-1]) - a1 y[k-1] with u = tau_cmd + J g dtheta; b0, a1 from Tustin's map"

@@ -1,0 +1,140 @@
+"""Student versions and grading of the course notebooks, with nbgrader's preprocessors.
+
+A course notebook is a solution notebook with nbgrader's cell metadata (``nbgrader`` key):
+
+- *solution cells* (``solution: true``) hold the student's part between ``### BEGIN SOLUTION``
+  and ``### END SOLUTION``; the student version replaces that region by ``STUB`` (a no-op, so
+  the notebook still runs to the end and every check says "not done yet");
+- *grade cells* (``grade: true``, ``locked: true``, ``points``) call a check, print its verdict
+  and end with ``verdict.points``, which nbgrader's ``determine_grade`` reads as the grade
+  (an error in the cell: 0 points).
+
+No gradebook database is needed: ``student_version`` runs nbgrader's ``ClearSolutions``,
+``ClearOutput`` and ``LockCells``; ``grade_notebook`` restores the grade cells from the
+solution notebook (a student cannot edit a check away), executes the notebook with nbgrader's
+``Execute`` and scores every grade cell with ``nbgrader.utils.determine_grade``.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import nbformat
+
+__all__ = ["STUB", "course_notebooks", "exercises", "grade_notebook", "student_version", "write_student_versions"]
+
+STUB = "pass  # YOUR CODE HERE"  # what a solution region becomes in the student version
+NOTEBOOKS_DIR = Path(__file__).resolve().parents[2] / "notebooks"  # the checkout's solution notebooks
+
+
+def _nbgrader(cell) -> dict:
+    return cell.get("metadata", {}).get("nbgrader", {})
+
+
+def exercises(nb) -> list[dict]:
+    """The grade cells of a notebook, in order: [{"id", "max_points", "cell"}]."""
+    return [
+        {"id": _nbgrader(c)["grade_id"], "max_points": float(_nbgrader(c)["points"]), "cell": i}
+        for i, c in enumerate(nb.cells)
+        if _nbgrader(c).get("grade")
+    ]
+
+
+def course_notebooks(folder: str | Path = NOTEBOOKS_DIR) -> list[Path]:
+    """The notebooks ``0*.ipynb`` of ``folder`` that have graded exercises (nbgrader grade cells)."""
+    return [p for p in sorted(Path(folder).glob("0*.ipynb")) if exercises(nbformat.read(p, as_version=4))]
+
+
+def student_version(nb):
+    """A copy of solution notebook ``nb`` with its solutions stubbed, outputs and widget state
+    cleared, grade cells locked."""
+    from nbgrader.preprocessors import ClearOutput, ClearSolutions, LockCells
+
+    nb = nbformat.from_dict(nb)  # a deep copy
+    resources: dict = {}
+    nb, resources = ClearSolutions(code_stub={"python": STUB}).preprocess(nb, resources)
+    nb, resources = ClearOutput().preprocess(nb, resources)
+    nb, resources = LockCells().preprocess(nb, resources)
+    nb.metadata.pop("widgets", None)
+    for cell in nb.cells:
+        cell.metadata.pop("execution", None)
+    return nb
+
+
+def write_student_versions(out: str | Path, notebooks=None) -> list[Path]:
+    """Write the student version of each solution notebook (default: ``course_notebooks()``) into ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for path in [Path(p) for p in notebooks] if notebooks else course_notebooks():
+        nb = nbformat.read(path, as_version=4)
+        if not exercises(nb):
+            raise ValueError(f"{path} has no graded exercises (nbgrader grade cells)")
+        nbformat.write(student_version(nb), out / path.name)
+        written.append(out / path.name)
+    return written
+
+
+def _restore_grade_cells(nb, source) -> int:
+    """Put the solution notebook's grade cells back into ``nb`` (matched by grade_id); return how many."""
+    checks = {_nbgrader(c)["grade_id"]: c for c in source.cells if _nbgrader(c).get("grade")}
+    restored = 0
+    for i, cell in enumerate(nb.cells):
+        gid = _nbgrader(cell).get("grade_id")
+        if gid in checks and _nbgrader(cell).get("grade"):
+            nb.cells[i] = nbformat.from_dict(checks[gid])
+            restored += 1
+    missing = set(checks) - {_nbgrader(c).get("grade_id") for c in nb.cells}
+    if missing:
+        raise ValueError(f"the notebook lacks the check cells {sorted(missing)}: start again from the student version")
+    return restored
+
+
+def _stdout(cell) -> str:
+    text = "".join(o.get("text", "") for o in cell.outputs if o.output_type == "stream" and o.name == "stdout")
+    errors = [f"{o.ename}: {o.evalue}" for o in cell.outputs if o.output_type == "error"]
+    return (text.strip() + (" " if text.strip() and errors else "") + "; ".join(errors)).strip()
+
+
+def grade_notebook(path: str | Path, source: str | Path | None = None, timeout_s: int = 600) -> dict:
+    """Execute a student's notebook and score each exercise.
+
+    ``source``: the solution notebook whose check cells are restored first (default: the
+    checkout's ``notebooks/`` file of the same name, if there is one). Returns
+    {"notebook", "exercises", "passed", "points", "max_points", "seconds", "records": [...]},
+    a record per exercise: id, points, max_points, passed, verdict (the check's message).
+    """
+    from nbgrader.preprocessors import Execute
+    from nbgrader.utils import determine_grade
+
+    path = Path(path)
+    nb = nbformat.read(path, as_version=4)
+    source = Path(source) if source is not None else NOTEBOOKS_DIR / path.name
+    if source.exists() and source.resolve() != path.resolve():
+        _restore_grade_cells(nb, nbformat.read(source, as_version=4))
+    t0 = time.perf_counter()
+    nb, _ = Execute(timeout=timeout_s).preprocess(nb, {"metadata": {"path": str(path.parent.resolve())}})
+    seconds = time.perf_counter() - t0
+    records = []
+    for ex in exercises(nb):
+        cell = nb.cells[ex["cell"]]
+        points, max_points = determine_grade(cell)
+        records.append(
+            {
+                "id": ex["id"],
+                "points": float(points),
+                "max_points": max_points,
+                "passed": points == max_points,
+                "verdict": _stdout(cell),
+            }
+        )
+    return {
+        "notebook": str(path),
+        "exercises": len(records),
+        "passed": sum(r["passed"] for r in records),
+        "points": sum(r["points"] for r in records),
+        "max_points": sum(r["max_points"] for r in records),
+        "seconds": round(seconds, 1),
+        "records": records,
+    }
