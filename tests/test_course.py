@@ -1,0 +1,222 @@
+"""The course machinery on notebook 02: student version, grading, each check, no leaked answers."""
+
+import json
+import re
+
+import nbformat
+import numpy as np
+import pytest
+
+import lettersim as ls
+from lettersim.__main__ import main
+from lettersim.course import NOT_DONE, STUB, course_notebooks, exercises, grade_notebook, student_version
+from lettersim.course import bilateral_checks as checks
+from lettersim.course.notebooks import NOTEBOOKS_DIR, _restore_grade_cells
+from lettersim.operator import teleoperate
+
+NB02 = NOTEBOOKS_DIR / "02_bilateral_control.ipynb"
+
+
+def _solution_regions(source: str) -> list[str]:
+    return re.findall(r"### BEGIN SOLUTION\n(.*?)\n\s*### END SOLUTION", source, flags=re.S)
+
+
+def test_student_version_stubs_every_solution_and_clears_outputs():
+    solution = nbformat.read(NB02, as_version=4)
+    student = student_version(solution)
+    regions = [r for c in solution.cells for r in _solution_regions(c.source)]
+    assert len(regions) == 6
+    text = "\n".join(c.source for c in student.cells)
+    assert "BEGIN SOLUTION" not in text and text.count(STUB) == len(regions)
+    for region in regions:
+        for line in region.splitlines():
+            assert line.strip() not in text, f"solution line left in the student version: {line.strip()!r}"
+    assert all(not c.get("outputs") for c in student.cells if c.cell_type == "code")
+    assert "widgets" not in student.metadata
+    checks_cells = [student.cells[e["cell"]] for e in exercises(student)]
+    assert [c.metadata["editable"] for c in checks_cells] == [False, False, False]
+    assert solution.cells[0].source == student.cells[0].source  # the rest is untouched
+
+
+def test_notebook_points_are_the_checks_points():
+    nb = nbformat.read(NB02, as_version=4)
+    assert {e["id"]: e["max_points"] for e in exercises(nb)} == checks.POINTS
+    assert NB02 in course_notebooks()
+
+
+@pytest.fixture(scope="module")
+def graded_student(tmp_path_factory):
+    """The student version of notebook 02, written and graded by the CLI (the notebook is executed)."""
+    out = tmp_path_factory.mktemp("student")
+    assert main(["course", "student", "--out", str(out)]) == 0
+    path = out / NB02.name
+    executed = out / "executed.ipynb"
+    return path, executed
+
+
+def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student, capsys):
+    path, executed = graded_student
+    capsys.readouterr()
+    assert main(["course", "grade", str(path), "--json", "--save-executed", str(executed)]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (result["exercises"], result["passed"], result["points"], result["max_points"]) == (3, 0, 0.0, 7.0)
+    assert [r["id"] for r in result["records"]] == list(checks.POINTS)
+    assert all(r["verdict"].startswith(NOT_DONE) for r in result["records"]), result["records"]
+    nb = nbformat.read(executed, as_version=4)
+    errors = [o for c in nb.cells for o in c.get("outputs", []) if o.output_type == "error"]
+    assert not errors, errors
+
+
+def test_solution_notebook_gets_full_points():
+    result = grade_notebook(NB02)
+    assert (result["passed"], result["points"]) == (3, 7.0), result["records"]
+    assert all(r["verdict"].startswith("correct") for r in result["records"])
+
+
+def test_a_student_cannot_edit_a_check_away():
+    solution = nbformat.read(NB02, as_version=4)
+    nb = student_version(solution)
+    for e in exercises(nb):
+        nb.cells[e["cell"]].source = "2.0"  # would claim the points without a check
+    assert _restore_grade_cells(nb, solution) == 3
+    assert [nb.cells[e["cell"]].source for e in exercises(nb)] == [
+        solution.cells[e["cell"]].source for e in exercises(solution)
+    ]
+    del nb.cells[exercises(nb)[0]["cell"]]
+    with pytest.raises(ValueError, match="lacks the check cells"):
+        _restore_grade_cells(nb, solution)
+
+
+# -- the checks, each with its right answer and wrong ones ------------------------------------
+
+
+@pytest.fixture(scope="module")
+def softer_runs():
+    gains = ls.Gains(g_dob_rad_s=15.0)
+    ref = teleoperate([40.0], duration_s=15.0, seed=0, progress=False)[0]
+    low = teleoperate([40.0], duration_s=15.0, seed=0, gains=gains, progress=False)[0]
+    return ref, low, gains
+
+
+def _measured(ref, low) -> dict:
+    a, b = checks.softer_dob_figures(low), checks.softer_dob_figures(ref)
+    return {k: checks.compare_within_spread(a[k], b[k]) for k in a}
+
+
+def test_softer_dob_check(softer_runs):
+    ref, low, gains = softer_runs
+    right = _measured(ref, low)
+    assert right["sync_contact"] == "larger"  # the DOB no longer holds the arms together against the paper
+    v = checks.check_softer_dob(right, low, ref, gains)
+    assert v.passed and v.points == 2.0 and v.message.startswith("correct")
+    for key in right:
+        wrong = dict(right, **{key: next(c for c in checks.CHOICES if c != right[key])})
+        v = checks.check_softer_dob(wrong, low, ref, gains)
+        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+    half = {"sync_contact": "larger", "action_reaction": None}
+    assert checks.check_softer_dob(half, low, ref, gains).message.startswith(NOT_DONE)
+    assert checks.check_softer_dob(right, ref, ref, ls.Gains()).message.startswith(NOT_DONE)  # not run at 15 rad/s
+    assert "must be one of" in checks.check_softer_dob(dict(right, sync_contact="more"), low, ref, gains).message
+
+
+@pytest.fixture(scope="module")
+def rfob_runs():
+    return checks.run_rfob_cutoffs([40.0, 20.0, 10.0, 7.0], duration_s=8.0)
+
+
+def test_rfob_cutoff_check(rfob_runs):
+    assert rfob_runs[7.0] is None  # diverges: the force channel fed too late
+    right = checks.check_rfob_cutoff(10.0, rfob_runs, 20.0)
+    assert right.passed and right.points == 2.0
+    too_high = checks.check_rfob_cutoff(40.0, rfob_runs, 20.0)
+    assert not too_high.passed and "narrow it down" in too_high.message
+    diverged = checks.check_rfob_cutoff(7.0, rfob_runs, 20.0)
+    assert not diverged.passed and "diverged" in diverged.message
+    assert "not among your runs" in checks.check_rfob_cutoff(12.0, rfob_runs, 20.0).message
+    assert checks.check_rfob_cutoff(10.0, rfob_runs, None).message.startswith(NOT_DONE)  # no prediction
+    assert checks.check_rfob_cutoff(None, rfob_runs, 20.0).message.startswith(NOT_DONE)
+
+
+def _tustin(tau_cmd, dtheta, state, j_n, g_rad_s, period_s):
+    a = g_rad_s * period_s
+    jgd = j_n * g_rad_s * dtheta
+    u = tau_cmd + jgd
+    y = a / (2 + a) * (u + state[0]) - (a - 2) / (a + 2) * state[1]
+    return y - jgd, (u, y)
+
+
+def _backward_euler(tau_cmd, dtheta, state, j_n, g_rad_s, period_s):
+    a = g_rad_s * period_s
+    jgd = j_n * g_rad_s * dtheta
+    u = tau_cmd + jgd
+    y = (state[1] + a * u) / (1 + a)
+    return y - jgd, (u, y)
+
+
+def _forgot_jgd(tau_cmd, dtheta, state, j_n, g_rad_s, period_s):
+    tau_dis, new = _tustin(tau_cmd, dtheta, state, j_n, g_rad_s, period_s)
+    return tau_dis + j_n * g_rad_s * dtheta, new
+
+
+def _only_at_1ms(tau_cmd, dtheta, state, j_n, g_rad_s, period_s):
+    return _tustin(tau_cmd, dtheta, state, j_n, g_rad_s, 1e-3)  # ignores the sampling period
+
+
+def test_dob_step_check():
+    v = checks.check_dob_step(_tustin)
+    assert v.passed and v.points == 3.0
+    euler = checks.check_dob_step(_backward_euler)
+    assert not euler.passed and "backward Euler" in euler.message
+    jgd = checks.check_dob_step(_forgot_jgd)
+    assert not jgd.passed and "minus J g dtheta" in jgd.message
+    period = checks.check_dob_step(_only_at_1ms)
+    assert not period.passed and "T = 4 ms" in period.message
+    assert checks.check_dob_step(lambda *a: None).message.startswith(NOT_DONE)  # the untouched stub
+    assert checks.check_dob_step(None).message.startswith(NOT_DONE)
+    assert "raised ZeroDivisionError" in checks.check_dob_step(lambda *a: 1 / 0).message
+
+
+def test_reference_dob_recovers_the_step():
+    est = checks.reference_dob(40.0, 1e-3)
+    np.testing.assert_allclose(est[-1], 0.02, atol=2e-4)
+
+
+# -- no answer shows before its exercise ---------------------------------------------------------
+
+
+def _text_before(nb, cell_index: int) -> str:
+    parts = []
+    for c in nb.cells[:cell_index]:
+        parts.append(c.source)
+        for o in c.get("outputs", []):
+            parts.append(o.get("text", "") + json.dumps(o.get("data", {})))
+    return "\n".join(parts)
+
+
+def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_student, softer_runs, rfob_runs):
+    path, executed = graded_student
+    if not executed.exists():  # the grading test wrote it; run alone, grade here
+        grade_notebook(path, save_executed=executed)
+    for nb in (nbformat.read(path, as_version=4), nbformat.read(executed, as_version=4)):
+        at = {e["id"]: e["cell"] for e in exercises(nb)}
+        # exercise 1: the directions, and the figures measured at 15 rad/s
+        ref, low, _ = softer_runs
+        fig = checks.softer_dob_figures(low)
+        before = _text_before(nb, at["softer_dob"])
+        answer = _measured(ref, low)
+        assert f'"sync_contact": "{answer["sync_contact"]}"' not in before
+        assert f"{fig['sync_contact'].mean():.1f} mrad" not in before
+        assert f"{fig['action_reaction'].mean() * 100:.1f}%" not in before
+        # exercise 2: the lowest cut-off that passes, and its correlation
+        passing = [g for g in rfob_runs if checks.check_rfob_cutoff(g, rfob_runs, 0.0).passed]
+        assert passing == [10.0]
+        before = _text_before(nb, at["rfob_cutoff"])
+        corr = checks.rfob_correlations(rfob_runs)
+        for g in passing:
+            for s in (f"{g:g} rad/s", f"{g:.1f} rad/s", f"g_rfob_rad_s={g:g}", f"lowest_g_rfob = {g:g}"):
+                assert s not in before, s
+            assert f"{corr[g][0]:.3f}" not in before
+        # exercise 3: the Tustin coefficients and the update
+        before = _text_before(nb, at["dob_step"])
+        for s in ("(a - 2) / (a + 2)", "a / (2 + a)", "b0 * (u + u_prev)"):
+            assert s not in before
