@@ -63,7 +63,7 @@ def _course(args: argparse.Namespace) -> int:
         return 0
     if len(args.notebooks) != 1 or args.out is not None:
         raise ValueError("course grade takes one NOTEBOOK.ipynb and no --out")
-    result = grade_notebook(args.notebooks[0], source=args.source)
+    result = grade_notebook(args.notebooks[0], source=args.source, save_executed=args.save_executed)
     if args.json:
         print(json.dumps(result))
     else:
@@ -244,6 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("notebooks", nargs="*", help="student: solution notebooks (default: all with exercises); grade: one")
     p.add_argument("--out", default=None, help="student: the folder for the student notebooks")
     p.add_argument("--source", default=None, help="grade: the solution notebook (default: notebooks/ of the same name)")
+    p.add_argument("--save-executed", default=None, help="grade: also write the executed notebook here")
     p.add_argument("--json", action="store_true", help="grade: print one JSON line")
     p.set_defaults(func=_course)
     p = sub.add_parser("evaluate", help="let a trained model write alone at several heights and score it")

@@ -97,13 +97,16 @@ def _stdout(cell) -> str:
     return (text.strip() + (" " if text.strip() and errors else "") + "; ".join(errors)).strip()
 
 
-def grade_notebook(path: str | Path, source: str | Path | None = None, timeout_s: int = 600) -> dict:
+def grade_notebook(
+    path: str | Path, source: str | Path | None = None, timeout_s: int = 600, save_executed: str | Path | None = None
+) -> dict:
     """Execute a student's notebook and score each exercise.
 
     ``source``: the solution notebook whose check cells are restored first (default: the
     checkout's ``notebooks/`` file of the same name, if there is one). Returns
     {"notebook", "exercises", "passed", "points", "max_points", "seconds", "records": [...]},
     a record per exercise: id, points, max_points, passed, verdict (the check's message).
+    ``save_executed``: also write the executed notebook there (the verdicts in its outputs).
     """
     from nbgrader.preprocessors import Execute
     from nbgrader.utils import determine_grade
@@ -116,6 +119,8 @@ def grade_notebook(path: str | Path, source: str | Path | None = None, timeout_s
     t0 = time.perf_counter()
     nb, _ = Execute(timeout=timeout_s).preprocess(nb, {"metadata": {"path": str(path.parent.resolve())}})
     seconds = time.perf_counter() - t0
+    if save_executed is not None:
+        nbformat.write(nb, save_executed)
     records = []
     for ex in exercises(nb):
         cell = nb.cells[ex["cell"]]
