@@ -71,6 +71,8 @@ def _course(args: argparse.Namespace) -> int:
             print(f"{r['id']:>16}: {r['points']:g}/{r['max_points']:g}  {r['verdict']}")
         total = f"{result['points']:g}/{result['max_points']:g} points"
         print(f"{result['passed']} of {result['exercises']} exercises passed, {total}")
+        if result["error"]:
+            print(f"the notebook stopped: {result['error']}")
     return 0
 
 

@@ -9,7 +9,7 @@ import pytest
 
 import lettersim as ls
 from lettersim.__main__ import main
-from lettersim.course import NOT_DONE, STUB, course_notebooks, exercises, grade_notebook, student_version
+from lettersim.course import NOT_DONE, STUB, course_notebooks, exercises, grade_notebook, score, student_version
 from lettersim.course import bilateral_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR, _restore_grade_cells
 from lettersim.operator import teleoperate
@@ -85,6 +85,20 @@ def test_a_student_cannot_edit_a_check_away():
     del nb.cells[exercises(nb)[0]["cell"]]
     with pytest.raises(ValueError, match="lacks the check cells"):
         _restore_grade_cells(nb, solution)
+
+
+def test_score_reads_each_check_cells_number():
+    nb = student_version(nbformat.read(NB02, as_version=4))
+    first, second, third = (nb.cells[e["cell"]] for e in exercises(nb))
+    first.outputs = [
+        nbformat.v4.new_output("stream", name="stdout", text="correct: ...\n"),
+        nbformat.v4.new_output("execute_result", data={"text/plain": "2.0"}, execution_count=1),
+    ]
+    second.outputs = [nbformat.v4.new_output("error", ename="NameError", evalue="name 'v'", traceback=[])]
+    records = score(nb)  # the third did not run
+    assert [(r["points"], r["passed"]) for r in records] == [(2.0, True), (0.0, False), (0.0, False)]
+    assert records[0]["verdict"] == "correct: ..." and "NameError" in records[1]["verdict"]
+    assert records[2]["verdict"] == "the check cell did not run"
 
 
 # -- the checks, each with its right answer and wrong ones ------------------------------------

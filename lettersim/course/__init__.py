@@ -10,6 +10,7 @@ from lettersim.course.notebooks import (
     course_notebooks,
     exercises,
     grade_notebook,
+    score,
     student_version,
     write_student_versions,
 )
@@ -22,6 +23,7 @@ __all__ = [
     "course_notebooks",
     "exercises",
     "grade_notebook",
+    "score",
     "student_version",
     "write_student_versions",
 ]

@@ -22,7 +22,15 @@ from pathlib import Path
 
 import nbformat
 
-__all__ = ["STUB", "course_notebooks", "exercises", "grade_notebook", "student_version", "write_student_versions"]
+__all__ = [
+    "STUB",
+    "course_notebooks",
+    "exercises",
+    "grade_notebook",
+    "score",
+    "student_version",
+    "write_student_versions",
+]
 
 STUB = "pass  # YOUR CODE HERE"  # what a solution region becomes in the student version
 NOTEBOOKS_DIR = Path(__file__).resolve().parents[2] / "notebooks"  # the checkout's solution notebooks
@@ -104,12 +112,11 @@ def grade_notebook(
 
     ``source``: the solution notebook whose check cells are restored first (default: the
     checkout's ``notebooks/`` file of the same name, if there is one). Returns
-    {"notebook", "exercises", "passed", "points", "max_points", "seconds", "records": [...]},
+    {"notebook", "exercises", "passed", "points", "max_points", "seconds", "error", "records": [...]},
     a record per exercise: id, points, max_points, passed, verdict (the check's message).
     ``save_executed``: also write the executed notebook there (the verdicts in its outputs).
     """
     from nbgrader.preprocessors import Execute
-    from nbgrader.utils import determine_grade
 
     path = Path(path)
     nb = nbformat.read(path, as_version=4)
@@ -117,23 +124,15 @@ def grade_notebook(
     if source.exists() and source.resolve() != path.resolve():
         _restore_grade_cells(nb, nbformat.read(source, as_version=4))
     t0 = time.perf_counter()
-    nb, _ = Execute(timeout=timeout_s).preprocess(nb, {"metadata": {"path": str(path.parent.resolve())}})
+    error = None
+    try:
+        Execute(timeout=timeout_s).preprocess(nb, {"metadata": {"path": str(path.parent.resolve())}})
+    except Exception as err:  # a dead kernel: grade what ran, every check after it gets 0
+        error = f"{type(err).__name__}: {err}"
     seconds = time.perf_counter() - t0
     if save_executed is not None:
         nbformat.write(nb, save_executed)
-    records = []
-    for ex in exercises(nb):
-        cell = nb.cells[ex["cell"]]
-        points, max_points = determine_grade(cell)
-        records.append(
-            {
-                "id": ex["id"],
-                "points": float(points),
-                "max_points": max_points,
-                "passed": points == max_points,
-                "verdict": _stdout(cell),
-            }
-        )
+    records = score(nb)
     return {
         "notebook": str(path),
         "exercises": len(records),
@@ -141,5 +140,33 @@ def grade_notebook(
         "points": sum(r["points"] for r in records),
         "max_points": sum(r["max_points"] for r in records),
         "seconds": round(seconds, 1),
+        "error": error,
         "records": records,
     }
+
+
+def score(nb) -> list[dict]:
+    """One record per check cell of an executed notebook: id, points, max_points, passed, verdict.
+
+    nbgrader's ``determine_grade`` reads the number the cell ends with (0 if the cell raised);
+    a check cell that did not run, or printed no number, gets 0 (nbgrader would give it full
+    points, as it does to an assert-style test that stays silent).
+    """
+    from nbgrader.utils import determine_grade
+
+    records = []
+    for ex in exercises(nb):
+        cell = nb.cells[ex["cell"]]
+        ran = any(o.output_type == "execute_result" for o in cell.get("outputs", []))
+        points, max_points = determine_grade(cell) if ran else (0.0, ex["max_points"])
+        verdict = _stdout(cell) if ran else (_stdout(cell) or "the check cell did not run")
+        records.append(
+            {
+                "id": ex["id"],
+                "points": float(points),
+                "max_points": max_points,
+                "passed": points == max_points,
+                "verdict": verdict,
+            }
+        )
+    return records
