@@ -73,6 +73,23 @@ def test_solution_notebook_gets_full_points():
     assert all(r["verdict"].startswith("correct") for r in result["records"])
 
 
+def test_a_partly_done_notebook_gets_the_points_of_what_is_right(tmp_path):
+    solution = nbformat.read(NB02, as_version=4)
+    nb = student_version(solution)
+    cells = {c.get("id"): c for c in nb.cells}
+    answer = {c.get("id"): _solution_regions(c.source) for c in solution.cells}
+    cells["dob_step_code"].source = cells["dob_step_code"].source.replace(STUB, answer["dob_step_code"][0].strip())
+    cells["softer_dob_run"].source = cells["softer_dob_run"].source.replace(STUB, answer["softer_dob_run"][0])
+    cells["softer_dob_predict"].source += '\nprediction = {"sync_contact": "same", "action_reaction": "same"}'
+    path = tmp_path / NB02.name
+    nbformat.write(nb, path)
+    result = grade_notebook(path)
+    by_id = {r["id"]: r for r in result["records"]}
+    assert (result["passed"], result["points"]) == (1, 3.0), result["records"]
+    assert by_id["dob_step"]["passed"] and by_id["softer_dob"]["verdict"].startswith("not quite")
+    assert "Hint:" in by_id["softer_dob"]["verdict"] and by_id["rfob_cutoff"]["verdict"].startswith(NOT_DONE)
+
+
 def test_a_student_cannot_edit_a_check_away():
     solution = nbformat.read(NB02, as_version=4)
     nb = student_version(solution)
