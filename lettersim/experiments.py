@@ -38,6 +38,7 @@ __all__ = [
     "start_pose",
     "summarise",
     "table_markdown",
+    "world_ids",
 ]
 
 
@@ -111,6 +112,7 @@ def evaluate_model(
         theta0=start_pose(grid_h, jitter_mm=jitter),
         reference_strokes_mm=LETTER_A.strokes_mm,
         seed=0,
+        world_ids=world_ids(grid_h, grid_s),
         progress=progress,
     )
     lo, hi = theta_range(ckpt.model)
@@ -119,6 +121,12 @@ def evaluate_model(
         for tr, sc in zip(trials, scores, strict=True):
             tr.save(Path(save_trials) / f"{name}_{sc.height_mm:g}mm_seed{sc.seed}")
     return (scores, trials) if return_trials else scores
+
+
+def world_ids(heights_mm, seeds) -> list[int]:
+    """One encoder-noise stream per (height, seed), whatever else shares the batch: a run's
+    result is then the same alone as beside any other heights (``run_autonomous``)."""
+    return [int(round(float(h) * 1000)) * 10_000 + int(k) for h, k in zip(heights_mm, seeds, strict=True)]
 
 
 def theta_range(model) -> tuple[np.ndarray, np.ndarray]:
@@ -358,6 +366,7 @@ def height_change(
     heights = np.full(seeds, float(from_mm))
     jitter = np.stack([np.random.default_rng([int(s), 99]).uniform(-2.0, 2.0, 3) * [1, 1, 0] for s in range(seeds)])
     kw = dict(theta0=start_pose(heights, jitter_mm=jitter), reference_strokes_mm=LETTER_A.strokes_mm, seed=0)
+    kw["world_ids"] = world_ids(heights, range(seeds))
     moved = run_autonomous(
         ckpt.model.stepper(), heights, duration_s, height_change=(at_s, to_mm), progress=progress, **kw
     )

@@ -1,8 +1,6 @@
 """A world's closed-loop run is bit for bit the same alone and in a batch (the numbers of
 ``evaluate_model`` must not depend on which heights share its batch)."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 import torch
@@ -11,8 +9,9 @@ from lettersim.autonomy import run_autonomous
 from lettersim.experiments import start_pose
 from lettersim.models import CellNet, LSTMNet, load_checkpoint
 from lettersim.operator import LETTER_A
+from lettersim.paths import data_path
 
-MODELS = Path(__file__).resolve().parents[1] / "data" / "models"
+MODELS = data_path("models")
 DURATION_S = 2.5  # the pen lands at about 0.6-0.7 s (MD, PLT at 40 mm): 1.8 s of writing on the paper
 
 
@@ -50,3 +49,14 @@ def test_a_world_writes_the_same_alone_and_beside_two_others(name):
     assert alone.ink_t_s[-1] > DURATION_S - 0.5
     for key in ("slave", "reference", "contact_force_n", "ink_xy_mm", "ink_force_n", "ink_t_s"):
         assert np.array_equal(getattr(alone, key), getattr(batch, key)), key
+
+
+def test_evaluate_scores_a_height_the_same_whatever_shares_its_batch():
+    """evaluate_model: a (height, seed) run has its own noise stream and start offset, so its
+    scores are the same evaluated alone as beside other heights."""
+    from lettersim.experiments import evaluate_model
+
+    alone = evaluate_model(MODELS / "plt.pt", [40.0], seeds=2, duration_s=DURATION_S, progress=False)
+    beside = evaluate_model(MODELS / "plt.pt", [25.0, 40.0, 85.0], seeds=2, duration_s=DURATION_S, progress=False)
+    assert [s for s in beside if s.height_mm == 40.0] == alone
+    assert alone[0] != alone[1]  # the seeds are real repetitions
