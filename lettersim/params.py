@@ -27,7 +27,7 @@ __all__ = [
 
 GRAVITY_M_S2 = 9.81
 TRAINED_HEIGHTS_MM = (10.0, 40.0, 70.0)  # the demonstrations' paper heights (Sec. V-A)
-SUCCESS_F1 = 0.8  # a letter's F1 that counts as written (one of metrics.Criteria; the 45 human letters: >= 0.97)
+SUCCESS_F1 = 0.8  # a letter's F1 that counts as written (one of metrics.Criteria; the 45 human letters: >= 0.96)
 
 
 def check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:

@@ -194,9 +194,9 @@ def test_the_human_letters_succeed():
     ds = Dataset.load(data_path("demos", "demos_20ms"))
     verdicts = [score_run(d.ink_xy_mm, d.t_s[d.ink_mask], A, d.duration_s).letters[0] for d in ds]
     assert len(verdicts) == 45 and all(v.success for v in verdicts), [v.reasons for v in verdicts if not v.success]
-    # at 20 ms the ink is sparser than at 1 kHz (there: every stroke >= 97 %), still far above 70 %
-    assert min(v.f1 for v in verdicts) > 0.9 and min(min(v.stroke_coverage) for v in verdicts) > 0.85
-    assert max(v.ink_ratio for v in verdicts) < Criteria().ink_ratio_max
+    # the 20 ms copy: its gaps filled, it covers what the 1 kHz ink does (there: every stroke >= 94 %)
+    assert min(v.f1 for v in verdicts) > 0.9 and min(min(v.stroke_coverage) for v in verdicts) > 0.9
+    assert 0.85 < min(v.ink_ratio for v in verdicts) and max(v.ink_ratio for v in verdicts) < Criteria().ink_ratio_max
 
 
 def test_score_cli_scores_a_folder(tmp_path, capsys):

@@ -4,7 +4,8 @@ A run of a model writing alone lasts several 15 s letters (one demonstration's l
 letter is judged on the ink laid in its own 15 s window:
 
 1. the ink is reduced to what it covers: one point per occupied ``cell_mm`` cell (the earliest
-   time the pen was there), so a resting or retracing pen counts once;
+   time the pen was there), so a resting or retracing pen counts once; gaps between consecutive
+   samples of one pen-down are filled first, so 20 ms ink covers what 1 kHz ink does;
 2. the canonical letter is registered to those cells within the person's own trial-to-trial
    range (``Registration``: shift <= 6 mm, scale 0.85-1.15, slant <= 0.1 rad);
 3. precision: the share of the cells within ``tol_mm`` of a stroke; coverage per stroke: the
@@ -51,15 +52,15 @@ class Criteria:
 
     tol_mm: float = 2.0  # the pen's distance to a stroke that still counts as on it (as the whole-ink score)
     cell_mm: float = 0.5  # a ballpoint's line is ~0.5 mm wide: one cell is one line width
-    f1_min: float = SUCCESS_F1  # the whole-ink score's threshold, kept (the 45 human letters: F1 >= 0.97)
+    f1_min: float = SUCCESS_F1  # the whole-ink score's threshold, kept (the 45 human letters: F1 >= 0.96)
     # A missing stroke still shows some "coverage" where the others cross or touch it (the
     # crossbar's ends lie on the legs; tests/test_strict_score.py); the human letters cover every
-    # stroke >= 97 %. 70 % lies well between: a stroke must be mostly there, a hook or a late
+    # stroke >= 94 %. 70 % lies well between: a stroke must be mostly there, a hook or a late
     # landing does not fail it.
     stroke_coverage_min: float = 0.7
-    # The human letters ink 1.02-1.16x their registered letter's cells (wobble, hooks at the
-    # ends); a letter written twice 3 mm apart inks about 1.7x (the crossbars overlap). 1.4 lies
-    # between, with a margin of about 20 % on either side.
+    # The human letters ink 1.02-1.16x their registered letter's cells at 1 kHz, 0.92-1.09x at
+    # 20 ms (wobble, hooks at the ends); a letter written twice 3 mm apart inks about 1.7x (the
+    # crossbars overlap). 1.4 lies between, with a margin of about 20 % on either side.
     ink_ratio_max: float = 1.4
     letter_s: float = 15.0  # one letter: one demonstration's length (Sec. V-A, 750 samples of 20 ms)
     bounds: Registration = field(default_factory=Registration)
@@ -135,11 +136,30 @@ def ink_cells(ink_xy_mm: np.ndarray, ink_t_s: np.ndarray, cell_mm: float = 0.5) 
     first time (C,) [s] the pen was in each."""
     if len(ink_xy_mm) == 0:
         return np.zeros((0, 2)), np.zeros(0)
-    idx = np.floor(np.asarray(ink_xy_mm) / cell_mm).astype(np.int64)
+    ink_xy_mm, ink_t_s = _fill_gaps(np.asarray(ink_xy_mm, float), np.asarray(ink_t_s, float), cell_mm / 2)
+    idx = np.floor(ink_xy_mm / cell_mm).astype(np.int64)
     cells, inverse = np.unique(idx, axis=0, return_inverse=True)
     first = np.full(len(cells), np.inf)
     np.minimum.at(first, inverse.ravel(), np.asarray(ink_t_s, dtype=float))
     return (cells + 0.5) * cell_mm, first
+
+
+def _fill_gaps(xy: np.ndarray, t: np.ndarray, step_mm: float, max_mm: float = 1.5, max_s: float = 0.05):
+    """Points every ``step_mm`` between consecutive ink samples of one pen-down (at most ``max_mm``
+    and ``max_s`` apart), so that what the ink covers does not depend on the sampling period
+    (1 kHz or 20 ms). Returns (xy, t) with the filled points appended."""
+    if len(xy) < 2:
+        return xy, t
+    d = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    join = np.flatnonzero((d > step_mm) & (d <= max_mm) & (np.diff(t) <= max_s))
+    if not len(join):
+        return xy, t
+    n = np.ceil(d[join] / step_mm).astype(int) - 1  # points inserted in each gap
+    k = np.repeat(join, n)
+    frac = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + 1) / np.repeat(n + 1, n)
+    fill_xy = xy[k] + frac[:, None] * (xy[k + 1] - xy[k])
+    fill_t = t[k] + frac * (t[k + 1] - t[k])
+    return np.concatenate([xy, fill_xy]), np.concatenate([t, fill_t])
 
 
 @dataclass(frozen=True)
