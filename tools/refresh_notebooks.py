@@ -33,6 +33,7 @@ def refresh(path: str) -> None:
                 o.pop("execution_count", None)
         else:
             cell.outputs = []
+    nb.metadata.pop("widgets", None)  # no stored widget state: it goes stale and bloats the file
     nbformat.write(nb, path)
     print("refreshed", path)
 
