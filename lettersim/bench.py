@@ -314,9 +314,10 @@ def bench_rollout(
     ``sweep_repeats``). Scoring 3 s of ink costs somewhat less than scoring 45 s (the score
     subsamples the ink to at most 4000 points), which this leaves out.
     """
+    from lettersim.checks import check_range
     from lettersim.experiments import evaluate_model
     from lettersim.models import load_checkpoint
-    from lettersim.params import Timing, check_range
+    from lettersim.params import Timing
     from lettersim.sim.world import INK_THRESHOLD_N
 
     if n_worlds < 1 or steps < 1 or repeats < 1 or sweep_repeats < 1:

@@ -21,9 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from lettersim.autonomy import run_autonomous
+from lettersim.checks import check_range
 from lettersim.metrics import Criteria, letter_score, n_strokes, registered_letter_score, score_run, writing_force
 from lettersim.operator.letters import LETTER_A, Letter
-from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM, TRUE_SLAVE, check_range
+from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM, TRUE_SLAVE
 from lettersim.sim.kinematics import inverse_kinematics
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM, PEN_RADIUS_M, SHOULDER_HEIGHT_M, PairLayout
 

@@ -11,6 +11,8 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from lettersim.checks import check_range
+
 __all__ = [
     "ArmParams",
     "EncoderConfig",
@@ -28,12 +30,6 @@ __all__ = [
 GRAVITY_M_S2 = 9.81
 TRAINED_HEIGHTS_MM = (10.0, 40.0, 70.0)  # the demonstrations' paper heights (Sec. V-A)
 SUCCESS_F1 = 0.8  # a letter's F1 that counts as written (one of metrics.Criteria; the 45 human letters: >= 0.97)
-
-
-def check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:
-    """Raise ``ValueError`` unless ``lo <= value <= hi`` (and finite)."""
-    if not (np.isfinite(value) and lo <= value <= hi):
-        raise ValueError(f"{name} = {value!r} {unit} is out of range; allowed: [{lo}, {hi}] {unit}")
 
 
 def _positive(name: str, value: float, unit: str) -> None:

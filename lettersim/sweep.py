@@ -54,9 +54,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from lettersim._io import atomic_write_text
-from lettersim.models.multirate import period_steps
-from lettersim.models.net import check_size
-from lettersim.params import check_range
+from lettersim.checks import check_range, check_size, period_steps
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
 __all__ = ["BACKENDS", "SweepConfig", "SweepGrid", "cell_path", "load_sweep", "run_cell", "run_sweep"]

@@ -19,7 +19,7 @@ import numpy as np
 
 import lettersim
 from lettersim import plotting
-from lettersim.control.filters import check_cutoff
+from lettersim.checks import check_cutoff
 from lettersim.data.preprocess import band_split, g_low_rad_s, resample, subsample
 from lettersim.data.windows import hold_index
 
@@ -263,7 +263,7 @@ def train_and_try(dataset, heights_mm=(25.0, 55.0, 85.0), *, duration_s: float =
     """
     import ipywidgets as w
 
-    from lettersim.params import check_range
+    from lettersim.checks import check_range
     from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
     _check_dataset_20ms(dataset)

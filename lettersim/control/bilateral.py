@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lettersim.control.filters import PseudoDerivative, check_cutoff
+from lettersim.checks import check_cutoff
+from lettersim.control.filters import PseudoDerivative
 from lettersim.control.observers import (
     DisturbanceObserver,
     ReactionForceObserver,

@@ -10,24 +10,12 @@ lag of backward Euler. Both filters run batched: the state has the input's shape
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from scipy import signal
 
+from lettersim.checks import check_cutoff
+
 __all__ = ["LowPass", "PseudoDerivative", "check_cutoff", "lowpass_coeffs", "pseudo_derivative_coeffs"]
-
-
-def check_cutoff(name: str, cutoff_rad_s: float, period_s: float) -> None:
-    """Raise ``ValueError`` unless 0 < cutoff < pi / period (below Nyquist)."""
-    if not (np.isfinite(period_s) and period_s > 0):
-        raise ValueError(f"period_s = {period_s!r} s must be positive")
-    nyquist = math.pi / period_s
-    if not (np.isfinite(cutoff_rad_s) and 0 < cutoff_rad_s < nyquist):
-        raise ValueError(
-            f"{name} = {cutoff_rad_s!r} rad/s is out of range for a {period_s * 1e3:g} ms period; "
-            f"allowed: (0, {nyquist:.4g}) rad/s (below Nyquist, pi / T)"
-        )
 
 
 def lowpass_coeffs(cutoff_rad_s: float, period_s: float) -> tuple[np.ndarray, np.ndarray]:

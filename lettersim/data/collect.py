@@ -7,11 +7,12 @@ from dataclasses import replace
 import numpy as np
 
 import lettersim
+from lettersim.checks import check_range
 from lettersim.data.dataset import Dataset
 from lettersim.data.demo import Demo
 from lettersim.metrics import letter_score, writing_force
 from lettersim.operator.teleop import teleoperate
-from lettersim.params import TRAINED_HEIGHTS_MM, Gains, Timing, check_range
+from lettersim.params import TRAINED_HEIGHTS_MM, Gains, Timing
 
 __all__ = ["collect", "PAPER_HEIGHTS_MM"]
 

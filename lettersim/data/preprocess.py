@@ -20,7 +20,8 @@ from fractions import Fraction
 import numpy as np
 from scipy import signal
 
-from lettersim.control.filters import check_cutoff, lowpass_coeffs
+from lettersim.checks import check_cutoff
+from lettersim.control.filters import lowpass_coeffs
 
 __all__ = ["MinMax", "band_split", "g_low_rad_s", "resample", "subsample"]
 

@@ -34,11 +34,12 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from lettersim.control.filters import LowPass, check_cutoff
+from lettersim.checks import check_cutoff, check_size, period_steps
+from lettersim.control.filters import LowPass
 from lettersim.data.preprocess import MinMax, band_split
 from lettersim.data.windows import gather
-from lettersim.models.multirate import _check_step_input, period_steps
-from lettersim.models.net import CellNet, LSTMNet, SeqModel, check_size, to_float32, to_tensor, with_seed
+from lettersim.models.multirate import _check_step_input
+from lettersim.models.net import CellNet, LSTMNet, SeqModel, to_float32, to_tensor, with_seed
 
 __all__ = ["COMBINE_MODES", "MDConfig", "MDModel", "MDStepper", "combine_low"]
 

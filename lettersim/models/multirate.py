@@ -27,6 +27,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from lettersim.checks import period_steps
 from lettersim.data.preprocess import MinMax
 from lettersim.data.windows import gather, hold_index
 from lettersim.models.net import (
@@ -42,18 +43,6 @@ from lettersim.models.net import (
 )
 
 __all__ = ["MultiRateConfig", "MultiRateLSTM", "MultiRateStepper", "period_steps"]
-
-
-def period_steps(name: str, period_s: float, model_period_s: float, max_s: float = 60.0) -> int:
-    """The period in model steps; ``ValueError`` unless a whole multiple of ``model_period_s``."""
-    ok = isinstance(period_s, int | float) and math.isfinite(period_s) and 0 < period_s <= max_s
-    ratio = period_s / model_period_s if ok else float("nan")
-    if not (ok and round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-6):
-        raise ValueError(
-            f"{name} = {period_s!r} s must be a whole multiple of the {model_period_s:g} s model period; "
-            f"allowed: {model_period_s:g}, {2 * model_period_s:g}, ... up to {max_s:g} s"
-        )
-    return int(round(ratio))
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from lettersim.checks import check_size
 from lettersim.data.preprocess import MinMax
 
 __all__ = ["CellNet", "LSTMNet", "N_FEATURES", "SeqModel", "check_size", "slave_master_arrays"]
@@ -21,12 +22,6 @@ N_JOINTS = 3
 N_FEATURES = 3 * N_JOINTS  # theta, dtheta, tau for each joint
 GROUPS = {"theta": slice(0, 3), "dtheta": slice(3, 6), "tau": slice(6, 9)}  # columns of the 9 features
 UNITS = {"theta": "rad", "dtheta": "rad/s", "tau": "N m"}
-
-
-def check_size(name: str, value: int, lo: int, hi: int) -> None:
-    """Raise ``ValueError`` unless ``value`` is an int in [lo, hi]."""
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise ValueError(f"{name} = {value!r} is out of range; allowed: whole numbers in [{lo}, {hi}]")
 
 
 def slave_master_arrays(dataset) -> tuple[np.ndarray, np.ndarray]:

@@ -34,10 +34,11 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from lettersim.checks import check_size
 from lettersim.data.windows import fixed_windows, sample_windows
 from lettersim.models.md import MDConfig, MDModel
 from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM
-from lettersim.models.net import GROUPS, UNITS, SeqModel, check_size, slave_master_arrays
+from lettersim.models.net import GROUPS, UNITS, SeqModel, slave_master_arrays
 
 __all__ = ["MODELS", "History", "TrainConfig", "build_model", "evaluate", "fit", "split_trials"]
 

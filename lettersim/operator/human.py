@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lettersim.checks import check_range
 from lettersim.operator.letters import DESCEND, HOLD, LETTER_A, LIFT, MOVE, WRITE, Letter
-from lettersim.params import check_range
 
 __all__ = ["HumanConfig", "Operator", "TrialVariation"]
 

@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 from tqdm.auto import tqdm
 
+from lettersim.checks import check_range
 from lettersim.control.bilateral import BilateralController
 from lettersim.control.observers import friction_gravity
 from lettersim.data.demo import Demo
 from lettersim.operator.human import HumanConfig, Operator
 from lettersim.operator.letters import LETTER_A, Letter
-from lettersim.params import TRUE_MASTER, TRUE_SLAVE, EncoderConfig, Gains, Timing, check_range
+from lettersim.params import TRUE_MASTER, TRUE_SLAVE, EncoderConfig, Gains, Timing
 from lettersim.sim.kinematics import inverse_kinematics
 from lettersim.sim.touch import PEN_RADIUS_M, SHOULDER_HEIGHT_M
 from lettersim.sim.world import TouchPairWorld

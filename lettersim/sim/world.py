@@ -15,7 +15,8 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from lettersim.params import TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig, check_range
+from lettersim.checks import check_range
+from lettersim.params import TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig
 from lettersim.sim.kinematics import inverse_kinematics
 from lettersim.sim.touch import (
     NOMINAL_HEIGHT_MM,

@@ -30,8 +30,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lettersim.control.filters import PseudoDerivative, check_cutoff
-from lettersim.params import TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig, Gains, check_range
+from lettersim.checks import check_cutoff, check_range
+from lettersim.control.filters import PseudoDerivative
+from lettersim.params import TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig, Gains
 from lettersim.sim.kinematics import forward_kinematics
 from lettersim.sim.touch import SHOULDER_HEIGHT_M, device_to_joint, nominal_theta
 from lettersim.sim.world import TouchPairWorld

@@ -24,8 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from lettersim.control.filters import check_cutoff, lowpass_coeffs
-from lettersim.params import ArmParams, check_range
+from lettersim.checks import check_cutoff, check_range
+from lettersim.control.filters import lowpass_coeffs
+from lettersim.params import ArmParams
 from lettersim.sysid.experiments import SYSID_GUESS, Recording
 
 __all__ = [

@@ -24,8 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
+from lettersim.checks import check_range
 from lettersim.control.filters import lowpass_coeffs
-from lettersim.params import EncoderConfig, check_range
+from lettersim.params import EncoderConfig
 from lettersim.sim.touch import build_pair_model, effective_params
 from lettersim.sysid.experiments import DT_S, Plan, Recording, fade_envelope, multisine, nominal_pose, run_plans
 from lettersim.sysid.identify import Preprocess, _lstsq, check_saturation, derivatives, lowpass, window_rows
