@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from lettersim.params import TRAINED_HEIGHTS_MM
 from lettersim.paths import DataNotFound
 
 __all__ = ["main"]
@@ -210,7 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_bench)
     p = sub.add_parser("collect", help="teleoperate the training letters and write a dataset")
     p.add_argument("--out", default=None, help="output folder (default: demos/ in lettersim.data_dir())")
-    p.add_argument("--heights-mm", type=float, nargs="+", default=[10.0, 40.0, 70.0])
+    p.add_argument("--heights-mm", type=float, nargs="+", default=list(TRAINED_HEIGHTS_MM))
     p.add_argument("--trials", type=int, default=15, help="trials per height (default 15)")
     p.add_argument("--duration-s", type=float, default=15.0)
     p.add_argument("--seed", type=int, default=0)

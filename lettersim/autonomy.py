@@ -22,8 +22,8 @@ from lettersim._io import atomic_write
 from lettersim.checks import check_range
 from lettersim.control.bilateral import SlaveController, common_inertia
 from lettersim.control.observers import friction_gravity
-from lettersim.params import EncoderConfig, Gains, Timing
-from lettersim.sim.world import INK_THRESHOLD_N, TouchPairWorld
+from lettersim.params import INK_THRESHOLD_N, EncoderConfig, Gains, Timing
+from lettersim.sim.world import TouchPairWorld
 
 __all__ = ["Policy", "ReplayPolicy", "Trial", "run_autonomous"]
 

@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from lettersim.control.observers import friction_gravity
+from lettersim.params import TRAINED_HEIGHTS_MM
 from lettersim.paths import data_path
 from lettersim.sim.kinematics import tip_jacobian
 from lettersim.sim.world import TouchPairWorld
@@ -123,7 +124,7 @@ def bench_teleop(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dic
 
     if n_worlds < 1 or steps < 1 or repeats < 1:
         raise ValueError(f"n_worlds, steps, repeats = {n_worlds}, {steps}, {repeats}; each must be >= 1")
-    heights = np.resize([10.0, 40.0, 70.0], n_worlds)
+    heights = np.resize(TRAINED_HEIGHTS_MM, n_worlds)
     tele = Teleop(heights, seed=0)
     for _ in range(2500):  # into the first stroke: pens on the paper, writing
         tele.step()
@@ -317,8 +318,7 @@ def bench_rollout(
     from lettersim.checks import check_range
     from lettersim.experiments import evaluate_model
     from lettersim.models import load_checkpoint
-    from lettersim.params import Timing
-    from lettersim.sim.world import INK_THRESHOLD_N
+    from lettersim.params import INK_THRESHOLD_N, Timing
 
     if n_worlds < 1 or steps < 1 or repeats < 1 or sweep_repeats < 1:
         raise ValueError(

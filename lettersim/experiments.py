@@ -24,9 +24,9 @@ from lettersim.autonomy import run_autonomous
 from lettersim.checks import check_range
 from lettersim.metrics import Criteria, letter_score, n_strokes, registered_letter_score, score_run, writing_force
 from lettersim.operator.letters import LETTER_A, Letter
-from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM, TRUE_SLAVE
+from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM, TRUE_SLAVE, tip_z_m
 from lettersim.sim.kinematics import inverse_kinematics
-from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM, PEN_RADIUS_M, SHOULDER_HEIGHT_M, PairLayout
+from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM, PairLayout
 
 __all__ = [
     "SUCCESS_F1",
@@ -49,7 +49,7 @@ def start_pose(heights_mm, letter: Letter = LETTER_A, above_mm: float = 15.0, ji
     tip = np.zeros((len(h), 3))
     tip[:, 0] = PairLayout().paper_forward_m + apex[1] * 1e-3
     tip[:, 1] = -apex[0] * 1e-3
-    tip[:, 2] = (h + above_mm) * 1e-3 + PEN_RADIUS_M - SHOULDER_HEIGHT_M
+    tip[:, 2] = tip_z_m(h + above_mm)
     if jitter_mm is not None:
         tip += np.asarray(jitter_mm, dtype=float) * 1e-3
     return inverse_kinematics(tip, TRUE_SLAVE)

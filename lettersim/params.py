@@ -23,13 +23,36 @@ __all__ = [
     "TRUE_MASTER",
     "TRUE_SLAVE",
     "TRAINED_HEIGHTS_MM",
+    "CONTROL_PERIOD_S",
+    "MODEL_PERIOD_S",
+    "MODEL_PERIOD_MS",
+    "LONG_PERIOD_S",
+    "INK_THRESHOLD_N",
+    "PEN_RADIUS_M",
+    "SHOULDER_HEIGHT_M",
+    "tip_z_m",
     "SUCCESS_F1",
     "check_range",
 ]
 
 GRAVITY_M_S2 = 9.81
+CONTROL_PERIOD_S = 1e-3  # Sec. II-B: "the control period was 1 msec"
+MODEL_PERIOD_S = 20e-3  # Sec. IV-A: the LSTM runs every 20 msec; hold periods are whole multiples of it
+MODEL_PERIOD_MS = 20  # the same, in whole milliseconds (the widgets' sliders)
+LONG_PERIOD_S = 400e-3  # Sec. IV-D: st_d of the low band / PLT's angle hold
+INK_THRESHOLD_N = 0.05  # a ballpoint leaves a trace above about 5 gf
+SHOULDER_HEIGHT_M = 0.12  # the arms' shoulder axis above the table
+PEN_RADIUS_M = 1.5e-3  # the ball of the pen at the stylus tip
 TRAINED_HEIGHTS_MM = (10.0, 40.0, 70.0)  # the demonstrations' paper heights (Sec. V-A)
 SUCCESS_F1 = 0.8  # a letter's F1 that counts as written (one of metrics.Criteria; the 45 human letters: >= 0.97)
+
+
+def tip_z_m(height_mm):
+    """The tip's z [m] in an arm's base frame (shoulder axis) when the pen touches paper at ``height_mm``.
+
+    Works on floats and arrays alike; add a hover to ``height_mm`` for a tip above the paper.
+    """
+    return height_mm * 1e-3 + PEN_RADIUS_M - SHOULDER_HEIGHT_M
 
 
 def _positive(name: str, value: float, unit: str) -> None:
@@ -61,9 +84,9 @@ class Gains:
 class Timing:
     """Sampling periods of the control loop and of the learned model."""
 
-    control_period_s: float = 1e-3  # Sec. II-B: "the control period was 1 msec"
-    model_period_s: float = 20e-3  # Sec. IV-A: outputs 20 msec after the inputs
-    long_period_s: float = 400e-3  # Sec. IV-D: st_d of the low band / PLT's angle hold
+    control_period_s: float = CONTROL_PERIOD_S  # Sec. II-B: "the control period was 1 msec"
+    model_period_s: float = MODEL_PERIOD_S  # Sec. IV-A: outputs 20 msec after the inputs
+    long_period_s: float = LONG_PERIOD_S  # Sec. IV-D: st_d of the low band / PLT's angle hold
 
     def __post_init__(self) -> None:
         check_range("control_period_s", self.control_period_s, 1e-4, 1e-2, "s")

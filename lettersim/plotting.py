@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM
+from lettersim.params import INK_THRESHOLD_N, SUCCESS_F1, TRAINED_HEIGHTS_MM
 
 __all__ = [
     "band_split_view",
@@ -93,7 +93,7 @@ def ink_vs_plan(demo, ax=None, title: str | None = None):
 
 def _contact_shading(ax, demo) -> None:
     # 20 ms average: the sliding pen micro-bounces, which would stripe the shading
-    c = np.convolve(demo.f_contact_n, np.ones(20) / 20, mode="same") > 0.05
+    c = np.convolve(demo.f_contact_n, np.ones(20) / 20, mode="same") > INK_THRESHOLD_N
     ax.fill_between(demo.t_s, 0, 1, where=c, color="0.9", transform=ax.get_xaxis_transform(), lw=0)
 
 
@@ -468,7 +468,7 @@ def _two_axes(axes):
 
 
 def _pen_shading(ax, t_s: np.ndarray, f_contact_n: np.ndarray) -> None:
-    on = np.asarray(f_contact_n) > 0.05  # the ink threshold [N]
+    on = np.asarray(f_contact_n) > INK_THRESHOLD_N
     ax.fill_between(t_s, 0, 1, where=on, color="0.92", transform=ax.get_xaxis_transform(), lw=0, zorder=0)
 
 

@@ -13,7 +13,8 @@ import mujoco
 import numpy as np
 
 from lettersim._gl import GLUnavailable, install_hint, require_backend
-from lettersim.sim.world import INK_THRESHOLD_N, TouchPairWorld
+from lettersim.params import INK_THRESHOLD_N
+from lettersim.sim.world import TouchPairWorld
 
 __all__ = ["RenderError", "render_world"]
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from lettersim._io import atomic_write, atomic_write_text
+from lettersim.params import TRAINED_HEIGHTS_MM
 from lettersim.paths import data_path
 from lettersim.results import headline
 
@@ -76,7 +77,7 @@ def _control(out: Path) -> dict:
     from lettersim.sysid import identified_or_nominal
 
     master, slave = identified_or_nominal()
-    demos = teleoperate([10.0, 40.0, 70.0], 15.0, seed=0, control_master=master, control_slave=slave, progress=False)
+    demos = teleoperate(TRAINED_HEIGHTS_MM, 15.0, seed=0, control_master=master, control_slave=slave, progress=False)
     fig, axes = plt.subplots(1, 3, figsize=(12, 4))
     rows = {}
     for ax, d in zip(axes, demos, strict=True):

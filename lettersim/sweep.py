@@ -55,12 +55,12 @@ from tqdm.auto import tqdm
 
 from lettersim._io import atomic_write_text
 from lettersim.checks import check_range, check_size, period_steps
+from lettersim.params import MODEL_PERIOD_S, SUCCESS_F1
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
 __all__ = ["BACKENDS", "SweepConfig", "SweepGrid", "cell_path", "load_sweep", "run_cell", "run_sweep"]
 
 BACKENDS = ("joblib", "dask", "serial")
-MODEL_PERIOD_S = 0.02  # Sec. IV-A: the LSTM runs every 20 ms; hold periods are whole multiples of it
 MAX_PERIOD_S = 10.0  # not in the paper: longer holds than 10 s leave a 15 s letter almost open loop
 SUMMARY_NAME = "summary.json"
 SCORE = "strict"  # metrics.score_run: each letter on its own, every stroke, in order
@@ -371,8 +371,6 @@ def run_sweep(
 
 
 def _summary(cfg: SweepConfig, records: dict, backend: str, sha: str, dataset_path: Path) -> dict:
-    from lettersim.experiments import SUCCESS_F1
-
     def grid(fn) -> list:
         return [
             [fn([records[(th, tau, k)] for k in cfg.seeds]) for tau in cfg.tau_periods_s] for th in cfg.theta_periods_s

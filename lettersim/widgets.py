@@ -22,10 +22,10 @@ from lettersim import plotting
 from lettersim.checks import check_cutoff
 from lettersim.data.preprocess import band_split, g_low_rad_s, resample, subsample
 from lettersim.data.windows import hold_index
+from lettersim.params import MODEL_PERIOD_MS
 
 __all__ = ["TryResult", "band_split_explorer", "period_settings_text", "sampling_period_panel", "train_and_try"]
 
-MODEL_PERIOD_MS = 20  # Sec. IV-A: the LSTM runs every 20 ms; hold periods are whole multiples of it
 PERIOD_RANGE_MS = (20, 1000)  # the sliders' range [ms], in 20 ms steps
 PLT_PERIODS_MS = (400, 400, 20)  # Sec. IV-D-2: position (theta, dtheta) every 400 ms, force every 20 ms
 CONV_PERIODS_MS = (20, 20, 20)  # Sec. V-B: every input every 20 ms

@@ -14,6 +14,7 @@ import numpy as np
 from scipy import signal
 
 from lettersim.checks import check_cutoff
+from lettersim.params import CONTROL_PERIOD_S
 
 __all__ = ["LowPass", "PseudoDerivative", "check_cutoff", "lowpass_coeffs", "pseudo_derivative_coeffs"]
 
@@ -57,7 +58,7 @@ class _FirstOrder:
 class LowPass(_FirstOrder):
     """First-order low-pass g / (s + g) at ``period_s``, batched over ``shape``."""
 
-    def __init__(self, cutoff_rad_s: float, period_s: float = 1e-3, shape: tuple[int, ...] = (1,)) -> None:
+    def __init__(self, cutoff_rad_s: float, period_s: float = CONTROL_PERIOD_S, shape: tuple[int, ...] = (1,)) -> None:
         self.cutoff_rad_s, self.period_s = cutoff_rad_s, period_s
         super().__init__(*lowpass_coeffs(cutoff_rad_s, period_s), shape)
 
@@ -69,6 +70,8 @@ class LowPass(_FirstOrder):
 class PseudoDerivative(_FirstOrder):
     """Velocity estimate g s / (s + g) of a sampled angle, batched over ``shape``."""
 
-    def __init__(self, cutoff_rad_s: float = 40.0, period_s: float = 1e-3, shape: tuple[int, ...] = (1,)) -> None:
+    def __init__(
+        self, cutoff_rad_s: float = 40.0, period_s: float = CONTROL_PERIOD_S, shape: tuple[int, ...] = (1,)
+    ) -> None:
         self.cutoff_rad_s, self.period_s = cutoff_rad_s, period_s
         super().__init__(*pseudo_derivative_coeffs(cutoff_rad_s, period_s), shape)

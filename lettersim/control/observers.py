@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from lettersim.control.filters import LowPass
-from lettersim.params import ArmParams
+from lettersim.params import CONTROL_PERIOD_S, ArmParams
 from lettersim.sim.kinematics import tip_jacobian
 
 __all__ = ["DisturbanceObserver", "ReactionForceObserver", "friction_gravity", "tip_force_estimate"]
@@ -59,7 +59,7 @@ class DisturbanceObserver:
         self,
         params,
         cutoff_rad_s: float = 40.0,
-        period_s: float = 1e-3,
+        period_s: float = CONTROL_PERIOD_S,
         n: int = 1,
         j_nominal: np.ndarray | None = None,
     ) -> None:

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lettersim.sim.world import INK_THRESHOLD_N
+from lettersim.params import INK_THRESHOLD_N
 
 __all__ = ["CHANNELS", "Demo"]
 

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lettersim.params import CONTROL_PERIOD_S, INK_THRESHOLD_N
+
 __all__ = ["WritingForce", "n_strokes", "writing_force"]
 
 
@@ -22,7 +24,7 @@ class WritingForce:
 
 
 def writing_force(
-    f_contact_n: np.ndarray, period_s: float = 1e-3, window_s: float = 0.01, edge_s: float = 0.25
+    f_contact_n: np.ndarray, period_s: float = CONTROL_PERIOD_S, window_s: float = 0.01, edge_s: float = 0.25
 ) -> WritingForce:
     """Statistics of the pen force (T,) [N] while writing.
 
@@ -35,7 +37,7 @@ def writing_force(
     f = np.asarray(f_contact_n, dtype=float)
     w = max(1, int(round(window_s / period_s)))
     smooth = np.convolve(f, np.ones(w) / w, mode="same")
-    down = smooth > 0.05
+    down = smooth > INK_THRESHOLD_N
     e = int(round(edge_s / period_s))
     inner = down & (np.convolve(~down, np.ones(2 * e + 1), mode="same") == 0)
     if not inner.any():
@@ -50,7 +52,7 @@ def n_strokes(force_n: np.ndarray, period_s: float, min_s: float = 0.1, window_s
     """How many times the pen went down and wrote for at least ``min_s`` (10 ms-averaged force)."""
     f = np.asarray(force_n, dtype=float)
     w = max(1, int(round(window_s / period_s)))
-    down = np.convolve(f, np.ones(w) / w, mode="same") > 0.05
+    down = np.convolve(f, np.ones(w) / w, mode="same") > INK_THRESHOLD_N
     edges = np.flatnonzero(np.diff(np.concatenate([[0], down.astype(int), [0]])))
     starts, stops = edges[::2], edges[1::2]
     return int(((stops - starts) * period_s >= min_s).sum())

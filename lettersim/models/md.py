@@ -40,6 +40,7 @@ from lettersim.data.preprocess import MinMax, band_split
 from lettersim.data.windows import gather
 from lettersim.models.multirate import _check_step_input
 from lettersim.models.net import CellNet, LSTMNet, SeqModel, to_float32, to_tensor, with_seed
+from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
 
 __all__ = ["COMBINE_MODES", "MDConfig", "MDModel", "MDStepper", "combine_low"]
 
@@ -50,9 +51,9 @@ COMBINE_MODES = ("interp", "hold")
 class MDConfig:
     """The MD model's periods, cut-off and network size. Defaults: the paper's."""
 
-    long_period_s: float = 0.4  # Sec. IV-D-1: st_d, "set to 400 msec"; RNN_LOW runs every 400 msec
+    long_period_s: float = LONG_PERIOD_S  # Sec. IV-D-1: st_d, "set to 400 msec"; RNN_LOW runs every 400 msec
     cutoff_rad_s: float | None = None  # eq. 10: None means g_LOW = pi / st_d (7.85 rad/s)
-    model_period_s: float = 0.02  # Sec. IV-D-1: RNN_HIGH runs every 20 msec
+    model_period_s: float = MODEL_PERIOD_S  # Sec. IV-D-1: RNN_HIGH runs every 20 msec
     combine: str = "interp"  # not in the paper: RNN_LOW's output at 20 ms, see the module doc
     hidden_size: int = 50  # Table III, for both RNNs
     num_layers: int = 2  # Table III

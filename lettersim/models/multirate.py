@@ -41,6 +41,7 @@ from lettersim.models.net import (
     to_tensor,
     with_seed,
 )
+from lettersim.params import MODEL_PERIOD_S
 
 __all__ = ["MultiRateConfig", "MultiRateLSTM", "MultiRateStepper", "period_steps"]
 
@@ -52,7 +53,7 @@ class MultiRateConfig:
     theta_period_s: float = 0.4  # Sec. IV-D-2: "position information was updated every 400 msec"
     dtheta_period_s: float = 0.4  # Sec. IV-D-2: velocity counted as position information (module doc)
     tau_period_s: float = 0.02  # Sec. IV-D-2: "force information was updated every 20 msec"
-    model_period_s: float = 0.02  # Sec. IV-A: the outputs infer the states 20 msec after the inputs
+    model_period_s: float = MODEL_PERIOD_S  # Sec. IV-A: the outputs infer the states 20 msec after the inputs
     hidden_size: int = 50  # Table III: 50 units per LSTM layer
     num_layers: int = 2  # Table III: two LSTM layers
 

@@ -11,9 +11,8 @@ from lettersim.control.observers import friction_gravity
 from lettersim.data.demo import Demo
 from lettersim.operator.human import HumanConfig, Operator
 from lettersim.operator.letters import LETTER_A, Letter
-from lettersim.params import TRUE_MASTER, TRUE_SLAVE, EncoderConfig, Gains, Timing
+from lettersim.params import TRUE_MASTER, TRUE_SLAVE, EncoderConfig, Gains, Timing, tip_z_m
 from lettersim.sim.kinematics import inverse_kinematics
-from lettersim.sim.touch import PEN_RADIUS_M, SHOULDER_HEIGHT_M
 from lettersim.sim.world import TouchPairWorld
 
 __all__ = ["teleoperate", "Teleop"]
@@ -53,7 +52,7 @@ class Teleop:
         )
         w = self.world
         self.operator = Operator(n, w.layout.paper_forward_m, letter, human, seed=seed, trial_ids=trial_ids)
-        start = self.operator.start_tip_m((heights + START_ABOVE_MM) * 1e-3 + PEN_RADIUS_M - SHOULDER_HEIGHT_M)
+        start = self.operator.start_tip_m(tip_z_m(heights + START_ABOVE_MM))
         theta0 = inverse_kinematics(start, true_slave)
         w.reset(heights, theta0=theta0)
         self.operator.begin(start)

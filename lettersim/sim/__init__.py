@@ -1,5 +1,6 @@
 """The simulated hardware: the Touch pair's MJCF model and a batched world."""
 
+from lettersim.params import INK_THRESHOLD_N
 from lettersim.sim.kinematics import forward_kinematics, inverse_kinematics, tip_jacobian
 from lettersim.sim.touch import (
     ARMS,
@@ -14,7 +15,7 @@ from lettersim.sim.touch import (
     nominal_theta,
 )
 from lettersim.sim.workspace import Workspace, workspace
-from lettersim.sim.world import INK_THRESHOLD_N, Ink, SimulationDiverged, TouchPairWorld
+from lettersim.sim.world import Ink, SimulationDiverged, TouchPairWorld
 
 __all__ = [
     "ARMS",

@@ -21,7 +21,15 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from lettersim.params import GRAVITY_M_S2, TRUE_MASTER, TRUE_SLAVE, ArmParams
+from lettersim.params import (
+    GRAVITY_M_S2,
+    PEN_RADIUS_M,
+    SHOULDER_HEIGHT_M,
+    TRUE_MASTER,
+    TRUE_SLAVE,
+    ArmParams,
+    tip_z_m,
+)
 from lettersim.sim.kinematics import inverse_kinematics
 
 __all__ = [
@@ -37,10 +45,8 @@ __all__ = [
 ]
 
 ARMS = ("master", "slave")
-SHOULDER_HEIGHT_M = 0.12  # shoulder axis above the table
 PAPER_HALF_MM = 45.0  # the 90 mm square sheet
 PAPER_HEIGHT_RANGE_MM = (0.0, 110.0)
-PEN_RADIUS_M = 1.5e-3
 FOREARM_MASS_KG = 0.09  # forearm + gimbal + stylus (+ pen on the slave)
 UPPER_ARM_MASS_KG = 0.06
 PAPER_FRICTION = 0.2  # a ballpoint rolls: its friction on paper is about 0.1-0.2
@@ -90,7 +96,7 @@ def device_to_joint(theta: np.ndarray) -> np.ndarray:
 
 def nominal_theta(params: ArmParams, layout: PairLayout = PairLayout()) -> np.ndarray:
     """The pose at which J is defined: pen on the sheet's centre at 40 mm [rad], shape (3,)."""
-    tip = np.array([layout.paper_forward_m, 0.0, NOMINAL_HEIGHT_MM * 1e-3 + PEN_RADIUS_M - SHOULDER_HEIGHT_M])
+    tip = np.array([layout.paper_forward_m, 0.0, tip_z_m(NOMINAL_HEIGHT_MM)])
     return inverse_kinematics(tip, params)
 
 

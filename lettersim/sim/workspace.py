@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lettersim.params import TRUE_SLAVE, ArmParams
+from lettersim.params import TRUE_SLAVE, ArmParams, tip_z_m
 from lettersim.sim.kinematics import inverse_kinematics
-from lettersim.sim.touch import PAPER_HALF_MM, PEN_RADIUS_M, SHOULDER_HEIGHT_M, PairLayout
+from lettersim.sim.touch import PAPER_HALF_MM, PairLayout
 
 __all__ = ["Workspace", "workspace"]
 
@@ -50,9 +50,7 @@ def workspace(
     for i, h in enumerate(heights):
         for k, (px, py) in enumerate(grid):
             # paper x is to the right (-y in the arm's frame), paper y is forward (+x)
-            tip = np.array(
-                [layout.paper_forward_m + py * 1e-3, -px * 1e-3, h * 1e-3 + PEN_RADIUS_M - SHOULDER_HEIGHT_M]
-            )
+            tip = np.array([layout.paper_forward_m + py * 1e-3, -px * 1e-3, tip_z_m(h)])
             try:
                 theta[i, k] = inverse_kinematics(tip, params, check_limits=False)
             except ValueError:

@@ -16,13 +16,11 @@ import mujoco.batch
 import numpy as np
 
 from lettersim.checks import check_range
-from lettersim.params import TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig
+from lettersim.params import INK_THRESHOLD_N, TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig, tip_z_m
 from lettersim.sim.kinematics import inverse_kinematics
 from lettersim.sim.touch import (
     NOMINAL_HEIGHT_MM,
     PAPER_HEIGHT_RANGE_MM,
-    PEN_RADIUS_M,
-    SHOULDER_HEIGHT_M,
     PairLayout,
     build_pair_model,
     device_to_joint,
@@ -32,7 +30,6 @@ from lettersim.sim.touch import (
 __all__ = ["Ink", "SimulationDiverged", "TouchPairWorld"]
 
 MAX_SPEED_RAD_S = 50.0  # far above anything a hand does with a Touch: beyond it, the sim diverged
-INK_THRESHOLD_N = 0.05  # a ballpoint leaves a trace above about 5 gf
 _NOISE_BLOCK = 1000  # encoder-noise samples drawn per world at a time
 _LOG_CHUNK = 4096  # steps of (force, pen position) kept per allocation
 
@@ -125,7 +122,7 @@ class TouchPairWorld:
         if theta0 is None:
             tip = np.zeros((self.n, 3))
             tip[:, 0] = self.layout.paper_forward_m
-            tip[:, 2] = (h + 15.0) * 1e-3 + PEN_RADIUS_M - SHOULDER_HEIGHT_M
+            tip[:, 2] = tip_z_m(h + 15.0)
             theta0 = inverse_kinematics(tip, self.slave)
         theta0 = np.asarray(theta0, dtype=float)
         if theta0.shape != (self.n, 3):

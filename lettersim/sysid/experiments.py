@@ -32,7 +32,7 @@ import numpy as np
 
 from lettersim.checks import check_cutoff, check_range
 from lettersim.control.filters import PseudoDerivative
-from lettersim.params import TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig, Gains
+from lettersim.params import CONTROL_PERIOD_S, TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig, Gains
 from lettersim.sim.kinematics import forward_kinematics
 from lettersim.sim.touch import SHOULDER_HEIGHT_M, device_to_joint, nominal_theta
 from lettersim.sim.world import TouchPairWorld
@@ -56,7 +56,7 @@ __all__ = [
     "run_campaign",
 ]
 
-DT_S = 1e-3  # Sec. II-B: the control period was 1 msec
+DT_S = CONTROL_PERIOD_S  # Sec. II-B: the control period was 1 msec
 SYSID_PAPER_HEIGHT_MM = 0.0  # the sheet lies on the table, below every pose used here
 MIN_TIP_HEIGHT_MM = 15.0  # every planned pose keeps the stylus tip this far above the table
 

@@ -26,7 +26,7 @@ from scipy import signal
 
 from lettersim.checks import check_cutoff, check_range
 from lettersim.control.filters import lowpass_coeffs
-from lettersim.params import ArmParams
+from lettersim.params import CONTROL_PERIOD_S, ArmParams
 from lettersim.sysid.experiments import SYSID_GUESS, Recording
 
 __all__ = [
@@ -62,7 +62,7 @@ class Preprocess:
     cutoff_rad_s: float = 150.0  # above the excitation band (8-60 rad/s), far below 1 kHz's Nyquist
     order: int = 2  # first-order sections, each applied forward and backward
     decimation: int = 5  # 1 ms -> 5 ms
-    period_s: float = 1e-3  # Sec. II-B: 1 ms control period (the recordings' rate)
+    period_s: float = CONTROL_PERIOD_S  # Sec. II-B: 1 ms control period (the recordings' rate)
 
     def __post_init__(self) -> None:
         if not isinstance(self.order, (int, np.integer)) or not 1 <= self.order <= 8:
@@ -79,7 +79,7 @@ class Preprocess:
             )
 
 
-def lowpass(x: np.ndarray, cutoff_rad_s: float, period_s: float = 1e-3, order: int = 2) -> np.ndarray:
+def lowpass(x: np.ndarray, cutoff_rad_s: float, period_s: float = CONTROL_PERIOD_S, order: int = 2) -> np.ndarray:
     """Zero-phase low-pass along axis 0: ``order`` Tustin g/(s+g) sections, forward and backward."""
     b, a = lowpass_coeffs(cutoff_rad_s, period_s)
     y = np.asarray(x, dtype=float)
