@@ -8,6 +8,7 @@ import sys
 
 from lettersim.params import TRAINED_HEIGHTS_MM
 from lettersim.paths import DataNotFound
+from lettersim.sysid import format_table_ii, param_values, peer_identify, run_sysid, save_identified, table_ii
 
 __all__ = ["main"]
 
@@ -37,7 +38,7 @@ def _collect(args: argparse.Namespace) -> int:
     import time
     from pathlib import Path
 
-    from lettersim.data.collect import collect
+    from lettersim.collect import collect
     from lettersim.paths import data_dir
 
     out = Path(args.out) if args.out is not None else data_dir() / "demos"
@@ -135,8 +136,6 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _sysid(args: argparse.Namespace) -> int:
-    from lettersim.sysid import format_table_ii, param_values, peer_identify, run_sysid, save_identified, table_ii
-
     report = run_sysid(seed=args.seed, fast=args.fast)
     result = report.to_json()
     extra = None

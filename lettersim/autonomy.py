@@ -22,6 +22,7 @@ from lettersim._io import atomic_write
 from lettersim.checks import check_range
 from lettersim.control.bilateral import SlaveController, common_inertia
 from lettersim.control.observers import friction_gravity
+from lettersim.identified import identified_or_nominal
 from lettersim.params import INK_THRESHOLD_N, EncoderConfig, Gains, Timing
 from lettersim.sim.world import TouchPairWorld
 
@@ -110,8 +111,6 @@ def run_autonomous(
     pose it started the letter in. A zeroed LSTM's first outputs are a transient (PLT's first
     theta3 is 0.17 rad off): applied, they kick the arm off the demonstrations' path at once.
     """
-    from lettersim.sysid import identified_or_nominal
-
     check_range("duration_s", duration_s, timing.model_period_s, 600.0, "s")
     if letter_s is not None:
         check_range("letter_s", letter_s, timing.model_period_s, 600.0, "s")

@@ -66,7 +66,7 @@ def writing_torques(world: TouchPairWorld) -> tuple[np.ndarray, np.ndarray]:
 
 def _against_raw(name: str, world: TouchPairWorld, run: Callable[[], None], steps: int, repeats: int) -> dict:
     """Time ``run`` (``steps`` 1 ms steps of all worlds) against plain ``mj_step`` on one pair."""
-    raw = raw_pair_stepper(world, steps, world._ctrl[0].copy())
+    raw = raw_pair_stepper(world, steps, world.ctrl()[0])
     raw()  # warm up both
     run()
     t_run, t_raw, pair_ratio = _interleaved(run, raw, repeats)
@@ -182,7 +182,7 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
         return t / steps
 
     t_default = None
-    if training._MALLOC_TUNED is None:  # this process has not trained yet: the baseline as users run it
+    if training.malloc_tuned() is None:  # this process has not trained yet: the baseline as users run it
         plain()
         t_default = float(np.median([plain() for _ in range(repeats)]))
 
@@ -223,7 +223,7 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
         "repeats": repeats,
         "batch": f"{cfg.batch_windows}x{cfg.window_len}",
         "chunks": cfg.chunks,
-        "malloc_tuned": bool(training._MALLOC_TUNED),
+        "malloc_tuned": bool(training.malloc_tuned()),
         "plain_lstm_ms": round(1e3 * float(np.median(t_plain)), 1),
         "plain_lstm_default_malloc_ms": None if t_default is None else round(1e3 * t_default, 1),
         **{f"{name}_ms": round(v, 1) for name, v in ms.items()},
@@ -346,7 +346,7 @@ def bench_rollout(
     tau_m, tau_s = writing_torques(pair)
     for _ in range(500):
         pair.step(tau_m, tau_s)
-    raw = raw_pair_stepper(pair, steps, pair._ctrl[0].copy())
+    raw = raw_pair_stepper(pair, steps, pair.ctrl()[0])
     trials = _clocked_rollout(clock, heights, theta0)  # warm up both
     raw()
     t_run, t_raw = [], []

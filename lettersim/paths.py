@@ -15,7 +15,7 @@ from pathlib import Path
 __all__ = ["ENV_VAR", "MAKERS", "DataNotFound", "data_dir", "data_path"]
 
 ENV_VAR = "LETTERSIM_DATA"
-_CHECKOUT_DATA = Path(__file__).resolve().parent.parent / "data"  # <repo>/data beside <repo>/lettersim
+CHECKOUT_DATA = Path(__file__).resolve().parent.parent / "data"  # <repo>/data beside <repo>/lettersim
 
 # The command that makes each shipped file or folder (the README's Data table), by first part.
 MAKERS = {
@@ -44,10 +44,10 @@ def data_dir() -> Path:
         raise DataNotFound(
             f"{ENV_VAR}={env} is not a folder: point {ENV_VAR} at a copy of the lettersim repository's data/ folder"
         )
-    if _CHECKOUT_DATA.is_dir():
-        return _CHECKOUT_DATA
+    if CHECKOUT_DATA.is_dir():
+        return CHECKOUT_DATA
     raise DataNotFound(
-        f"lettersim's data folder was not found: {ENV_VAR} is not set and there is no {_CHECKOUT_DATA} "
+        f"lettersim's data folder was not found: {ENV_VAR} is not set and there is no {CHECKOUT_DATA} "
         f"(this lettersim is installed outside a checkout). Set {ENV_VAR} to a copy of the repository's "
         "data/ folder, e.g. export LETTERSIM_DATA=/path/to/lettersim/data"
     )

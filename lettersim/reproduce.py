@@ -18,9 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from lettersim._io import atomic_write, atomic_write_text
+from lettersim.identified import identified_or_nominal
 from lettersim.params import TRAINED_HEIGHTS_MM
 from lettersim.paths import data_path
 from lettersim.results import headline
+from lettersim.sysid import run_sysid
 
 __all__ = ["reproduce"]
 
@@ -74,7 +76,6 @@ def _control(out: Path) -> dict:
     from lettersim import plotting
     from lettersim.metrics import teleop_report
     from lettersim.operator import teleoperate
-    from lettersim.sysid import identified_or_nominal
 
     master, slave = identified_or_nominal()
     demos = teleoperate(TRAINED_HEIGHTS_MM, 15.0, seed=0, control_master=master, control_slave=slave, progress=False)
@@ -128,8 +129,6 @@ def _demonstrations(out: Path) -> dict:
 
 
 def _identification(out: Path, fast: bool) -> dict:
-    from lettersim.sysid import run_sysid
-
     result = run_sysid(seed=0, fast=fast).to_json()
     worst = {arm: max(abs(v) for v in errs.values()) for arm, errs in result["rel_error"].items()}
     md = result["md_vs_ls"]
@@ -158,7 +157,7 @@ FAST_SWEEP = {"heights_mm": (10.0, 55.0), "seeds": 1, "duration_s": 15.0}
 FULL_SWEEP = {"heights_mm": (10.0, 25.0, 40.0, 55.0, 70.0, 85.0, 100.0), "seeds": 5, "duration_s": 45.0}
 
 
-def _checkpoints(out: Path, fast: bool, retrain: bool) -> dict[str, Path]:
+def checkpoint_paths(out: Path, fast: bool, retrain: bool) -> dict[str, Path]:
     if not retrain:
         return {name: data_path("models", f"{name}.pt") for name in ("conv", "md", "plt")}
     from lettersim.models.recipe import train_and_save
@@ -178,7 +177,7 @@ def _autonomy(out: Path, fast: bool, retrain: bool) -> dict:
     from lettersim import plotting
     from lettersim.experiments import height_change, height_sweep, table_markdown
 
-    paths = _checkpoints(out, fast, retrain)
+    paths = checkpoint_paths(out, fast, retrain)
     sweep = FAST_SWEEP if fast else FULL_SWEEP
     names = {"conv": "CONV", "md": "MD", "plt": "PLT"}
     summaries, trials = height_sweep({names[k]: p for k, p in paths.items()}, progress=False, **sweep)

@@ -55,6 +55,7 @@ from tqdm.auto import tqdm
 
 from lettersim._io import atomic_write_text
 from lettersim.checks import check_range, check_size, period_steps
+from lettersim.identified import identified_or_nominal
 from lettersim.params import MODEL_PERIOD_S, SUCCESS_F1
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
@@ -322,10 +323,9 @@ def run_sweep(
     which skipped.
     """
     from lettersim.data import Dataset
-    from lettersim.data.dataset import _sha256
+    from lettersim.data.dataset import file_sha256
     from lettersim.models.recipe import DATASET_NAME
     from lettersim.paths import data_path
-    from lettersim.sysid import identified_or_nominal
 
     if not isinstance(cfg, SweepConfig):
         raise ValueError(f"cfg = {cfg!r} must be a SweepConfig")
@@ -338,7 +338,7 @@ def run_sweep(
     out_dir = Path(out_dir)
     dataset_path = (Path(data) if data is not None else data_path("demos")) / DATASET_NAME
     dataset = Dataset.load(dataset_path)
-    sha = _sha256(dataset_path.with_suffix(".npz"))
+    sha = file_sha256(dataset_path.with_suffix(".npz"))
     control = identified_or_nominal()
     specs = {cell: _cell_config(cfg, cell, sha, control) for cell in cfg.cells}
     records = {}

@@ -1,4 +1,11 @@
-"""The Control issue's targets, measured on a full 15 s letter at 10, 40 and 70 mm."""
+"""Bilateral control on a full 15 s letter at 10, 40 and 70 mm, against these criteria:
+
+- free motion: |theta_m - theta_s| below 0.01 rad RMS on every joint;
+- action and reaction: RMS(tau_res_m + tau_res_s) / RMS(tau_res_s) < 0.10 while writing;
+- the slave's letter: coverage and precision of the reference both >= 0.95;
+- writing force: mean between 0.5 and 2 N, inside that band >= 90 % of the writing time;
+- the RFOB's force estimate correlates >= 0.9 with the pen force.
+"""
 
 import numpy as np
 import pytest

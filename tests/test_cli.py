@@ -47,7 +47,7 @@ def test_reproduce_retrain_trains_all_three_into_out(tmp_path, monkeypatch):
     from lettersim.models import load_checkpoint
 
     monkeypatch.setattr(rep, "RETRAIN_FAST_EPOCHS", 2)
-    paths = rep._checkpoints(tmp_path, fast=True, retrain=True)
+    paths = rep.checkpoint_paths(tmp_path, fast=True, retrain=True)
     assert set(paths) == {"conv", "md", "plt"}
     for name, path in paths.items():
         assert path.parent == tmp_path / "models" and path.with_suffix(".json").exists()

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from lettersim import spectrum
+from lettersim.collect import collect
 from lettersim.data import Dataset, DatasetError, MinMax, band_split, g_low_rad_s, resample
-from lettersim.data.collect import collect
 from lettersim.params import TRUE_MASTER, TRUE_SLAVE
 
 
@@ -104,3 +104,10 @@ def test_spectrum_energy_and_suggested_period():
     # a 100 rad/s sine needs pi / T > 100 rad/s: T < 31 ms
     assert spectrum.suggest_period(fast, 1e-3)[0] < 0.032
     assert spectrum.suggest_period(slow, 1e-3)[0] > 0.3
+
+
+def test_collect_alias_for_notebook_03():
+    import lettersim.collect
+    import lettersim.data.collect
+
+    assert lettersim.data.collect.collect is lettersim.collect.collect

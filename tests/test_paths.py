@@ -10,7 +10,7 @@ from lettersim.paths import DataNotFound, data_dir, data_path
 def test_checkout_data_without_the_variable(monkeypatch, tmp_path):
     monkeypatch.delenv("LETTERSIM_DATA", raising=False)
     monkeypatch.chdir(tmp_path)  # the working directory plays no part
-    assert data_dir() == paths._CHECKOUT_DATA
+    assert data_dir() == paths.CHECKOUT_DATA
     assert (data_dir() / "demos" / "demos_20ms.npz").is_file()
     assert data_path("demos", "demos_20ms.npz") == data_dir() / "demos" / "demos_20ms.npz"
     assert data_path("demos", "demos_20ms").with_suffix(".json").is_file()  # a stem, as Dataset.load takes
@@ -33,7 +33,7 @@ def test_variable_pointing_nowhere(monkeypatch, tmp_path):
 
 def test_installed_copy_without_data_says_where_it_looked(monkeypatch, tmp_path):
     monkeypatch.delenv("LETTERSIM_DATA", raising=False)
-    monkeypatch.setattr(paths, "_CHECKOUT_DATA", tmp_path / "site-packages" / "data")
+    monkeypatch.setattr(paths, "CHECKOUT_DATA", tmp_path / "site-packages" / "data")
     with pytest.raises(DataNotFound) as err:
         data_dir()
     msg = str(err.value)

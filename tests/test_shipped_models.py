@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from lettersim.data import Dataset
-from lettersim.data.dataset import _sha256
+from lettersim.data.dataset import file_sha256
 from lettersim.experiments import evaluate_model
 from lettersim.models import build_model, fit, load_checkpoint
 from lettersim.paths import data_path
@@ -36,7 +36,7 @@ def test_shipped_checkpoint_is_a_full_default_training(name, folder):
     assert len(ck.history.train_loss) == 2000
     noise = " --input-noise 0" if folder else ""
     retrain = f"python -m lettersim train --model {name} --data data/demos --out data/models/{folder}{name}.pt{noise}"
-    assert ck.meta["dataset"]["npz_sha256"] == _sha256(DATASET.with_suffix(".npz")), (
+    assert ck.meta["dataset"]["npz_sha256"] == file_sha256(DATASET.with_suffix(".npz")), (
         f"the shipped dataset changed since data/models/{name}.pt was trained: run `{retrain}`"
     )
     summary = json.loads((MODELS / f"{folder}{name}.json").read_text())

@@ -199,11 +199,11 @@ def test_the_shipped_sweep_is_what_this_code_computes_from_the_shipped_data():
     configuration finds every cell done (nothing retrained), so its numbers are this code's."""
     import tempfile
 
-    from lettersim.data.dataset import _sha256
+    from lettersim.data.dataset import file_sha256
 
     shipped = data_path("sweep")
     summary = json.loads((shipped / "summary.json").read_text())
-    assert summary["dataset"]["npz_sha256"] == _sha256(data_path("demos", "demos_20ms.npz")), (
+    assert summary["dataset"]["npz_sha256"] == file_sha256(data_path("demos", "demos_20ms.npz")), (
         "the shipped dataset changed since data/sweep was made: rerun the sweep command in the README"
     )
     cfg = SweepConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in summary["config"].items()})

@@ -82,8 +82,8 @@ def test_world_i_of_a_batch_is_bit_identical_to_it_run_alone():
     for i, w in enumerate(alone):
         qb = np.concatenate(batch.theta_true())[[i, 3 + i]]
         assert np.array_equal(qb, np.concatenate(w.theta_true()))
-        assert np.array_equal(batch._qpos[i], raw[i].qpos)  # and to plain mj_step on one MjData
-    assert not np.array_equal(batch._qpos[0], batch._qpos[1])  # the worlds really differ
+        assert np.array_equal(batch.qpos()[i], raw[i].qpos)  # and to plain mj_step on one MjData
+    assert not np.array_equal(batch.qpos()[0], batch.qpos()[1])  # the worlds really differ
 
 
 def test_encoders_are_quantised_and_noisy():
@@ -106,7 +106,8 @@ def test_same_seed_same_noise_other_seed_other_noise():
 def test_torques_saturate_at_the_motor_limits():
     world = TouchPairWorld(1, 40.0)
     world.step(np.full((1, 3), 10.0), np.full((1, 3), -10.0))
-    np.testing.assert_allclose(world._ctrl[0, :6], list(world.master.tau_max_nm) + [-t for t in world.slave.tau_max_nm])
+    tau_max = list(world.master.tau_max_nm) + [-t for t in world.slave.tau_max_nm]
+    np.testing.assert_allclose(world.ctrl()[0, :6], tau_max)
 
 
 @pytest.mark.parametrize(

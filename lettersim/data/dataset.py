@@ -28,7 +28,8 @@ class DatasetError(ValueError):
     """A dataset file is missing, truncated, corrupted or does not match its sidecar."""
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path: Path) -> str:
+    """Hex SHA-256 of a file's bytes (read in 1 MiB blocks)."""
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -104,7 +105,7 @@ class Dataset:
             "channels": CHANNELS,
             "demo_meta": [d.meta for d in self.demos],
             "npz_file": npz.name,
-            "npz_sha256": _sha256(npz),
+            "npz_sha256": file_sha256(npz),
         }
         atomic_write(sidecar, lambda tmp: Path(tmp).write_text(json.dumps(meta, indent=1)))
         return npz, sidecar
@@ -123,7 +124,7 @@ class Dataset:
             raise DatasetError(f"{sidecar}: not valid JSON ({err}); the sidecar is corrupted") from err
         if meta.get("format") != FORMAT:
             raise DatasetError(f"{sidecar}: format {meta.get('format')!r}, expected {FORMAT!r}")
-        if _sha256(npz) != meta.get("npz_sha256"):
+        if file_sha256(npz) != meta.get("npz_sha256"):
             raise DatasetError(
                 f"{npz}: its SHA-256 does not match {sidecar.name}: the file is truncated, corrupted or "
                 "from another dataset; collect it again"

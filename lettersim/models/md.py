@@ -38,7 +38,7 @@ from lettersim.checks import check_cutoff, check_size, period_steps
 from lettersim.control.filters import LowPass
 from lettersim.data.preprocess import MinMax, band_split
 from lettersim.data.windows import gather
-from lettersim.models.multirate import _check_step_input
+from lettersim.models.multirate import check_step_input
 from lettersim.models.net import CellNet, LSTMNet, SeqModel, to_float32, to_tensor, with_seed
 from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
 
@@ -149,7 +149,7 @@ class MDModel(SeqModel):
 
     def prepare(self, x: np.ndarray, y: np.ndarray) -> dict[str, torch.Tensor]:
         """Streams x_high, y_high (N, T-1, 9) at 20 ms; x_low, y_low (N, J-1, 9) at 400 ms (normalised)."""
-        norm = self._require_normaliser()
+        norm = self.require_normaliser()
         (xl, xh), (yl, yh) = self.split(x), self.split(y)
         xl, yl = self.low_stream(xl), self.low_stream(yl)
         return {
@@ -185,7 +185,7 @@ class MDModel(SeqModel):
 
     def predict_bands(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Raw trials x (N, T, 9) -> (RNN_HIGH's output (N, T, 9), RNN_LOW's outputs (N, J, 9)), raw units."""
-        norm = self._require_normaliser()
+        norm = self.require_normaliser()
         xl, xh = self.split(x)
         with torch.inference_mode():
             yh = self.rnn_high(to_tensor(norm["x_high"](xh))).numpy()
@@ -221,7 +221,7 @@ class MDStepper:
     """
 
     def __init__(self, model: MDModel) -> None:
-        self.norm = model._require_normaliser()
+        self.norm = model.require_normaliser()
         self.cfg = model.config
         self.high, self.low = CellNet(model.rnn_high), CellNet(model.rnn_low)
         self.n = 0
@@ -236,7 +236,7 @@ class MDStepper:
         self.p_old = self.p_new = np.zeros((n, 9))
 
     def cell_step(self, x: np.ndarray) -> np.ndarray:
-        x = _check_step_input(x, self.n)
+        x = check_step_input(x, self.n)
         if self.k == 0:
             self.lpf.reset(x)
         low = self.lpf.step(x)

@@ -121,7 +121,7 @@ class MultiRateLSTM(SeqModel):
 
     def prepare(self, x: np.ndarray, y: np.ndarray) -> dict[str, torch.Tensor]:
         """Streams x (N, T-1, 9): held inputs at k; y (N, T-1, 9): master at k + 1 (normalised)."""
-        norm = self._require_normaliser()
+        norm = self.require_normaliser()
         xn = self.hold(norm["x"](x))
         return {"x": to_tensor(xn[:, :-1]), "y": to_tensor(norm["y"](y)[:, 1:])}
 
@@ -134,7 +134,7 @@ class MultiRateLSTM(SeqModel):
         return F.mse_loss(self.net(xb)[:, burn_in:], yb[:, burn_in:])
 
     def predict(self, x: np.ndarray) -> np.ndarray:
-        norm = self._require_normaliser()
+        norm = self.require_normaliser()
         xn = self.hold(norm["x"](np.asarray(x, dtype=float)))
         with torch.inference_mode():
             out = self.net(to_tensor(xn)).numpy()  # (N, T, 9)
@@ -155,7 +155,7 @@ class MultiRateStepper:
     """
 
     def __init__(self, model: MultiRateLSTM) -> None:
-        norm = model._require_normaliser()
+        norm = model.require_normaliser()
         self.x_mm, self.y_mm = norm["x"], norm["y"]
         self.periods = model.config.periods_steps
         self.net = CellNet(model.net)
@@ -170,7 +170,7 @@ class MultiRateStepper:
         self.net.reset(n)
 
     def cell_step(self, x: np.ndarray) -> np.ndarray:
-        x = _check_step_input(x, self.n)
+        x = check_step_input(x, self.n)
         for cols, p in zip(GROUPS.values(), self.periods, strict=True):
             if self.k % p == 0:
                 self.held[:, cols] = x[:, cols]
@@ -182,7 +182,8 @@ class MultiRateStepper:
         return self.cell_step(np.concatenate([theta_s, dtheta_s, tau_s], axis=1))
 
 
-def _check_step_input(x, n: int) -> np.ndarray:
+def check_step_input(x, n: int) -> np.ndarray:
+    """One closed-loop step's input as floats, shape (n, 9); ``ValueError`` before reset or on a wrong shape."""
     if n == 0:
         raise ValueError("call reset(n) before the first step")
     x = np.asarray(x, dtype=float)

@@ -150,7 +150,8 @@ class SeqModel(nn.Module):
         """A stateful one-step model for the closed loop (see ``MultiRateStepper``, ``MDStepper``)."""
         raise NotImplementedError
 
-    def _require_normaliser(self) -> dict[str, MinMax]:
+    def require_normaliser(self) -> dict[str, MinMax]:
+        """The fitted min-max normalisers per group; ``ValueError`` if the model was never trained."""
         if self.normaliser is None:
             raise ValueError(f"{self.name}: no normaliser yet; train the model with fit() or load a checkpoint")
         return self.normaliser

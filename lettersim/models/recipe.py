@@ -13,8 +13,9 @@ from pathlib import Path
 import torch
 
 from lettersim._io import atomic_write_text
+from lettersim._version import __version__
 from lettersim.data import Dataset
-from lettersim.data.dataset import _sha256
+from lettersim.data.dataset import file_sha256
 from lettersim.models.checkpoint import save_checkpoint
 from lettersim.models.train import TrainConfig, build_model, evaluate, fit
 
@@ -60,14 +61,12 @@ def train_and_save(
         "one_step_rmse_val": errors["rmse"],
         "copy_slave_rmse_val": errors["copy_rmse"],
         "units": errors["units"],
-        "dataset": {"path": str(dataset_path), "npz_sha256": _sha256(dataset_path.with_suffix(".npz"))},
+        "dataset": {"path": str(dataset_path), "npz_sha256": file_sha256(dataset_path.with_suffix(".npz"))},
         "torch_version": str(torch.__version__),
         "threads": torch.get_num_threads(),
         "machine": platform.processor() or platform.machine(),
     }
     save_checkpoint(out, net, cfg, history, meta={"dataset": summary["dataset"], "command": summary["command"]})
-    from lettersim import __version__
-
     summary["lettersim_version"] = __version__
     atomic_write_text(out.with_suffix(".json"), json.dumps(summary, indent=1) + "\n")
     return summary

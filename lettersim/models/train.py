@@ -183,6 +183,11 @@ def keep_freed_memory() -> bool:
 _MALLOC_TUNED: bool | None = None
 
 
+def malloc_tuned() -> bool | None:
+    """Whether ``keep_freed_memory`` took effect in this process; None while it has not been called."""
+    return _MALLOC_TUNED
+
+
 def _cpus() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 

@@ -9,6 +9,7 @@ from lettersim.checks import check_range
 from lettersim.control.bilateral import BilateralController
 from lettersim.control.observers import friction_gravity
 from lettersim.data.demo import Demo
+from lettersim.identified import identified_or_nominal
 from lettersim.operator.human import HumanConfig, Operator
 from lettersim.operator.letters import LETTER_A, Letter
 from lettersim.params import TRUE_MASTER, TRUE_SLAVE, EncoderConfig, Gains, Timing, tip_z_m
@@ -43,8 +44,6 @@ class Teleop:
         n = len(heights)
         if control_master is None or control_slave is None:
             # the DOB/RFOB use the identified parameters, as on the real device
-            from lettersim.sysid import identified_or_nominal
-
             control_master, control_slave = identified_or_nominal()
         trial_ids = list(range(n)) if trial_ids is None else list(trial_ids)
         self.world = TouchPairWorld(
@@ -75,7 +74,7 @@ class Teleop:
         """One control period for all worlds; returns (tau_cmd (N, 6), both arms' state, hand force)."""
         w = self.world
         tau, st = self.ctl.step6(self._theta)
-        sensor = w._sensor  # the hand feels the stylus, the eye sees the pen (last step's state)
+        sensor = w.sensordata  # the hand feels the stylus, the eye sees the pen (last step's state)
         f = self.operator.force(w.time_s, sensor[:, 4:7] - self._base_m, sensor[:, 7:10], sensor[:, 1:4] - self._base_s)
         w.step6(tau, f)
         self._theta = w.encoders()

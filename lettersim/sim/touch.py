@@ -147,7 +147,8 @@ def _arm_xml(name: str, params: ArmParams, base, armature, pen: bool) -> str:
     """
 
 
-def _pair_xml(master: ArmParams, slave: ArmParams, arm_m, arm_s, layout: PairLayout, height_mm: float) -> str:
+def pair_xml(master: ArmParams, slave: ArmParams, arm_m, arm_s, layout: PairLayout, height_mm: float) -> str:
+    """The MJCF text of the pair: both arms (``arm_m`` / ``arm_s``: per-joint armature [kg m^2]) and the paper."""
     px, py = layout.paper_center
     arms = {
         "master": _arm_xml("master", master, layout.master_base, arm_m, pen=False),
@@ -225,7 +226,7 @@ def _mass_diag(model: mujoco.MjModel, arm: str, theta: np.ndarray) -> np.ndarray
 @functools.lru_cache(maxsize=16)
 def _build_cached(master: ArmParams, slave: ArmParams, layout: PairLayout, height_mm: float) -> mujoco.MjModel:
     zero = (0.0, 0.0, 0.0)
-    bare = mujoco.MjModel.from_xml_string(_pair_xml(master, slave, zero, zero, layout, height_mm))
+    bare = mujoco.MjModel.from_xml_string(pair_xml(master, slave, zero, zero, layout, height_mm))
     armature = {}
     for arm, params in (("master", master), ("slave", slave)):
         body = _mass_diag(bare, arm, nominal_theta(params, layout))
@@ -236,7 +237,7 @@ def _build_cached(master: ArmParams, slave: ArmParams, layout: PairLayout, heigh
                 f"more than J = {np.round(params.j * 1e3, 3).tolist()}; lower J or the link masses"
             )
     return mujoco.MjModel.from_xml_string(
-        _pair_xml(master, slave, armature["master"], armature["slave"], layout, height_mm)
+        pair_xml(master, slave, armature["master"], armature["slave"], layout, height_mm)
     )
 
 

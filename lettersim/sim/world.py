@@ -193,6 +193,23 @@ class TouchPairWorld:
         mujoco.mj_forward(self.model, data)
         return data
 
+    @property
+    def sensordata(self) -> np.ndarray:
+        """All worlds' sensor readings, (N, n_sensors), one step behind: a live view, read it, never write.
+
+        Columns: 0 pen force [N], 1:4 pen tip [m], 4:7 master tip [m], 7:10 master tip velocity [m/s]
+        (the accessors below return copies of these).
+        """
+        return self._sensor
+
+    def ctrl(self) -> np.ndarray:
+        """The motor commands last applied, (N, n_actuators) [N m] (a copy; saturated at tau_max)."""
+        return self._ctrl.copy()
+
+    def qpos(self) -> np.ndarray:
+        """MuJoCo's joint positions of every world, (N, nq) (a copy)."""
+        return self._qpos.copy()
+
     def contact_force_n(self) -> np.ndarray:
         """True normal force of the pen on the paper, shape (N,) [N] (one step behind)."""
         return self._sensor[:, 0].copy()

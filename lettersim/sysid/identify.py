@@ -133,7 +133,7 @@ class Fit:
         return float(np.sqrt(np.mean((self.measured - self.fitted) ** 2) / np.mean(self.measured**2)))
 
 
-def _lstsq(
+def lstsq(
     phi: np.ndarray, y: np.ndarray, names: Sequence[str], what: str, hint: str, min_rows: int | None = None
 ) -> np.ndarray:
     """Least squares with checks: enough rows, no zero column, a well-conditioned regressor."""
@@ -196,7 +196,7 @@ def identify_gravity(recs: Sequence[Recording], arm: str) -> tuple[tuple[float, 
         )
     phi2 = np.stack([c2, s3], axis=1)
     # one row per pose: a handful of well-spread poses determine three coefficients
-    gc1, gc2 = _lstsq(phi2, tq[:, 1], ("cos th2", "sin th3"), "gravity tau2", hint, min_rows=3)
+    gc1, gc2 = lstsq(phi2, tq[:, 1], ("cos th2", "sin th3"), "gravity tau2", hint, min_rows=3)
     gc3 = float(s3 @ tq[:, 2] / (s3 @ s3))
     rows = np.arange(len(th), dtype=float)
     fits = [
@@ -281,7 +281,7 @@ def identify_inertia(
             other = 2 if m == 1 else 1
             phi, names = np.stack([ddq[:, m], ddq[:, other], one], axis=1), (f"ddq{m + 1}", f"ddq{other + 1}", "1")
         y = tg[:, m]
-        p = _lstsq(phi, y, names, f"inertia J{m + 1}", hint)
+        p = lstsq(phi, y, names, f"inertia J{m + 1}", hint)
         fit = Fit(f"inertia tau{m + 1}", t, y - p[2], phi[:, :2] @ p[:2], {f"J{m + 1}_kg_m2": float(p[0])})
         if 1 - fit.rel_residual**2 < MIN_INERTIA_R2:
             raise ValueError(

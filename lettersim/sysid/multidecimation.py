@@ -29,7 +29,7 @@ from lettersim.control.filters import lowpass_coeffs
 from lettersim.params import EncoderConfig
 from lettersim.sim.touch import build_pair_model, effective_params
 from lettersim.sysid.experiments import DT_S, Plan, Recording, fade_envelope, multisine, nominal_pose, run_plans
-from lettersim.sysid.identify import Preprocess, _lstsq, check_saturation, derivatives, lowpass, window_rows
+from lettersim.sysid.identify import Preprocess, check_saturation, derivatives, lowpass, lstsq, window_rows
 
 __all__ = [
     "Band",
@@ -104,7 +104,7 @@ def fit_joint1(
     idx = window_rows(window, pre, pre.period_s)
     phi = np.stack([ddth[idx], dth[idx], np.ones(len(idx))], axis=1)
     hint = f"lengthen the experiment or lower the decimation ({pre.decimation})"
-    j, d, c = _lstsq(phi, tf[idx], ("ddtheta1", "dtheta1", "1"), f"{what} (cut-off {pre.cutoff_rad_s} rad/s)", hint)
+    j, d, c = lstsq(phi, tf[idx], ("ddtheta1", "dtheta1", "1"), f"{what} (cut-off {pre.cutoff_rad_s} rad/s)", hint)
     return {"J": float(j), "D": float(d), "c": float(c)}
 
 

@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 from lettersim.params import ArmParams
-from lettersim.sim.touch import PairLayout, _pair_xml, build_pair_model, device_to_joint, effective_params
+from lettersim.sim.touch import PairLayout, build_pair_model, device_to_joint, effective_params, pair_xml
 from lettersim.sysid.experiments import SYSID_GUESS, SYSID_PAPER_HEIGHT_MM, Recording
 from lettersim.sysid.identify import derivatives, lowpass
 
@@ -98,7 +98,7 @@ def _guess_spec() -> tuple[mujoco.MjSpec, dict[str, np.ndarray]]:
     for a in ARMS:
         dofs = [model.joint(f"{a}_j{j + 1}").dofadr[0] for j in range(3)]
         arm[a] = model.dof_armature[dofs].copy()
-    xml = _pair_xml(SYSID_GUESS, SYSID_GUESS, arm["master"], arm["slave"], PairLayout(), SYSID_PAPER_HEIGHT_MM)
+    xml = pair_xml(SYSID_GUESS, SYSID_GUESS, arm["master"], arm["slave"], PairLayout(), SYSID_PAPER_HEIGHT_MM)
     spec = mujoco.MjSpec.from_string(xml)
     start = {}
     for a in ARMS:

@@ -1,0 +1,75 @@
+"""Collecting the paper's training data: 15 trials of 15 s at each of 10, 40 and 70 mm."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from lettersim._version import __version__
+from lettersim.checks import check_range
+from lettersim.data.dataset import Dataset
+from lettersim.data.demo import Demo
+from lettersim.identified import identified_or_nominal
+from lettersim.metrics import letter_score, writing_force
+from lettersim.operator.teleop import teleoperate
+from lettersim.params import TRAINED_HEIGHTS_MM, Gains, Timing
+
+__all__ = ["collect", "PAPER_HEIGHTS_MM"]
+
+PAPER_HEIGHTS_MM = TRAINED_HEIGHTS_MM  # Sec. V-A
+
+
+def _with_scores(demo: Demo) -> Demo:
+    """Record, at 1 kHz and at collection time, how legible the letter is and how hard it pressed."""
+    score = letter_score(demo.ink_xy_mm, demo.reference_strokes_mm)
+    force = writing_force(demo.f_contact_n, demo.period_s)
+    meta = dict(demo.meta)
+    meta["letter"] = {"coverage": score.coverage, "precision": score.precision, "legible": score.legible()}
+    meta["writing_force_n"] = {"mean": force.mean_n, "p5": force.p5_n, "p95": force.p95_n, "in_band": force.in_band}
+    return replace(demo, meta=meta)
+
+
+def collect(
+    heights_mm=PAPER_HEIGHTS_MM,
+    trials: int = 15,
+    duration_s: float = 15.0,
+    seed: int = 0,
+    gains: Gains = Gains(),
+    control_params=None,
+    progress: bool = True,
+) -> Dataset:
+    """All trials at once, batched (trial k of height h is world k of one batch); 1 kHz.
+
+    ``control_params``: (master, slave) ``ArmParams`` for the DOB/RFOB; by default the
+    identified ones (``data/identified_params.json``) where they exist, else the nominal.
+    """
+    heights = [float(h) for h in np.atleast_1d(heights_mm)]
+    if not isinstance(trials, (int, np.integer)) or trials < 1:
+        raise ValueError(f"trials = {trials!r} must be an integer >= 1")
+    check_range("duration_s", duration_s, 0.1, 120.0, "s")
+    if control_params is None:
+        control_params = identified_or_nominal()
+    master, slave = control_params
+    per_world = np.repeat(heights, trials)
+    demos = teleoperate(
+        per_world,
+        duration_s,
+        seed=seed,
+        gains=gains,
+        control_master=master,
+        control_slave=slave,
+        progress=progress,
+    )
+    demos = [_with_scores(d) for d in demos]
+    meta = {
+        "lettersim_version": __version__,
+        "seed": seed,
+        "heights_mm": heights,
+        "trials_per_height": int(trials),
+        "duration_s": duration_s,
+        "gains": gains.__dict__,
+        "control_period_s": Timing().control_period_s,
+        "control_params": {"master": master.as_dict(), "slave": slave.as_dict()},
+    }
+    return Dataset(tuple(demos), meta)
