@@ -5,17 +5,28 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
+from pathlib import Path
 
+from lettersim.bench import BENCHES
+from lettersim.collect import collect
+from lettersim.data import Dataset
+from lettersim.data.export import export_lerobot
+from lettersim.experiments import evaluate_model, score_files, summarise
+from lettersim.models import MODELS
+from lettersim.models.recipe import train_and_save
 from lettersim.params import TRAINED_HEIGHTS_MM
-from lettersim.paths import DataNotFound
-from lettersim.sysid import format_table_ii, param_values, peer_identify, run_sysid, save_identified, table_ii
+from lettersim.paths import DataNotFound, data_dir, data_path
+from lettersim.reproduce import reproduce
+from lettersim.sweep import BACKENDS, SweepConfig, run_sweep
+from lettersim.sysid import format_table_ii, peer_identify, peer_json, run_sysid, save_identified, table_ii
 
 __all__ = ["main"]
 
+SWEEP = SweepConfig()  # the sweep command's defaults
+
 
 def _bench(args: argparse.Namespace) -> int:
-    from lettersim.bench import BENCHES
-
     kwargs = {}
     if args.worlds is not None:
         kwargs["n_worlds"] = args.worlds
@@ -35,12 +46,6 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _collect(args: argparse.Namespace) -> int:
-    import time
-    from pathlib import Path
-
-    from lettersim.collect import collect
-    from lettersim.paths import data_dir
-
     out = Path(args.out) if args.out is not None else data_dir() / "demos"
     t0 = time.perf_counter()
     ds = collect(args.heights_mm, args.trials, args.duration_s, seed=args.seed, progress=not args.json)
@@ -55,8 +60,6 @@ def _collect(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from lettersim.experiments import evaluate_model, summarise
-
     scores = evaluate_model(
         args.model, args.heights_mm, args.seeds, args.duration_s, save_trials=args.save_trials, progress=not args.json
     )
@@ -73,16 +76,12 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from lettersim.reproduce import reproduce
-
     summary = reproduce(args.out, fast=args.fast, retrain=args.retrain)
     print(json.dumps(summary, indent=1))
     return 0
 
 
 def _score(args: argparse.Namespace) -> int:
-    from lettersim.experiments import score_files
-
     result = score_files(args.path)
     if args.json:
         print(json.dumps(result))
@@ -95,10 +94,6 @@ def _score(args: argparse.Namespace) -> int:
 
 
 def _export(args: argparse.Namespace) -> int:
-    from lettersim.data import Dataset
-    from lettersim.data.export import export_lerobot
-    from lettersim.paths import data_path
-
     source = args.data if args.data is not None else data_path("demos", "demos_20ms")
     out = export_lerobot(Dataset.load(source), args.out)
     print(json.dumps({"format": args.format, "source": str(source), "out": str(out)}))
@@ -106,8 +101,6 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from lettersim.sweep import SweepConfig, run_sweep
-
     backend = args.backend or ("dask" if args.scheduler else "joblib")
     if args.scheduler is not None and backend != "dask":
         raise ValueError(f"--scheduler applies to --backend dask only, not to {backend!r}")
@@ -142,14 +135,7 @@ def _sysid(args: argparse.Namespace) -> int:
     if args.peer:
         peer = peer_identify(report.recordings)
         extra = {"peer": {"master": peer.master, "slave": peer.slave}}
-        result["peer"] = {
-            "identified": {arm: param_values(peer.arm(arm)) for arm in ("master", "slave")},
-            "rel_error": {
-                arm: {k: v / param_values(report.true[arm])[k] - 1 for k, v in param_values(peer.arm(arm)).items()}
-                for arm in ("master", "slave")
-            },
-            "seconds": peer.seconds,
-        }
+        result["peer"] = peer_json(peer, report.true)
     path = save_identified(
         report.identification.master,
         report.identification.slave,
@@ -175,9 +161,6 @@ def _sysid(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from lettersim.models.recipe import train_and_save
-    from lettersim.paths import data_path
-
     summary = train_and_save(
         args.model,
         args.data if args.data is not None else data_path("demos"),
@@ -192,8 +175,6 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from lettersim.bench import BENCHES
-
     parser = argparse.ArgumentParser(prog="python -m lettersim", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("bench", help="run a benchmark and print its figures")
@@ -242,13 +223,24 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="train and score a multi-rate LSTM per (theta, tau) sampling period")
     p.add_argument("--out", default="results/sweep", help="output folder, one JSON per cell (default: results/sweep)")
     p.add_argument("--data", default=None, help="dataset folder holding demos_20ms (default: the shipped demos/)")
-    p.add_argument("--theta-periods-ms", type=float, nargs="+", default=[20.0, 200.0, 400.0])
-    p.add_argument("--tau-periods-ms", type=float, nargs="+", default=[20.0, 100.0])
-    p.add_argument("--epochs", type=int, default=2000, help="mini-batch updates per cell (default 2000)")
-    p.add_argument("--heights-mm", type=float, nargs="+", default=[25.0, 55.0, 85.0])
-    p.add_argument("--duration-s", type=float, default=45.0, help="three letters (default 45 s)")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds, one run each (default 0)")
-    p.add_argument("--backend", choices=["joblib", "dask", "serial"], default=None, help="default: joblib")
+    p.add_argument("--theta-periods-ms", type=float, nargs="+", default=[p * 1e3 for p in SWEEP.theta_periods_s])
+    p.add_argument("--tau-periods-ms", type=float, nargs="+", default=[p * 1e3 for p in SWEEP.tau_periods_s])
+    p.add_argument(
+        "--epochs", type=int, default=SWEEP.epochs, help=f"mini-batch updates per cell (default {SWEEP.epochs})"
+    )
+    p.add_argument("--heights-mm", type=float, nargs="+", default=list(SWEEP.heights_mm))
+    p.add_argument(
+        "--duration-s", type=float, default=SWEEP.duration_s, help=f"default {SWEEP.duration_s:g} s (three letters)"
+    )
+    seeds = " ".join(map(str, SWEEP.seeds))
+    p.add_argument(
+        "--seeds",
+        type=int,
+        nargs="+",
+        default=list(SWEEP.seeds),
+        help=f"training seeds, one run each (default {seeds})",
+    )
+    p.add_argument("--backend", choices=list(BACKENDS), default=None, help="default: joblib")
     p.add_argument("--jobs", type=int, default=2, help="cells at once (joblib; dask without --scheduler)")
     p.add_argument("--scheduler", default=None, help="a Dask scheduler address, e.g. tcp://host:8786")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
@@ -261,7 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--peer", action="store_true", help="also fit with mujoco.sysid (about 10 s more)")
     p.set_defaults(func=_sysid)
     p = sub.add_parser("train", help="train CONV, MD or PLT (Table III) and write a checkpoint")
-    p.add_argument("--model", required=True, choices=["conv", "md", "plt"])
+    p.add_argument("--model", required=True, choices=list(MODELS))
     p.add_argument("--data", default=None, help="dataset folder holding demos_20ms (default: the shipped demos/)")
     p.add_argument("--out", required=True, help="checkpoint file, e.g. data/models/plt.pt (a .json summary beside it)")
     p.add_argument("--epochs", type=int, default=None, help="mini-batch updates (default 2000, as in the paper)")

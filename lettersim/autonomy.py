@@ -23,6 +23,8 @@ from lettersim.checks import check_range
 from lettersim.control.bilateral import SlaveController, common_inertia
 from lettersim.control.observers import friction_gravity
 from lettersim.identified import identified_or_nominal
+from lettersim.operator.letters import LETTER_A
+from lettersim.operator.teleop import start_pose
 from lettersim.params import INK_THRESHOLD_N, EncoderConfig, Gains, Timing
 from lettersim.sim.world import TouchPairWorld
 
@@ -86,8 +88,8 @@ def run_autonomous(
     heights_mm,
     duration_s: float = 45.0,
     *,
-    theta0: np.ndarray,
-    reference_strokes_mm: np.ndarray,
+    theta0: np.ndarray | None = None,
+    reference_strokes_mm: np.ndarray | None = None,
     seed: int = 0,
     control_slave=None,
     control_master=None,
@@ -101,8 +103,9 @@ def run_autonomous(
 ) -> list[Trial]:
     """Let ``policy`` write on paper at ``heights_mm`` (N,) for ``duration_s``; one Trial per world.
 
-    theta0 (N, 3) or (3,): the slave's start pose [rad] (the demonstrations' start, hovering over
-    the first stroke). reference_strokes_mm (S, 2, 2) or (N, S, 2, 2): the letter to score against.
+    theta0 (N, 3) or (3,): the slave's start pose [rad]; default ``start_pose(heights_mm)``, the
+    demonstrations' start, hovering over the first stroke of A. reference_strokes_mm (S, 2, 2) or
+    (N, S, 2, 2): the letter to score against; default the letter A (``LETTER_A.strokes_mm``).
     control_slave / control_master: the DOB/RFOB parameters (the inertia of the law is their mean,
     as in teleoperation); height_change: (time_s, new_height_mm) applied to every world.
     letter_s: every ``letter_s`` seconds the policy starts a new letter (``policy.reset``: its
@@ -119,6 +122,10 @@ def run_autonomous(
     n = len(heights)
     if control_slave is None or control_master is None:
         control_master, control_slave = identified_or_nominal()
+    if theta0 is None:
+        theta0 = start_pose(heights)
+    if reference_strokes_mm is None:
+        reference_strokes_mm = LETTER_A.strokes_mm
     world = TouchPairWorld(n, heights, encoder=encoder, seed=seed, world_ids=range(n))
     theta0 = np.broadcast_to(np.asarray(theta0, dtype=float), (n, 3)).copy()
     world.reset(heights, theta0=theta0)

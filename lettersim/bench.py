@@ -17,9 +17,18 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+import torch
 
+from lettersim.autonomy import run_autonomous
+from lettersim.checks import check_range
 from lettersim.control.observers import friction_gravity
-from lettersim.params import TRAINED_HEIGHTS_MM
+from lettersim.data.windows import sample_windows
+from lettersim.experiments import evaluate_model, start_pose
+from lettersim.models import MODELS, TrainConfig, build_model, load_checkpoint
+from lettersim.models import train as training
+from lettersim.operator import LETTER_A
+from lettersim.operator.teleop import Teleop
+from lettersim.params import INK_THRESHOLD_N, TRAINED_HEIGHTS_MM, Timing
 from lettersim.paths import data_path
 from lettersim.sim.kinematics import tip_jacobian
 from lettersim.sim.world import TouchPairWorld
@@ -120,8 +129,6 @@ def bench_sim(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dict:
 
 def bench_teleop(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dict:
     """Teleoperation (sim + sensors + bilateral controllers + operators) vs raw ``mj_step``."""
-    from lettersim.operator.teleop import Teleop
-
     if n_worlds < 1 or steps < 1 or repeats < 1:
         raise ValueError(f"n_worlds, steps, repeats = {n_worlds}, {steps}, {repeats}; each must be >= 1")
     heights = np.resize(TRAINED_HEIGHTS_MM, n_worlds)
@@ -155,12 +162,6 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
     shaped like the shipped dataset (the cost does not depend on the values). ``n_worlds``
     (the CLI's ``--worlds``) is ignored: training has no worlds.
     """
-    import torch
-
-    from lettersim.data.windows import sample_windows
-    from lettersim.models import MODELS, TrainConfig, build_model
-    from lettersim.models import train as training
-
     if steps < 1 or repeats < 1:
         raise ValueError(f"steps, repeats = {steps}, {repeats}; each must be >= 1")
     cfg = TrainConfig()
@@ -267,8 +268,6 @@ class _TickClock:
 
 def _jittered_start(heights_mm: np.ndarray, unjittered: int) -> np.ndarray:
     """Start angles (N, 3) [rad]: the first ``unjittered`` worlds as in training, the rest moved <= 2 mm."""
-    from lettersim.experiments import start_pose
-
     jitter = np.random.default_rng(0).uniform(-2.0, 2.0, (len(heights_mm), 3)) * [1.0, 1.0, 0.0]  # [mm]
     jitter[:unjittered] = 0.0
     return start_pose(heights_mm, jitter_mm=jitter)
@@ -276,10 +275,6 @@ def _jittered_start(heights_mm: np.ndarray, unjittered: int) -> np.ndarray:
 
 def _clocked_rollout(clock: _TickClock, heights_mm: np.ndarray, theta0: np.ndarray) -> list:
     """``run_autonomous`` just long enough to reach the clock's last tick; the Trials."""
-    from lettersim.autonomy import run_autonomous
-    from lettersim.operator import LETTER_A
-    from lettersim.params import Timing
-
     clock.arm()
     duration_s = (clock.last + 1) * Timing().model_period_s
     return run_autonomous(
@@ -315,11 +310,6 @@ def bench_rollout(
     ``sweep_repeats``). Scoring 3 s of ink costs somewhat less than scoring 45 s (the score
     subsamples the ink to at most 4000 points), which this leaves out.
     """
-    from lettersim.checks import check_range
-    from lettersim.experiments import evaluate_model
-    from lettersim.models import load_checkpoint
-    from lettersim.params import INK_THRESHOLD_N, Timing
-
     if n_worlds < 1 or steps < 1 or repeats < 1 or sweep_repeats < 1:
         raise ValueError(
             f"n_worlds, steps, repeats, sweep_repeats = {n_worlds}, {steps}, {repeats}, {sweep_repeats}; "

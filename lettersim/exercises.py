@@ -12,6 +12,8 @@ from dataclasses import fields
 
 import numpy as np
 
+from lettersim.models import TrainConfig
+
 __all__ = [
     "NO_BREAK",
     "best_cell_ms",
@@ -128,8 +130,6 @@ def check_best_cell(answer_ms: tuple[float, float] | None, grid) -> str:
 
 def check_make_conv_write(answer: str | None) -> str:
     """Exercise 3: which ``TrainConfig`` field turns the paper's failing CONV into one that writes?"""
-    from lettersim.models import TrainConfig
-
     names = [f.name for f in fields(TrainConfig)]
     if answer is None:
         return "not answered yet: compare data/models/plain/conv.json with data/models/conv.json"

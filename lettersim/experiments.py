@@ -8,6 +8,7 @@ precision by covered cells, every stroke covered, the strokes in Fig. 9's order)
 success when it meets all of ``metrics.Criteria`` (F1 >= ``SUCCESS_F1`` among them; the 45
 human letters all do), and a height's success rate is the share of its letters that succeed.
 
+- ``train_and_write``: train one model, let it write alone at some heights, judge each run.
 - ``height_sweep``: models x heights x seeds, one batch per model.
 - ``height_change``: the paper's Fig. 11, the paper moved mid-letter, measured against the same
   run without the move.
@@ -15,6 +16,8 @@ human letters all do), and a height's success rate is the share of its letters t
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -23,15 +26,17 @@ import numpy as np
 from lettersim.autonomy import run_autonomous
 from lettersim.checks import check_range
 from lettersim.metrics import Criteria, letter_score, n_strokes, registered_letter_score, score_run, writing_force
-from lettersim.operator.letters import LETTER_A, Letter
-from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM, TRUE_SLAVE, tip_z_m
-from lettersim.sim.kinematics import inverse_kinematics
-from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM, PairLayout
+from lettersim.models import fit, load_checkpoint
+from lettersim.operator.letters import LETTER_A
+from lettersim.operator.teleop import start_pose
+from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM
+from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
 __all__ = [
     "SUCCESS_F1",
     "HeightChange",
     "TrialScore",
+    "Written",
     "evaluate_model",
     "height_change",
     "height_sweep",
@@ -39,20 +44,8 @@ __all__ = [
     "start_pose",
     "summarise",
     "table_markdown",
+    "train_and_write",
 ]
-
-
-def start_pose(heights_mm, letter: Letter = LETTER_A, above_mm: float = 15.0, jitter_mm=None) -> np.ndarray:
-    """Slave angles (N, 3) [rad] hovering ``above_mm`` over the letter's first stroke, as in training."""
-    h = np.atleast_1d(np.asarray(heights_mm, dtype=float))
-    apex = letter.home_mm
-    tip = np.zeros((len(h), 3))
-    tip[:, 0] = PairLayout().paper_forward_m + apex[1] * 1e-3
-    tip[:, 1] = -apex[0] * 1e-3
-    tip[:, 2] = tip_z_m(h + above_mm)
-    if jitter_mm is not None:
-        tip += np.asarray(jitter_mm, dtype=float) * 1e-3
-    return inverse_kinematics(tip, TRUE_SLAVE)
 
 
 @dataclass(frozen=True)
@@ -80,6 +73,55 @@ class TrialScore:
         return self.letters_ok / self.n_letters
 
 
+@dataclass(frozen=True, eq=False)
+class Written:
+    """One model trained, then writing alone: one Trial and its strict score per paper height."""
+
+    model: object  # the trained models.SeqModel
+    history: object  # models.History of its training
+    trials: list  # autonomy.Trial per height
+    runs: list  # metrics.RunScore per height (metrics.score_run: every letter of the run judged)
+    write_wall_s: float  # wall time of the writing and the scoring [s]
+
+
+def train_and_write(
+    model,
+    dataset,
+    train_cfg,
+    heights_mm,
+    duration_s: float = 45.0,
+    *,
+    seed: int = 0,
+    control=None,
+    progress: bool = False,
+    on_trained: Callable | None = None,
+) -> Written:
+    """Train ``model`` on ``dataset`` (``fit``), let it write alone at ``heights_mm``, judge each run.
+
+    The writing starts where the demonstrations start (``run_autonomous``'s default pose, over
+    the letter A's first stroke) with ``seed``'s sensor noise; each run is judged by the strict
+    score, ``metrics.score_run``, against the letter A. control: (master, slave) ArmParams for the
+    DOB/RFOB (default: the identified ones). progress: bars for training and writing.
+    on_trained(model, history): called between training and writing (a panel's progress line).
+    """
+    history = fit(model, dataset, train_cfg, progress=progress)
+    if on_trained is not None:
+        on_trained(model, history)
+    t0 = time.perf_counter()
+    master, slave = control if control is not None else (None, None)
+    trials = run_autonomous(
+        model.stepper(),
+        heights_mm,
+        duration_s,
+        seed=seed,
+        control_master=master,
+        control_slave=slave,
+        progress=progress,
+    )
+    runs = [score_run(tr.ink_xy_mm, tr.ink_t_s, tr.reference_strokes_mm, duration_s) for tr in trials]
+    return Written(model, history, trials, runs, time.perf_counter() - t0)
+
+
 def evaluate_model(
     model_path: str | Path,
     heights_mm,
@@ -93,8 +135,6 @@ def evaluate_model(
 
     Returns the scores, or (scores, trials) with ``return_trials``.
     """
-    from lettersim.models import load_checkpoint
-
     heights = [float(h) for h in np.atleast_1d(heights_mm)]
     for i, h in enumerate(heights):
         check_range(f"heights_mm[{i}]", h, *PAPER_HEIGHT_RANGE_MM, "mm")
@@ -347,8 +387,6 @@ def height_change(
     Both runs share the seed (encoder noise and start offset), so until ``at_s`` they are the
     same run; after it, their difference is the model's answer to the move.
     """
-    from lettersim.models import load_checkpoint
-
     for name, v in (("from_mm", from_mm), ("to_mm", to_mm)):
         check_range(name, v, *PAPER_HEIGHT_RANGE_MM, "mm")
     check_range("window_s", window_s, 0.1, 30.0, "s")

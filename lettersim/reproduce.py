@@ -17,11 +17,18 @@ from pathlib import Path
 
 import numpy as np
 
+from lettersim import spectrum
 from lettersim._io import atomic_write, atomic_write_text
+from lettersim.data import Dataset, g_low_rad_s
+from lettersim.experiments import height_change, height_sweep, table_markdown
 from lettersim.identified import identified_or_nominal
-from lettersim.params import TRAINED_HEIGHTS_MM
+from lettersim.metrics import teleop_report
+from lettersim.models.recipe import train_and_save
+from lettersim.operator import teleoperate
+from lettersim.params import PAPER_MASTER, PAPER_SLAVE, TRAINED_HEIGHTS_MM
 from lettersim.paths import data_path
 from lettersim.results import headline
+from lettersim.sim import TouchPairWorld, effective_params, workspace
 from lettersim.sysid import run_sysid
 
 __all__ = ["reproduce"]
@@ -38,9 +45,7 @@ def _foundation(out: Path) -> dict:
     import matplotlib.pyplot as plt
 
     from lettersim import plotting
-    from lettersim.params import PAPER_MASTER, PAPER_SLAVE
     from lettersim.render import render_world
-    from lettersim.sim import TouchPairWorld, effective_params, workspace
 
     world = TouchPairWorld(1, 40.0)
     fig, ax = plt.subplots(figsize=(6, 4.5))
@@ -74,8 +79,6 @@ def _control(out: Path) -> dict:
     import matplotlib.pyplot as plt
 
     from lettersim import plotting
-    from lettersim.metrics import teleop_report
-    from lettersim.operator import teleoperate
 
     master, slave = identified_or_nominal()
     demos = teleoperate(TRAINED_HEIGHTS_MM, 15.0, seed=0, control_master=master, control_slave=slave, progress=False)
@@ -102,8 +105,7 @@ def _control(out: Path) -> dict:
 def _demonstrations(out: Path) -> dict:
     import matplotlib.pyplot as plt
 
-    from lettersim import plotting, spectrum
-    from lettersim.data import Dataset, g_low_rad_s
+    from lettersim import plotting
 
     path = data_path("demos", "demos_20ms")
     ds = Dataset.load(path)
@@ -140,12 +142,10 @@ def _identification(out: Path, fast: bool) -> dict:
 
 
 def _models() -> dict:
-    import json as _json
-
     folder = data_path("models")
     rows = {}
     for name in ("conv", "md", "plt"):
-        info = _json.loads((folder / f"{name}.json").read_text())
+        info = json.loads((folder / f"{name}.json").read_text())
         rows[name] = {
             k: info[k] for k in ("epochs", "wall_s", "final_train_loss", "final_val_loss", "one_step_rmse_val")
         }
@@ -160,7 +160,6 @@ FULL_SWEEP = {"heights_mm": (10.0, 25.0, 40.0, 55.0, 70.0, 85.0, 100.0), "seeds"
 def checkpoint_paths(out: Path, fast: bool, retrain: bool) -> dict[str, Path]:
     if not retrain:
         return {name: data_path("models", f"{name}.pt") for name in ("conv", "md", "plt")}
-    from lettersim.models.recipe import train_and_save
 
     (out / "models").mkdir(parents=True, exist_ok=True)
     paths = {}
@@ -175,7 +174,6 @@ def _autonomy(out: Path, fast: bool, retrain: bool) -> dict:
     import matplotlib.pyplot as plt
 
     from lettersim import plotting
-    from lettersim.experiments import height_change, height_sweep, table_markdown
 
     paths = checkpoint_paths(out, fast, retrain)
     sweep = FAST_SWEEP if fast else FULL_SWEEP

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from lettersim._io import atomic_write_text
 from lettersim.params import TRAINED_HEIGHTS_MM
 
 __all__ = ["BEGIN", "END", "headline", "readme_mismatch", "readme_section", "update_readme"]
@@ -124,8 +125,6 @@ def _load(headline_path: Path, sweep_summary_path: Path | None) -> tuple[dict, d
 
 def update_readme(readme: str | Path, headline_path: str | Path, sweep_summary_path: str | Path | None = None) -> bool:
     """Rewrite the README's results section from the files; True if the README changed."""
-    from lettersim._io import atomic_write_text
-
     readme = Path(readme)
     text = readme.read_text()
     before, middle, after = _split(text)

@@ -51,12 +51,19 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+import torch
 from tqdm.auto import tqdm
 
 from lettersim._io import atomic_write_text
 from lettersim.checks import check_range, check_size, period_steps
+from lettersim.data import Dataset
+from lettersim.data.dataset import file_sha256
+from lettersim.experiments import train_and_write
 from lettersim.identified import identified_or_nominal
+from lettersim.models import MultiRateConfig, MultiRateLSTM, TrainConfig
+from lettersim.models.recipe import DATASET_NAME
 from lettersim.params import MODEL_PERIOD_S, SUCCESS_F1
+from lettersim.paths import data_path
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
 __all__ = ["BACKENDS", "SweepConfig", "SweepGrid", "cell_path", "load_sweep", "run_cell", "run_sweep"]
@@ -148,8 +155,6 @@ def cell_path(out_dir: str | Path, theta_period_s: float, tau_period_s: float, s
 
 
 def _model_and_train_configs(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, seed: int):
-    from lettersim.models import MultiRateConfig, TrainConfig
-
     theta, tau = theta_period_s, tau_period_s
     model_cfg = MultiRateConfig(theta_period_s=theta, dtheta_period_s=theta, tau_period_s=tau)
     return model_cfg, TrainConfig(epochs=cfg.epochs, seed=seed)
@@ -165,31 +170,12 @@ def run_cell(
     the writing's sensor noise. Returns the periods [s], the seed, the per-height and mean F1, the
     wall times [s], the final training loss and the model's name. Runs with the caller's torch threads.
     """
-    from lettersim.autonomy import run_autonomous
-    from lettersim.experiments import start_pose
-    from lettersim.metrics import score_run
-    from lettersim.models import MultiRateLSTM, fit
-    from lettersim.operator import LETTER_A
-
     model_cfg, train_cfg = _model_and_train_configs(cfg, theta_period_s, tau_period_s, seed)
     model = MultiRateLSTM(model_cfg, seed=seed)
-    history = fit(model, dataset, train_cfg, progress=False)
-    t0 = time.perf_counter()
-    master, slave = control if control is not None else (None, None)
-    trials = run_autonomous(
-        model.stepper(),
-        cfg.heights_mm,
-        cfg.duration_s,
-        theta0=start_pose(cfg.heights_mm),
-        reference_strokes_mm=LETTER_A.strokes_mm,
-        seed=seed,
-        control_master=master,
-        control_slave=slave,
-        progress=False,
-    )
-    runs = [score_run(tr.ink_xy_mm, tr.ink_t_s, tr.reference_strokes_mm, cfg.duration_s) for tr in trials]
-    f1 = [run.f1_mean for run in runs]
-    success = [run.success_rate for run in runs]
+    done = train_and_write(model, dataset, train_cfg, cfg.heights_mm, cfg.duration_s, seed=seed, control=control)
+    history = done.history
+    f1 = [run.f1_mean for run in done.runs]
+    success = [run.success_rate for run in done.runs]
     return {
         "score": SCORE,
         "theta_period_s": theta_period_s,
@@ -201,7 +187,7 @@ def run_cell(
         "success": success,
         "success_mean": float(np.mean(success)),
         "train_wall_s": round(float(history.wall_s), 3),
-        "eval_wall_s": round(time.perf_counter() - t0, 3),
+        "eval_wall_s": round(done.write_wall_s, 3),
         "final_train_loss": float(history.final_train_loss),
         "model": model.name,
     }
@@ -209,8 +195,6 @@ def run_cell(
 
 @contextmanager
 def _one_torch_thread() -> Iterator[None]:
-    import torch
-
     saved = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
@@ -322,11 +306,6 @@ def run_sweep(
     share of letters with F1 >= 0.8, the training wall times [s], which cells were computed and
     which skipped.
     """
-    from lettersim.data import Dataset
-    from lettersim.data.dataset import file_sha256
-    from lettersim.models.recipe import DATASET_NAME
-    from lettersim.paths import data_path
-
     if not isinstance(cfg, SweepConfig):
         raise ValueError(f"cfg = {cfg!r} must be a SweepConfig")
     if backend not in BACKENDS:

@@ -19,10 +19,15 @@ import numpy as np
 
 import lettersim
 from lettersim import plotting
-from lettersim.checks import check_cutoff
+from lettersim.checks import check_cutoff, check_range
 from lettersim.data.preprocess import band_split, g_low_rad_s, resample, subsample
 from lettersim.data.windows import hold_index
+from lettersim.experiments import train_and_write
+from lettersim.models import MultiRateConfig, MultiRateLSTM, TrainConfig
+from lettersim.operator import LETTER_A
 from lettersim.params import MODEL_PERIOD_MS
+from lettersim.sim import SimulationDiverged
+from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
 __all__ = ["TryResult", "band_split_explorer", "period_settings_text", "sampling_period_panel", "train_and_try"]
 
@@ -263,9 +268,6 @@ def train_and_try(dataset, heights_mm=(25.0, 55.0, 85.0), *, duration_s: float =
     """
     import ipywidgets as w
 
-    from lettersim.checks import check_range
-    from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
-
     _check_dataset_20ms(dataset)
     heights = [float(h) for h in np.atleast_1d(np.asarray(heights_mm, dtype=float))]
     if not heights:
@@ -298,13 +300,6 @@ def train_and_try(dataset, heights_mm=(25.0, 55.0, 85.0), *, duration_s: float =
         import matplotlib.pyplot as plt
         from IPython import get_ipython
 
-        from lettersim.autonomy import run_autonomous
-        from lettersim.experiments import start_pose
-        from lettersim.metrics import score_run
-        from lettersim.models import MultiRateConfig, MultiRateLSTM, TrainConfig, fit
-        from lettersim.operator import LETTER_A
-        from lettersim.sim import SimulationDiverged
-
         button.disabled = True
         progress.bar_style = "info"
         try:
@@ -315,21 +310,18 @@ def train_and_try(dataset, heights_mm=(25.0, 55.0, 85.0), *, duration_s: float =
             h = float(height.value)
             stage(0, f"training {model.name} for {train_cfg.epochs} epochs on {len(dataset)} demonstrations …")
             live = get_ipython() is not None  # in a notebook: tqdm's bars, epoch by epoch, in the output
+
+            def trained(_model, history) -> None:
+                stage(1, f"trained in {history.wall_s:.1f} s; writing alone for {duration_s:g} s at {h:g} mm …")
+
             with out:
                 out.clear_output()
-                history = fit(model, dataset, train_cfg, progress=live)
-                stage(1, f"trained in {history.wall_s:.1f} s; writing alone for {duration_s:g} s at {h:g} mm …")
-                (trial,) = run_autonomous(
-                    model.stepper(),
-                    [h],
-                    duration_s,
-                    theta0=start_pose([h]),
-                    reference_strokes_mm=LETTER_A.strokes_mm,
-                    seed=seed,
-                    progress=live,
+                done = train_and_write(
+                    model, dataset, train_cfg, [h], duration_s, seed=seed, progress=live, on_trained=trained
                 )
             stage(2, "scoring the letter …")
-            score = score_run(trial.ink_xy_mm, trial.ink_t_s, LETTER_A.strokes_mm, duration_s).letters[0]
+            history, (trial,) = done.history, done.trials
+            score = done.runs[0].letters[0]
             reg = score.registration
         except (ValueError, SimulationDiverged) as err:
             progress.bar_style = "danger"

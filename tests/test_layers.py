@@ -1,5 +1,8 @@
 """The package's layers: no module imports from a layer above its own, nothing lazily imports sysid.
 
+Imports of lettersim modules sit at the top of each module; only the figures and the renderer
+(optional matplotlib and OpenGL) may be imported inside a function.
+
 Data flows one way (DESIGN.md, "Data flows one way"): the true parameters and the checkers feed
 the simulation; the controllers run on it; identification and the operator drive the pair; the
 demonstrations they log become datasets; models learn from those; autonomy runs a model on the
@@ -109,6 +112,8 @@ def violations(path: Path, package: Path = PACKAGE) -> list[str]:
         in_sysid = me == "lettersim.sysid" or me.startswith("lettersim.sysid.")
         if not at_top and not in_sysid and (target == "lettersim.sysid" or target.startswith("lettersim.sysid.")):
             found.append(f"{where}: {me} imports {target} inside a function; pass identified parameters in")
+        elif not at_top and target not in LAZY_FROM_ANY_LAYER:
+            found.append(f"{where}: {me} imports {target} inside a function; import it at the top of the module")
     return found
 
 

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lettersim.data.preprocess import resample
 from lettersim.params import INK_THRESHOLD_N
 
 __all__ = ["CHANNELS", "Demo"]
@@ -82,8 +83,6 @@ class Demo:
 
     def resample(self, period_s: float) -> Demo:
         """The same trial every ``period_s`` [s], anti-aliased (see ``data.preprocess.resample``)."""
-        from lettersim.data.preprocess import resample
-
         if period_s < self.period_s:
             raise ValueError(f"period_s = {period_s} s: can only resample to periods >= {self.period_s} s")
         arrays = {name: resample(getattr(self, name), self.period_s, period_s) for name in CHANNELS}

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import astuple, dataclass
 
 import numpy as np
+from scipy.optimize import minimize
 
 __all__ = [
     "LetterScore",
@@ -113,8 +114,6 @@ def register_letter(
     ``clip_mm`` so that stray ink does not drag the fit) with bounded Powell from the identity.
     No ink: the identity.
     """
-    from scipy.optimize import minimize
-
     strokes = np.asarray(strokes_mm, dtype=float)
     ink = np.asarray(ink_xy_mm, dtype=float).reshape(-1, 2)
     if len(ink) == 0:

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lettersim.control.observers import tip_force_estimate
 from lettersim.metrics.force import WritingForce, writing_force
 from lettersim.metrics.letter import LetterScore, letter_score
 
@@ -26,8 +27,6 @@ class TeleopReport:
 
 def teleop_report(demo, slave_params) -> TeleopReport:
     """Measure one ``Demo`` (``lettersim.data.Demo``): sync, action-reaction, force, RFOB, letter."""
-    from lettersim.control.observers import tip_force_estimate
-
     c = demo.f_contact_n > 1e-6
     e = demo.theta_m - demo.theta_s
     period = demo.period_s

@@ -17,6 +17,7 @@ from pathlib import Path
 import torch
 
 from lettersim._io import atomic_write
+from lettersim._version import __version__
 from lettersim.data.preprocess import MinMax
 from lettersim.models.md import MDConfig, MDModel
 from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM
@@ -44,8 +45,6 @@ class Checkpoint:
 
 
 def _version() -> str:
-    from lettersim._version import __version__
-
     return __version__
 
 

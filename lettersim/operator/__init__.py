@@ -2,6 +2,16 @@
 
 from lettersim.operator.human import HumanConfig, Operator, TrialVariation
 from lettersim.operator.letters import LETTER_A, Letter, letter_a
-from lettersim.operator.teleop import Teleop, teleoperate
+from lettersim.operator.teleop import Teleop, start_pose, teleoperate
 
-__all__ = ["LETTER_A", "HumanConfig", "Letter", "Operator", "Teleop", "TrialVariation", "letter_a", "teleoperate"]
+__all__ = [
+    "LETTER_A",
+    "HumanConfig",
+    "Letter",
+    "Operator",
+    "Teleop",
+    "TrialVariation",
+    "letter_a",
+    "start_pose",
+    "teleoperate",
+]

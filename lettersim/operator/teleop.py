@@ -14,11 +14,25 @@ from lettersim.operator.human import HumanConfig, Operator
 from lettersim.operator.letters import LETTER_A, Letter
 from lettersim.params import TRUE_MASTER, TRUE_SLAVE, EncoderConfig, Gains, Timing, tip_z_m
 from lettersim.sim.kinematics import inverse_kinematics
+from lettersim.sim.touch import PairLayout
 from lettersim.sim.world import TouchPairWorld
 
-__all__ = ["teleoperate", "Teleop"]
+__all__ = ["START_ABOVE_MM", "Teleop", "start_pose", "teleoperate"]
 
 START_ABOVE_MM = 15.0  # the stylus starts this far above the paper, over the first stroke
+
+
+def start_pose(heights_mm, letter: Letter = LETTER_A, above_mm: float = START_ABOVE_MM, jitter_mm=None) -> np.ndarray:
+    """Slave angles (N, 3) [rad] hovering ``above_mm`` over the letter's first stroke, as in training."""
+    h = np.atleast_1d(np.asarray(heights_mm, dtype=float))
+    apex = letter.home_mm
+    tip = np.zeros((len(h), 3))
+    tip[:, 0] = PairLayout().paper_forward_m + apex[1] * 1e-3
+    tip[:, 1] = -apex[0] * 1e-3
+    tip[:, 2] = tip_z_m(h + above_mm)
+    if jitter_mm is not None:
+        tip += np.asarray(jitter_mm, dtype=float) * 1e-3
+    return inverse_kinematics(tip, TRUE_SLAVE)
 
 
 class Teleop:

@@ -17,6 +17,7 @@ from lettersim.sim.touch import build_pair_model, effective_params
 from lettersim.sysid.experiments import Campaign, Recording, run_campaign
 from lettersim.sysid.identify import Identification, Preprocess, identify_pair
 from lettersim.sysid.multidecimation import MDDemo, MDDemoConfig, md_demo
+from lettersim.sysid.peer import PeerResult
 
 __all__ = [
     "default_path",
@@ -26,6 +27,7 @@ __all__ = [
     "identified_or_nominal",
     "load_identified",
     "param_values",
+    "peer_json",
     "run_sysid",
     "save_identified",
     "table_ii",
@@ -144,3 +146,14 @@ def run_sysid(
     ident = identify_pair(recs, preprocess)
     md = md if md is not None else MDDemoConfig(n_worlds=2 if fast else 4)
     return SysidReport(ident, true_params(), md_demo(md, seed), recs, seed, fast, encoder)
+
+
+def peer_json(peer: PeerResult, true: dict[str, ArmParams]) -> dict:
+    """The peer fit's JSON: identified values, identified / true - 1 (per arm and parameter, SI), seconds."""
+    return {
+        "identified": {arm: param_values(peer.arm(arm)) for arm in ARMS},
+        "rel_error": {
+            arm: {k: v / param_values(true[arm])[k] - 1 for k, v in param_values(peer.arm(arm)).items()} for arm in ARMS
+        },
+        "seconds": peer.seconds,
+    }
