@@ -1,4 +1,4 @@
-"""Command line: ``python -m lettersim {bench,collect,evaluate,export,reproduce,score,sweep,sysid,train} ...``."""
+"""Command line: ``python -m lettersim {bench,collect,course,evaluate,export,reproduce,score,sweep,sysid,train}``."""
 
 from __future__ import annotations
 
@@ -8,21 +8,25 @@ import sys
 import time
 from pathlib import Path
 
+from lettersim._io import NotWritableError, writable_dir
 from lettersim.bench import BENCHES
 from lettersim.collect import collect
+from lettersim.course import grade_notebook, write_student_versions
 from lettersim.data import Dataset
 from lettersim.data.export import export_lerobot
 from lettersim.experiments import evaluate_model, score_files, summarise
+from lettersim.identified import default_path
 from lettersim.models import MODELS
 from lettersim.models.recipe import train_and_save
 from lettersim.params import TRAINED_HEIGHTS_MM
 from lettersim.paths import DataNotFound, data_dir, data_path
 from lettersim.reproduce import reproduce
-from lettersim.sweep import BACKENDS, SweepConfig, run_sweep
+from lettersim.sweep import BACKENDS, SweepConfig, SweepInterrupted, run_sweep
 from lettersim.sysid import format_table_ii, peer_identify, peer_json, run_sysid, save_identified, table_ii
 
 __all__ = ["main"]
 
+INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for a command stopped by Ctrl-C
 SWEEP = SweepConfig()  # the sweep command's defaults
 
 
@@ -46,7 +50,7 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _collect(args: argparse.Namespace) -> int:
-    out = Path(args.out) if args.out is not None else data_dir() / "demos"
+    out = writable_dir(args.out if args.out is not None else data_dir() / "demos")  # before the simulation
     t0 = time.perf_counter()
     ds = collect(args.heights_mm, args.trials, args.duration_s, seed=args.seed, progress=not args.json)
     elapsed = time.perf_counter() - t0
@@ -59,7 +63,31 @@ def _collect(args: argparse.Namespace) -> int:
     return 0
 
 
+def _course(args: argparse.Namespace) -> int:
+    if args.action == "student":
+        if args.out is None:
+            raise ValueError("course student needs --out DIR")
+        written = write_student_versions(args.out, args.notebooks or None)
+        print(json.dumps({"student_notebooks": [str(p) for p in written]}))
+        return 0
+    if len(args.notebooks) != 1 or args.out is not None:
+        raise ValueError("course grade takes one NOTEBOOK.ipynb and no --out")
+    result = grade_notebook(args.notebooks[0], source=args.source, save_executed=args.save_executed)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for r in result["records"]:
+            print(f"{r['id']:>16}: {r['points']:g}/{r['max_points']:g}  {r['verdict']}")
+        total = f"{result['points']:g}/{result['max_points']:g} points"
+        print(f"{result['passed']} of {result['exercises']} exercises passed, {total}")
+        if result["error"]:
+            print(f"the notebook stopped: {result['error']}")
+    return 0
+
+
 def _evaluate(args: argparse.Namespace) -> int:
+    if args.save_trials is not None:
+        writable_dir(args.save_trials)
     scores = evaluate_model(
         args.model, args.heights_mm, args.seeds, args.duration_s, save_trials=args.save_trials, progress=not args.json
     )
@@ -76,6 +104,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    writable_dir(args.out)
     summary = reproduce(args.out, fast=args.fast, retrain=args.retrain)
     print(json.dumps(summary, indent=1))
     return 0
@@ -112,9 +141,13 @@ def _sweep(args: argparse.Namespace) -> int:
         duration_s=args.duration_s,
         seeds=tuple(args.seeds),
     )
-    summary = run_sweep(
-        cfg, args.out, backend, n_jobs=args.jobs, client=args.scheduler, data=args.data, progress=not args.json
-    )
+    try:
+        summary = run_sweep(
+            cfg, args.out, backend, n_jobs=args.jobs, client=args.scheduler, data=args.data, progress=not args.json
+        )
+    except SweepInterrupted as stop:  # the pool is shut down and every finished cell is on disk
+        print(stop, file=sys.stderr)
+        return INTERRUPTED
     if args.json:
         print(json.dumps(summary))
     else:
@@ -129,6 +162,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _sysid(args: argparse.Namespace) -> int:
+    writable_dir(Path(args.out if args.out is not None else default_path()).parent)
     report = run_sysid(seed=args.seed, fast=args.fast)
     result = report.to_json()
     extra = None
@@ -161,6 +195,7 @@ def _sysid(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
+    writable_dir(Path(args.out).parent)
     summary = train_and_save(
         args.model,
         args.data if args.data is not None else data_path("demos"),
@@ -198,6 +233,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--period-ms", type=float, default=20.0, help="also write a copy resampled to this period")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_collect)
+    p = sub.add_parser("course", help="write the student notebooks, or grade one (see notebooks/README.md)")
+    p.add_argument("action", choices=["student", "grade"])
+    p.add_argument("notebooks", nargs="*", help="student: solution notebooks (default: all with exercises); grade: one")
+    p.add_argument("--out", default=None, help="student: the folder for the student notebooks")
+    p.add_argument("--source", default=None, help="grade: the solution notebook (default: notebooks/ of the same name)")
+    p.add_argument("--save-executed", default=None, help="grade: also write the executed notebook here")
+    p.add_argument("--json", action="store_true", help="grade: print one JSON line")
+    p.set_defaults(func=_course)
     p = sub.add_parser("evaluate", help="let a trained model write alone at several heights and score it")
     p.add_argument("--model", required=True, help="a checkpoint, e.g. data/models/plt.pt")
     p.add_argument("--heights-mm", type=float, nargs="+", default=[25.0, 55.0, 85.0])
@@ -269,13 +312,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _os_error(err: OSError) -> str:
+    """One line naming the path: ``cannot write /x/y: Permission denied``, ``/x/y: No such file or directory``."""
+    if err.filename is None:
+        return str(err)
+    what = "cannot write " if isinstance(err, NotWritableError) else ""
+    return f"{what}{err.filename}: {err.strerror or err}"
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one subcommand. Returns 0; 2 on bad input or a file that cannot be written or read (one
+    ``error: ...`` line on stderr, no traceback); 130 on Ctrl-C (one line: ``interrupted``, and for
+    the sweep how many cells are done)."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except (ValueError, DataNotFound) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except OSError as err:
+        print(f"error: {_os_error(err)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:  # Ctrl-C elsewhere: every file is written atomically, so none is left half-written
+        print("interrupted", file=sys.stderr)
+        return INTERRUPTED
 
 
 if __name__ == "__main__":

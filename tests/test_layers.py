@@ -40,6 +40,7 @@ LAYERS = [
         "lettersim.results",
         "lettersim.bench",
         "lettersim.exercises",
+        "lettersim.course",  # the notebooks' exercises, graded
     ),
     ("lettersim.plotting", "lettersim.render", "lettersim.widgets"),  # figures, images, panels
     ("lettersim.__main__", "lettersim"),  # the command line and the package's re-exports
