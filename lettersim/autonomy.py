@@ -19,10 +19,14 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from lettersim._io import atomic_write
+from lettersim.checks import check_range
 from lettersim.control.bilateral import SlaveController, common_inertia
 from lettersim.control.observers import friction_gravity
-from lettersim.params import EncoderConfig, Gains, Timing, check_range
-from lettersim.sim.world import INK_THRESHOLD_N, TouchPairWorld
+from lettersim.identified import identified_or_nominal
+from lettersim.operator.letters import LETTER_A
+from lettersim.operator.teleop import start_pose
+from lettersim.params import INK_THRESHOLD_N, EncoderConfig, Gains, Timing
+from lettersim.sim.world import TouchPairWorld
 
 __all__ = ["Policy", "ReplayPolicy", "Trial", "run_autonomous"]
 
@@ -84,8 +88,8 @@ def run_autonomous(
     heights_mm,
     duration_s: float = 45.0,
     *,
-    theta0: np.ndarray,
-    reference_strokes_mm: np.ndarray,
+    theta0: np.ndarray | None = None,
+    reference_strokes_mm: np.ndarray | None = None,
     seed: int = 0,
     world_ids=None,
     control_slave=None,
@@ -100,8 +104,9 @@ def run_autonomous(
 ) -> list[Trial]:
     """Let ``policy`` write on paper at ``heights_mm`` (N,) for ``duration_s``; one Trial per world.
 
-    theta0 (N, 3) or (3,): the slave's start pose [rad] (the demonstrations' start, hovering over
-    the first stroke). reference_strokes_mm (S, 2, 2) or (N, S, 2, 2): the letter to score against.
+    theta0 (N, 3) or (3,): the slave's start pose [rad]; default ``start_pose(heights_mm)``, the
+    demonstrations' start, hovering over the first stroke of A. reference_strokes_mm (S, 2, 2) or
+    (N, S, 2, 2): the letter to score against; default the letter A (``LETTER_A.strokes_mm``).
     control_slave / control_master: the DOB/RFOB parameters (the inertia of the law is their mean,
     as in teleoperation); world_ids (N,): the worlds' encoder-noise streams (default 0..N-1; world i's
     noise depends on (seed, world_ids[i]) only). A world's run is bit for bit the same alone (with
@@ -113,8 +118,6 @@ def run_autonomous(
     pose it started the letter in. A zeroed LSTM's first outputs are a transient (PLT's first
     theta3 is 0.17 rad off): applied, they kick the arm off the demonstrations' path at once.
     """
-    from lettersim.sysid import identified_or_nominal
-
     check_range("duration_s", duration_s, timing.model_period_s, 600.0, "s")
     if letter_s is not None:
         check_range("letter_s", letter_s, timing.model_period_s, 600.0, "s")
@@ -123,6 +126,10 @@ def run_autonomous(
     n = len(heights)
     if control_slave is None or control_master is None:
         control_master, control_slave = identified_or_nominal()
+    if theta0 is None:
+        theta0 = start_pose(heights)
+    if reference_strokes_mm is None:
+        reference_strokes_mm = LETTER_A.strokes_mm
     world_ids = range(n) if world_ids is None else world_ids
     world = TouchPairWorld(n, heights, encoder=encoder, seed=seed, world_ids=world_ids)
     theta0 = np.broadcast_to(np.asarray(theta0, dtype=float), (n, 3)).copy()

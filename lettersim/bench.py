@@ -17,8 +17,18 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+import torch
 
+from lettersim.autonomy import run_autonomous
+from lettersim.checks import check_range
 from lettersim.control.observers import friction_gravity
+from lettersim.data.windows import sample_windows
+from lettersim.experiments import evaluate_model, start_pose
+from lettersim.models import MODELS, TrainConfig, build_model, load_checkpoint
+from lettersim.models import train as training
+from lettersim.operator import LETTER_A
+from lettersim.operator.teleop import Teleop
+from lettersim.params import INK_THRESHOLD_N, TRAINED_HEIGHTS_MM, Timing
 from lettersim.paths import data_path
 from lettersim.sim.kinematics import tip_jacobian
 from lettersim.sim.world import TouchPairWorld
@@ -65,7 +75,7 @@ def writing_torques(world: TouchPairWorld) -> tuple[np.ndarray, np.ndarray]:
 
 def _against_raw(name: str, world: TouchPairWorld, run: Callable[[], None], steps: int, repeats: int) -> dict:
     """Time ``run`` (``steps`` 1 ms steps of all worlds) against plain ``mj_step`` on one pair."""
-    raw = raw_pair_stepper(world, steps, world._ctrl[0].copy())
+    raw = raw_pair_stepper(world, steps, world.ctrl()[0])
     raw()  # warm up both
     run()
     t_run, t_raw, pair_ratio = _interleaved(run, raw, repeats)
@@ -119,11 +129,9 @@ def bench_sim(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dict:
 
 def bench_teleop(n_worlds: int = 45, steps: int = 250, repeats: int = 15) -> dict:
     """Teleoperation (sim + sensors + bilateral controllers + operators) vs raw ``mj_step``."""
-    from lettersim.operator.teleop import Teleop
-
     if n_worlds < 1 or steps < 1 or repeats < 1:
         raise ValueError(f"n_worlds, steps, repeats = {n_worlds}, {steps}, {repeats}; each must be >= 1")
-    heights = np.resize([10.0, 40.0, 70.0], n_worlds)
+    heights = np.resize(TRAINED_HEIGHTS_MM, n_worlds)
     tele = Teleop(heights, seed=0)
     for _ in range(2500):  # into the first stroke: pens on the paper, writing
         tele.step()
@@ -154,12 +162,6 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
     shaped like the shipped dataset (the cost does not depend on the values). ``n_worlds``
     (the CLI's ``--worlds``) is ignored: training has no worlds.
     """
-    import torch
-
-    from lettersim.data.windows import sample_windows
-    from lettersim.models import MODELS, TrainConfig, build_model
-    from lettersim.models import train as training
-
     if steps < 1 or repeats < 1:
         raise ValueError(f"steps, repeats = {steps}, {repeats}; each must be >= 1")
     cfg = TrainConfig()
@@ -181,7 +183,7 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
         return t / steps
 
     t_default = None
-    if training._MALLOC_TUNED is None:  # this process has not trained yet: the baseline as users run it
+    if training.malloc_tuned() is None:  # this process has not trained yet: the baseline as users run it
         plain()
         t_default = float(np.median([plain() for _ in range(repeats)]))
 
@@ -222,7 +224,7 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
         "repeats": repeats,
         "batch": f"{cfg.batch_windows}x{cfg.window_len}",
         "chunks": cfg.chunks,
-        "malloc_tuned": bool(training._MALLOC_TUNED),
+        "malloc_tuned": bool(training.malloc_tuned()),
         "plain_lstm_ms": round(1e3 * float(np.median(t_plain)), 1),
         "plain_lstm_default_malloc_ms": None if t_default is None else round(1e3 * t_default, 1),
         **{f"{name}_ms": round(v, 1) for name, v in ms.items()},
@@ -266,8 +268,6 @@ class _TickClock:
 
 def _jittered_start(heights_mm: np.ndarray, unjittered: int) -> np.ndarray:
     """Start angles (N, 3) [rad]: the first ``unjittered`` worlds as in training, the rest moved <= 2 mm."""
-    from lettersim.experiments import start_pose
-
     jitter = np.random.default_rng(0).uniform(-2.0, 2.0, (len(heights_mm), 3)) * [1.0, 1.0, 0.0]  # [mm]
     jitter[:unjittered] = 0.0
     return start_pose(heights_mm, jitter_mm=jitter)
@@ -275,10 +275,6 @@ def _jittered_start(heights_mm: np.ndarray, unjittered: int) -> np.ndarray:
 
 def _clocked_rollout(clock: _TickClock, heights_mm: np.ndarray, theta0: np.ndarray) -> list:
     """``run_autonomous`` just long enough to reach the clock's last tick; the Trials."""
-    from lettersim.autonomy import run_autonomous
-    from lettersim.operator import LETTER_A
-    from lettersim.params import Timing
-
     clock.arm()
     duration_s = (clock.last + 1) * Timing().model_period_s
     return run_autonomous(
@@ -314,11 +310,6 @@ def bench_rollout(
     ``sweep_repeats``). Scoring 3 s of ink costs somewhat less than scoring 45 s (the score
     subsamples the ink to at most 4000 points), which this leaves out.
     """
-    from lettersim.experiments import evaluate_model
-    from lettersim.models import load_checkpoint
-    from lettersim.params import Timing, check_range
-    from lettersim.sim.world import INK_THRESHOLD_N
-
     if n_worlds < 1 or steps < 1 or repeats < 1 or sweep_repeats < 1:
         raise ValueError(
             f"n_worlds, steps, repeats, sweep_repeats = {n_worlds}, {steps}, {repeats}, {sweep_repeats}; "
@@ -345,7 +336,7 @@ def bench_rollout(
     tau_m, tau_s = writing_torques(pair)
     for _ in range(500):
         pair.step(tau_m, tau_s)
-    raw = raw_pair_stepper(pair, steps, pair._ctrl[0].copy())
+    raw = raw_pair_stepper(pair, steps, pair.ctrl()[0])
     trials = _clocked_rollout(clock, heights, theta0)  # warm up both
     raw()
     t_run, t_raw = [], []

@@ -48,7 +48,7 @@ def test_reproduce_retrain_trains_all_three_into_out(tmp_path, monkeypatch):
     from lettersim.models import load_checkpoint
 
     monkeypatch.setattr(rep, "RETRAIN_FAST_EPOCHS", 2)
-    paths = rep._checkpoints(tmp_path, fast=True, retrain=True)
+    paths = rep.checkpoint_paths(tmp_path, fast=True, retrain=True)
     assert set(paths) == {"conv", "md", "plt"}
     for name, path in paths.items():
         assert path.parent == tmp_path / "models" and path.with_suffix(".json").exists()
@@ -59,14 +59,15 @@ def _must_not_run(*args, **kwargs):
     raise AssertionError("the long work started before the output folder was checked")
 
 
-# (argv after the subcommand, with {out} for the impossible path; the long work that must not start)
+# (argv after the subcommand, with {out} for the impossible path; the long work that must not start,
+# patched where the command looks it up)
 WRITERS = {
-    "collect": (["--out", "{out}", "--trials", "1"], "lettersim.data.collect.collect"),
+    "collect": (["--out", "{out}", "--trials", "1"], "lettersim.__main__.collect"),
     "sweep": (["--out", "{out}", "--backend", "serial"], "lettersim.sweep.run_cell"),
-    "train": (["--model", "plt", "--out", "{out}/plt.pt"], "lettersim.models.recipe.train_and_save"),
-    "evaluate": (["--model", "data/models/plt.pt", "--save-trials", "{out}"], "lettersim.experiments.evaluate_model"),
-    "reproduce": (["--out", "{out}"], "lettersim.reproduce.reproduce"),
-    "sysid": (["--out", "{out}/params.json"], "lettersim.sysid.run_sysid"),
+    "train": (["--model", "plt", "--out", "{out}/plt.pt"], "lettersim.__main__.train_and_save"),
+    "evaluate": (["--model", "data/models/plt.pt", "--save-trials", "{out}"], "lettersim.__main__.evaluate_model"),
+    "reproduce": (["--out", "{out}"], "lettersim.__main__.reproduce"),
+    "sysid": (["--out", "{out}/params.json"], "lettersim.__main__.run_sysid"),
 }
 
 
@@ -134,7 +135,7 @@ def test_a_file_that_cannot_be_read_is_one_line(monkeypatch, capsys):
     def missing(*args, **kwargs):
         raise FileNotFoundError(errno.ENOENT, os.strerror(errno.ENOENT), "/x/y.pt")
 
-    monkeypatch.setattr("lettersim.experiments.evaluate_model", missing)
+    monkeypatch.setattr("lettersim.__main__.evaluate_model", missing)
     assert main(["evaluate", "--model", "/x/y.pt"]) == 2
     assert capsys.readouterr().err == "error: /x/y.pt: No such file or directory\n"
 
@@ -143,7 +144,7 @@ def test_ctrl_c_in_a_command_is_one_line_and_exit_130(monkeypatch, capsys):
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("lettersim.experiments.evaluate_model", interrupted)
+    monkeypatch.setattr("lettersim.__main__.evaluate_model", interrupted)
     try:
         code = main(["evaluate", "--model", "data/models/plt.pt"])
     except KeyboardInterrupt:  # escaping, it would stop pytest itself

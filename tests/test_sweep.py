@@ -220,11 +220,11 @@ def test_the_shipped_sweep_matches_this_codes_configuration_and_its_cells():
     It retrains nothing: that the numbers are this code's is test_a_reference_cell_recomputes_bit_for_bit's job."""
     import tempfile
 
-    from lettersim.data.dataset import _sha256
+    from lettersim.data.dataset import file_sha256
 
     shipped = data_path("sweep")
     summary = json.loads((shipped / "summary.json").read_text())
-    assert summary["dataset"]["npz_sha256"] == _sha256(data_path("demos", "demos_20ms.npz")), (
+    assert summary["dataset"]["npz_sha256"] == file_sha256(data_path("demos", "demos_20ms.npz")), (
         "the shipped dataset changed since data/sweep was made: rerun the sweep command in the README"
     )
     cfg = SweepConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in summary["config"].items()})

@@ -42,25 +42,25 @@ def _sha256(a: np.ndarray) -> str:
 
 def fingerprint(data: str | Path = ROOT / "data" / "demos") -> dict:
     """Run the reference cell through ``run_sweep`` and return what it computed, as JSON gives it back."""
-    import lettersim.autonomy as autonomy
+    import lettersim.experiments as experiments
     from lettersim.sweep import cell_path, run_sweep
 
     cfg = config()
     trials = []
-    real = autonomy.run_autonomous
+    real = experiments.run_autonomous
 
-    def spy(*args, **kwargs):  # run_cell imports run_autonomous from lettersim.autonomy when it runs
+    def spy(*args, **kwargs):  # run_cell writes through experiments.train_and_write, which calls it
         out = real(*args, **kwargs)
         trials.extend(out)
         return out
 
-    autonomy.run_autonomous = spy
+    experiments.run_autonomous = spy
     try:
         with tempfile.TemporaryDirectory() as tmp:
             summary = run_sweep(cfg, tmp, backend="serial", data=data, progress=False)
             cell = json.loads(cell_path(tmp, *cfg.cells[0]).read_text())
     finally:
-        autonomy.run_autonomous = real
+        experiments.run_autonomous = real
     (trial,) = trials
     result = {
         "command": COMMAND,

@@ -10,24 +10,13 @@ lag of backward Euler. Both filters run batched: the state has the input's shape
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from scipy import signal
 
+from lettersim.checks import check_cutoff
+from lettersim.params import CONTROL_PERIOD_S
+
 __all__ = ["LowPass", "PseudoDerivative", "check_cutoff", "lowpass_coeffs", "pseudo_derivative_coeffs"]
-
-
-def check_cutoff(name: str, cutoff_rad_s: float, period_s: float) -> None:
-    """Raise ``ValueError`` unless 0 < cutoff < pi / period (below Nyquist)."""
-    if not (np.isfinite(period_s) and period_s > 0):
-        raise ValueError(f"period_s = {period_s!r} s must be positive")
-    nyquist = math.pi / period_s
-    if not (np.isfinite(cutoff_rad_s) and 0 < cutoff_rad_s < nyquist):
-        raise ValueError(
-            f"{name} = {cutoff_rad_s!r} rad/s is out of range for a {period_s * 1e3:g} ms period; "
-            f"allowed: (0, {nyquist:.4g}) rad/s (below Nyquist, pi / T)"
-        )
 
 
 def lowpass_coeffs(cutoff_rad_s: float, period_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -69,7 +58,7 @@ class _FirstOrder:
 class LowPass(_FirstOrder):
     """First-order low-pass g / (s + g) at ``period_s``, batched over ``shape``."""
 
-    def __init__(self, cutoff_rad_s: float, period_s: float = 1e-3, shape: tuple[int, ...] = (1,)) -> None:
+    def __init__(self, cutoff_rad_s: float, period_s: float = CONTROL_PERIOD_S, shape: tuple[int, ...] = (1,)) -> None:
         self.cutoff_rad_s, self.period_s = cutoff_rad_s, period_s
         super().__init__(*lowpass_coeffs(cutoff_rad_s, period_s), shape)
 
@@ -81,6 +70,8 @@ class LowPass(_FirstOrder):
 class PseudoDerivative(_FirstOrder):
     """Velocity estimate g s / (s + g) of a sampled angle, batched over ``shape``."""
 
-    def __init__(self, cutoff_rad_s: float = 40.0, period_s: float = 1e-3, shape: tuple[int, ...] = (1,)) -> None:
+    def __init__(
+        self, cutoff_rad_s: float = 40.0, period_s: float = CONTROL_PERIOD_S, shape: tuple[int, ...] = (1,)
+    ) -> None:
         self.cutoff_rad_s, self.period_s = cutoff_rad_s, period_s
         super().__init__(*pseudo_derivative_coeffs(cutoff_rad_s, period_s), shape)

@@ -9,7 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from lettersim.control import ControlDiverged, DisturbanceObserver
+from lettersim.control.observers import tip_force_estimate
 from lettersim.course.verdict import Verdict, compare_within_spread, not_done
+from lettersim.operator import teleoperate
+from lettersim.params import TRUE_SLAVE, Gains
 
 __all__ = [
     "CHOICES",
@@ -105,10 +109,6 @@ def check_softer_dob(prediction, demo_low, demo_ref, gains_low, g_dob_rad_s: flo
 
 def run_rfob_cutoffs(cutoffs_rad_s, duration_s: float = 8.0, height_mm: float = 40.0, seed: int = 0) -> dict:
     """One teleoperated letter per RFOB cut-off [rad/s]: {cut-off: Demo, or None if the loop diverged}."""
-    from lettersim.control import ControlDiverged
-    from lettersim.operator import teleoperate
-    from lettersim.params import Gains
-
     runs = {}
     for g in sorted({float(g) for g in cutoffs_rad_s}, reverse=True):
         try:
@@ -121,9 +121,6 @@ def run_rfob_cutoffs(cutoffs_rad_s, duration_s: float = 8.0, height_mm: float = 
 def rfob_correlations(runs: dict) -> dict[float, tuple[float, float] | None]:
     """{cut-off: (correlation of the slave's RFOB pen-force estimate with the true force, its
     standard error: delete-a-block jackknife over ``N_BLOCKS`` blocks), or None if it diverged}."""
-    from lettersim.control.observers import tip_force_estimate
-    from lettersim.params import TRUE_SLAVE
-
     out = {}
     for g, demo in runs.items():
         if demo is None:
@@ -194,8 +191,6 @@ def check_rfob_cutoff(answer_rad_s, runs: dict | None, predicted_rad_s=None) -> 
 def _step_disturbance_inputs(period_s: float, duration_s: float = 0.5, seed: int = 0):
     """Inputs to a DOB: a free inertia (TRUE_SLAVE's J) driven by a known torque and a step
     disturbance of 0.02 N m at 0.1 s. Returns (tau_cmd (T, 3), dtheta (T, 3), tau_dis (T, 3))."""
-    from lettersim.params import TRUE_SLAVE
-
     rng = np.random.default_rng(seed)
     steps = int(round(duration_s / period_s))
     t = np.arange(steps) * period_s
@@ -207,17 +202,12 @@ def _step_disturbance_inputs(period_s: float, duration_s: float = 0.5, seed: int
 
 def reference_dob(cutoff_rad_s: float, period_s: float) -> np.ndarray:
     """The library's DOB estimate (T, 3) on ``_step_disturbance_inputs``: what a student's step must give."""
-    from lettersim.control import DisturbanceObserver
-    from lettersim.params import TRUE_SLAVE
-
     tau_cmd, dtheta, _ = _step_disturbance_inputs(period_s)
     dob = DisturbanceObserver(TRUE_SLAVE, cutoff_rad_s, period_s, n=1)
     return np.array([dob.step(u[None], w[None])[0] for u, w in zip(tau_cmd, dtheta, strict=True)])
 
 
 def _run_student_dob(dob_step, cutoff_rad_s: float, period_s: float) -> np.ndarray | None:
-    from lettersim.params import TRUE_SLAVE
-
     tau_cmd, dtheta, _ = _step_disturbance_inputs(period_s)
     state, out = (np.zeros(3), np.zeros(3)), []
     for u, w in zip(tau_cmd, dtheta, strict=True):
@@ -262,8 +252,6 @@ def check_dob_step(dob_step) -> Verdict:
 
 def _dob_hint(mine: np.ndarray, ref: np.ndarray, g: float, period: float) -> str:
     """Name the usual mistake: backward Euler instead of Tustin, or the J g dtheta left in."""
-    from lettersim.params import TRUE_SLAVE
-
     tau_cmd, dtheta, _ = _step_disturbance_inputs(period)
     jgd = TRUE_SLAVE.j * g * dtheta
     if np.allclose(mine, ref + jgd, atol=1e-9):

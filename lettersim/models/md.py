@@ -34,11 +34,13 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from lettersim.control.filters import LowPass, check_cutoff
+from lettersim.checks import check_cutoff, check_size, period_steps
+from lettersim.control.filters import LowPass
 from lettersim.data.preprocess import MinMax, band_split
 from lettersim.data.windows import gather
-from lettersim.models.multirate import _check_step_input, period_steps
-from lettersim.models.net import CellNet, LSTMNet, SeqModel, check_size, to_float32, to_tensor, with_seed
+from lettersim.models.multirate import check_step_input
+from lettersim.models.net import CellNet, LSTMNet, SeqModel, to_float32, to_tensor, with_seed
+from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
 
 __all__ = ["COMBINE_MODES", "MDConfig", "MDModel", "MDStepper", "combine_low"]
 
@@ -49,9 +51,9 @@ COMBINE_MODES = ("interp", "hold")
 class MDConfig:
     """The MD model's periods, cut-off and network size. Defaults: the paper's."""
 
-    long_period_s: float = 0.4  # Sec. IV-D-1: st_d, "set to 400 msec"; RNN_LOW runs every 400 msec
+    long_period_s: float = LONG_PERIOD_S  # Sec. IV-D-1: st_d, "set to 400 msec"; RNN_LOW runs every 400 msec
     cutoff_rad_s: float | None = None  # eq. 10: None means g_LOW = pi / st_d (7.85 rad/s)
-    model_period_s: float = 0.02  # Sec. IV-D-1: RNN_HIGH runs every 20 msec
+    model_period_s: float = MODEL_PERIOD_S  # Sec. IV-D-1: RNN_HIGH runs every 20 msec
     combine: str = "interp"  # not in the paper: RNN_LOW's output at 20 ms, see the module doc
     hidden_size: int = 50  # Table III, for both RNNs
     num_layers: int = 2  # Table III
@@ -147,7 +149,7 @@ class MDModel(SeqModel):
 
     def prepare(self, x: np.ndarray, y: np.ndarray) -> dict[str, torch.Tensor]:
         """Streams x_high, y_high (N, T-1, 9) at 20 ms; x_low, y_low (N, J-1, 9) at 400 ms (normalised)."""
-        norm = self._require_normaliser()
+        norm = self.require_normaliser()
         (xl, xh), (yl, yh) = self.split(x), self.split(y)
         xl, yl = self.low_stream(xl), self.low_stream(yl)
         return {
@@ -183,7 +185,7 @@ class MDModel(SeqModel):
 
     def predict_bands(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Raw trials x (N, T, 9) -> (RNN_HIGH's output (N, T, 9), RNN_LOW's outputs (N, J, 9)), raw units."""
-        norm = self._require_normaliser()
+        norm = self.require_normaliser()
         xl, xh = self.split(x)
         with torch.inference_mode():
             yh = self.rnn_high(to_tensor(norm["x_high"](xh))).numpy()
@@ -219,7 +221,7 @@ class MDStepper:
     """
 
     def __init__(self, model: MDModel) -> None:
-        self.norm = model._require_normaliser()
+        self.norm = model.require_normaliser()
         self.cfg = model.config
         self.high, self.low = CellNet(model.rnn_high), CellNet(model.rnn_low)
         self.n = 0
@@ -234,7 +236,7 @@ class MDStepper:
         self.p_old = self.p_new = np.zeros((n, 9))
 
     def cell_step(self, x: np.ndarray) -> np.ndarray:
-        x = _check_step_input(x, self.n)
+        x = check_step_input(x, self.n)
         if self.k == 0:
             self.lpf.reset(x)
         low = self.lpf.step(x)

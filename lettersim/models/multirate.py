@@ -27,6 +27,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from lettersim.checks import period_steps
 from lettersim.data.preprocess import MinMax
 from lettersim.data.windows import gather, hold_index
 from lettersim.models.net import (
@@ -40,20 +41,9 @@ from lettersim.models.net import (
     to_tensor,
     with_seed,
 )
+from lettersim.params import MODEL_PERIOD_S
 
 __all__ = ["MultiRateConfig", "MultiRateLSTM", "MultiRateStepper", "period_steps"]
-
-
-def period_steps(name: str, period_s: float, model_period_s: float, max_s: float = 60.0) -> int:
-    """The period in model steps; ``ValueError`` unless a whole multiple of ``model_period_s``."""
-    ok = isinstance(period_s, int | float) and math.isfinite(period_s) and 0 < period_s <= max_s
-    ratio = period_s / model_period_s if ok else float("nan")
-    if not (ok and round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-6):
-        raise ValueError(
-            f"{name} = {period_s!r} s must be a whole multiple of the {model_period_s:g} s model period; "
-            f"allowed: {model_period_s:g}, {2 * model_period_s:g}, ... up to {max_s:g} s"
-        )
-    return int(round(ratio))
 
 
 @dataclass(frozen=True)
@@ -63,7 +53,7 @@ class MultiRateConfig:
     theta_period_s: float = 0.4  # Sec. IV-D-2: "position information was updated every 400 msec"
     dtheta_period_s: float = 0.4  # Sec. IV-D-2: velocity counted as position information (module doc)
     tau_period_s: float = 0.02  # Sec. IV-D-2: "force information was updated every 20 msec"
-    model_period_s: float = 0.02  # Sec. IV-A: the outputs infer the states 20 msec after the inputs
+    model_period_s: float = MODEL_PERIOD_S  # Sec. IV-A: the outputs infer the states 20 msec after the inputs
     hidden_size: int = 50  # Table III: 50 units per LSTM layer
     num_layers: int = 2  # Table III: two LSTM layers
 
@@ -131,7 +121,7 @@ class MultiRateLSTM(SeqModel):
 
     def prepare(self, x: np.ndarray, y: np.ndarray) -> dict[str, torch.Tensor]:
         """Streams x (N, T-1, 9): held inputs at k; y (N, T-1, 9): master at k + 1 (normalised)."""
-        norm = self._require_normaliser()
+        norm = self.require_normaliser()
         xn = self.hold(norm["x"](x))
         return {"x": to_tensor(xn[:, :-1]), "y": to_tensor(norm["y"](y)[:, 1:])}
 
@@ -144,7 +134,7 @@ class MultiRateLSTM(SeqModel):
         return F.mse_loss(self.net(xb)[:, burn_in:], yb[:, burn_in:])
 
     def predict(self, x: np.ndarray) -> np.ndarray:
-        norm = self._require_normaliser()
+        norm = self.require_normaliser()
         xn = self.hold(norm["x"](np.asarray(x, dtype=float)))
         with torch.inference_mode():
             out = self.net(to_tensor(xn)).numpy()  # (N, T, 9)
@@ -165,7 +155,7 @@ class MultiRateStepper:
     """
 
     def __init__(self, model: MultiRateLSTM) -> None:
-        norm = model._require_normaliser()
+        norm = model.require_normaliser()
         self.x_mm, self.y_mm = norm["x"], norm["y"]
         self.periods = model.config.periods_steps
         self.net = CellNet(model.net)
@@ -180,7 +170,7 @@ class MultiRateStepper:
         self.net.reset(n)
 
     def cell_step(self, x: np.ndarray) -> np.ndarray:
-        x = _check_step_input(x, self.n)
+        x = check_step_input(x, self.n)
         for cols, p in zip(GROUPS.values(), self.periods, strict=True):
             if self.k % p == 0:
                 self.held[:, cols] = x[:, cols]
@@ -192,7 +182,8 @@ class MultiRateStepper:
         return self.cell_step(np.concatenate([theta_s, dtheta_s, tau_s], axis=1))
 
 
-def _check_step_input(x, n: int) -> np.ndarray:
+def check_step_input(x, n: int) -> np.ndarray:
+    """One closed-loop step's input as floats, shape (n, 9); ``ValueError`` before reset or on a wrong shape."""
     if n == 0:
         raise ValueError("call reset(n) before the first step")
     x = np.asarray(x, dtype=float)

@@ -5,19 +5,34 @@ from __future__ import annotations
 import numpy as np
 from tqdm.auto import tqdm
 
+from lettersim.checks import check_range
 from lettersim.control.bilateral import BilateralController
 from lettersim.control.observers import friction_gravity
 from lettersim.data.demo import Demo
+from lettersim.identified import identified_or_nominal
 from lettersim.operator.human import HumanConfig, Operator
 from lettersim.operator.letters import LETTER_A, Letter
-from lettersim.params import TRUE_MASTER, TRUE_SLAVE, EncoderConfig, Gains, Timing, check_range
+from lettersim.params import TRUE_MASTER, TRUE_SLAVE, EncoderConfig, Gains, Timing, tip_z_m
 from lettersim.sim.kinematics import inverse_kinematics
-from lettersim.sim.touch import PEN_RADIUS_M, SHOULDER_HEIGHT_M
+from lettersim.sim.touch import PairLayout
 from lettersim.sim.world import TouchPairWorld
 
-__all__ = ["teleoperate", "Teleop"]
+__all__ = ["START_ABOVE_MM", "Teleop", "start_pose", "teleoperate"]
 
 START_ABOVE_MM = 15.0  # the stylus starts this far above the paper, over the first stroke
+
+
+def start_pose(heights_mm, letter: Letter = LETTER_A, above_mm: float = START_ABOVE_MM, jitter_mm=None) -> np.ndarray:
+    """Slave angles (N, 3) [rad] hovering ``above_mm`` over the letter's first stroke, as in training."""
+    h = np.atleast_1d(np.asarray(heights_mm, dtype=float))
+    apex = letter.home_mm
+    tip = np.zeros((len(h), 3))
+    tip[:, 0] = PairLayout().paper_forward_m + apex[1] * 1e-3
+    tip[:, 1] = -apex[0] * 1e-3
+    tip[:, 2] = tip_z_m(h + above_mm)
+    if jitter_mm is not None:
+        tip += np.asarray(jitter_mm, dtype=float) * 1e-3
+    return inverse_kinematics(tip, TRUE_SLAVE)
 
 
 class Teleop:
@@ -43,8 +58,6 @@ class Teleop:
         n = len(heights)
         if control_master is None or control_slave is None:
             # the DOB/RFOB use the identified parameters, as on the real device
-            from lettersim.sysid import identified_or_nominal
-
             control_master, control_slave = identified_or_nominal()
         trial_ids = list(range(n)) if trial_ids is None else list(trial_ids)
         self.world = TouchPairWorld(
@@ -52,7 +65,7 @@ class Teleop:
         )
         w = self.world
         self.operator = Operator(n, w.layout.paper_forward_m, letter, human, seed=seed, trial_ids=trial_ids)
-        start = self.operator.start_tip_m((heights + START_ABOVE_MM) * 1e-3 + PEN_RADIUS_M - SHOULDER_HEIGHT_M)
+        start = self.operator.start_tip_m(tip_z_m(heights + START_ABOVE_MM))
         theta0 = inverse_kinematics(start, true_slave)
         w.reset(heights, theta0=theta0)
         self.operator.begin(start)
@@ -75,7 +88,7 @@ class Teleop:
         """One control period for all worlds; returns (tau_cmd (N, 6), both arms' state, hand force)."""
         w = self.world
         tau, st = self.ctl.step6(self._theta)
-        sensor = w._sensor  # the hand feels the stylus, the eye sees the pen (last step's state)
+        sensor = w.sensordata  # the hand feels the stylus, the eye sees the pen (last step's state)
         f = self.operator.force(w.time_s, sensor[:, 4:7] - self._base_m, sensor[:, 7:10], sensor[:, 1:4] - self._base_s)
         w.step6(tau, f)
         self._theta = w.encoders()

@@ -21,7 +21,15 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from lettersim.params import GRAVITY_M_S2, TRUE_MASTER, TRUE_SLAVE, ArmParams
+from lettersim.params import (
+    GRAVITY_M_S2,
+    PEN_RADIUS_M,
+    SHOULDER_HEIGHT_M,
+    TRUE_MASTER,
+    TRUE_SLAVE,
+    ArmParams,
+    tip_z_m,
+)
 from lettersim.sim.kinematics import inverse_kinematics
 
 __all__ = [
@@ -37,10 +45,8 @@ __all__ = [
 ]
 
 ARMS = ("master", "slave")
-SHOULDER_HEIGHT_M = 0.12  # shoulder axis above the table
 PAPER_HALF_MM = 45.0  # the 90 mm square sheet
 PAPER_HEIGHT_RANGE_MM = (0.0, 110.0)
-PEN_RADIUS_M = 1.5e-3
 FOREARM_MASS_KG = 0.09  # forearm + gimbal + stylus (+ pen on the slave)
 UPPER_ARM_MASS_KG = 0.06
 PAPER_FRICTION = 0.2  # a ballpoint rolls: its friction on paper is about 0.1-0.2
@@ -90,7 +96,7 @@ def device_to_joint(theta: np.ndarray) -> np.ndarray:
 
 def nominal_theta(params: ArmParams, layout: PairLayout = PairLayout()) -> np.ndarray:
     """The pose at which J is defined: pen on the sheet's centre at 40 mm [rad], shape (3,)."""
-    tip = np.array([layout.paper_forward_m, 0.0, NOMINAL_HEIGHT_MM * 1e-3 + PEN_RADIUS_M - SHOULDER_HEIGHT_M])
+    tip = np.array([layout.paper_forward_m, 0.0, tip_z_m(NOMINAL_HEIGHT_MM)])
     return inverse_kinematics(tip, params)
 
 
@@ -141,7 +147,8 @@ def _arm_xml(name: str, params: ArmParams, base, armature, pen: bool) -> str:
     """
 
 
-def _pair_xml(master: ArmParams, slave: ArmParams, arm_m, arm_s, layout: PairLayout, height_mm: float) -> str:
+def pair_xml(master: ArmParams, slave: ArmParams, arm_m, arm_s, layout: PairLayout, height_mm: float) -> str:
+    """The MJCF text of the pair: both arms (``arm_m`` / ``arm_s``: per-joint armature [kg m^2]) and the paper."""
     px, py = layout.paper_center
     arms = {
         "master": _arm_xml("master", master, layout.master_base, arm_m, pen=False),
@@ -219,7 +226,7 @@ def _mass_diag(model: mujoco.MjModel, arm: str, theta: np.ndarray) -> np.ndarray
 @functools.lru_cache(maxsize=16)
 def _build_cached(master: ArmParams, slave: ArmParams, layout: PairLayout, height_mm: float) -> mujoco.MjModel:
     zero = (0.0, 0.0, 0.0)
-    bare = mujoco.MjModel.from_xml_string(_pair_xml(master, slave, zero, zero, layout, height_mm))
+    bare = mujoco.MjModel.from_xml_string(pair_xml(master, slave, zero, zero, layout, height_mm))
     armature = {}
     for arm, params in (("master", master), ("slave", slave)):
         body = _mass_diag(bare, arm, nominal_theta(params, layout))
@@ -230,7 +237,7 @@ def _build_cached(master: ArmParams, slave: ArmParams, layout: PairLayout, heigh
                 f"more than J = {np.round(params.j * 1e3, 3).tolist()}; lower J or the link masses"
             )
     return mujoco.MjModel.from_xml_string(
-        _pair_xml(master, slave, armature["master"], armature["slave"], layout, height_mm)
+        pair_xml(master, slave, armature["master"], armature["slave"], layout, height_mm)
     )
 
 

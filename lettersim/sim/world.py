@@ -16,13 +16,12 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from lettersim.params import TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig, check_range
+from lettersim.checks import check_range
+from lettersim.params import INK_THRESHOLD_N, TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig, tip_z_m
 from lettersim.sim.kinematics import inverse_kinematics
 from lettersim.sim.touch import (
     NOMINAL_HEIGHT_MM,
     PAPER_HEIGHT_RANGE_MM,
-    PEN_RADIUS_M,
-    SHOULDER_HEIGHT_M,
     PairLayout,
     build_pair_model,
     device_to_joint,
@@ -32,7 +31,6 @@ from lettersim.sim.touch import (
 __all__ = ["Ink", "SimulationDiverged", "TouchPairWorld", "batch_threads"]
 
 MAX_SPEED_RAD_S = 50.0  # far above anything a hand does with a Touch: beyond it, the sim diverged
-INK_THRESHOLD_N = 0.05  # a ballpoint leaves a trace above about 5 gf
 _NOISE_BLOCK = 1000  # encoder-noise samples drawn per world at a time
 _LOG_CHUNK = 4096  # steps of (force, pen position) kept per allocation
 
@@ -142,7 +140,7 @@ class TouchPairWorld:
         if theta0 is None:
             tip = np.zeros((self.n, 3))
             tip[:, 0] = self.layout.paper_forward_m
-            tip[:, 2] = (h + 15.0) * 1e-3 + PEN_RADIUS_M - SHOULDER_HEIGHT_M
+            tip[:, 2] = tip_z_m(h + 15.0)
             theta0 = inverse_kinematics(tip, self.slave)
         theta0 = np.asarray(theta0, dtype=float)
         if theta0.shape != (self.n, 3):
@@ -214,6 +212,23 @@ class TouchPairWorld:
         data = self._batch.get_data(world)
         mujoco.mj_forward(self.model, data)
         return data
+
+    @property
+    def sensordata(self) -> np.ndarray:
+        """All worlds' sensor readings, (N, n_sensors), one step behind: a live view, read it, never write.
+
+        Columns: 0 pen force [N], 1:4 pen tip [m], 4:7 master tip [m], 7:10 master tip velocity [m/s]
+        (the accessors below return copies of these).
+        """
+        return self._sensor
+
+    def ctrl(self) -> np.ndarray:
+        """The motor commands last applied, (N, n_actuators) [N m] (a copy; saturated at tau_max)."""
+        return self._ctrl.copy()
+
+    def qpos(self) -> np.ndarray:
+        """MuJoCo's joint positions of every world, (N, nq) (a copy)."""
+        return self._qpos.copy()
 
     def contact_force_n(self) -> np.ndarray:
         """True normal force of the pen on the paper, shape (N,) [N] (one step behind)."""

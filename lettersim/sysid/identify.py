@@ -24,8 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from lettersim.control.filters import check_cutoff, lowpass_coeffs
-from lettersim.params import ArmParams, check_range
+from lettersim.checks import check_cutoff, check_range
+from lettersim.control.filters import lowpass_coeffs
+from lettersim.params import CONTROL_PERIOD_S, ArmParams
 from lettersim.sysid.experiments import SYSID_GUESS, Recording
 
 __all__ = [
@@ -61,7 +62,7 @@ class Preprocess:
     cutoff_rad_s: float = 150.0  # above the excitation band (8-60 rad/s), far below 1 kHz's Nyquist
     order: int = 2  # first-order sections, each applied forward and backward
     decimation: int = 5  # 1 ms -> 5 ms
-    period_s: float = 1e-3  # Sec. II-B: 1 ms control period (the recordings' rate)
+    period_s: float = CONTROL_PERIOD_S  # Sec. II-B: 1 ms control period (the recordings' rate)
 
     def __post_init__(self) -> None:
         if not isinstance(self.order, (int, np.integer)) or not 1 <= self.order <= 8:
@@ -78,7 +79,7 @@ class Preprocess:
             )
 
 
-def lowpass(x: np.ndarray, cutoff_rad_s: float, period_s: float = 1e-3, order: int = 2) -> np.ndarray:
+def lowpass(x: np.ndarray, cutoff_rad_s: float, period_s: float = CONTROL_PERIOD_S, order: int = 2) -> np.ndarray:
     """Zero-phase low-pass along axis 0: ``order`` Tustin g/(s+g) sections, forward and backward."""
     b, a = lowpass_coeffs(cutoff_rad_s, period_s)
     y = np.asarray(x, dtype=float)
@@ -132,7 +133,7 @@ class Fit:
         return float(np.sqrt(np.mean((self.measured - self.fitted) ** 2) / np.mean(self.measured**2)))
 
 
-def _lstsq(
+def lstsq(
     phi: np.ndarray, y: np.ndarray, names: Sequence[str], what: str, hint: str, min_rows: int | None = None
 ) -> np.ndarray:
     """Least squares with checks: enough rows, no zero column, a well-conditioned regressor."""
@@ -195,7 +196,7 @@ def identify_gravity(recs: Sequence[Recording], arm: str) -> tuple[tuple[float, 
         )
     phi2 = np.stack([c2, s3], axis=1)
     # one row per pose: a handful of well-spread poses determine three coefficients
-    gc1, gc2 = _lstsq(phi2, tq[:, 1], ("cos th2", "sin th3"), "gravity tau2", hint, min_rows=3)
+    gc1, gc2 = lstsq(phi2, tq[:, 1], ("cos th2", "sin th3"), "gravity tau2", hint, min_rows=3)
     gc3 = float(s3 @ tq[:, 2] / (s3 @ s3))
     rows = np.arange(len(th), dtype=float)
     fits = [
@@ -280,7 +281,7 @@ def identify_inertia(
             other = 2 if m == 1 else 1
             phi, names = np.stack([ddq[:, m], ddq[:, other], one], axis=1), (f"ddq{m + 1}", f"ddq{other + 1}", "1")
         y = tg[:, m]
-        p = _lstsq(phi, y, names, f"inertia J{m + 1}", hint)
+        p = lstsq(phi, y, names, f"inertia J{m + 1}", hint)
         fit = Fit(f"inertia tau{m + 1}", t, y - p[2], phi[:, :2] @ p[:2], {f"J{m + 1}_kg_m2": float(p[0])})
         if 1 - fit.rel_residual**2 < MIN_INERTIA_R2:
             raise ValueError(
