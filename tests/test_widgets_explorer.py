@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import math
 
 import matplotlib
@@ -148,7 +149,7 @@ def test_train_and_try_trains_writes_and_scores(small):
     assert p.progress.value == p.progress.max and p.progress.bar_style == "success"
     (ax,) = p.figure.axes  # the figure shows that ink
     assert ax.get_title() == f"PLT at 25 mm: F1 {result.score.f1:.2f}, not written"
-    assert "not written: " + "; ".join(result.score.reasons) in p.status.value
+    assert html.escape("not written: " + "; ".join(result.score.reasons)) in p.status.value
     np.testing.assert_array_equal(ax.lines[0].get_xydata(), result.trial.ink_xy_mm)
     assert not p.button.disabled
     plt.close("all")
