@@ -1,0 +1,217 @@
+"""Checks of notebook 01's exercises (system identification, Sec. III).
+
+Every expected answer is computed here at check time, from the student's own setting or run
+where the exercise has one; ties within the measured spread (between noise draws and arms)
+are accepted. A missing answer gives ``not done yet`` and no points, never an error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import lettersim
+from lettersim.course.verdict import Verdict, compare_within_spread, not_done
+from lettersim.params import EncoderConfig
+from lettersim.sysid.experiments import InertiaExperiment, inertia_plans, run_plans
+from lettersim.sysid.identify import Preprocess, identify_inertia
+from lettersim.sysid.multidecimation import fit_joint1
+from lettersim.sysid.pipeline import true_params
+
+__all__ = [
+    "CHOICES",
+    "DIRECTIONS",
+    "J_TOLERANCE",
+    "MID_NOISE_RAD",
+    "NOISY_RAD",
+    "POINTS",
+    "check_lpf_setting",
+    "check_ls_fit",
+    "check_md_mid_noise",
+    "j1_errors",
+    "md_mid_figures",
+]
+
+POINTS = {"lpf_setting": 2.0, "ls_fit": 3.0, "md_mid_noise": 2.0}  # per exercise, as in the notebook's metadata
+DIRECTIONS = ("lower", "higher")
+CHOICES = ("larger", "same", "smaller")
+DEFAULT_NOISE_RAD = EncoderConfig().noise_std_rad
+NOISY_RAD = 20 * DEFAULT_NOISE_RAD  # exercise 1: 20x the encoder noise (as the MD demo)
+MID_NOISE_RAD = 5 * DEFAULT_NOISE_RAD  # exercise 3: a noise the notebook does not show
+J_TOLERANCE = 0.02  # exercise 1: |J1 / true - 1|
+GRAVITY = (0.135, 0.11, 0.11)  # J1's regression does not use it (motor 1 carries no gravity)
+
+
+# -- exercise 1: LPF and decimation at 20x the encoder noise -----------------------------------
+
+
+def _noisy_j1_recordings(n_seeds: int | None = None, seed: int = 0):
+    """The J1 multisine experiment (4 s), once per noise draw, at 20x the encoder noise."""
+    n = n_seeds or (2 if lettersim.FAST else 4)
+    plan = inertia_plans(InertiaExperiment())[0]  # "inertia_j1"
+    return run_plans([plan] * n, encoder=EncoderConfig(noise_std_rad=NOISY_RAD), seed=seed)
+
+
+def j1_errors(pre: Preprocess, recs) -> np.ndarray:
+    """J1 / true - 1 per (noise draw, arm) with pre-processing ``pre``; raises ValueError as
+    ``identify_inertia`` does (too few rows, too weak a fit)."""
+    truth = true_params()
+    return np.array(
+        [identify_inertia(r, arm, GRAVITY, pre)[0]["J1"] / truth[arm].j[0] - 1 for r in recs for arm in truth]
+    )
+
+
+def _mean_abs(e: np.ndarray) -> tuple[float, float]:
+    """Mean |error| and its standard error over the cases."""
+    a = np.abs(e)
+    return float(a.mean()), float(a.std(ddof=1) / np.sqrt(len(a))) if len(a) > 1 else 0.0
+
+
+def check_lpf_setting(prediction, pre, recs=None) -> Verdict:
+    """Exercise 1: ``prediction`` ("lower" or "higher": which cut-off than the default 150 rad/s
+    helps) and ``pre`` (a ``Preprocess``) that identifies J1 within 2 % (both arms, mean over
+    noise draws, within two standard errors) at 20x the encoder noise. ``recs``: the
+    recordings to use (default: run them now)."""
+    pts = POINTS["lpf_setting"]
+    if prediction is None:
+        return not_done("predict whether a lower or a higher cut-off helps (prediction_cutoff)", pts)
+    if prediction not in DIRECTIONS:
+        return Verdict(False, f"prediction_cutoff = {prediction!r} must be one of {list(DIRECTIONS)}", pts)
+    if pre is None:
+        return not_done("give your setting: my_pre = sysid.Preprocess(cutoff_rad_s=..., decimation=...)", pts)
+    if not isinstance(pre, Preprocess):
+        return Verdict(False, f"my_pre must be a sysid.Preprocess, not {type(pre).__name__}", pts)
+    recs = _noisy_j1_recordings() if recs is None else recs
+    default = Preprocess()
+    e_def, se_def = _mean_abs(j1_errors(default, recs))
+    try:
+        e, se = _mean_abs(j1_errors(pre, recs))
+    except ValueError as err:
+        return Verdict(False, f"not quite: the fit refuses your setting: {err}", pts)
+    setting = f"{pre.cutoff_rad_s:g} rad/s, every {pre.decimation} ms"
+    mine = f"J1 error {e:.1%} +- {se:.1%} at {setting} (default 150 rad/s: {e_def:.1%} +- {se_def:.1%})"
+    # which direction helps: the default against a cut-off half as high (same decimation where it fits)
+    half = Preprocess(default.cutoff_rad_s / 2, default.order, default.decimation)
+    e_half, se_half = _mean_abs(j1_errors(half, recs))
+    helps = "lower" if e_half < e_def else "higher"
+    hint = (
+        "Hint: noise differentiated twice grows as w^2; the multisine lines end at 60 rad/s, and the LPF acts on "
+        "both sides of the regression"
+    )
+    if prediction != helps:
+        return Verdict(False, f"not quite: your prediction ({prediction}) is not what helps. {mine}. {hint}", pts)
+    if e - 2 * se > J_TOLERANCE:
+        return Verdict(False, f"not quite: {mine}, above {J_TOLERANCE:.0%}. {hint}", pts)
+    return Verdict(True, f"correct: a {helps} cut-off helps; {mine}", pts)
+
+
+# -- exercise 2: the least squares, built by hand ----------------------------------------------
+
+LS_CASES = ((150.0, 5), (60.0, 10), (15.0, 50))  # (cut-off [rad/s], decimation) the fit is checked at
+
+
+def ls_inputs(seed: int = 0, duration_s: float = 10.0, period_s: float = 1e-3):
+    """Given inputs: joint 1 as J ddtheta + D dtheta = tau - c (J = 4.4e-3 kg m^2, D = 0.013
+    N m s/rad, c = 2 mN m) driven by a multisine, with encoder noise. Returns (theta1, tau1, window)."""
+    rng = np.random.default_rng(seed)
+    n = int(round(duration_s / period_s))
+    t = np.arange(n) * period_s
+    w = np.geomspace(0.5, 60.0, 12)
+    tau = (0.015 * np.sin(np.outer(t, w) + rng.uniform(0, 2 * np.pi, len(w)))).sum(axis=1)
+    j, d, c = 4.4e-3, 0.013, 2e-3
+    theta, dtheta = np.zeros(n), 0.0
+    for k in range(1, n):
+        dtheta += (tau[k - 1] - c - d * dtheta) / j * period_s
+        theta[k] = theta[k - 1] + dtheta * period_s
+    theta += rng.normal(0.0, DEFAULT_NOISE_RAD, n)
+    return theta, tau, (500, n - 500)
+
+
+def check_ls_fit(fit) -> Verdict:
+    """Exercise 2: the student's ``fit(theta1, tau1, pre, window) -> {"J", "D", "c"}`` against
+    ``lettersim.sysid.fit_joint1`` on ``ls_inputs`` at each of ``LS_CASES``."""
+    pts = POINTS["ls_fit"]
+    if fit is None:
+        return not_done("write fit_j_d", pts)
+    if "fit_joint1" in getattr(getattr(fit, "__code__", None), "co_names", ()):
+        return Verdict(False, "not quite: fit_j_d calls sysid.fit_joint1; build the regressor and solve yourself", pts)
+    theta, tau, window = ls_inputs()
+    for cut, dec in LS_CASES:
+        pre = Preprocess(cut, 2, dec)
+        try:
+            mine = fit(theta.copy(), tau.copy(), pre, window)
+        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
+            return Verdict(False, f"not quite: fit_j_d raised {type(err).__name__}: {err}", pts)
+        if mine is None:
+            return not_done('fit_j_d returns None: write its body and return {"J": ..., "D": ..., "c": ...}', pts)
+        ref = fit_joint1(theta, tau, pre, window)
+        try:
+            got = {p: float(mine[p]) for p in ("J", "D")}
+        except (KeyError, TypeError, ValueError, IndexError):
+            return Verdict(False, 'not quite: return a dict {"J": ..., "D": ..., "c": ...} of floats', pts)
+        bad = [p for p in got if not abs(got[p] - ref[p]) <= 1e-6 * abs(ref[p])]
+        if bad:
+            shown = ", ".join(f"{p} {got[p]:.5g} vs {ref[p]:.5g}" for p in bad)
+            return Verdict(
+                False,
+                f"not quite: at {cut:g} rad/s, every {dec} ms yours gives {shown} (the library's). Hint: "
+                + _ls_hint(theta, tau, pre, window, got, ref),
+                pts,
+            )
+    ref = fit_joint1(theta, tau, Preprocess(LS_CASES[0][0], 2, LS_CASES[0][1]), window)
+    return Verdict(True, f"correct: your least squares matches the library's (J = {ref['J']:.4g} kg m^2)", pts)
+
+
+def _ls_hint(theta, tau, pre, window, got, ref) -> str:
+    """Name the usual mistake: tau left unfiltered, no offset column, or nothing wrong that we know."""
+    from lettersim.sysid.identify import derivatives, lowpass, window_rows
+
+    thf = lowpass(theta, pre.cutoff_rad_s, pre.period_s, pre.order)
+    dth, ddth = derivatives(thf, pre.period_s)
+    idx = window_rows(window, pre, pre.period_s)
+    phi = np.stack([ddth[idx], dth[idx], np.ones(len(idx))], axis=1)
+
+    def close(p):
+        return all(abs(got[k] - p[i]) <= 1e-6 * abs(p[i]) for i, k in enumerate(("J", "D")))
+
+    if close(np.linalg.lstsq(phi, tau[idx], rcond=None)[0]):
+        return "the torque is not filtered: the LPF must act on both sides of the regression (tau too)"
+    if close(np.linalg.lstsq(phi[:, :2], lowpass(tau, pre.cutoff_rad_s, pre.period_s, pre.order)[idx], rcond=None)[0]):
+        return "the regressor lacks the constant column (the offset c)"
+    return "filter theta and tau alike, differentiate, keep window_rows, then solve [ddtheta, dtheta, 1] p = tau"
+
+
+# -- exercise 3: MD against single decimation at 5x the encoder noise ---------------------------
+
+
+def md_mid_figures(demo) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """{"D"|"J": (|LS error| per arm-run, |MD error| per arm-run)} of an ``md_demo`` result."""
+    ls_e, md_e = demo.rel_errors("ls"), demo.rel_errors("md")
+    return {p: (np.abs(ls_e[p]), np.abs(md_e[p])) for p in ("D", "J")}
+
+
+def check_md_mid_noise(prediction, demo, noise_std_rad: float = MID_NOISE_RAD) -> Verdict:
+    """Exercise 3: at ``noise_std_rad`` is MD's error of D and of J1 larger, the same (within two
+    standard errors over the arm-runs) or smaller than single-decimation least squares'?"""
+    pts = POINTS["md_mid_noise"]
+    if not isinstance(prediction, dict) or any(prediction.get(k) is None for k in ("D", "J")):
+        return not_done(f'predict {{"D": ..., "J": ...}}, each one of {list(CHOICES)}', pts)
+    bad = {k: v for k, v in prediction.items() if k in ("D", "J") and v not in CHOICES}
+    if bad:
+        return Verdict(False, f"{bad}: each prediction must be one of {list(CHOICES)}", pts)
+    used = None if demo is None else demo.config.noise_std_rad
+    if used is None or abs(used - noise_std_rad) > 1e-12:
+        return not_done(f"run md_demo with noise_std_rad={noise_std_rad:g} (yours has {used})", pts)
+    figs = md_mid_figures(demo)
+    lines, wrong = [], []
+    for p, (ls_abs, md_abs) in figs.items():
+        measured = compare_within_spread(md_abs, ls_abs)
+        lines.append(f"{p}: LS {ls_abs.mean():.3%}, MD {md_abs.mean():.3%} over {len(ls_abs)} arm-runs: MD {measured}")
+        if prediction[p] != measured:
+            wrong.append(p)
+    if not wrong:
+        return Verdict(True, "correct: " + "; ".join(lines), pts)
+    hints = {
+        "D": "D is fitted where D dtheta matters (below D/J1 ~ 3 rad/s): which method filters that band alone?",
+        "J": "which band does MD take J from, and what pre-processing does the single fit use?",
+    }
+    return Verdict(False, "not quite: " + "; ".join(lines) + ". Hint: " + " ".join(hints[k] for k in wrong), pts)
