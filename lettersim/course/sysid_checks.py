@@ -29,6 +29,7 @@ __all__ = [
     "check_md_mid_noise",
     "j1_errors",
     "md_mid_figures",
+    "noisy_j1_recordings",
 ]
 
 POINTS = {"lpf_setting": 2.0, "ls_fit": 3.0, "md_mid_noise": 2.0}  # per exercise, as in the notebook's metadata
@@ -44,7 +45,7 @@ GRAVITY = (0.135, 0.11, 0.11)  # J1's regression does not use it (motor 1 carrie
 # -- exercise 1: LPF and decimation at 20x the encoder noise -----------------------------------
 
 
-def _noisy_j1_recordings(n_seeds: int | None = None, seed: int = 0):
+def noisy_j1_recordings(n_seeds: int | None = None, seed: int = 0):
     """The J1 multisine experiment (4 s), once per noise draw, at 20x the encoder noise."""
     n = n_seeds or (2 if lettersim.FAST else 4)
     plan = inertia_plans(InertiaExperiment())[0]  # "inertia_j1"
@@ -80,7 +81,7 @@ def check_lpf_setting(prediction, pre, recs=None) -> Verdict:
         return not_done("give your setting: my_pre = sysid.Preprocess(cutoff_rad_s=..., decimation=...)", pts)
     if not isinstance(pre, Preprocess):
         return Verdict(False, f"my_pre must be a sysid.Preprocess, not {type(pre).__name__}", pts)
-    recs = _noisy_j1_recordings() if recs is None else recs
+    recs = noisy_j1_recordings() if recs is None else recs
     default = Preprocess()
     e_def, se_def = _mean_abs(j1_errors(default, recs))
     try:
