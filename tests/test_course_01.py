@@ -1,0 +1,211 @@
+"""The course machinery on notebook 01: student version, grading, each check, no leaked answers."""
+
+import json
+import re
+
+import nbformat
+import numpy as np
+import pytest
+
+import lettersim as ls
+from lettersim import sysid
+from lettersim.__main__ import main
+from lettersim.course import NOT_DONE, STUB, course_notebooks, exercises, grade_notebook, student_version
+from lettersim.course import sysid_checks as checks
+from lettersim.course.notebooks import NOTEBOOKS_DIR
+
+NB01 = NOTEBOOKS_DIR / "01_system_identification.ipynb"
+
+
+def _solution_regions(source: str) -> list[str]:
+    return re.findall(r"### BEGIN SOLUTION\n(.*?)\n\s*### END SOLUTION", source, flags=re.S)
+
+
+def test_student_version_stubs_every_solution_and_clears_outputs():
+    solution = nbformat.read(NB01, as_version=4)
+    student = student_version(solution)
+    regions = [r for c in solution.cells for r in _solution_regions(c.source)]
+    assert len(regions) == 5
+    text = "\n".join(c.source for c in student.cells)
+    assert "BEGIN SOLUTION" not in text and text.count(STUB) == len(regions)
+    for region in regions:
+        for line in region.splitlines():
+            assert line.strip() not in text, f"solution line left in the student version: {line.strip()!r}"
+    assert all(not c.get("outputs") for c in student.cells if c.cell_type == "code")
+    assert [student.cells[e["cell"]].metadata["editable"] for e in exercises(student)] == [False] * 3
+
+
+def test_notebook_points_are_the_checks_points():
+    nb = nbformat.read(NB01, as_version=4)
+    assert {e["id"]: e["max_points"] for e in exercises(nb)} == checks.POINTS
+    assert NB01 in course_notebooks()
+
+
+@pytest.fixture(scope="module")
+def graded_student(tmp_path_factory):
+    """The student version of notebook 01, written by the CLI; graded by the test below."""
+    out = tmp_path_factory.mktemp("student01")
+    assert main(["course", "student", str(NB01), "--out", str(out)]) == 0
+    return out / NB01.name, out / "executed.ipynb"
+
+
+def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student, capsys):
+    path, executed = graded_student
+    capsys.readouterr()
+    assert main(["course", "grade", str(path), "--json", "--save-executed", str(executed)]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (result["exercises"], result["passed"], result["points"], result["max_points"]) == (3, 0, 0.0, 7.0)
+    assert [r["id"] for r in result["records"]] == list(checks.POINTS)
+    assert all(r["verdict"].startswith(NOT_DONE) for r in result["records"]), result["records"]
+    nb = nbformat.read(executed, as_version=4)
+    errors = [o for c in nb.cells for o in c.get("outputs", []) if o.output_type == "error"]
+    assert not errors, errors
+
+
+def test_solution_notebook_gets_full_points():
+    result = grade_notebook(NB01)
+    assert (result["passed"], result["points"]) == (3, 7.0), result["records"]
+    assert all(r["verdict"].startswith("correct") for r in result["records"])
+
+
+# -- the checks, each with its right answer and wrong ones ------------------------------------
+
+
+@pytest.fixture(scope="module")
+def noisy():
+    return checks.noisy_j1_recordings()
+
+
+def test_lpf_setting_check(noisy):
+    right = checks.check_lpf_setting("lower", sysid.Preprocess(cutoff_rad_s=60.0, decimation=10), noisy)
+    assert right.passed and right.points == 2.0 and right.message.startswith("correct")
+    default = checks.check_lpf_setting("lower", sysid.Preprocess(), noisy)  # 150 rad/s: ~7 % low
+    assert not default.passed and default.points == 0.0 and "above 2%" in default.message and "Hint:" in default.message
+    backwards = checks.check_lpf_setting("higher", sysid.Preprocess(cutoff_rad_s=60.0, decimation=10), noisy)
+    assert not backwards.passed and "your prediction (higher)" in backwards.message
+    refused = checks.check_lpf_setting("lower", sysid.Preprocess(cutoff_rad_s=15.0, decimation=100), noisy)
+    assert not refused.passed and "refuses your setting" in refused.message and "too short" in refused.message
+    assert checks.check_lpf_setting(None, None, noisy).message.startswith(NOT_DONE)
+    assert checks.check_lpf_setting("lower", None, noisy).message.startswith(NOT_DONE)
+    assert "must be one of" in checks.check_lpf_setting("down", sysid.Preprocess(), noisy).message
+    assert "must be a sysid.Preprocess" in checks.check_lpf_setting("lower", 60.0, noisy).message
+
+
+def test_lpf_setting_errors_shrink_with_the_cutoff(noisy):
+    e150 = np.abs(checks.j1_errors(sysid.Preprocess(), noisy))
+    e60 = np.abs(checks.j1_errors(sysid.Preprocess(60.0, 2, 10), noisy))
+    assert len(e150) == (2 if ls.FAST else 4) * 2  # noise draws x arms
+    assert e150.min() > 0.04 and e60.max() < checks.J_TOLERANCE
+
+
+def _fit(theta1, tau1, pre, window, filter_tau=True, offset=True):
+    thf = sysid.lowpass(theta1, pre.cutoff_rad_s, pre.period_s, pre.order)
+    tf = sysid.lowpass(tau1, pre.cutoff_rad_s, pre.period_s, pre.order) if filter_tau else tau1
+    dth, ddth = sysid.identify.derivatives(thf, pre.period_s)
+    idx = sysid.identify.window_rows(window, pre, pre.period_s)
+    cols = [ddth[idx], dth[idx]] + ([np.ones(len(idx))] if offset else [])
+    p = np.linalg.lstsq(np.stack(cols, axis=1), tf[idx], rcond=None)[0]
+    return {"J": p[0], "D": p[1], "c": p[2] if offset else 0.0}
+
+
+def _raw_derivatives(theta1, tau1, pre, window):  # filters tau but differentiates the raw angle
+    dth, ddth = sysid.identify.derivatives(theta1, pre.period_s)
+    tf = sysid.lowpass(tau1, pre.cutoff_rad_s, pre.period_s, pre.order)
+    idx = sysid.identify.window_rows(window, pre, pre.period_s)
+    p = np.linalg.lstsq(np.stack([ddth[idx], dth[idx], np.ones(len(idx))], axis=1), tf[idx], rcond=None)[0]
+    return {"J": p[0], "D": p[1], "c": p[2]}
+
+
+def test_ls_fit_check():
+    v = checks.check_ls_fit(_fit)
+    assert v.passed and v.points == 3.0
+    unfiltered = checks.check_ls_fit(lambda *a: _fit(*a, filter_tau=False))
+    assert not unfiltered.passed and "both sides" in unfiltered.message
+    no_offset = checks.check_ls_fit(lambda *a: _fit(*a, offset=False))
+    assert not no_offset.passed and "constant column" in no_offset.message
+    raw = checks.check_ls_fit(_raw_derivatives)
+    assert not raw.passed and "Hint:" in raw.message
+    assert checks.check_ls_fit(lambda *a: None).message.startswith(NOT_DONE)  # the untouched stub
+    assert checks.check_ls_fit(None).message.startswith(NOT_DONE)
+    assert "raised ZeroDivisionError" in checks.check_ls_fit(lambda *a: 1 / 0).message
+    assert "return a dict" in checks.check_ls_fit(lambda *a: (1.0, 2.0)).message
+
+    def copied(theta1, tau1, pre, window):
+        return sysid.fit_joint1(theta1, tau1, pre, window)
+
+    assert "yourself" in checks.check_ls_fit(copied).message
+
+
+def test_ls_inputs_recover_the_joint():
+    theta, tau, window = checks.ls_inputs()
+    fit = sysid.fit_joint1(theta, tau, sysid.Preprocess(), window)
+    assert fit["J"] == pytest.approx(4.4e-3, rel=0.01) and fit["D"] == pytest.approx(0.013, rel=0.01)
+
+
+@pytest.fixture(scope="module")
+def md_mid():
+    return sysid.md_demo(sysid.MDDemoConfig(n_worlds=2, noise_std_rad=checks.MID_NOISE_RAD), seed=0)
+
+
+def _md_measured(demo) -> dict:
+    return {p: checks.compare_within_spread(md, ls_) for p, (ls_, md) in checks.md_mid_figures(demo).items()}
+
+
+def test_md_mid_noise_check(md_mid):
+    right = _md_measured(md_mid)
+    assert right == {"D": "smaller", "J": "same"}  # J comes from the same pre-processing in both
+    v = checks.check_md_mid_noise(right, md_mid)
+    assert v.passed and v.points == 2.0 and v.message.startswith("correct")
+    for key in right:
+        wrong = dict(right, **{key: next(c for c in checks.CHOICES if c != right[key])})
+        v = checks.check_md_mid_noise(wrong, md_mid)
+        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+    assert checks.check_md_mid_noise({"D": "smaller", "J": None}, md_mid).message.startswith(NOT_DONE)
+    assert checks.check_md_mid_noise(right, None).message.startswith(NOT_DONE)
+    loud = sysid.md_demo(sysid.MDDemoConfig(n_worlds=1, duration_s=13.0), seed=0)  # 20x: not the asked noise
+    assert checks.check_md_mid_noise(right, loud).message.startswith(NOT_DONE)
+    assert "must be one of" in checks.check_md_mid_noise(dict(right, D="less"), md_mid).message
+
+
+# -- no answer shows before its exercise ---------------------------------------------------------
+
+
+def _text_before(nb, cell_index: int) -> str:
+    parts = []
+    for c in nb.cells[:cell_index]:
+        parts.append(c.source)
+        for o in c.get("outputs", []):
+            parts.append(o.get("text", "") + json.dumps(o.get("data", {})))
+    return "\n".join(parts)
+
+
+def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_student, noisy, md_mid):
+    path, executed = graded_student
+    if not executed.exists():  # the grading test wrote it; run alone, grade here
+        grade_notebook(path, save_executed=executed)
+    pre = sysid.Preprocess(cutoff_rad_s=60.0, decimation=10)  # the solution's setting
+    e_def = np.abs(checks.j1_errors(sysid.Preprocess(), noisy)).mean()
+    e_sol = np.abs(checks.j1_errors(pre, noisy)).mean()
+    figs = checks.md_mid_figures(md_mid)
+    for nb in (nbformat.read(path, as_version=4), nbformat.read(executed, as_version=4)):
+        at = {e["id"]: e["cell"] for e in exercises(nb)}
+        # exercise 1: the direction, a passing setting, the errors at 20x noise
+        before = _text_before(nb, at["lpf_setting"])
+        for s in (
+            'prediction_cutoff = "lower"',
+            "cutoff_rad_s=60",
+            "decimation=10",
+            f"J1 error {e_sol:.1%}",
+            f"{e_def:.1%}",
+        ):
+            assert s not in before, s
+        # exercise 2: the regressor and the solve
+        before = _text_before(nb, at["ls_fit"])
+        for s in ("np.ones(len(idx))", "np.linalg.lstsq", "[ddth[idx], dth[idx]"):
+            assert s not in before, s
+        # exercise 3: the directions and the figures at 5x noise
+        before = _text_before(nb, at["md_mid_noise"])
+        for s in ('"D": "smaller"', '"J": "same"', "noise_std_rad=5", "MD smaller", "MD same"):
+            assert s not in before, s
+        for ls_abs, md_abs in figs.values():
+            assert f"{ls_abs.mean():.3%}" not in before and f"{md_abs.mean():.3%}" not in before
