@@ -1,27 +1,48 @@
-"""Execute notebooks and keep only the outputs that nbval checks.
+"""Execute notebooks: keep their figures from a full run and the text that nbval checks from a FAST one.
 
-``python tools/refresh_notebooks.py notebooks/*.ipynb`` runs each notebook (with
-LETTERSIM_FAST=1, as CI does) and strips every output except those of cells marked
-``# NBVAL_CHECK_OUTPUT``, which become the reference that CI compares against.
+``python tools/refresh_notebooks.py notebooks/*.ipynb`` runs each notebook twice: in full
+(LETTERSIM_FAST=0), keeping every cell's figures (PNG only, so a reader opening it cold or on a
+repository page sees them), and as CI does (LETTERSIM_FAST=1), keeping the printed text of cells
+marked ``# NBVAL_CHECK_OUTPUT``, which becomes the reference that CI compares against. Progress
+bars, widget views and other text are dropped, and so is the widget state. ``--no-figures``
+skips the full run (and stores no figures).
 """
 
 from __future__ import annotations
 
 import os
 import sys
+import time
 
 import nbformat
 from nbclient import NotebookClient
 
 
-def refresh(path: str) -> None:
-    os.environ.setdefault("LETTERSIM_FAST", "1")
+def _execute(path: str, fast: bool):
     nb = nbformat.read(path, as_version=4)
+    os.environ["LETTERSIM_FAST"] = "1" if fast else "0"  # the kernel inherits this process's environment
     NotebookClient(
-        nb, timeout=900, kernel_name="python3", resources={"metadata": {"path": os.path.dirname(path)}}
+        nb, timeout=1800, kernel_name="python3", resources={"metadata": {"path": os.path.dirname(path)}}
     ).execute()
+    return nb
+
+
+def _figures(outputs) -> list:
+    kept = []
+    for o in outputs:
+        if o.get("output_type") in ("display_data", "execute_result") and "image/png" in o.get("data", {}):
+            kept.append(nbformat.v4.new_output("display_data", data={"image/png": o["data"]["image/png"]}, metadata={}))
+    return kept
+
+
+def refresh(path: str, figures: bool = True) -> None:
+    t0 = time.perf_counter()
+    nb = _execute(path, fast=True)
+    t_fast = time.perf_counter() - t0
+    full = _execute(path, fast=False) if figures else None
+    t_full = time.perf_counter() - t0 - t_fast
     count = 0
-    for cell in nb.cells:
+    for i, cell in enumerate(nb.cells):
         if cell.cell_type != "code":
             continue
         count += 1
@@ -32,12 +53,15 @@ def refresh(path: str) -> None:
             for o in cell.outputs:
                 o.pop("execution_count", None)
         else:
-            cell.outputs = []
+            cell.outputs = _figures(full.cells[i].outputs) if full is not None else []
     nb.metadata.pop("widgets", None)  # no stored widget state: it goes stale and bloats the file
     nbformat.write(nb, path)
-    print("refreshed", path)
+    size_mb = os.path.getsize(path) / 1e6
+    print(f"refreshed {path}: FAST run {t_fast:.0f} s, full run {t_full:.0f} s, {size_mb:.2f} MB")
 
 
 if __name__ == "__main__":
-    for p in sys.argv[1:]:
-        refresh(p)
+    args = sys.argv[1:]
+    with_figures = "--no-figures" not in args
+    for p in (a for a in args if a != "--no-figures"):
+        refresh(p, figures=with_figures)
