@@ -1,0 +1,261 @@
+"""The course on notebook 04: student version, grading, each check (right and wrong), no leaked answers."""
+
+import json
+import math
+import re
+
+import nbformat
+import numpy as np
+import pytest
+from scipy import signal
+
+from lettersim.__main__ import main
+from lettersim.control.filters import lowpass_coeffs
+from lettersim.course import NOT_DONE, STUB, course_notebooks, exercises, grade_notebook, student_version
+from lettersim.course import spectrum_checks as checks
+from lettersim.course.notebooks import NOTEBOOKS_DIR
+from lettersim.data import band_split, g_low_rad_s
+
+NB04 = NOTEBOOKS_DIR / "04_spectrum_analysis.ipynb"
+
+
+def _solution_regions(source: str) -> list[str]:
+    return re.findall(r"### BEGIN SOLUTION\n(.*?)\n\s*### END SOLUTION", source, flags=re.S)
+
+
+def test_student_version_stubs_every_solution():
+    solution = nbformat.read(NB04, as_version=4)
+    student = student_version(solution)
+    regions = [r for c in solution.cells for r in _solution_regions(c.source)]
+    assert len(regions) == 5
+    text = "\n".join(c.source for c in student.cells)
+    assert "BEGIN SOLUTION" not in text and text.count(STUB) == len(regions)
+    for region in regions:
+        for line in region.splitlines():
+            assert line.strip() not in text, f"solution line left in the student version: {line.strip()!r}"
+    assert all(not c.get("outputs") for c in student.cells if c.cell_type == "code")
+    assert [student.cells[e["cell"]].metadata["editable"] for e in exercises(student)] == [False] * 3
+
+
+def test_notebook_points_are_the_checks_points():
+    nb = nbformat.read(NB04, as_version=4)
+    assert {e["id"]: e["max_points"] for e in exercises(nb)} == checks.POINTS
+    assert NB04 in course_notebooks()
+
+
+@pytest.fixture(scope="module")
+def graded_student(tmp_path_factory):
+    """Notebook 04's student version, written and graded by the CLI (executed once, about 20 s)."""
+    out = tmp_path_factory.mktemp("student04")
+    assert main(["course", "student", str(NB04), "--out", str(out)]) == 0
+    path, executed = out / NB04.name, out / "executed.ipynb"
+    result = grade_notebook(path, save_executed=executed)
+    return path, executed, result
+
+
+def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
+    _, executed, result = graded_student
+    assert (result["exercises"], result["passed"], result["points"], result["max_points"]) == (3, 0, 0.0, 7.0)
+    assert result["error"] is None and result["seconds"] < 60
+    assert [r["id"] for r in result["records"]] == list(checks.POINTS)
+    assert all(r["verdict"].startswith(NOT_DONE) for r in result["records"]), result["records"]
+    nb = nbformat.read(executed, as_version=4)
+    errors = [o for c in nb.cells for o in c.get("outputs", []) if o.output_type == "error"]
+    assert not errors, errors
+
+
+def test_solution_notebook_gets_full_points(capsys):
+    capsys.readouterr()
+    assert main(["course", "grade", str(NB04), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (result["passed"], result["points"]) == (3, 7.0), result["records"]
+    assert all(r["verdict"].startswith("correct") for r in result["records"])
+    assert result["seconds"] < 60
+
+
+# -- exercise 1: g_LOW for st_d = 600 ms and the torque's share below it --------------------------
+
+
+@pytest.fixture(scope="module")
+def tau_600():
+    g = g_low_rad_s(0.6)
+    ref, se = checks.kept_share("tau_res_s", g)
+    return g, ref, se
+
+
+def test_glow_share_check(tau_600):
+    g, share, se = tau_600
+    assert g == pytest.approx(math.pi / 0.6)
+    right = checks.check_glow_share("theta", g, share)
+    assert right.passed and right.points == 2.0 and right.message.startswith("correct")
+    # within the spread over trials passes, beyond it fails
+    assert checks.check_glow_share("theta", g, share + np.maximum(1.5 * se, 0.0005)).passed
+    assert not checks.check_glow_share("theta", g, share + 3 * se + 2e-3).passed
+    for wrong in ("tau", "same"):  # the angle keeps more on every joint, beyond the spread
+        v = checks.check_glow_share(wrong, g, share)
+        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+    for bad_g, hint in ((2 * g, "sampling frequency"), (g / (2 * math.pi), "in Hz"), (g_low_rad_s(0.4), "400 ms")):
+        v = checks.check_glow_share("theta", bad_g, share)
+        assert not v.passed and hint in v.message
+    assert "not percent" in checks.check_glow_share("theta", g, share * 100).message
+    assert "share above" in checks.check_glow_share("theta", g, 1 - share).message
+    theta = checks.kept_share("theta_s", g)[0]
+    assert "angle's share" in checks.check_glow_share("theta", g, theta).message
+    assert "three finite shares" in checks.check_glow_share("theta", g, share[:2]).message
+    assert checks.check_glow_share(None, None, None).message.startswith(NOT_DONE)
+    assert checks.check_glow_share("theta", None, None).message.startswith(NOT_DONE)
+    assert "must be one of" in checks.check_glow_share("angle", g, share).message
+
+
+# -- exercise 2: the longest hold of joint 2's torque that keeps 99 % --------------------------------
+
+
+def _lost(periods, fn=lambda kept: 1 - kept):
+    return {round(float(t), 2): float(fn(checks.kept_share("tau_res_s", math.pi / t)[0][1])) for t in periods}
+
+
+@pytest.fixture(scope="module")
+def lost_all():
+    return _lost(np.arange(1, 31) * 0.02)
+
+
+def test_hold_period_check(lost_all):
+    ok, table = checks._accepted_periods()
+    assert ok == [0.34]  # 360 ms keeps 98.8 %, more than two standard errors below 99 %
+    right = checks.check_hold_period(0.34, lost_all)
+    assert right.passed and right.points == 2.0
+    too_short = checks.check_hold_period(0.32, lost_all)
+    assert not too_short.passed and "try longer" in too_short.message
+    too_long = checks.check_hold_period(0.36, lost_all)
+    assert not too_long.passed and "try shorter" in too_long.message
+    assert "not a multiple of 20 ms" in checks.check_hold_period(0.33, lost_all).message
+    assert "did not measure" in checks.check_hold_period(0.34, _lost([0.1, 0.2])).message
+    kept = checks.check_hold_period(0.34, _lost([0.1, 0.34], fn=lambda k: k))
+    assert not kept.passed and "share kept" in kept.message
+    assert "not percent" in checks.check_hold_period(0.34, _lost([0.34], fn=lambda k: 100)).message
+    assert checks.check_hold_period(None, {}).message.startswith(NOT_DONE)
+    assert checks.check_hold_period(None, lost_all).message.startswith(NOT_DONE)
+
+
+def test_hold_period_accepts_a_neighbour_that_ties_within_the_spread(monkeypatch):
+    """A synthetic table: 360 ms keeps 98.98 % +- 0.02 %, a tie with 99 %; 380 ms clearly fails."""
+    shares = {0.32: (0.993, 1e-4), 0.34: (0.991, 1e-4), 0.36: (0.9898, 2e-4), 0.38: (0.985, 1e-4)}
+
+    def fake(name, cutoff_rad_s):
+        t = round(math.pi / cutoff_rad_s, 6)
+        kept, se = shares.get(t, (0.999 if t < 0.32 else 0.98, 1e-4))
+        return np.full(3, kept), np.full(3, se)
+
+    monkeypatch.setattr(checks, "kept_share", fake)
+    ok, _ = checks._accepted_periods()
+    assert ok == [0.34, 0.36]  # 340 ms (the exact answer) and its neighbour within the spread
+
+
+# -- exercise 3: build MD's band split ----------------------------------------------------------------
+
+
+def _library(x, period_s, cutoff_rad_s):
+    return band_split(x, period_s, cutoff_rad_s, zero_phase=False)
+
+
+def _tustin_loop(x, period_s, cutoff_rad_s):
+    a = cutoff_rad_s * period_s
+    b0, a1 = a / (2 + a), (a - 2) / (a + 2)
+    low, xp, yp = np.empty_like(x), x[0], x[0]
+    for k in range(len(x)):
+        low[k] = b0 * (x[k] + xp) - a1 * yp
+        xp, yp = x[k], low[k]
+    return low, x - low
+
+
+def _from_zero(x, period_s, cutoff_rad_s):
+    low = signal.lfilter(*lowpass_coeffs(cutoff_rad_s, period_s), x, axis=0)
+    return low, x - low
+
+
+def _backward_euler(x, period_s, cutoff_rad_s):
+    c = cutoff_rad_s * period_s
+    low, y = np.empty_like(x), x[0]
+    for k in range(len(x)):
+        y = (y + c * x[k]) / (1 + c)
+        low[k] = y
+    return low, x - low
+
+
+def _zero_phase(x, period_s, cutoff_rad_s):
+    return band_split(x, period_s, cutoff_rad_s, zero_phase=True)
+
+
+def _swapped(x, period_s, cutoff_rad_s):
+    return _library(x, period_s, cutoff_rad_s)[::-1]
+
+
+def _high_is_x(x, period_s, cutoff_rad_s):
+    return _library(x, period_s, cutoff_rad_s)[0], x
+
+
+def test_band_split_check():
+    for right in (_library, _tustin_loop):
+        v = checks.check_band_split(right)
+        assert v.passed and v.points == 3.0, v.message
+    for wrong, hint in (
+        (_from_zero, "at rest at zero"),
+        (_backward_euler, "backward Euler"),
+        (_zero_phase, "zero-phase"),
+        (_swapped, "swapped"),
+        (_high_is_x, "x - low"),
+    ):
+        v = checks.check_band_split(wrong)
+        assert not v.passed and v.points == 0.0 and hint in v.message, v.message
+    assert (
+        "T = 1 ms"
+        in checks.check_band_split(lambda x, t, g: _library(x, 0.02, g) if t < 0.01 else _library(x, t, g)).message
+    )
+    assert "input's shape" in checks.check_band_split(lambda x, t, g: (x[:, 0], x[:, 0])).message
+    assert "raised ZeroDivisionError" in checks.check_band_split(lambda *a: 1 / 0).message
+    assert checks.check_band_split(lambda *a: None).message.startswith(NOT_DONE)  # the untouched stub
+    assert checks.check_band_split(None).message.startswith(NOT_DONE)
+
+
+# -- no answer shows before its exercise ---------------------------------------------------------
+
+
+def _text_before(nb, cell_index: int) -> str:
+    parts = []
+    for c in nb.cells[:cell_index]:
+        parts.append(c.source)
+        for o in c.get("outputs", []):
+            parts.append(o.get("text", "") + json.dumps(o.get("data", {})))
+    return "\n".join(parts)
+
+
+def _shares(share) -> list[str]:
+    """The ways a per-joint share may be printed: rounded percent lists, single values."""
+    out = [str(np.round(share * 100, 1)), str(np.round(share * 100, 1).tolist())]
+    for s in share:
+        out += [f"{s * 100:.1f} %", f"{s * 100:.1f}%", f"{s:.2%}", f"{s:.3f}", f"{s:.4f}"]
+    return out
+
+
+def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_student, tau_600):
+    path, executed, _ = graded_student
+    g, share, _ = tau_600
+    ok, table = checks._accepted_periods()
+    for nb in (nbformat.read(path, as_version=4), nbformat.read(executed, as_version=4)):
+        at = {e["id"]: e["cell"] for e in exercises(nb)}
+        # exercise 1: g_LOW at 600 ms, the torque's shares below it, the prediction
+        before = _text_before(nb, at["glow_share"])
+        for s in [f"{g:.2f}", f"{g:.3f}", f"{g:.4g}", "pi / 0.6", "g_low_rad_s(0.6)", 'keeps_more = "theta"']:
+            assert s not in before, s
+        for s in _shares(share):
+            assert s not in before, s
+        # exercise 2: the longest period, in every unit, and the shares lost there
+        before = _text_before(nb, at["hold_period"])
+        for t in ok:
+            for s in (f"{t * 1e3:.0f} ms", f"{t * 1e3:g}]", f" {t * 1e3:.0f} ", f"= {t:g}", f"{t:.2f}"):
+                assert s not in before, s
+            assert f"{1 - table[t][0]:.2%}" not in before
+        # exercise 3: the Tustin coefficients and the update
+        before = _text_before(nb, at["band_split"])
+        for s in ("(a - 2) / (a + 2)", "a / (2 + a)", "b0 * (x[k] + x_prev)"):
+            assert s not in before, s
