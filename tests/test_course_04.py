@@ -225,8 +225,13 @@ def _text_before(nb, cell_index: int) -> str:
     for c in nb.cells[:cell_index]:
         parts.append(c.source)
         for o in c.get("outputs", []):
-            parts.append(o.get("text", "") + json.dumps(o.get("data", {})))
+            data = {k: v for k, v in o.get("data", {}).items() if not k.startswith("image/")}  # base64 only
+            parts.append(o.get("text", "") + json.dumps(data))
     return "\n".join(parts)
+
+
+def _leaked(strings, before: str) -> list[str]:
+    return [s for s in strings if s in before]  # not `assert s not in before`: pytest diffs the whole text
 
 
 def _shares(share) -> list[str]:
@@ -244,18 +249,13 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
     for nb in (nbformat.read(path, as_version=4), nbformat.read(executed, as_version=4)):
         at = {e["id"]: e["cell"] for e in exercises(nb)}
         # exercise 1: g_LOW at 600 ms, the torque's shares below it, the prediction
-        before = _text_before(nb, at["glow_share"])
-        for s in [f"{g:.2f}", f"{g:.3f}", f"{g:.4g}", "pi / 0.6", "g_low_rad_s(0.6)", 'keeps_more = "theta"']:
-            assert s not in before, s
-        for s in _shares(share):
-            assert s not in before, s
+        answers = [f"{g:.2f}", f"{g:.3f}", f"{g:.4g}", "pi / 0.6", "g_low_rad_s(0.6)", 'keeps_more = "theta"']
+        assert not _leaked(answers + _shares(share), _text_before(nb, at["glow_share"]))
         # exercise 2: the longest period, in every unit, and the shares lost there
-        before = _text_before(nb, at["hold_period"])
+        answers = [f"{1 - table[t][0]:.2%}" for t in ok]
         for t in ok:
-            for s in (f"{t * 1e3:.0f} ms", f"{t * 1e3:g}]", f" {t * 1e3:.0f} ", f"= {t:g}", f"{t:.2f}"):
-                assert s not in before, s
-            assert f"{1 - table[t][0]:.2%}" not in before
+            answers += [f"{t * 1e3:.0f} ms", f"{t * 1e3:g}]", f" {t * 1e3:.0f} ", f"= {t:g}", f"{t:.2f}"]
+        assert not _leaked(answers, _text_before(nb, at["hold_period"]))
         # exercise 3: the Tustin coefficients and the update
-        before = _text_before(nb, at["band_split"])
-        for s in ("(a - 2) / (a + 2)", "a / (2 + a)", "b0 * (x[k] + x_prev)"):
-            assert s not in before, s
+        answers = ["(a - 2) / (a + 2)", "a / (2 + a)", "b0 * (x[k] + x_prev)"]
+        assert not _leaked(answers, _text_before(nb, at["band_split"]))
