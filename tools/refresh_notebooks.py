@@ -46,8 +46,9 @@ def refresh(path: str, figures: bool = True) -> None:
         if cell.cell_type != "code":
             continue
         count += 1
-        # nbval skips a reference output whose cell has no execution count
-        cell.execution_count = count if "NBVAL_CHECK_OUTPUT" in cell.source else None
+        # nbval skips a reference output whose cell has no execution count, and refuses stored
+        # outputs (the figures) of a cell without one: every code cell gets its count
+        cell.execution_count = count
         if "NBVAL_CHECK_OUTPUT" in cell.source:
             cell.outputs = [o for o in cell.outputs if o.get("output_type") == "stream"]
             for o in cell.outputs:
