@@ -1,11 +1,11 @@
 """The course machinery on notebook 02: student version, grading, each check, no leaked answers."""
 
 import json
-import re
 
 import nbformat
 import numpy as np
 import pytest
+from course_support import check_student_version, solution_regions
 
 import lettersim as ls
 from lettersim.__main__ import main
@@ -17,24 +17,9 @@ from lettersim.operator import teleoperate
 NB02 = NOTEBOOKS_DIR / "02_bilateral_control.ipynb"
 
 
-def _solution_regions(source: str) -> list[str]:
-    return re.findall(r"### BEGIN SOLUTION\n(.*?)\n\s*### END SOLUTION", source, flags=re.S)
-
-
 def test_student_version_stubs_every_solution_and_clears_outputs():
-    solution = nbformat.read(NB02, as_version=4)
-    student = student_version(solution)
-    regions = [r for c in solution.cells for r in _solution_regions(c.source)]
-    assert len(regions) == 6
-    text = "\n".join(c.source for c in student.cells)
-    assert "BEGIN SOLUTION" not in text and text.count(STUB) == len(regions)
-    for region in regions:
-        for line in region.splitlines():
-            assert line.strip() not in text, f"solution line left in the student version: {line.strip()!r}"
-    assert all(not c.get("outputs") for c in student.cells if c.cell_type == "code")
+    solution, student = check_student_version(NB02, n_regions=6, n_exercises=3)
     assert "widgets" not in student.metadata
-    checks_cells = [student.cells[e["cell"]] for e in exercises(student)]
-    assert [c.metadata["editable"] for c in checks_cells] == [False, False, False]
     assert solution.cells[0].source == student.cells[0].source  # the rest is untouched
 
 
@@ -77,7 +62,7 @@ def test_a_partly_done_notebook_gets_the_points_of_what_is_right(tmp_path):
     solution = nbformat.read(NB02, as_version=4)
     nb = student_version(solution)
     cells = {c.get("id"): c for c in nb.cells}
-    answer = {c.get("id"): _solution_regions(c.source) for c in solution.cells}
+    answer = {c.get("id"): solution_regions(c.source) for c in solution.cells}
     cells["dob_step_code"].source = cells["dob_step_code"].source.replace(STUB, answer["dob_step_code"][0].strip())
     cells["softer_dob_run"].source = cells["softer_dob_run"].source.replace(STUB, answer["softer_dob_run"][0])
     cells["softer_dob_predict"].source += '\nprediction = {"sync_contact": "same", "action_reaction": "same"}'

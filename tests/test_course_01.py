@@ -1,38 +1,24 @@
 """The course machinery on notebook 01: student version, grading, each check, no leaked answers."""
 
 import json
-import re
 
 import nbformat
 import numpy as np
 import pytest
+from course_support import check_student_version
 
 import lettersim as ls
 from lettersim import sysid
 from lettersim.__main__ import main
-from lettersim.course import NOT_DONE, STUB, course_notebooks, exercises, grade_notebook, student_version
+from lettersim.course import NOT_DONE, course_notebooks, exercises, grade_notebook
 from lettersim.course import sysid_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 
 NB01 = NOTEBOOKS_DIR / "01_system_identification.ipynb"
 
 
-def _solution_regions(source: str) -> list[str]:
-    return re.findall(r"### BEGIN SOLUTION\n(.*?)\n\s*### END SOLUTION", source, flags=re.S)
-
-
 def test_student_version_stubs_every_solution_and_clears_outputs():
-    solution = nbformat.read(NB01, as_version=4)
-    student = student_version(solution)
-    regions = [r for c in solution.cells for r in _solution_regions(c.source)]
-    assert len(regions) == 5
-    text = "\n".join(c.source for c in student.cells)
-    assert "BEGIN SOLUTION" not in text and text.count(STUB) == len(regions)
-    for region in regions:
-        for line in region.splitlines():
-            assert line.strip() not in text, f"solution line left in the student version: {line.strip()!r}"
-    assert all(not c.get("outputs") for c in student.cells if c.cell_type == "code")
-    assert [student.cells[e["cell"]].metadata["editable"] for e in exercises(student)] == [False] * 3
+    check_student_version(NB01, n_regions=5, n_exercises=3)
 
 
 def test_notebook_points_are_the_checks_points():
