@@ -12,9 +12,13 @@ import functools
 import math
 
 import numpy as np
+from scipy import signal
 
+from lettersim.control.filters import lowpass_coeffs
 from lettersim.course.verdict import Verdict, not_done
+from lettersim.data import Dataset
 from lettersim.data.preprocess import band_split, g_low_rad_s
+from lettersim.paths import data_path
 from lettersim.spectrum import psd
 
 __all__ = [
@@ -42,10 +46,7 @@ FLOOR = 1e-3  # a share within 0.1 percentage point of the library's is right wh
 
 @functools.lru_cache(maxsize=1)
 def _demos():
-    import lettersim as ls
-    from lettersim.data import Dataset
-
-    return Dataset.load(ls.data_path("demos", "demos_20ms"))
+    return Dataset.load(data_path("demos", "demos_20ms"))
 
 
 @functools.lru_cache(maxsize=16)
@@ -274,10 +275,6 @@ def check_band_split(my_band_split) -> Verdict:
 
 def _band_hint(x, low, high, ref_low, g: float, period: float) -> str:
     """Name the usual mistake: high band not x - low, filter started at zero, backward Euler, zero phase."""
-    from scipy import signal
-
-    from lettersim.control.filters import lowpass_coeffs
-
     tol = 1e-9 + 1e-7 * np.abs(x).max()
     if np.abs(low - ref_low).max() <= tol:
         return "the low band is right; the high band is the rest, x - low, so that the two sum back to x"

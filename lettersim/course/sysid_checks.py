@@ -13,7 +13,7 @@ import lettersim
 from lettersim.course.verdict import Verdict, compare_within_spread, not_done
 from lettersim.params import EncoderConfig
 from lettersim.sysid.experiments import InertiaExperiment, inertia_plans, run_plans
-from lettersim.sysid.identify import Preprocess, identify_inertia
+from lettersim.sysid.identify import Preprocess, derivatives, identify_inertia, lowpass, window_rows
 from lettersim.sysid.multidecimation import fit_joint1
 from lettersim.sysid.pipeline import true_params
 
@@ -164,8 +164,6 @@ def check_ls_fit(fit) -> Verdict:
 
 def _ls_hint(theta, tau, pre, window, got, ref) -> str:
     """Name the usual mistake: tau left unfiltered, no offset column, or nothing wrong that we know."""
-    from lettersim.sysid.identify import derivatives, lowpass, window_rows
-
     thf = lowpass(theta, pre.cutoff_rad_s, pre.period_s, pre.order)
     dth, ddth = derivatives(thf, pre.period_s)
     idx = window_rows(window, pre, pre.period_s)
