@@ -7,7 +7,7 @@ from pathlib import Path
 
 import nbformat
 
-from lettersim.course import STUB, exercises, student_version
+from lettersim.course import NOT_DONE, STUB, exercises, student_version
 
 
 def solution_regions(source: str) -> list[str]:
@@ -30,3 +30,22 @@ def check_student_version(path: Path, n_regions: int, n_exercises: int):
     assert all(not c.get("outputs") for c in student.cells if c.cell_type == "code")
     assert [student.cells[e["cell"]].metadata["editable"] for e in exercises(student)] == [False] * n_exercises
     return solution, student
+
+
+def check_no_points(result: dict, executed: Path, ids: list[str], max_points: float) -> None:
+    """An untouched student version: graded 0 of ``max_points``, every check "not done yet", in
+    the order ``ids``, and its executed copy has no error output (it ran to the end)."""
+    assert (result["exercises"], result["passed"], result["points"], result["max_points"]) == (
+        len(ids), 0, 0.0, max_points
+    )  # fmt: skip
+    assert [r["id"] for r in result["records"]] == ids
+    assert all(r["verdict"].startswith(NOT_DONE) for r in result["records"]), result["records"]
+    nb = nbformat.read(executed, as_version=4)
+    errors = [o for c in nb.cells for o in c.get("outputs", []) if o.output_type == "error"]
+    assert not errors, errors
+
+
+def check_full_points(result: dict, n_exercises: int, max_points: float) -> None:
+    """A solution notebook: every exercise passed, every verdict "correct"."""
+    assert (result["passed"], result["points"]) == (n_exercises, max_points), result["records"]
+    assert all(r["verdict"].startswith("correct") for r in result["records"])

@@ -5,7 +5,7 @@ import json
 import nbformat
 import numpy as np
 import pytest
-from course_support import check_student_version
+from course_support import check_full_points, check_no_points, check_student_version
 
 import lettersim as ls
 from lettersim import sysid
@@ -40,18 +40,12 @@ def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student
     capsys.readouterr()
     assert main(["course", "grade", str(path), "--json", "--save-executed", str(executed)]) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert (result["exercises"], result["passed"], result["points"], result["max_points"]) == (3, 0, 0.0, 7.0)
-    assert [r["id"] for r in result["records"]] == list(checks.POINTS)
-    assert all(r["verdict"].startswith(NOT_DONE) for r in result["records"]), result["records"]
-    nb = nbformat.read(executed, as_version=4)
-    errors = [o for c in nb.cells for o in c.get("outputs", []) if o.output_type == "error"]
-    assert not errors, errors
+    check_no_points(result, executed, list(checks.POINTS), 7.0)
 
 
 def test_solution_notebook_gets_full_points():
     result = grade_notebook(NB01)
-    assert (result["passed"], result["points"]) == (3, 7.0), result["records"]
-    assert all(r["verdict"].startswith("correct") for r in result["records"])
+    check_full_points(result, 3, 7.0)
 
 
 # -- the checks, each with its right answer and wrong ones ------------------------------------

@@ -6,7 +6,7 @@ import math
 import nbformat
 import numpy as np
 import pytest
-from course_support import check_student_version
+from course_support import check_full_points, check_no_points, check_student_version
 from scipy import signal
 
 from lettersim.__main__ import main
@@ -41,22 +41,15 @@ def graded_student(tmp_path_factory):
 
 def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
     _, executed, result = graded_student
-    assert (result["exercises"], result["passed"], result["points"], result["max_points"]) == (3, 0, 0.0, 7.0)
-    assert result["error"] is None and result["seconds"] < 60
-    assert [r["id"] for r in result["records"]] == list(checks.POINTS)
-    assert all(r["verdict"].startswith(NOT_DONE) for r in result["records"]), result["records"]
-    nb = nbformat.read(executed, as_version=4)
-    errors = [o for c in nb.cells for o in c.get("outputs", []) if o.output_type == "error"]
-    assert not errors, errors
+    assert result["error"] is None
+    check_no_points(result, executed, list(checks.POINTS), 7.0)
 
 
 def test_solution_notebook_gets_full_points(capsys):
     capsys.readouterr()
     assert main(["course", "grade", str(NB04), "--json"]) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert (result["passed"], result["points"]) == (3, 7.0), result["records"]
-    assert all(r["verdict"].startswith("correct") for r in result["records"])
-    assert result["seconds"] < 60
+    check_full_points(result, 3, 7.0)
 
 
 # -- exercise 1: g_LOW for st_d = 600 ms and the torque's share below it --------------------------
