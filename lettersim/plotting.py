@@ -9,6 +9,7 @@ from lettersim.params import INK_THRESHOLD_N, SUCCESS_F1, TRAINED_HEIGHTS_MM
 
 __all__ = [
     "band_split_view",
+    "channel_label",
     "closed_loop_envelope",
     "energy_bars",
     "height_change",
@@ -18,6 +19,7 @@ __all__ = [
     "ink_against_letter",
     "ink_grid",
     "ink_vs_plan",
+    "law_beside_reference",
     "letters_overlay",
     "loss_curves",
     "low_combination",
@@ -32,6 +34,19 @@ __all__ = [
     "torque_traces",
     "workspace_ranges",
 ]
+
+
+_SYMBOLS = {"theta": r"\theta", "dtheta": r"\dot\theta", "tau_res": r"\tau^{res}", "tau_cmd": r"\tau^{cmd}"}
+_UNITS = {"theta": "rad", "dtheta": "rad/s", "tau_res": "N m", "tau_cmd": "N m"}
+
+
+def channel_label(channel: str, joint: int | None = None, unit: bool = True) -> str:
+    """A recorded channel in the paper's notation: ``("tau_res_s", 1)`` -> ``$\tau^{res}_{s,2}$ [N m]``."""
+    base, arm = channel.rsplit("_", 1)
+    if base not in _SYMBOLS or arm not in ("m", "s"):
+        raise ValueError(f"channel {channel!r}: expected one of {sorted(_SYMBOLS)} + '_m' or '_s'")
+    sub = arm if joint is None else f"{arm},{joint + 1}"
+    return f"${_SYMBOLS[base]}_{{{sub}}}$" + (f" [{_UNITS[base]}]" if unit else "")
 
 
 def _axes(ax, figsize=(6, 4)):
@@ -97,10 +112,12 @@ def _contact_shading(ax, demo) -> None:
     ax.fill_between(demo.t_s, 0, 1, where=c, color="0.9", transform=ax.get_xaxis_transform(), lw=0)
 
 
-def _paired_traces(demo, a, b, labels: tuple[str, str], ylabel: str, axes=None):
+def _paired_traces(demo, a, b, labels: tuple[str, str], ylabel: str, axes=None, title: str | None = None):
     """Two (T, 3) signals per joint against time, solid and dashed; grey: pen on the paper."""
     if axes is None:
-        _, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
+        _, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True, layout="constrained")
+    if title:
+        axes[0].set_title(title)
     for j, ax in enumerate(axes):
         _contact_shading(ax, demo)
         ax.plot(demo.t_s, a[:, j], label=labels[0], lw=1.2)
@@ -111,16 +128,33 @@ def _paired_traces(demo, a, b, labels: tuple[str, str], ylabel: str, axes=None):
     return axes
 
 
-def sync_traces(demo, axes=None):
+def sync_traces(demo, axes=None, title: str | None = None):
     """theta_m and theta_s per joint against time (grey: pen on the paper)."""
     labels = (r"$\theta_m$", r"$\theta_s$")
-    return _paired_traces(demo, demo.theta_m, demo.theta_s, labels, r"$\theta_{j}$ [rad]", axes)
+    return _paired_traces(demo, demo.theta_m, demo.theta_s, labels, r"$\theta_{j}$ [rad]", axes, title)
 
 
-def torque_traces(demo, axes=None):
+def torque_traces(demo, axes=None, title: str | None = None):
     """tau_res_m against -tau_res_s per joint (action and reaction), grey: pen on the paper."""
     labels = (r"$\tau^{res}_m$", r"$-\tau^{res}_s$")
-    return _paired_traces(demo, demo.tau_res_m, -demo.tau_res_s, labels, r"$\tau_{j}$ [N m]", axes)
+    return _paired_traces(demo, demo.tau_res_m, -demo.tau_res_s, labels, r"$\tau^{{res}}_{j}$ [N m]", axes, title)
+
+
+def law_beside_reference(demo, mine: np.ndarray | None, reference: np.ndarray, axes=None):
+    """The slave's tau_ref (T, 3) [N m] of a student's law beside the library's, along a recorded
+    letter (grey: pen on the paper). ``mine`` None: only the library's, titled "not written yet"."""
+    if axes is None:
+        _, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True, layout="constrained")
+    for j, ax in enumerate(axes):
+        _contact_shading(ax, demo)
+        ax.plot(demo.t_s, reference[:, j], color="0.3", lw=2.5, alpha=0.6, label="library (eqs. 3-4)")
+        if mine is not None:
+            ax.plot(demo.t_s, np.asarray(mine)[:, j], "--", color="C3", lw=1.0, label="yours")
+        ax.set_ylabel(rf"$\tau^{{ref}}_{{s,{j + 1}}}$ [N m]")
+    axes[0].set_title("the slave's reference torque" + ("" if mine is not None else " (your law: not written yet)"))
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    return axes
 
 
 def ink(ink_xy_mm: np.ndarray, half_mm: float = 45.0, ax=None, title: str | None = None, **style):

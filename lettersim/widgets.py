@@ -57,12 +57,13 @@ def band_split_explorer(demo, channel: str = "theta_s", joint: int = 0):
     def draw(*_):
         with out:
             out.clear_output(wait=True)
-            fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+            fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True, layout="constrained")
             low, high = band_split(x, demo.period_s, cutoff.value)
-            plotting.band_split_view(t, x, low, high, f"{channel}[{joint + 1}] at {cutoff.value:.2f} rad/s", ax=axes[0])
+            title = f"{plotting.channel_label(channel, joint, unit=False)} split at {cutoff.value:.2f} rad/s"
+            plotting.band_split_view(t, x, low, high, title, ax=axes[0])
             p = period.value * 1e-3
             ts = np.arange(0, len(x)) * demo.period_s
-            axes[1].plot(ts, x, color="0.7", lw=2.5, label="1 ms")
+            axes[1].plot(ts, x, color="0.7", lw=2.5, label=f"{demo.period_s * 1e3:g} ms (the data)")
             aa = resample(x, demo.period_s, p)
             axes[1].step(np.arange(len(aa)) * p, aa, where="post", label=f"{period.value} ms, anti-aliased")
             raw = subsample(x, demo.period_s, p)

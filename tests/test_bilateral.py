@@ -10,7 +10,7 @@
 import numpy as np
 import pytest
 
-from lettersim.control import BilateralController, ControlDiverged
+from lettersim.control import BilateralController, ControlDiverged, common_inertia, four_channel_law
 from lettersim.metrics import teleop_report
 from lettersim.operator import teleoperate
 from lettersim.params import TRUE_MASTER, TRUE_SLAVE, Gains
@@ -86,3 +86,21 @@ def test_same_seed_same_demo_other_seed_other_demo():
     a, b = (teleoperate([40.0], 1.5, seed=3, progress=False)[0] for _ in range(2))
     c = teleoperate([40.0], 1.5, seed=4, progress=False)[0]
     assert np.array_equal(a.theta_s, b.theta_s) and not np.array_equal(a.theta_s, c.theta_s)
+
+
+def test_four_channel_law_is_what_the_controller_applies():
+    """``four_channel_law`` (the course's reference for eqs. 3-4) gives the controller's tau_ref."""
+    rng = np.random.default_rng(3)
+    gains = Gains(kp=90.0, kd=15.0, kf=0.7)
+    ctl = BilateralController(TRUE_MASTER, TRUE_SLAVE, gains, n=4)
+    theta0 = rng.normal(0, 0.2, (4, 6))
+    ctl.reset(theta0[:, :3], theta0[:, 3:], np.zeros((4, 3)), np.zeros((4, 3)))
+    theta1 = theta0 + rng.normal(0, 1e-3, (4, 6))
+    tau_cmd, st = ctl.step6(theta1)
+    ref_m, ref_s = four_channel_law(
+        st.theta[:, :3], st.theta[:, 3:], st.dtheta[:, :3], st.dtheta[:, 3:],
+        st.tau_res[:, :3], st.tau_res[:, 3:], common_inertia(TRUE_MASTER, TRUE_SLAVE), gains,
+    )  # fmt: skip
+    tau_ref = tau_cmd - ctl.est.dob.tau_dis  # the torques stay far below the motor limits here
+    np.testing.assert_allclose(tau_ref, np.concatenate([ref_m, ref_s], axis=1), rtol=1e-12, atol=1e-15)
+    assert np.abs(ref_s).max() > 1e-4  # a law that returned zeros would not pass

@@ -18,7 +18,7 @@ NB02 = NOTEBOOKS_DIR / "02_bilateral_control.ipynb"
 
 
 def test_student_version_stubs_every_solution_and_clears_outputs():
-    solution, student = check_student_version(NB02, n_regions=6, n_exercises=3)
+    solution, student = check_student_version(NB02, n_regions=7, n_exercises=4)
     assert "widgets" not in student.metadata
     assert solution.cells[0].source == student.cells[0].source  # the rest is untouched
 
@@ -44,12 +44,12 @@ def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student
     capsys.readouterr()
     assert main(["course", "grade", str(path), "--json", "--save-executed", str(executed)]) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    check_no_points(result, executed, list(checks.POINTS), 7.0)
+    check_no_points(result, executed, list(checks.POINTS), 10.0)
 
 
 def test_solution_notebook_gets_full_points():
     result = grade_notebook(NB02)
-    check_full_points(result, 3, 7.0)
+    check_full_points(result, 4, 10.0)
 
 
 def test_a_partly_done_notebook_gets_the_points_of_what_is_right(tmp_path):
@@ -74,7 +74,7 @@ def test_a_student_cannot_edit_a_check_away():
     nb = student_version(solution)
     for e in exercises(nb):
         nb.cells[e["cell"]].source = "2.0"  # would claim the points without a check
-    assert _restore_grade_cells(nb, solution) == 3
+    assert _restore_grade_cells(nb, solution) == 4
     assert [nb.cells[e["cell"]].source for e in exercises(nb)] == [
         solution.cells[e["cell"]].source for e in exercises(solution)
     ]
@@ -85,14 +85,14 @@ def test_a_student_cannot_edit_a_check_away():
 
 def test_score_reads_each_check_cells_number():
     nb = student_version(nbformat.read(NB02, as_version=4))
-    first, second, third = (nb.cells[e["cell"]] for e in exercises(nb))
+    first, second, third = (nb.cells[e["cell"]] for e in exercises(nb)[:3])
     first.outputs = [
         nbformat.v4.new_output("stream", name="stdout", text="correct: ...\n"),
         nbformat.v4.new_output("execute_result", data={"text/plain": "2.0"}, execution_count=1),
     ]
     second.outputs = [nbformat.v4.new_output("error", ename="NameError", evalue="name 'v'", traceback=[])]
-    records = score(nb)  # the third did not run
-    assert [(r["points"], r["passed"]) for r in records] == [(2.0, True), (0.0, False), (0.0, False)]
+    records = score(nb)  # the third and fourth did not run
+    assert [(r["points"], r["passed"]) for r in records] == [(2.0, True), (0.0, False), (0.0, False), (0.0, False)]
     assert records[0]["verdict"] == "correct: ..." and "NameError" in records[1]["verdict"]
     assert records[2]["verdict"] == "the check cell did not run"
 
@@ -186,6 +186,53 @@ def test_dob_step_check():
     assert "raised ZeroDivisionError" in checks.check_dob_step(lambda *a: 1 / 0).message
 
 
+def _law(
+    theta_m,
+    theta_s,
+    dtheta_m,
+    dtheta_s,
+    tau_res_m,
+    tau_res_s,
+    j_n,
+    gains,
+    *,
+    pos_scale=0.5,
+    force_scale=0.5,
+    pos_sign=1.0,
+    force_sign=1.0,
+):
+    pos = gains.kp * (theta_m - theta_s) + gains.kd * (dtheta_m - dtheta_s)
+    force = force_sign * force_scale * gains.kf * (tau_res_m + tau_res_s)
+    return -pos_sign * pos_scale * j_n * pos - force, pos_sign * pos_scale * j_n * pos - force
+
+
+def test_four_channel_check():
+    v = checks.check_four_channel(_law)
+    assert v.passed and v.points == 3.0 and v.message.startswith("correct")
+    full_j = checks.check_four_channel(lambda *a: _law(*a, pos_scale=1.0))
+    assert not full_j.passed and "J/2 each" in full_j.message
+    no_half = checks.check_four_channel(lambda *a: _law(*a, force_scale=1.0))
+    assert not no_half.passed and "left out the 1/2" in no_half.message
+    sign = checks.check_four_channel(lambda *a: _law(*a, pos_sign=-1.0))
+    assert not sign.passed and "pulled towards the other" in sign.message
+    force_sign = checks.check_four_channel(lambda *a: _law(*a, force_sign=-1.0))
+    assert not force_sign.passed and "both laws subtract" in force_sign.message
+    kf_ignored = checks.check_four_channel(lambda *a: _law(*a[:7], ls_gains(a[7], kf=1.0)))  # Kf taken as 1 always
+    assert not kf_ignored.passed and "Kf = 0" in kf_ignored.message
+    assert not checks.check_four_channel(lambda *a: (a[0], a[1])).passed
+    shape = checks.check_four_channel(lambda *a: tuple(x[0] for x in _law(*a)))
+    assert not shape.passed and "expected (6, 3)" in shape.message
+    assert checks.check_four_channel(lambda *a: None).message.startswith(NOT_DONE)  # the untouched stub
+    assert checks.check_four_channel(None).message.startswith(NOT_DONE)
+    assert "raised ZeroDivisionError" in checks.check_four_channel(lambda *a: 1 / 0).message
+
+
+def ls_gains(g, **changes):
+    from dataclasses import replace
+
+    return replace(g, **changes)
+
+
 def test_reference_dob_recovers_the_step():
     est = checks.reference_dob(40.0, 1e-3)
     np.testing.assert_allclose(est[-1], 0.02, atol=2e-4)
@@ -229,4 +276,8 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
         # exercise 3: the Tustin coefficients and the update
         before = _text_before(nb, at["dob_step"])
         for s in ("(a - 2) / (a + 2)", "a / (2 + a)", "b0 * (u + u_prev)"):
+            assert s not in before
+        # exercise 4: the law's code
+        before = _text_before(nb, at["four_channel"])
+        for s in ("j_n / 2 * pos", "kf / 2 * (tau_res_m", "gains.kd * (dtheta_m - dtheta_s)"):
             assert s not in before

@@ -123,6 +123,23 @@ def test_band_split_explorer_still_works(dataset):
     plt.close("all")
 
 
+def test_band_split_explorer_names_the_datas_period_and_the_channel_in_the_papers_notation(dataset):
+    plt.close("all")
+    widgets.band_split_explorer(dataset[0], channel="tau_res_s", joint=1)
+    top, bottom = plt.gcf().axes
+    assert top.get_title() == r"$\tau^{res}_{s,2}$ split at 7.85 rad/s"
+    labels = [t.get_text() for t in bottom.get_legend().get_texts()]
+    assert labels[0] == f"{dataset[0].period_s * 1e3:g} ms (the data)" and labels[0] != "1 ms"
+    plt.close("all")
+
+
+def test_channel_labels_in_the_papers_notation():
+    assert plotting.channel_label("theta_s", 0) == r"$\theta_{s,1}$ [rad]"
+    assert plotting.channel_label("dtheta_m") == r"$\dot\theta_{m}$ [rad/s]"
+    with pytest.raises(ValueError, match="channel 'J1_kg_m2'"):
+        plotting.channel_label("J1_kg_m2")
+
+
 def test_period_panel_checks_shapes():
     t = np.arange(10) * 0.02
     raw = np.zeros((3, 10))

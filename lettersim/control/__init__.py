@@ -1,6 +1,14 @@
 """Controllers of the paper's Section II: filters, observers and four-channel bilateral control."""
 
-from lettersim.control.bilateral import ArmEstimator, ArmState, BilateralController, ControlDiverged, SlaveController
+from lettersim.control.bilateral import (
+    ArmEstimator,
+    ArmState,
+    BilateralController,
+    ControlDiverged,
+    SlaveController,
+    common_inertia,
+    four_channel_law,
+)
 from lettersim.control.filters import (
     LowPass,
     PseudoDerivative,
@@ -26,6 +34,8 @@ __all__ = [
     "ReactionForceObserver",
     "SlaveController",
     "check_cutoff",
+    "common_inertia",
+    "four_channel_law",
     "friction_gravity",
     "lowpass_coeffs",
     "pseudo_derivative_coeffs",

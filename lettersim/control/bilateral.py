@@ -34,6 +34,7 @@ __all__ = [
     "ControlDiverged",
     "SlaveController",
     "common_inertia",
+    "four_channel_law",
 ]
 
 MAX_DTHETA_RAD_S = 6.0  # writing stays below 1 rad/s, a quick flick below 5: beyond, the loop is unstable
@@ -115,6 +116,27 @@ def common_inertia(master, slave) -> np.ndarray:
     to both laws) accelerates both arms alike instead of pulling them apart.
     """
     return (master.j + slave.j) / 2
+
+
+def four_channel_law(
+    theta_m: np.ndarray,
+    theta_s: np.ndarray,
+    dtheta_m: np.ndarray,
+    dtheta_s: np.ndarray,
+    tau_res_m: np.ndarray,
+    tau_res_s: np.ndarray,
+    j_nominal: np.ndarray,
+    gains: Gains = Gains(),
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eqs. 3-4 on (N, 3) states: (tau_ref_m, tau_ref_s) [N m], before the DOB adds its estimate.
+
+    The reference the course's build-it-yourself exercise is checked against; ``BilateralController``
+    computes the same law in place (no allocation per step).
+    """
+    pos = gains.kp * (theta_m - theta_s) + gains.kd * (dtheta_m - dtheta_s)
+    force = 0.5 * gains.kf * (tau_res_m + tau_res_s)
+    half_j = np.asarray(j_nominal) / 2
+    return -half_j * pos - force, half_j * pos - force
 
 
 class BilateralController:

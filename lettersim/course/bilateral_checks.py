@@ -9,26 +9,33 @@ from __future__ import annotations
 
 import numpy as np
 
-from lettersim.control import ControlDiverged, DisturbanceObserver
+from lettersim.control import ControlDiverged, DisturbanceObserver, common_inertia, four_channel_law
 from lettersim.control.observers import tip_force_estimate
 from lettersim.course.verdict import Verdict, compare_within_spread, not_done
 from lettersim.operator import teleoperate
-from lettersim.params import TRUE_SLAVE, Gains
+from lettersim.params import TRUE_MASTER, TRUE_SLAVE, Gains
 
 __all__ = [
     "CHOICES",
     "POINTS",
     "RFOB_CORR_MIN",
     "check_dob_step",
+    "check_four_channel",
     "check_rfob_cutoff",
     "check_softer_dob",
+    "four_channel_inputs",
     "reference_dob",
     "rfob_correlations",
     "run_rfob_cutoffs",
     "softer_dob_figures",
 ]
 
-POINTS = {"softer_dob": 2.0, "rfob_cutoff": 2.0, "dob_step": 3.0}  # per exercise, as in the notebook's metadata
+POINTS = {
+    "softer_dob": 2.0,
+    "rfob_cutoff": 2.0,
+    "dob_step": 3.0,
+    "four_channel": 3.0,
+}  # per exercise, as in the notebook's metadata
 CHOICES = ("larger", "same", "smaller")
 RFOB_CORR_MIN = 0.9  # notebook 02's target for the RFOB's pen-force estimate
 N_BLOCKS = 8  # a run is cut into this many consecutive blocks to measure its spread
@@ -264,3 +271,79 @@ def _dob_hint(mine: np.ndarray, ref: np.ndarray, g: float, period: float) -> str
     if np.allclose(mine, np.array(euler) - jgd, atol=1e-9):
         return "that is backward Euler; substitute s <- (2/T)(1 - z^-1)/(1 + z^-1) (Tustin) into g/(s + g)"
     return "y[k] = b0 (u[k] + u[k-1]) - a1 y[k-1] with u = tau_cmd + J g dtheta; b0, a1 from Tustin's map"
+
+
+# -- exercise 4: build one step of the four-channel law ----------------------------------------
+
+FOUR_CHANNEL_GAINS = (
+    Gains(),
+    Gains(kp=64.0, kd=9.0, kf=0.0),
+    Gains(kp=150.0, kd=30.0, kf=2.5),
+)  # Table I, and two others
+
+
+def four_channel_inputs(n: int = 6, seed: int = 0) -> dict[str, np.ndarray]:
+    """States of ``n`` master/slave pairs, (n, 3) each, in writing's ranges: the check's given inputs."""
+    rng = np.random.default_rng(seed)
+    th_m = rng.uniform(-0.5, 0.5, (n, 3))
+    return {
+        "theta_m": th_m,
+        "theta_s": th_m + rng.normal(0, 0.02, (n, 3)),
+        "dtheta_m": rng.normal(0, 0.5, (n, 3)),
+        "dtheta_s": rng.normal(0, 0.5, (n, 3)),
+        "tau_res_m": rng.normal(0, 0.05, (n, 3)),
+        "tau_res_s": rng.normal(0, 0.05, (n, 3)),
+    }
+
+
+def _four_channel_hint(mine_m, mine_s, x: dict, j_n: np.ndarray, g: Gains) -> str:
+    """Name the usual mistake: J instead of J/2, the force's 1/2 left out, a sign."""
+    pos = g.kp * (x["theta_m"] - x["theta_s"]) + g.kd * (x["dtheta_m"] - x["dtheta_s"])
+    force = 0.5 * g.kf * (x["tau_res_m"] + x["tau_res_s"])
+    ref_m, ref_s = four_channel_law(*x.values(), j_n, g)
+    if np.allclose(mine_s, ref_s + j_n / 2 * pos, atol=1e-12):
+        return "the position term is J (Kp + Kd s)(theta_m - theta_s): eqs. 3-4 share it, J/2 each"
+    if np.allclose(mine_s, ref_s - force, atol=1e-12):
+        return "the force term is Kf/2 (tau_res_m + tau_res_s): you left out the 1/2"
+    if np.allclose(mine_m, -ref_m - 2 * force, atol=1e-12) or np.allclose(mine_s, -ref_s - 2 * force, atol=1e-12):
+        return "the position term's sign: each arm is pulled towards the other (theta_s - theta_m for the master)"
+    if np.allclose(mine_s, ref_s + 2 * force, atol=1e-12):
+        return "the force term's sign: both laws subtract Kf/2 (tau_res_m + tau_res_s), so their sum drives it to 0"
+    return "tau_ref_s = J/2 (Kp + Kd s)(theta_m - theta_s) - Kf/2 (tau_res_m + tau_res_s); the master's mirrors it"
+
+
+def check_four_channel(law) -> Verdict:
+    """Exercise 4: ``law(theta_m, theta_s, dtheta_m, dtheta_s, tau_res_m, tau_res_s, j_n, gains) ->
+    (tau_ref_m, tau_ref_s)`` against ``lettersim.control.four_channel_law`` at Table I's and two other gains."""
+    pts = POINTS["four_channel"]
+    if law is None:
+        return not_done("write four_channel", pts)
+    x = four_channel_inputs()
+    j_n = common_inertia(TRUE_MASTER, TRUE_SLAVE)
+    for g in FOUR_CHANNEL_GAINS:
+        try:
+            out = law(*(v.copy() for v in x.values()), j_n.copy(), g)
+        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
+            return Verdict(False, f"not quite: your law raised {type(err).__name__}: {err}", pts)
+        if out is None:
+            return not_done("your law returns None: return (tau_ref_m, tau_ref_s)", pts)
+        try:
+            mine_m, mine_s = (np.asarray(o, dtype=float) for o in out)
+        except (TypeError, ValueError):
+            return Verdict(False, "not quite: return two arrays, (tau_ref_m, tau_ref_s), each (N, 3) [N m]", pts)
+        ref_m, ref_s = four_channel_law(*x.values(), j_n, g)
+        if mine_m.shape != ref_m.shape or mine_s.shape != ref_s.shape:
+            return Verdict(
+                False,
+                f"not quite: shapes {mine_m.shape}, {mine_s.shape}; expected {ref_m.shape} each (N worlds, 3 joints)",
+                pts,
+            )
+        tol = 1e-12 + 1e-9 * max(np.abs(ref_m).max(), np.abs(ref_s).max())
+        if not (np.abs(mine_m - ref_m).max() <= tol and np.abs(mine_s - ref_s).max() <= tol):
+            return Verdict(
+                False,
+                f"not quite at Kp = {g.kp:g}, Kd = {g.kd:g}, Kf = {g.kf:g}. Hint: "
+                + _four_channel_hint(mine_m, mine_s, x, j_n, g),
+                pts,
+            )
+    return Verdict(True, "correct: your law is eqs. 3-4 (checked at Table I's gains and two others)", pts)
