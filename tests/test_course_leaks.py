@@ -1,0 +1,63 @@
+"""No checked answer of any course exercise is printed where a student reads before answering:
+the student notebooks (their text, and what their non-exercise cells print in the committed run),
+the README and the instructors' guide (notebooks/README.md), and any docs."""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+from pathlib import Path
+
+import nbformat
+import pytest
+
+import lettersim.course
+from lettersim.course import course_notebooks, exercises, student_version
+from lettersim.course.notebooks import NOTEBOOKS_DIR
+
+ROOT = NOTEBOOKS_DIR.parent
+CHECK_MODULES = sorted(m.name for m in pkgutil.iter_modules(lettersim.course.__path__) if m.name.endswith("_checks"))
+
+
+def _printed(cell) -> str:
+    """What a cell printed, text only (figures are base64 and would match anything)."""
+    parts = []
+    for o in cell.get("outputs", []):
+        parts.append(o.get("text", ""))
+        parts.append(o.get("data", {}).get("text/plain", ""))
+    return "\n".join(parts)
+
+
+def _student_texts() -> dict[str, str]:
+    texts = {}
+    for path in course_notebooks():
+        solution = nbformat.read(path, as_version=4)
+        student = student_version(solution)
+        printed = [_printed(c) for c in solution.cells if not c.metadata.get("nbgrader")]
+        texts[path.name] = "\n".join([c.source for c in student.cells] + printed)
+    for path in [ROOT / "README.md", NOTEBOOKS_DIR / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]:
+        if path.exists():
+            texts[str(path.relative_to(ROOT))] = path.read_text()
+    return texts
+
+
+@pytest.fixture(scope="module")
+def texts() -> dict[str, str]:
+    return _student_texts()
+
+
+def test_every_course_notebooks_exercises_have_a_check_module():
+    points = {}
+    for name in CHECK_MODULES:
+        points.update(importlib.import_module(f"lettersim.course.{name}").POINTS)
+    for path in course_notebooks():
+        for e in exercises(nbformat.read(path, as_version=4)):
+            assert points.get(e["id"]) == e["max_points"], (path.name, e["id"])
+
+
+@pytest.mark.parametrize("module", CHECK_MODULES)
+def test_no_checked_answer_is_printed_where_a_student_reads(module, texts):
+    answers = importlib.import_module(f"lettersim.course.{module}").answer_strings()
+    assert answers and all(isinstance(a, str) and len(a) >= 4 for a in answers), answers
+    leaks = [(a, where) for a in answers for where, text in texts.items() if a in text]
+    assert not leaks, leaks
