@@ -30,6 +30,7 @@ __all__ = [
     "sweep_heatmap",
     "sync_traces",
     "torque_traces",
+    "training_losses",
     "workspace_ranges",
 ]
 
@@ -355,21 +356,42 @@ def low_combination(t_s, low, hold, interp, ylabel: str, ax=None):
     return ax
 
 
-def one_step_predictions(t_s, target, predictions: dict, joint: int = 1, axes=None):
-    """Master's theta, dtheta, tau of one joint against each model's one-step predictions (T, 9)."""
+def one_step_predictions(t_s, target, predictions: dict, joint: int = 1, axes=None, baseline=None):
+    """Master's theta, dtheta, tau of one joint against each model's one-step predictions (T, 9).
+
+    ``baseline`` (T, 9), optional: the copy-the-slave prediction (theta_s, dtheta_s, -tau_s at step
+    k for the master at k + 1), drawn dashed in black: what every model must beat.
+    """
     if axes is None:
-        _, axes = plt.subplots(3, 1, figsize=(9, 6.5), sharex=True)
+        _, axes = plt.subplots(3, 1, figsize=(9, 6.5), sharex=True, layout="constrained")
     for row, (ax, name, unit) in enumerate(
         zip(axes, (r"\theta", r"\dot\theta", r"\tau"), ("rad", "rad/s", "N m"), strict=True)
     ):
         col = 3 * row + joint
-        ax.plot(t_s, target[:, col], color="0.6", lw=2.4, label="master (target)")
+        ax.plot(t_s, target[:, col], color="0.6", lw=2.4, label=rf"master ${name}_{{m,{joint + 1}}}$ (target)")
+        if baseline is not None:
+            ax.plot(t_s, baseline[:, col], "k--", lw=0.9, label="copy the slave")
         for label, pred in predictions.items():
             ax.plot(t_s, pred[:, col], lw=0.9, label=label)
         ax.set_ylabel(rf"${name}_{joint + 1}$ [{unit}]")
-    axes[0].legend(fontsize=8, loc="upper right", ncol=len(predictions) + 1)
+    n = len(predictions) + 1 + (baseline is not None)
+    axes[0].legend(fontsize=8, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=n, frameon=False)
+    axes[0].figure.suptitle("one-step (20 ms ahead) predictions of the master", fontsize=10)
     axes[-1].set_xlabel("time [s]")
     return axes
+
+
+def training_losses(curves: dict, ax=None):
+    """Mini-batch losses per update of several training runs, {label: (E,) losses}, on one log axis."""
+    ax = _axes(ax, (7, 3.5))
+    styles = ["-", "--", ":", "-."]
+    for i, (label, loss) in enumerate(curves.items()):
+        loss = np.asarray(loss, dtype=float)
+        ax.semilogy(np.arange(1, len(loss) + 1), loss, styles[i % len(styles)], lw=1.6 - 0.4 * (i % 2), label=label)
+    ax.set_xlabel("epoch (one mini-batch update)")
+    ax.set_ylabel("loss (normalised MSE)")
+    ax.legend(fontsize=8, loc="upper right")
+    return ax
 
 
 # ---------------------------------------------------------------- writing alone (autonomy)

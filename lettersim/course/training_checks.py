@@ -1,0 +1,382 @@
+"""Checks of notebook 05's exercises (hold periods of a multi-rate model; MD at another st_d; a training step).
+
+Every expected answer is computed here at check time from the shipped demonstrations
+(``lettersim.data_path("demos", "demos_20ms")``) and, where the student built a model, from that
+model. Measured figures tie within the spread over the 45 trials (two standard errors of the
+per-trial figures). A missing answer gives ``not done yet`` and no points, never an error.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import math
+
+import numpy as np
+import torch
+
+from lettersim.course.verdict import Verdict, not_done
+from lettersim.data import Dataset
+from lettersim.data.preprocess import g_low_rad_s
+from lettersim.data.windows import sample_windows
+from lettersim.models.md import MDConfig, MDModel
+from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM
+from lettersim.models.net import GROUPS, slave_master_arrays
+from lettersim.models.train import TrainConfig, Trainer, build_model, fit, split_trials, training_threads
+from lettersim.paths import data_path
+
+__all__ = [
+    "HOLD_PERIODS_S",
+    "MD_CHOICES",
+    "POINTS",
+    "ST_D_S",
+    "STEP_CFG",
+    "answer_strings",
+    "check_hold_counts",
+    "check_md_period",
+    "check_train_step",
+    "copy_rmse",
+    "input_changes",
+    "low_theta_rms",
+    "step_loss_curves",
+]
+
+POINTS = {"hold_counts": 2.0, "md_period": 2.0, "train_step": 3.0}  # per exercise, as in the notebook's metadata
+HOLD_PERIODS_S = {"theta": 0.6, "dtheta": 0.6, "tau": 0.06}  # exercise 1: periods used nowhere else in the course
+ST_D_S = 0.8  # exercise 2: MD's long period st_d [s] (notebooks 04/05 use 400 and 600 ms elsewhere)
+MD_CHOICES = ("hold", "interp", "same")
+N_SE = 2.0  # a tie: within this many standard errors over trials
+STEP_CFG = TrainConfig(input_noise=0.0, chunks=1)  # exercise 3: the library's step without input noise, one chunk
+STEP_SEED = 5  # exercise 3: the windows the check draws (another seed than the notebook's loss curves)
+N_CHECK_STEPS = 3  # exercise 3: updates compared (the second one finds a missing zero_grad)
+WEIGHT_TOL = 1e-6  # exercise 3: largest |difference| of any weight after the updates
+
+
+@functools.lru_cache(maxsize=1)
+def _demos():
+    return Dataset.load(data_path("demos", "demos_20ms"))
+
+
+@functools.lru_cache(maxsize=1)
+def _arrays() -> tuple[np.ndarray, np.ndarray]:
+    return slave_master_arrays(_demos())  # (45, 750, 9) each
+
+
+# -- exercise 1: hold periods of a multi-rate model ----------------------------------------------
+
+
+def _steps_of(periods_s: dict) -> tuple[int, ...]:
+    return tuple(int(round(periods_s[g] / 0.02)) for g in GROUPS)
+
+
+def input_changes(model: MultiRateLSTM, trial: int = 0) -> dict[str, int]:
+    """How many times each input group (theta, dtheta, tau) that ``model`` sees changes in one trial."""
+    held = model.hold(_arrays()[0][trial : trial + 1])[0]  # (750, 9)
+    return {g: int(np.count_nonzero(np.any(np.diff(held[:, c], axis=0) != 0, axis=1))) for g, c in GROUPS.items()}
+
+
+def copy_rmse(model: MultiRateLSTM | None = None) -> tuple[dict[str, float], dict[str, float]]:
+    """({group: RMS error of copying what ``model`` sees of the slave as the master 20 ms later},
+    {group: its standard error over trials}), over all shipped trials; tau copied as -tau_s.
+    ``model=None``: the unheld slave (CONV's inputs)."""
+    x, y = _arrays()
+    seen = x if model is None else model.hold(x)
+    err = seen[:, :-1].copy()
+    err[..., GROUPS["tau"]] *= -1.0
+    err -= y[:, 1:]
+    rms, se = {}, {}
+    for g, cols in GROUPS.items():
+        per_trial = np.sqrt(np.mean(err[..., cols] ** 2, axis=(1, 2)))
+        rms[g] = float(np.sqrt(np.mean(err[..., cols] ** 2)))
+        se[g] = float(per_trial.std(ddof=1) / math.sqrt(len(per_trial)))
+    return rms, se
+
+
+def _reference_hold_model() -> MultiRateLSTM:
+    p = HOLD_PERIODS_S
+    return MultiRateLSTM(MultiRateConfig(theta_period_s=p["theta"], dtheta_period_s=p["dtheta"], tau_period_s=p["tau"]))
+
+
+def _as_dict(value, keys) -> dict | None:
+    try:
+        return {k: float(dict(value)[k]) for k in keys}
+    except (TypeError, ValueError, KeyError):
+        return None
+
+
+def check_hold_counts(model, predicted_changes, measured_copy_rmse) -> Verdict:
+    """Exercise 1: ``model`` a ``MultiRateLSTM`` holding (theta, dtheta, tau) for ``HOLD_PERIODS_S``;
+    ``predicted_changes`` {group: how often its input changes in one 15 s trial}; ``measured_copy_rmse``
+    {"theta", "tau": RMS error of copying the held slave as the master 20 ms later, all trials}."""
+    pts = POINTS["hold_counts"]
+    if model is None:
+        return not_done("build the model with the hold periods asked for", pts)
+    if not isinstance(model, MultiRateLSTM):
+        return Verdict(False, f"not quite: build a MultiRateLSTM, not a {type(model).__name__}", pts)
+    want = _steps_of(HOLD_PERIODS_S)
+    have = model.config.periods_steps
+    if have != want:
+        ms = lambda steps: {g: f"{20 * s} ms" for g, s in zip(GROUPS, steps, strict=True)}  # noqa: E731
+        return Verdict(False, f"not quite: your model holds {ms(have)}; the exercise asks for {ms(want)}", pts)
+    if predicted_changes is None:
+        return not_done("predict how often each input changes (predicted_changes)", pts)
+    pred = _as_dict(predicted_changes, GROUPS)
+    if pred is None:
+        return Verdict(False, f"not quite: predicted_changes must give a number for each of {list(GROUPS)}", pts)
+    counts = input_changes(model)
+    wrong = {g: int(pred[g]) for g in GROUPS if pred[g] != counts[g]}
+    if wrong:
+        g = next(iter(wrong))
+        n_samples = _arrays()[0].shape[1]
+        p = model.config.periods_steps[list(GROUPS).index(g)]
+        hint = (
+            f"a trial has {n_samples} samples (15 s); a hold of {p} steps takes a new sample at steps 0, {p}, "
+            f"{2 * p}, ... (the last boundary below {n_samples}); the first one is where the input starts, not a change"
+        )
+        return Verdict(False, f"not quite: your predictions {wrong}. Hint: {hint}", pts)
+    if measured_copy_rmse is None:
+        return not_done("measure the copy error of the held inputs (copy_rmse_held)", pts)
+    mine = _as_dict(measured_copy_rmse, ("theta", "tau"))
+    if mine is None:
+        return Verdict(False, "not quite: copy_rmse_held must give a number for 'theta' and for 'tau'", pts)
+    ref, se = copy_rmse(model)
+    fresh, _ = copy_rmse(None)
+    for g in ("theta", "tau"):
+        if not abs(mine[g] - ref[g]) <= max(N_SE * se[g], 1e-3 * ref[g]):
+            hint = "copy what the model sees (model.hold(x)) at step k, tau as -tau, against the master y at k + 1"
+            if abs(mine[g] - fresh[g]) <= 1e-3 * fresh[g]:
+                hint = "that is the error of copying the unheld slave; copy what the model sees, model.hold(x)"
+            elif abs(mine[g] - 1e3 * ref[g]) <= 1e-3 * 1e3 * ref[g]:
+                hint = "give it in rad and N m, not mrad and mN m"
+            return Verdict(False, f"not quite: your copy error of {g} is {mine[g]:.4g}. Hint: {hint}", pts)
+    unit = {"theta": ("mrad", 1e3), "tau": ("mN m", 1e3)}
+    lines = "; ".join(f"{g}: held {ref[g] * k:.1f} {u} vs fresh {fresh[g] * k:.1f} {u}" for g, (u, k) in unit.items())
+    return Verdict(True, f"correct: input changes per trial {counts}; copy error {lines}", pts)
+
+
+# -- exercise 2: MD at another long period ---------------------------------------------------------
+
+
+def _ideal_low_per_trial(long_period_s: float, mode: str) -> np.ndarray:
+    """Per trial: RMS error on theta (the three joints) of a perfect RNN_LOW combined by ``mode``."""
+    md = MDModel(MDConfig(long_period_s=long_period_s, combine=mode))
+    combined, truth = md.ideal_low(_arrays()[1], mode)
+    return np.sqrt(np.mean((combined - truth)[..., GROUPS["theta"]] ** 2, axis=(1, 2)))
+
+
+@functools.lru_cache(maxsize=8)
+def low_theta_rms(long_period_s: float, mode: str) -> tuple[float, float]:
+    """(RMS error on the master's theta of a perfect RNN_LOW at ``long_period_s`` combined by ``mode``,
+    over all trials, time and joints; its standard error over trials) [rad]."""
+    md = MDModel(MDConfig(long_period_s=long_period_s, combine=mode))
+    combined, truth = md.ideal_low(_arrays()[1], mode)
+    per_trial = _ideal_low_per_trial(long_period_s, mode)
+    rms = float(np.sqrt(np.mean((combined - truth)[..., GROUPS["theta"]] ** 2)))
+    return rms, float(per_trial.std(ddof=1) / math.sqrt(len(per_trial)))
+
+
+def _growth(st_d_s: float) -> str:
+    """Which error grows by the larger factor from 400 ms to ``st_d_s``: 'hold', 'interp' or 'same'."""
+    ratio = {m: _ideal_low_per_trial(st_d_s, m) / _ideal_low_per_trial(0.4, m) for m in ("hold", "interp")}
+    diff = ratio["interp"] - ratio["hold"]
+    if abs(diff.mean()) <= N_SE * diff.std(ddof=1) / math.sqrt(len(diff)):
+        return "same"
+    return "interp" if diff.mean() > 0 else "hold"
+
+
+def check_md_period(model, g_low, n_low, theta_rms, grows_more, st_d_s: float = ST_D_S) -> Verdict:
+    """Exercise 2: ``model`` an ``MDModel`` with st_d = ``st_d_s``; ``g_low`` its cut-off (eq. 10)
+    [rad/s]; ``n_low`` RNN_LOW's inputs in one 15 s trial; ``theta_rms`` {"hold", "interp": RMS
+    error on theta of a perfect RNN_LOW at st_d} [rad]; ``grows_more``: which of the two grows by
+    the larger factor from 400 ms (one of ``MD_CHOICES``)."""
+    pts = POINTS["md_period"]
+    if grows_more is None:
+        return not_done(f"predict which error grows more from 400 ms: one of {list(MD_CHOICES)}", pts)
+    if grows_more not in MD_CHOICES:
+        return Verdict(False, f"{grows_more!r}: the prediction must be one of {list(MD_CHOICES)}", pts)
+    if model is None or g_low is None or n_low is None or theta_rms is None:
+        return not_done(f"build MD with st_d = {st_d_s * 1e3:g} ms and give g_low, n_low and theta_rms", pts)
+    if not isinstance(model, MDModel):
+        return Verdict(False, f"not quite: build an MDModel, not a {type(model).__name__}", pts)
+    if abs(model.config.long_period_s - st_d_s) > 1e-9 or model.config.cutoff_rad_s is not None:
+        return Verdict(
+            False,
+            f"not quite: your MD has st_d = {model.config.long_period_s * 1e3:g} ms and cut-off "
+            f"{model.config.g_low_rad_s:.4g} rad/s; set long_period_s = {st_d_s:g} s and leave the cut-off to eq. 10",
+            pts,
+        )
+    right_g = g_low_rad_s(st_d_s)
+    try:
+        g = float(g_low)
+    except (TypeError, ValueError):
+        return Verdict(False, f"not quite: g_low must be a number in rad/s, got {g_low!r}", pts)
+    if not abs(g - right_g) <= 1e-6 * right_g:
+        hint = "eq. 10 gives the cut-off in rad/s from the long period in seconds"
+        if abs(g - 2 * right_g) <= 1e-6 * right_g:
+            hint = (
+                "that is 2 pi / st_d, the long stream's sampling frequency (and the cut-off for half the period); "
+                "the split cuts at the Nyquist frequency, half of it"
+            )
+        elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
+            hint = "that is in Hz; the library's cut-offs are in rad/s"
+        return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
+    n_samples = _arrays()[0].shape[1]
+    right_n = len(range(0, n_samples, model.config.ratio))
+    if n_low != right_n:
+        hint = (
+            f"RNN_LOW takes the low band at steps 0, {model.config.ratio}, {2 * model.config.ratio}, ... of the "
+            f"{n_samples} samples; md.low_stream(low).shape[1] counts them"
+        )
+        return Verdict(False, f"not quite: n_low = {n_low!r}. Hint: {hint}", pts)
+    mine = _as_dict(theta_rms, ("hold", "interp"))
+    if mine is None:
+        return Verdict(False, "not quite: theta_rms must give a number for 'hold' and for 'interp'", pts)
+    for mode in ("hold", "interp"):
+        ref, se = low_theta_rms(st_d_s, mode)
+        if not abs(mine[mode] - ref) <= max(N_SE * se, 1e-3 * ref):
+            hint = f"md.ideal_low(y, {mode!r}) at st_d = {st_d_s * 1e3:g} ms; RMS over trials, time and theta's columns"
+            if abs(mine[mode] - low_theta_rms(0.4, mode)[0]) <= 1e-3 * ref:
+                hint = "that is the error at 400 ms; use your own MD"
+            elif abs(mine[mode] - 1e3 * ref) <= 1e-3 * 1e3 * ref:
+                hint = "give it in rad, not mrad"
+            return Verdict(False, f"not quite: your {mode} error is {mine[mode]:.4g} rad. Hint: {hint}", pts)
+    outcome = _growth(st_d_s)
+    table = {m: (low_theta_rms(0.4, m)[0], low_theta_rms(st_d_s, m)[0]) for m in ("hold", "interp")}
+    lines = "; ".join(f"{m}: {1e3 * a:.1f} -> {1e3 * b:.1f} mrad (x {b / a:.2f})" for m, (a, b) in table.items())
+    lines = (
+        f"g_LOW = {right_g:.2f} rad/s, {right_n} RNN_LOW inputs per trial; from 400 ms to {st_d_s * 1e3:g} ms, {lines}"
+    )
+    if grows_more != outcome:
+        return Verdict(
+            False,
+            f"not quite: your prediction {grows_more!r}; {lines}. Hint: a hold's error grows with the slope "
+            "times the period; a straight line between two samples misses by the curvature times the period squared",
+            pts,
+        )
+    return Verdict(True, f"correct: {lines}", pts)
+
+
+# -- exercise 3: one training step, built by the student -----------------------------------------
+
+
+@functools.lru_cache(maxsize=1)
+def _step_setup() -> tuple[MultiRateLSTM, dict]:
+    """A fresh PLT (seed 0) with its normaliser fitted on the training trials, and its streams."""
+    x, y = _arrays()
+    train_idx, _ = split_trials(_demos().heights_mm, STEP_CFG.val_per_height, STEP_CFG.seed)
+    model = build_model("plt", seed=0)
+    model.normaliser = model.fit_normaliser(x[train_idx], y[train_idx])
+    return model, model.prepare(x[train_idx], y[train_idx])
+
+
+def _windows(gen: torch.Generator, streams: dict, cfg: TrainConfig = STEP_CFG):
+    return sample_windows(gen, streams["x"].shape[0], streams["x"].shape[1], cfg.batch_windows, cfg.window_len)
+
+
+def _max_diff(a, b) -> float:
+    with torch.no_grad():
+        return max(float((p - q).abs().max()) for p, q in zip(a.parameters(), b.parameters(), strict=True))
+
+
+def check_train_step(my_train_step, n_steps: int = N_CHECK_STEPS) -> Verdict:
+    """Exercise 3: ``my_train_step(model, optimiser, streams, trial, start, window_len) -> loss`` against
+    the library's ``Trainer.step`` (no input noise, one chunk) on copies of one PLT, the same
+    windows, ``n_steps`` updates: the losses (before each update) and the weights after them."""
+    pts = POINTS["train_step"]
+    if my_train_step is None:
+        return not_done("write my_train_step", pts)
+    base, streams = _step_setup()
+    lib, mine = copy.deepcopy(base), copy.deepcopy(base)
+    optimiser = torch.optim.Adam(mine.parameters(), lr=STEP_CFG.lr)
+    gen = torch.Generator().manual_seed(STEP_SEED)
+    with training_threads():
+        trainer = Trainer(lib, streams, STEP_CFG)
+        try:
+            for i in range(n_steps):
+                trial, start = _windows(gen, streams)
+                ref_loss = trainer.step(trial, start)
+                try:
+                    loss = my_train_step(mine, optimiser, streams, trial.clone(), start.clone(), STEP_CFG.window_len)
+                except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
+                    return Verdict(False, f"not quite: my_train_step raised {type(err).__name__}: {err}", pts)
+                if loss is None:
+                    return not_done("my_train_step returns None: write its body and return the loss", pts)
+                try:
+                    loss = float(loss)
+                except (TypeError, ValueError, RuntimeError):
+                    return Verdict(
+                        False, f"not quite: my_train_step must return the loss as a number, got {loss!r}", pts
+                    )
+                diff = _max_diff(mine, lib)
+                if not abs(loss - ref_loss) <= 1e-5 * ref_loss:
+                    hint = "the mean squared error of model(xb) against yb, over the windows' every step and output"
+                    if abs(loss - ref_loss * STEP_CFG.batch_windows * STEP_CFG.window_len * 9) <= 1e-3 * loss:
+                        hint = "that is the sum of squared errors; the library's loss is their mean"
+                    elif i > 0 and diff > WEIGHT_TOL:
+                        hint = "your first update differs from the library's; see which part of the step changes them"
+                    return Verdict(
+                        False,
+                        f"not quite: at update {i + 1} your loss {loss:.6g}, the library's {ref_loss:.6g}. Hint: "
+                        + hint,
+                        pts,
+                    )
+                if diff > WEIGHT_TOL:
+                    if _max_diff(mine, base) == 0:
+                        hint = "the weights did not move: call optimiser.step() after loss.backward()"
+                    elif i > 0:
+                        hint = (
+                            "the first update matched, a later one not: gradients add up in .grad; "
+                            "call optimiser.zero_grad() before loss.backward()"
+                        )
+                    else:
+                        hint = "compute the loss from model(xb), call loss.backward() once, then optimiser.step()"
+                    return Verdict(
+                        False, f"not quite: after update {i + 1} a weight differs by {diff:.2e}. Hint: {hint}", pts
+                    )
+        finally:
+            trainer.close()
+    return Verdict(
+        True,
+        f"correct: {n_steps} updates, losses equal to the library's and every weight within {WEIGHT_TOL:g} "
+        f"(largest difference {diff:.1e})",
+        pts,
+    )
+
+
+def step_loss_curves(my_train_step, epochs: int = 30, dataset=None) -> tuple[np.ndarray, np.ndarray]:
+    """(student's, library's) training losses (epochs,): ``my_train_step`` run ``epochs`` times on a
+    copy of the fresh PLT, on the windows ``fit(..., STEP_CFG)`` draws, beside ``fit`` itself."""
+    dataset = _demos() if dataset is None else dataset
+    base, streams = _step_setup()
+    mine = copy.deepcopy(base)
+    optimiser = torch.optim.Adam(mine.parameters(), lr=STEP_CFG.lr)
+    cfg = TrainConfig(epochs=epochs, input_noise=0.0, chunks=1)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    losses = np.full(epochs, np.nan)
+    with training_threads():
+        for e in range(epochs):
+            trial, start = _windows(gen, streams, cfg)
+            out = my_train_step(mine, optimiser, streams, trial, start, cfg.window_len)
+            if out is None:
+                break
+            losses[e] = float(out)
+    history = fit(copy.deepcopy(base), dataset, cfg, progress=False)
+    return losses, history.train_loss
+
+
+# -- the answers, as a student could find them printed ---------------------------------------------
+
+
+def answer_strings() -> list[str]:
+    """The checked answers formatted the ways a notebook could print them (for the leak tests)."""
+    model = _reference_hold_model()
+    counts = input_changes(model)
+    held, _ = copy_rmse(model)
+    out = [f"{counts['theta']} changes", f"'theta': {counts['theta']}", f"'tau': {counts['tau']}"]
+    out += [f"{held['theta'] * 1e3:.1f} mrad", f"{held['tau'] * 1e3:.1f} mN m", f"{held['theta']:.4f}"]
+    g = g_low_rad_s(ST_D_S)
+    out += [f"{g:.2f} rad/s", f"{g:.3f}", f"{g:.4g}"]
+    for mode in ("hold", "interp"):
+        rms = low_theta_rms(ST_D_S, mode)[0]
+        out += [f"{rms * 1e3:.1f} mrad", f"{rms * 1e3:.2f} mrad", f"{rms:.4f}"]
+    return out
