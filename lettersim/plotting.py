@@ -368,7 +368,7 @@ def one_step_predictions(t_s, target, predictions: dict, joint: int = 1, axes=No
         zip(axes, (r"\theta", r"\dot\theta", r"\tau"), ("rad", "rad/s", "N m"), strict=True)
     ):
         col = 3 * row + joint
-        ax.plot(t_s, target[:, col], color="0.6", lw=2.4, label=rf"master ${name}_{{m,{joint + 1}}}$ (target)")
+        ax.plot(t_s, target[:, col], color="0.6", lw=2.4, label="master (target)")
         if baseline is not None:
             ax.plot(t_s, baseline[:, col], "k--", lw=0.9, label="copy the slave")
         for label, pred in predictions.items():

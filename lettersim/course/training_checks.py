@@ -379,4 +379,4 @@ def answer_strings() -> list[str]:
     for mode in ("hold", "interp"):
         rms = low_theta_rms(ST_D_S, mode)[0]
         out += [f"{rms * 1e3:.1f} mrad", f"{rms * 1e3:.2f} mrad", f"{rms:.4f}"]
-    return out
+    return list(dict.fromkeys(out))
