@@ -273,6 +273,11 @@ def _windows(gen: torch.Generator, streams: dict, cfg: TrainConfig = STEP_CFG):
     return sample_windows(gen, streams["x"].shape[0], streams["x"].shape[1], cfg.batch_windows, cfg.window_len)
 
 
+def _copy(streams: dict) -> dict:
+    """The streams for a student's step: copies, so that a step that writes into them spoils nothing."""
+    return {k: v.clone() for k, v in streams.items()}
+
+
 def _max_diff(a, b) -> float:
     with torch.no_grad():
         return max(float((p - q).abs().max()) for p, q in zip(a.parameters(), b.parameters(), strict=True))
@@ -296,7 +301,9 @@ def check_train_step(my_train_step, n_steps: int = N_CHECK_STEPS) -> Verdict:
                 trial, start = _windows(gen, streams)
                 ref_loss = trainer.step(trial, start)
                 try:
-                    loss = my_train_step(mine, optimiser, streams, trial.clone(), start.clone(), STEP_CFG.window_len)
+                    loss = my_train_step(
+                        mine, optimiser, _copy(streams), trial.clone(), start.clone(), STEP_CFG.window_len
+                    )
                 except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
                     return Verdict(False, f"not quite: my_train_step raised {type(err).__name__}: {err}", pts)
                 if loss is None:
@@ -325,8 +332,9 @@ def check_train_step(my_train_step, n_steps: int = N_CHECK_STEPS) -> Verdict:
                         hint = "the weights did not move: call optimiser.step() after loss.backward()"
                     elif i > 0:
                         hint = (
-                            "the first update matched, a later one not: gradients add up in .grad; "
-                            "call optimiser.zero_grad() before loss.backward()"
+                            "the first update matched, a later one not: gradients add up in .grad, so call "
+                            "optimiser.zero_grad() before loss.backward(); and step the optimiser given (Adam "
+                            "keeps its moments from one update to the next)"
                         )
                     else:
                         hint = "compute the loss from model(xb), call loss.backward() once, then optimiser.step()"
@@ -356,7 +364,7 @@ def step_loss_curves(my_train_step, epochs: int = 30, dataset=None) -> tuple[np.
     with training_threads():
         for e in range(epochs):
             trial, start = _windows(gen, streams, cfg)
-            out = my_train_step(mine, optimiser, streams, trial, start, cfg.window_len)
+            out = my_train_step(mine, optimiser, _copy(streams), trial, start, cfg.window_len)
             if out is None:
                 break
             losses[e] = float(out)
