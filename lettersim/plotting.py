@@ -31,6 +31,7 @@ __all__ = [
     "sync_traces",
     "torque_traces",
     "workspace_ranges",
+    "yours_vs_library",
 ]
 
 
@@ -79,7 +80,25 @@ def params_vs_table(rows: dict[str, tuple[float, float]], ax=None, title: str = 
     ax.set_ylabel("model / paper")
     ax.set_title(title)
     ax.legend(loc="upper right", fontsize=8)
-    ax.tick_params(axis="x", rotation=45)
+    ax.tick_params(axis="x", rotation=45 if max(len(n) for n in names) <= 6 else 0)
+    return ax
+
+
+def yours_vs_library(t_s, library, yours=None, ylabel: str = "", truth=None, ax=None, title: str | None = None):
+    """A build-it-yourself exercise's output beside the library's reference (and the truth, if known).
+
+    ``yours`` None (not written yet) draws the reference alone and says so in the title."""
+    ax = _axes(ax, (9, 3.2))
+    if truth is not None:
+        ax.plot(t_s, truth, color="0.75", lw=3.0, label="true")
+    ax.plot(t_s, library, color="tab:blue", lw=1.6, label="library's reference")
+    if yours is not None:
+        ax.plot(t_s, yours, "--", color="tab:orange", lw=1.2, label="yours")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(ylabel)
+    ax.legend(loc="upper right", fontsize=8)
+    note = "" if yours is not None else " (yours: not written yet)"
+    ax.set_title((title or "") + note, fontsize=9)
     return ax
 
 

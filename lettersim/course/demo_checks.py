@@ -1,0 +1,260 @@
+"""Checks of notebook 03's exercises (the demonstrations: normalisation, sampling, an unseen height).
+
+Every expected answer is computed here at check time: the normalisation by
+``lettersim.data.MinMax`` on the shipped demonstrations and on given inputs, the held pen's
+error from the shipped demonstrations (ties within two standard errors over the 45 trials),
+the letter scores by ``lettersim.metrics.score_run`` on the student's own trials. A missing
+answer gives ``not done yet`` and no points, never an error.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from lettersim.course.verdict import Verdict, not_done
+from lettersim.data import Dataset, MinMax
+from lettersim.data.windows import hold_index
+from lettersim.metrics import score_run
+from lettersim.operator.letters import LETTER_A
+from lettersim.paths import data_path
+
+__all__ = [
+    "BANDS",
+    "CHOICES_25",
+    "FEATURES",
+    "HOLD_PERIOD_S",
+    "POINTS",
+    "UNSEEN_HEIGHT_MM",
+    "answer_strings",
+    "check_hold_pen",
+    "check_minmax",
+    "check_unseen_height",
+    "held_pen_error_mm",
+    "letter_passes",
+    "minmax_cases",
+]
+
+POINTS = {"minmax": 3.0, "hold_pen": 2.0, "unseen_height": 2.0}  # per exercise, as in the notebook's metadata
+FEATURES = ("theta_s", "dtheta_s", "tau_res_s")  # the models' inputs: the slave's 9 features
+HOLD_PERIOD_S = 0.1  # exercise 2: the period the notebook does not show (it shows 40 ms)
+TOL_MM = 2.0  # exercise 2: the strict letter score's distance to a stroke that still counts
+BANDS = ("below 1 mm", "1 to 2 mm", "above 2 mm")  # exercise 2's prediction
+UNSEEN_HEIGHT_MM = 25.0  # exercise 3: a height the models never see in training
+CHOICES_25 = ("all", "some", "none")  # exercise 3: how many of the trials pass the strict score
+N_SE = 2.0
+
+
+@functools.lru_cache(maxsize=1)
+def _demos() -> Dataset:
+    return Dataset.load(data_path("demos", "demos_20ms"))
+
+
+# -- exercise 1: build the min-max normalisation -----------------------------------------------
+
+
+def minmax_cases() -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """(what, training data (..., F), data to normalise (..., F)): the shipped demonstrations'
+    9 inputs, fitted on the 10 and 70 mm trials and applied to the 40 mm ones; and given inputs
+    with a constant feature, three axes and values outside the training range."""
+    d = _demos()
+    x = np.concatenate([d.stack(name) for name in FEATURES], axis=-1)  # (45, 750, 9)
+    h = d.heights_mm
+    rng = np.random.default_rng(3)
+    given = rng.normal(size=(2, 40, 4)) * np.array([1.0, 1e-3, 50.0, 0.0]) + np.array([0.0, 0.5, -20.0, 7.0])
+    wider = rng.normal(size=(5, 4)) * 3 * np.array([1.0, 1e-3, 50.0, 0.0]) + np.array([0.0, 0.5, -20.0, 7.0])
+    return [
+        ("the shipped demonstrations (fitted on 10 and 70 mm, applied to 40 mm)", x[h != 40.0], x[h == 40.0]),
+        ("given inputs (2, 40, 4) with a constant feature, applied beyond their range", given, wider),
+    ]
+
+
+def _arrays(result, n: int, what: str):
+    if result is None:
+        return None, f"{what} returns None: write its body"
+    try:
+        out = [np.asarray(r, dtype=float) for r in (result if n > 1 else (result,))]
+    except (TypeError, ValueError):
+        return None, f"{what} must return {n} array(s)"
+    if len(out) != n:
+        return None, f"{what} must return {n} array(s)"
+    return out, ""
+
+
+def check_minmax(my_minmax_fit, my_normalise, my_denormalise) -> Verdict:
+    """Exercise 1: ``my_minmax_fit(x) -> (d_min, d_max)`` per feature (last axis), ``my_normalise(x,
+    d_min, d_max)`` (eq. 8) and ``my_denormalise(d_n, d_min, d_max)`` (eq. 9) against ``MinMax``."""
+    pts = POINTS["minmax"]
+    if my_minmax_fit is None or my_normalise is None or my_denormalise is None:
+        return not_done("write my_minmax_fit, my_normalise and my_denormalise", pts)
+    for what, train, x in minmax_cases():
+        ref = MinMax.fit(train)
+        try:
+            fitted, why = _arrays(my_minmax_fit(train.copy()), 2, "my_minmax_fit")
+            if fitted is None:
+                return not_done(why, pts) if "None" in why else Verdict(False, f"not quite: {why}", pts)
+            d_min, d_max = fitted
+            normed, why = _arrays(my_normalise(x.copy(), ref.lo.copy(), ref.hi.copy()), 1, "my_normalise")
+            if normed is None:
+                return not_done(why, pts) if "None" in why else Verdict(False, f"not quite: {why}", pts)
+            back, why = _arrays(my_denormalise(ref(x), ref.lo.copy(), ref.hi.copy()), 1, "my_denormalise")
+            if back is None:
+                return not_done(why, pts) if "None" in why else Verdict(False, f"not quite: {why}", pts)
+        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
+            return Verdict(False, f"not quite: on {what} your code raised {type(err).__name__}: {err}", pts)
+        (normed,), (back,), f = normed, back, train.shape[-1]
+        if d_min.shape != (f,) or d_max.shape != (f,):
+            return Verdict(
+                False,
+                f"not quite: on {what} d_min and d_max must hold one value per feature, shape ({f},), got "
+                f"{d_min.shape} and {d_max.shape}. Hint: take the min and max over every axis but the last",
+                pts,
+            )
+        if not (np.allclose(d_min, ref.lo, rtol=1e-12, atol=0) and np.allclose(d_max, ref.hi, rtol=1e-12, atol=0)):
+            flat = train.reshape(-1, f)
+            hint = "d_min and d_max are the training data's minimum and maximum per feature (eq. 8)"
+            if np.allclose(d_min, ref.lo) and np.allclose(d_max, flat.max(axis=0)):
+                hint = "a feature that never changes has d_max = d_min: give it d_max = d_min + 1 so that it maps to 0"
+            return Verdict(
+                False, f"not quite: on {what} your d_min or d_max differ from the library's. Hint: {hint}", pts
+            )
+        tol = 1e-9
+        if normed.shape != x.shape or not np.abs(normed - ref(x)).max() <= tol:
+            hint = "d_n = (d - d_min) / (d_max - d_min), feature by feature (eq. 8); no clipping"
+            if normed.shape == x.shape and np.abs(normed - np.clip(ref(x), 0, 1)).max() <= tol:
+                hint = "do not clip: data outside the training range maps outside [0, 1], and eq. 9 must undo it"
+            return Verdict(False, f"not quite: on {what} my_normalise differs from eq. 8. Hint: {hint}", pts)
+        if back.shape != x.shape or not np.abs(back - x).max() <= 1e-9 * (1 + np.abs(x).max()):
+            hint = "d = d_n (d_max - d_min) + d_min (eq. 9): it undoes eq. 8"
+            return Verdict(False, f"not quite: on {what} my_denormalise does not give the data back. Hint: {hint}", pts)
+    return Verdict(
+        True, "correct: your eqs. 8-9 match lettersim.data.MinMax on the demonstrations and the given inputs", pts
+    )
+
+
+# -- exercise 2: the pen held every 100 ms -------------------------------------------------------
+
+
+def held_pen_error_mm(period_s: float, dataset: Dataset | None = None) -> np.ndarray:
+    """Per trial: the RMS distance [mm] between the pen held every ``period_s`` (a multiple of the
+    data's period, ``windows.hold_index``) and the pen itself, over the samples where it inks."""
+    d = _demos() if dataset is None else dataset
+    k = int(round(period_s / d.period_s))
+    if k < 1 or abs(k * d.period_s - period_s) > 1e-9:
+        raise ValueError(f"period_s = {period_s} s must be a whole multiple of {d.period_s} s")
+    out = []
+    for demo in d:
+        held = demo.pen_xy_mm[hold_index(len(demo), k)]
+        dist = np.linalg.norm(held - demo.pen_xy_mm, axis=1)[demo.ink_mask]
+        out.append(math.sqrt(float(np.mean(dist**2))))
+    return np.array(out)
+
+
+def _band(mm: float) -> str:
+    return BANDS[0] if mm < 1.0 else (BANDS[1] if mm <= TOL_MM else BANDS[2])
+
+
+def check_hold_pen(prediction, pen_error_mm, period_s: float = HOLD_PERIOD_S) -> Verdict:
+    """Exercise 2: ``prediction``, one of ``BANDS`` for the mean RMS distance of the held pen at
+    ``period_s``; ``pen_error_mm`` (45,), that distance per shipped trial, in the dataset's order."""
+    pts = POINTS["hold_pen"]
+    if prediction is None:
+        return not_done(f"predict how far the held pen lies from the pen: one of {list(BANDS)}", pts)
+    if prediction not in BANDS:
+        return Verdict(False, f"{prediction!r}: the prediction must be one of {list(BANDS)}", pts)
+    if pen_error_mm is None:
+        return not_done(f"measure pen_error_mm at {period_s * 1e3:g} ms, one RMS distance per trial", pts)
+    ref = held_pen_error_mm(period_s)
+    try:
+        mine = np.asarray(pen_error_mm, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        mine = np.zeros(0)
+    if mine.shape != ref.shape or not np.isfinite(mine).all():
+        return Verdict(False, f"not quite: pen_error_mm must hold {len(ref)} finite distances, one per trial [mm]", pts)
+    se = ref.std(ddof=1) / math.sqrt(len(ref))
+    if not abs(mine.mean() - ref.mean()) <= N_SE * se + 1e-6:
+        hint = "the RMS over the inked samples of |pen_xy_mm[hold_index(len(d), k)] - pen_xy_mm|, per trial"
+        for other in (0.04, 0.02 * round(period_s / 0.02 - 1), 0.02 * round(period_s / 0.02 + 1)):
+            if other > 0 and abs(mine.mean() - held_pen_error_mm(other).mean()) <= N_SE * se:
+                hint = f"that is the error at {other * 1e3:g} ms; the question is {period_s * 1e3:g} ms"
+                break
+        else:
+            if abs(mine.mean() / 1e3 - ref.mean()) <= N_SE * se:
+                hint = "give the distance in mm, not in um"
+            elif mine.mean() < ref.mean():
+                hint = "count only the samples where the pen inks (d.ink_mask): the pen in the air moves faster"
+        return Verdict(False, f"not quite: your mean {mine.mean():.3f} mm. Hint: {hint}", pts)
+    band = _band(float(ref.mean()))
+    line = (
+        f"held every {period_s * 1e3:g} ms the pen lies {ref.mean():.2f} mm (+- {se:.3f}) from itself "
+        f"while writing, {band}; the strict score forgives {TOL_MM:g} mm"
+    )
+    if prediction != band:
+        return Verdict(
+            False,
+            f"not quite: you predicted {prediction!r}; {line}. Hint: the pen writes at tens of mm/s; a held "
+            "sample is on average half a period old",
+            pts,
+        )
+    return Verdict(True, f"correct: {line}", pts)
+
+
+# -- exercise 3: writing at a height the models never see ----------------------------------------
+
+
+def letter_passes(demo) -> bool:
+    """Whether a demonstration's letter passes the strict score (``metrics.score_run``, the canonical A)."""
+    run = score_run(demo.ink_xy_mm, demo.t_s[demo.ink_mask], LETTER_A.strokes_mm, demo.duration_s)
+    return bool(run.letters[0].success)
+
+
+def check_unseen_height(prediction, trials, passed, height_mm: float = UNSEEN_HEIGHT_MM) -> Verdict:
+    """Exercise 3: ``trials``, the student's own demonstrations collected at ``height_mm`` (at
+    least 3); ``passed``, whether each letter passes the strict score; ``prediction``, how many
+    pass (one of ``CHOICES_25``), given before they were collected."""
+    pts = POINTS["unseen_height"]
+    if prediction is None:
+        return not_done(f"predict how many letters pass at {height_mm:g} mm: one of {list(CHOICES_25)}", pts)
+    if prediction not in CHOICES_25:
+        return Verdict(False, f"{prediction!r}: the prediction must be one of {list(CHOICES_25)}", pts)
+    if trials is None or passed is None:
+        return not_done(f"collect your trials at {height_mm:g} mm and score each (passed)", pts)
+    demos = list(trials)
+    if len(demos) < 3 or not all(hasattr(d, "paper_height_mm") and hasattr(d, "ink_mask") for d in demos):
+        return Verdict(False, "not quite: trials must hold at least 3 demonstrations (collect(...))", pts)
+    heights = sorted({float(d.paper_height_mm) for d in demos})
+    if heights != [float(height_mm)]:
+        return Verdict(False, f"not quite: your trials are at {heights} mm; collect them at {height_mm:g} mm", pts)
+    if any(d.duration_s < 14.9 for d in demos):
+        return Verdict(False, "not quite: collect whole letters: duration_s=15.0 (one letter is 15 s)", pts)
+    try:
+        mine = [bool(p) for p in passed]
+    except TypeError:
+        return Verdict(False, "not quite: passed must hold one True/False per trial", pts)
+    right = [letter_passes(d) for d in demos]
+    if mine != right:
+        return Verdict(
+            False,
+            f"not quite: your passed {mine}, the strict score says {right}. Hint: "
+            "score_run(d.ink_xy_mm, d.t_s[d.ink_mask], LETTER_A.strokes_mm, d.duration_s).letters[0].success",
+            pts,
+        )
+    n = sum(right)
+    outcome = "all" if n == len(right) else ("none" if n == 0 else "some")
+    line = f"{n} of your {len(right)} letters at {height_mm:g} mm pass the strict score"
+    if prediction != outcome:
+        return Verdict(
+            False,
+            f"not quite: you predicted {prediction!r}; {line}. Hint: the operator finds the paper by feel, at "
+            "any height; the height is unseen only by the models",
+            pts,
+        )
+    return Verdict(True, f"correct: {line}: the operator writes at any height; only the models must generalise", pts)
+
+
+def answer_strings() -> list[str]:
+    """The checked answers as a student could find them printed, from the shipped demonstrations."""
+    ref = held_pen_error_mm(HOLD_PERIOD_S)
+    return [f"{ref.mean():.2f} mm", f"{ref.mean():.3f} mm", f'= "{_band(float(ref.mean()))}"']

@@ -1,0 +1,212 @@
+"""The course on notebook 03: student version, grading, each check (right and wrong), no leaked answers."""
+
+import json
+
+import nbformat
+import numpy as np
+import pytest
+from course_support import check_full_points, check_no_points, check_student_version
+
+from lettersim.__main__ import main
+from lettersim.collect import collect
+from lettersim.course import NOT_DONE, course_notebooks, exercises, grade_notebook
+from lettersim.course import demo_checks as checks
+from lettersim.course.notebooks import NOTEBOOKS_DIR
+from lettersim.data import MinMax
+
+NB03 = NOTEBOOKS_DIR / "03_demonstrations.ipynb"
+
+
+def test_student_version_stubs_every_solution():
+    check_student_version(NB03, n_regions=7, n_exercises=3)
+
+
+def test_notebook_points_are_the_checks_points():
+    nb = nbformat.read(NB03, as_version=4)
+    assert {e["id"]: e["max_points"] for e in exercises(nb)} == checks.POINTS
+    assert NB03 in course_notebooks()
+
+
+@pytest.fixture(scope="module")
+def graded_student(tmp_path_factory):
+    """Notebook 03's student version, written and graded by the CLI (executed once)."""
+    out = tmp_path_factory.mktemp("student03")
+    assert main(["course", "student", str(NB03), "--out", str(out)]) == 0
+    path, executed = out / NB03.name, out / "executed.ipynb"
+    result = grade_notebook(path, save_executed=executed)
+    return path, executed, result
+
+
+def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
+    _, executed, result = graded_student
+    assert result["error"] is None
+    check_no_points(result, executed, list(checks.POINTS), 7.0)
+
+
+def test_solution_notebook_gets_full_points(capsys):
+    capsys.readouterr()
+    assert main(["course", "grade", str(NB03), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    check_full_points(result, 3, 7.0)
+
+
+# -- exercise 1: build the min-max normalisation -------------------------------------------------------
+
+
+def _fit(x):
+    flat = np.asarray(x, dtype=float).reshape(-1, np.shape(x)[-1])
+    lo, hi = flat.min(axis=0), flat.max(axis=0)
+    return lo, np.where(hi > lo, hi, lo + 1.0)
+
+
+def _norm(x, lo, hi):
+    return (np.asarray(x) - lo) / (hi - lo)
+
+
+def _denorm(xn, lo, hi):
+    return np.asarray(xn) * (hi - lo) + lo
+
+
+def _library_fit(x):
+    m = MinMax.fit(x)
+    return m.lo, m.hi
+
+
+def _raw_fit(x):
+    flat = np.asarray(x, dtype=float).reshape(-1, np.shape(x)[-1])
+    return flat.min(axis=0), flat.max(axis=0)
+
+
+def test_minmax_check():
+    for right in ((_fit, _norm, _denorm), (_library_fit, _norm, _denorm)):
+        v = checks.check_minmax(*right)
+        assert v.passed and v.points == 3.0 and v.message.startswith("correct"), v.message
+    for wrong, hint in (
+        ((_raw_fit, _norm, _denorm), "never changes"),
+        ((lambda x: (np.min(x, axis=0), np.max(x, axis=0)), _norm, _denorm), "every axis but the last"),
+        ((_fit, lambda x, lo, hi: np.clip(_norm(x, lo, hi), 0, 1), _denorm), "do not clip"),
+        ((_fit, lambda x, lo, hi: (np.asarray(x) - lo) / hi, _denorm), "eq. 8"),
+        ((_fit, _norm, lambda xn, lo, hi: xn * hi + lo), "eq. 9"),
+        ((lambda x: _fit(x)[::-1], _norm, _denorm), "minimum and maximum"),
+    ):
+        v = checks.check_minmax(*wrong)
+        assert not v.passed and v.points == 0.0 and hint in v.message, v.message
+    assert "raised ZeroDivisionError" in checks.check_minmax(lambda x: 1 / 0, _norm, _denorm).message
+    assert "2 array(s)" in checks.check_minmax(lambda x: 1.0, _norm, _denorm).message
+    for stubbed in ((lambda x: None, _norm, _denorm), (_fit, lambda *a: None, _denorm), (_fit, _norm, lambda *a: None)):
+        assert checks.check_minmax(*stubbed).message.startswith(NOT_DONE)  # the untouched stubs
+    assert checks.check_minmax(None, None, None).message.startswith(NOT_DONE)
+
+
+def test_minmax_cases_fit_on_training_heights_only():
+    (_, train, x), (_, given, wider) = checks.minmax_cases()
+    assert train.shape == (30, 750, 9) and x.shape == (15, 750, 9)
+    assert (np.ptp(given.reshape(-1, 4), axis=0) == 0).sum() == 1  # one constant feature
+    m = MinMax.fit(given)
+    assert (m(wider) < 0).any() and (m(wider) > 1).any()  # beyond the training range both ways
+
+
+# -- exercise 2: the pen held every 100 ms --------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def held():
+    return checks.held_pen_error_mm(0.1)
+
+
+def test_hold_pen_check(held):
+    assert 1.0 < held.mean() < 2.0  # about 1.3 mm: tens of mm/s times half a period
+    right = checks.check_hold_pen("1 to 2 mm", held)
+    assert right.passed and right.points == 2.0 and right.message.startswith("correct")
+    se = held.std(ddof=1) / np.sqrt(len(held))
+    assert checks.check_hold_pen("1 to 2 mm", held + 1.5 * se).passed  # within the spread over trials
+    assert not checks.check_hold_pen("1 to 2 mm", held + 3 * se).passed
+    for wrong in ("below 1 mm", "above 2 mm"):
+        v = checks.check_hold_pen(wrong, held)
+        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+    assert "40 ms" in checks.check_hold_pen("1 to 2 mm", checks.held_pen_error_mm(0.04)).message
+    assert "120 ms" in checks.check_hold_pen("1 to 2 mm", checks.held_pen_error_mm(0.12)).message
+    assert "not in um" in checks.check_hold_pen("1 to 2 mm", held * 1e3).message
+    all_samples = []
+    for d in checks._demos():  # over every sample, pen up too
+        k = np.arange(len(d)) // 5 * 5
+        all_samples.append(np.sqrt(np.mean(np.sum((d.pen_xy_mm[k] - d.pen_xy_mm) ** 2, axis=1))))
+    v = checks.check_hold_pen("1 to 2 mm", all_samples)
+    assert not v.passed and "Hint:" in v.message
+    assert "45 finite" in checks.check_hold_pen("1 to 2 mm", held[:10]).message
+    assert "one of" in checks.check_hold_pen("1.3 mm", held).message
+    assert checks.check_hold_pen(None, None).message.startswith(NOT_DONE)
+    assert checks.check_hold_pen("1 to 2 mm", None).message.startswith(NOT_DONE)
+
+
+# -- exercise 3: three letters at 25 mm ------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def trials_25():
+    trials = collect(heights_mm=[25.0], trials=3, duration_s=15.0, seed=11, progress=False)
+    return trials, [checks.letter_passes(d) for d in trials]
+
+
+def test_unseen_height_check(trials_25):
+    trials, passed = trials_25
+    assert passed == [True, True, True]  # the operator finds the paper by feel at any height
+    right = checks.check_unseen_height("all", trials, passed)
+    assert right.passed and right.points == 2.0 and right.message.startswith("correct")
+    for wrong in ("some", "none"):
+        v = checks.check_unseen_height(wrong, trials, passed)
+        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+    v = checks.check_unseen_height("all", trials, [True, False, True])
+    assert not v.passed and "strict score says" in v.message
+    assert "at least 3" in checks.check_unseen_height("all", list(trials)[:2], passed[:2]).message
+    assert "collect them at 25 mm" in checks.check_unseen_height("all", checks._demos().demos[:3], passed).message
+    assert "one of" in checks.check_unseen_height("most", trials, passed).message
+    assert checks.check_unseen_height(None, None, None).message.startswith(NOT_DONE)
+    assert checks.check_unseen_height("all", None, None).message.startswith(NOT_DONE)
+
+
+def test_unseen_height_rejects_short_trials():
+    short = collect(heights_mm=[25.0], trials=3, duration_s=2.0, seed=0, progress=False)
+    assert "whole letters" in checks.check_unseen_height("all", short, [False] * 3).message
+
+
+# -- no answer shows before its exercise ---------------------------------------------------------
+
+
+def _text_before(nb, cell_index: int) -> str:
+    parts = []
+    for c in nb.cells[:cell_index]:
+        parts.append(c.source)
+        for o in c.get("outputs", []):
+            data = {k: v for k, v in o.get("data", {}).items() if not k.startswith("image/")}  # base64 only
+            parts.append(o.get("text", "") + json.dumps(data))
+    return "\n".join(parts)
+
+
+def _leaked(strings, before: str) -> list[str]:
+    return [s for s in strings if s in before]  # not `assert s not in before`: pytest diffs the whole text
+
+
+def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_student, held):
+    path, executed, _ = graded_student
+    for nb in (nbformat.read(path, as_version=4), nbformat.read(executed, as_version=4)):
+        at = {e["id"]: e["cell"] for e in exercises(nb)}
+        # exercise 1: eqs. 8-9 as code
+        answers = [
+            "- d_min) / (d_max - d_min)",
+            "* (d_max - d_min) + d_min",
+            "d_min + 1.0)",
+            "reshape(-1, x.shape[-1])",
+        ]
+        assert not _leaked(answers, _text_before(nb, at["minmax"]))
+        # exercise 2: the held pen's distance at 100 ms and its band
+        answers = [f"{held.mean():.2f} mm", f"{held.mean():.3f}", 'pen_band = "', "hold_index(len(demo), 5)"]
+        assert not _leaked(answers, _text_before(nb, at["hold_pen"]))
+        # exercise 3: the prediction
+        assert not _leaked(['pass_25 = "'], _text_before(nb, at["unseen_height"]))
+
+
+def test_answer_strings_name_the_checked_answers(held):
+    strings = checks.answer_strings()
+    assert f"{held.mean():.2f} mm" in strings and '= "1 to 2 mm"' in strings
+    assert all(len(s) >= 5 for s in strings)
