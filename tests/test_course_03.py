@@ -18,7 +18,7 @@ NB03 = NOTEBOOKS_DIR / "03_demonstrations.ipynb"
 
 
 def test_student_version_stubs_every_solution():
-    check_student_version(NB03, n_regions=7, n_exercises=3)
+    check_student_version(NB03, n_regions=9, n_exercises=4)
 
 
 def test_notebook_points_are_the_checks_points():
@@ -40,14 +40,14 @@ def graded_student(tmp_path_factory):
 def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
     _, executed, result = graded_student
     assert result["error"] is None
-    check_no_points(result, executed, list(checks.POINTS), 7.0)
+    check_no_points(result, executed, list(checks.POINTS), 9.0)
 
 
 def test_solution_notebook_gets_full_points(capsys):
     capsys.readouterr()
     assert main(["course", "grade", str(NB03), "--json"]) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    check_full_points(result, 3, 7.0)
+    check_full_points(result, 4, 9.0)
 
 
 # -- exercise 1: build the min-max normalisation -------------------------------------------------------
@@ -139,7 +139,51 @@ def test_hold_pen_check(held):
     assert checks.check_hold_pen("1 to 2 mm", None).message.startswith(NOT_DONE)
 
 
-# -- exercise 3: three letters at 25 mm ------------------------------------------------------------------
+# -- exercise 3: the longest hold within 2 mm -------------------------------------------------------------
+
+
+def test_hold_limit_check():
+    ok, table = checks.hold_limit_table()
+    assert ok == [0.14]  # 1.95 mm; 160 ms lies 2.25 mm away, far beyond the spread
+    measured = {round(k * 0.02, 2): table[round(k * 0.02, 6)][0] for k in range(5, 11)}
+    right = checks.check_hold_limit(140, 0.14, measured)
+    assert right.passed and right.points == 2.0 and right.message.startswith("correct")
+    assert checks.check_hold_limit(180, 0.14, measured).passed  # a guess within 40 ms
+    for guess in (60, 400):
+        v = checks.check_hold_limit(guess, 0.14, measured)
+        assert not v.passed and "proportion to the period" in v.message
+    assert "try shorter" in checks.check_hold_limit(140, 0.16, measured).message
+    assert "a longer one" in checks.check_hold_limit(140, 0.12, measured).message
+    assert "not in ms" in checks.check_hold_limit(140, 140, measured).message
+    assert "did not measure" in checks.check_hold_limit(140, 0.14, {0.1: table[0.1][0]}).message
+    assert "measure 160 ms too" in checks.check_hold_limit(140, 0.14, {0.14: table[0.14][0]}).message
+    assert "not a multiple of 20 ms" in checks.check_hold_limit(140, 0.14, {0.13: 1.9}).message
+    assert "not in um" in checks.check_hold_limit(140, 0.14, {0.1: table[0.1][0] * 1e3}).message
+    v = checks.check_hold_limit(140, 0.14, {0.1: table[0.12][0]})  # another period's figure
+    assert not v.passed and "Hint:" in v.message
+    assert checks.check_hold_limit(None, None, {}).message.startswith(NOT_DONE)
+    assert checks.check_hold_limit(140, None, {}).message.startswith(NOT_DONE)
+    assert checks.check_hold_limit(140, None, measured).message.startswith(NOT_DONE)
+
+
+def test_hold_limit_accepts_a_neighbour_that_ties_within_the_spread(monkeypatch):
+    """A synthetic table: 160 ms lies 2.01 +- 0.01 mm away, a tie with 2 mm; 180 ms clearly beyond."""
+    means = {0.14: (1.95, 0.01), 0.16: (2.01, 0.01), 0.18: (2.3, 0.01)}
+
+    def fake(period_s, dataset=None):
+        mm, se = means.get(round(period_s, 6), (1.0 if period_s < 0.14 else 3.0, 0.01))
+        return mm + se * np.sqrt(45) * np.linspace(-1, 1, 45) / np.linspace(-1, 1, 45).std(ddof=1)
+
+    monkeypatch.setattr(checks, "held_pen_error_mm", fake)
+    checks.hold_limit_table.cache_clear()
+    try:
+        ok, _ = checks.hold_limit_table()
+        assert ok == [0.14, 0.16]
+    finally:
+        checks.hold_limit_table.cache_clear()
+
+
+# -- exercise 4: three letters at 25 mm ------------------------------------------------------------------
 
 
 @pytest.fixture(scope="module")
@@ -202,11 +246,17 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
         # exercise 2: the held pen's distance at 100 ms and its band
         answers = [f"{held.mean():.2f} mm", f"{held.mean():.3f}", 'pen_band = "', "hold_index(len(demo), 5)"]
         assert not _leaked(answers, _text_before(nb, at["hold_pen"]))
-        # exercise 3: the prediction
+        # exercise 3: the longest hold, its distance, the guess
+        ok, table = checks.hold_limit_table()
+        answers = ["predicted_limit_ms = 1"]
+        for t in ok:
+            answers += [f"{t * 1e3:.0f} ms", f"= {t:g}", f"{table[t][0]:.2f} mm"]
+        assert not _leaked(answers, _text_before(nb, at["hold_limit"]))
+        # exercise 4: the prediction
         assert not _leaked(['pass_25 = "'], _text_before(nb, at["unseen_height"]))
 
 
 def test_answer_strings_name_the_checked_answers(held):
     strings = checks.answer_strings()
-    assert f"{held.mean():.2f} mm" in strings and '= "1 to 2 mm"' in strings
+    assert f"{held.mean():.2f} mm" in strings and '= "1 to 2 mm"' in strings and "140 ms" in strings
     assert all(len(s) >= 5 for s in strings)

@@ -29,7 +29,9 @@ __all__ = [
     "POINTS",
     "UNSEEN_HEIGHT_MM",
     "answer_strings",
+    "check_hold_limit",
     "check_hold_pen",
+    "hold_limit_table",
     "check_minmax",
     "check_unseen_height",
     "held_pen_error_mm",
@@ -37,11 +39,19 @@ __all__ = [
     "minmax_cases",
 ]
 
-POINTS = {"minmax": 3.0, "hold_pen": 2.0, "unseen_height": 2.0}  # per exercise, as in the notebook's metadata
+POINTS = {
+    "minmax": 3.0,
+    "hold_pen": 2.0,
+    "hold_limit": 2.0,
+    "unseen_height": 2.0,
+}  # per exercise, as in the notebook's metadata
 FEATURES = ("theta_s", "dtheta_s", "tau_res_s")  # the models' inputs: the slave's 9 features
 HOLD_PERIOD_S = 0.1  # exercise 2: the period the notebook does not show (it shows 40 ms)
 TOL_MM = 2.0  # exercise 2: the strict letter score's distance to a stroke that still counts
 BANDS = ("below 1 mm", "1 to 2 mm", "above 2 mm")  # exercise 2's prediction
+STEP_S = 0.02  # exercise 3: candidate hold periods are multiples of the data's 20 ms
+MAX_HOLD_S = 0.4  # exercise 3: the longest period scanned (PLT's long period)
+GUESS_MS = 40.0  # exercise 3: a prediction within this of the answer is right (two steps of 20 ms)
 UNSEEN_HEIGHT_MM = 25.0  # exercise 3: a height the models never see in training
 CHOICES_25 = ("all", "some", "none")  # exercise 3: how many of the trials pass the strict score
 N_SE = 2.0
@@ -201,7 +211,97 @@ def check_hold_pen(prediction, pen_error_mm, period_s: float = HOLD_PERIOD_S) ->
     return Verdict(True, f"correct: {line}", pts)
 
 
-# -- exercise 3: writing at a height the models never see ----------------------------------------
+# -- exercise 3: the longest hold that keeps the pen within the strict score's tolerance -----------
+
+
+@functools.lru_cache(maxsize=1)
+def hold_limit_table() -> tuple[list[float], dict[float, tuple[float, float]]]:
+    """(periods [s] whose answer passes, {period: (mean held-pen distance [mm], its standard error
+    over trials)}) for every multiple of 20 ms up to ``MAX_HOLD_S``. A period passes if its mean
+    ties with ``TOL_MM`` or less (within ``N_SE`` standard errors) and the next multiple of 20 ms
+    does not clearly stay within it."""
+    table = {}
+    for k in range(1, int(round(MAX_HOLD_S / STEP_S)) + 1):
+        t = round(k * STEP_S, 6)
+        e = held_pen_error_mm(t)
+        table[t] = (float(e.mean()), float(e.std(ddof=1) / math.sqrt(len(e))))
+    ok = []
+    for t, (mm, se) in table.items():
+        nxt = table.get(round(t + STEP_S, 6))
+        clearly_longer = nxt is not None and nxt[0] + N_SE * nxt[1] <= TOL_MM
+        if mm - N_SE * se <= TOL_MM and not clearly_longer:
+            ok.append(t)
+    return ok, table
+
+
+def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Verdict:
+    """Exercise 3: ``pen_error_by_period`` = {period [s]: the mean over the 45 trials of the held
+    pen's RMS distance [mm]} as the student measured it; ``longest_period_s``, the longest multiple
+    of 20 ms whose held pen stays within the strict score's 2 mm; ``predicted_ms``, the student's
+    guess of it [ms] before measuring (right within ``GUESS_MS``)."""
+    pts = POINTS["hold_limit"]
+    if predicted_ms is None:
+        return not_done("predict the longest period [ms] before you measure (predicted_limit_ms)", pts)
+    try:
+        guess = float(predicted_ms)
+    except (TypeError, ValueError):
+        return Verdict(False, f"not quite: predicted_limit_ms must be a period in ms, got {predicted_ms!r}", pts)
+    if not pen_error_by_period:
+        return not_done("measure the held pen's distance for each period you try (pen_error_by_period)", pts)
+    try:
+        mine = {round(float(t), 6): float(v) for t, v in dict(pen_error_by_period).items()}
+    except (TypeError, ValueError):
+        return Verdict(False, "not quite: pen_error_by_period must map periods [s] to distances [mm]", pts)
+    ok, table = hold_limit_table()
+    for t, v in sorted(mine.items()):
+        k = t / STEP_S
+        if not t > 0 or abs(k - round(k)) > 1e-6:
+            return Verdict(False, f"not quite: {t:g} s is not a multiple of 20 ms (the data's period) in s", pts)
+        ref = table.get(t)
+        if ref is None:
+            e = held_pen_error_mm(t)
+            ref = (float(e.mean()), float(e.std(ddof=1) / math.sqrt(len(e))))
+        if not abs(v - ref[0]) <= N_SE * ref[1] + 1e-6:
+            hint = "the mean over the 45 trials of your exercise-2 figure, at each period"
+            if abs(v / 1e3 - ref[0]) <= N_SE * ref[1] + 1e-6:
+                hint = "give the distance in mm, not in um"
+            return Verdict(False, f"not quite: at {t * 1e3:g} ms you have {v:.3f} mm. Hint: {hint}", pts)
+    if longest_period_s is None:
+        return not_done("give the longest period whose held pen stays within 2 mm (longest_hold_s)", pts)
+    try:
+        answer = round(float(longest_period_s), 6)
+    except (TypeError, ValueError):
+        return Verdict(False, f"not quite: longest_hold_s must be a period in s, got {longest_period_s!r}", pts)
+    if answer > 1.0:
+        return Verdict(False, f"not quite: {answer:g} s is long: give the period in s, not in ms", pts)
+    if answer not in mine:
+        return Verdict(False, f"not quite: you did not measure {answer * 1e3:g} ms: add it to your periods", pts)
+    nxt = round(answer + STEP_S, 6)
+    if answer in ok and nxt not in mine:
+        return Verdict(
+            False, f"not quite: measure {nxt * 1e3:g} ms too, to see whether a longer period still fits", pts
+        )
+    show = "; ".join(f"{t * 1e3:g} ms: {table[t][0]:.2f} mm" for t in sorted(table) if abs(t - answer) <= 0.04 + 1e-9)
+    if answer not in ok:
+        mm, se = table.get(answer, (float("nan"), 0.0))
+        hint = (
+            "its held pen lies more than 2 mm away: try shorter"
+            if mm - N_SE * se > TOL_MM
+            else "a longer one stays within 2 mm"
+        )
+        return Verdict(False, f"not quite: {answer * 1e3:g} ms. Hint: {hint}", pts)
+    line = f"{answer * 1e3:g} ms ({show})"
+    if not min(abs(guess - t * 1e3) for t in ok) <= GUESS_MS + 1e-9:
+        return Verdict(
+            False,
+            f"not quite: you predicted {guess:g} ms; the longest is {line}. Hint: the held pen's lag grows in "
+            "proportion to the period: scale your 100 ms figure up to 2 mm",
+            pts,
+        )
+    return Verdict(True, f"correct: {line}", pts)
+
+
+# -- exercise 4: writing at a height the models never see ----------------------------------------
 
 
 def letter_passes(demo) -> bool:
@@ -257,4 +357,8 @@ def check_unseen_height(prediction, trials, passed, height_mm: float = UNSEEN_HE
 def answer_strings() -> list[str]:
     """The checked answers as a student could find them printed, from the shipped demonstrations."""
     ref = held_pen_error_mm(HOLD_PERIOD_S)
-    return [f"{ref.mean():.2f} mm", f"{ref.mean():.3f} mm", f'= "{_band(float(ref.mean()))}"']
+    out = [f"{ref.mean():.2f} mm", f"{ref.mean():.3f} mm", f'= "{_band(float(ref.mean()))}"']
+    ok, table = hold_limit_table()
+    for t in ok:
+        out += [f"{t * 1e3:.0f} ms", f"longest_hold_s = {t:g}", f"{table[t][0]:.2f} mm"]
+    return out
