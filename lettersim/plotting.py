@@ -19,7 +19,6 @@ __all__ = [
     "ink_against_letter",
     "ink_grid",
     "ink_vs_plan",
-    "law_beside_reference",
     "letters_overlay",
     "loss_curves",
     "low_combination",
@@ -158,23 +157,6 @@ def torque_traces(demo, axes=None, title: str | None = None):
     """tau_res_m against -tau_res_s per joint (action and reaction), grey: pen on the paper."""
     labels = (r"$\tau^{res}_m$", r"$-\tau^{res}_s$")
     return _paired_traces(demo, demo.tau_res_m, -demo.tau_res_s, labels, r"$\tau^{{res}}_{j}$ [N m]", axes, title)
-
-
-def law_beside_reference(demo, mine: np.ndarray | None, reference: np.ndarray, axes=None):
-    """The slave's tau_ref (T, 3) [N m] of a student's law beside the library's, along a recorded
-    letter (grey: pen on the paper). ``mine`` None: only the library's, titled "not written yet"."""
-    if axes is None:
-        _, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True, layout="constrained")
-    for j, ax in enumerate(axes):
-        _contact_shading(ax, demo)
-        ax.plot(demo.t_s, reference[:, j], color="0.3", lw=2.5, alpha=0.6, label="library (eqs. 3-4)")
-        if mine is not None:
-            ax.plot(demo.t_s, np.asarray(mine)[:, j], "--", color="C3", lw=1.0, label="yours")
-        ax.set_ylabel(rf"$\tau^{{ref}}_{{s,{j + 1}}}$ [N m]")
-    axes[0].set_title("the slave's reference torque" + ("" if mine is not None else " (your law: not written yet)"))
-    axes[0].legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("time [s]")
-    return axes
 
 
 def ink(ink_xy_mm: np.ndarray, half_mm: float = 45.0, ax=None, title: str | None = None, **style):
