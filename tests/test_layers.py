@@ -39,7 +39,6 @@ LAYERS = [
         "lettersim.reproduce",
         "lettersim.results",
         "lettersim.bench",
-        "lettersim.exercises",
         "lettersim.course",  # the notebooks' exercises, graded
     ),
     ("lettersim.plotting", "lettersim.render", "lettersim.widgets"),  # figures, images, panels

@@ -1,0 +1,453 @@
+"""Checks of notebook 07's exercises (choosing sampling periods: spectra, a live sweep, the shipped sweep).
+
+Every expected answer is computed here at check time: from the shipped demonstrations
+(``lettersim.data_path("demos", "demos_20ms")``, ties within two standard errors over the 45
+trials), from the student's own small sweep, or from the shipped sweep (``data/sweep`` through
+``sweep.load_sweep``, ties within two standard errors over the training seeds). Nothing is typed
+in: a regenerated sweep changes the answers, not this module. A missing answer gives
+``not done yet`` and no points, never an error.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from lettersim.course.spectrum_checks import FLOOR, N_SE, STEP_S, kept_share
+from lettersim.course.spectrum_checks import _demos as demos
+from lettersim.course.spectrum_checks import _per_trial as per_trial_share
+from lettersim.course.spectrum_checks import _stack as stack
+from lettersim.course.verdict import Verdict, compare_within_spread, not_done
+from lettersim.data.preprocess import g_low_rad_s
+from lettersim.paths import data_path
+from lettersim.spectrum import suggest_period
+from lettersim.sweep import SweepConfig, SweepGrid, load_sweep
+
+__all__ = [
+    "CHANNELS",
+    "ENERGY",
+    "GROUPS",
+    "LIVE_HOLD_S",
+    "LIVE_MAX_EPOCHS",
+    "PLT_CELL_MS",
+    "POINTS",
+    "ST_D_S",
+    "accepted_holds",
+    "answer_strings",
+    "breaking_period_ms",
+    "check_best_cells",
+    "check_glow_cutoff",
+    "check_hold_98",
+    "check_live_sweep",
+    "least_below",
+    "live_outcome",
+    "shipped_sweep",
+    "tied_with_best",
+]
+
+POINTS = {"glow_cutoff": 2.0, "hold_98": 2.0, "live_sweep": 3.0, "best_cells": 2.0}  # as in the notebook's metadata
+CHANNELS = ("theta_s", "dtheta_s", "tau_res_s")  # the slave's angle, velocity, torque (the dataset's names)
+ST_D_S = 0.3  # exercise 1: a long period st_d [s] the course shows nowhere else (the paper: 400 ms)
+ENERGY = 0.98  # exercise 2: the share of energy a hold must keep (the notebook shows 99 %)
+GROUPS = ("theta_s", "tau_res_s")  # exercise 2: the angle group and the torque group, one period each
+PLT_THETA_S = 0.4  # PLT's angle hold (Sec. IV-D-2), exercise 2's yardstick
+MAX_HOLD_S = 1.0  # exercise 2: candidate holds are multiples of 20 ms up to 1 s (as spectrum.suggest_period)
+LIVE_HOLD_S = 1.0  # exercise 3: the theta hold set against CONV's 20 ms (the shipped sweep has 0.8 and 1.2 s)
+LIVE_MAX_EPOCHS = 300  # exercise 3: more updates would make grading slow
+LIVE_MAX_DURATION_S = 15.0  # exercise 3: one letter per run
+PLT_CELL_MS = (400.0, 20.0)  # exercise 4: PLT's (theta, tau) periods [ms]
+BORDER = 0.05  # a difference within 5 % of the two-standard-error line may be read either way
+YES_NO = ("yes", "no")
+LIVE_CHOICES = ("better", "same", "worse")
+F1_TOL = 0.01  # exercise 3: a difference of means read off printed two-decimal F1s
+
+
+def _as_array(value, n: int = 3) -> np.ndarray | None:
+    try:
+        a = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return None
+    return a if a.shape == (n,) and np.isfinite(a).all() else None
+
+
+def _number(value) -> float | None:
+    if isinstance(value, bool | str) or value is None:
+        return None
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+# -- exercise 1: MD's cut-off for st_d = 300 ms and what each channel keeps below it -----------
+
+
+def least_below(cutoff_rad_s: float) -> list[list[str]]:
+    """Per joint, the channels that keep the least energy below ``cutoff_rad_s``: the lowest
+    (Welch over all trials) and any whose per-trial difference from it is within two standard errors."""
+    shares = {c: per_trial_share(c, cutoff_rad_s) for c in CHANNELS}  # (45 trials, 3 joints) each
+    welch = {c: kept_share(c, cutoff_rad_s)[0] for c in CHANNELS}
+    out = []
+    for j in range(3):
+        low = min(CHANNELS, key=lambda c: welch[c][j])
+        tied = []
+        for c in CHANNELS:
+            d = shares[c][:, j] - shares[low][:, j]
+            if c == low or abs(d.mean()) <= N_SE * d.std(ddof=1) / math.sqrt(len(d)):
+                tied.append(c)
+        out.append(tied)
+    return out
+
+
+def check_glow_cutoff(least, g_low, shares, st_d_s: float = ST_D_S) -> Verdict:
+    """Exercise 1: ``g_low`` for ``st_d_s`` (eq. 10), ``shares`` = {channel: share of its energy below
+    g_low per joint (3,)} for the three channels (Welch over the 45 shipped trials, as
+    ``spectrum.energy_below``), and the prediction ``least``: which channel keeps the least."""
+    pts = POINTS["glow_cutoff"]
+    if least is None:
+        return not_done(f"predict which channel keeps the least energy below g_LOW: one of {list(CHANNELS)}", pts)
+    if least not in CHANNELS:
+        return Verdict(False, f"{least!r}: the prediction must be one of {list(CHANNELS)}", pts)
+    if g_low is None or shares is None:
+        return not_done(f"compute g_low for st_d = {st_d_s * 1e3:g} ms and each channel's share below it", pts)
+    right_g = g_low_rad_s(st_d_s)
+    g = _number(g_low)
+    if g is None:
+        return Verdict(False, f"not quite: g_low must be a number in rad/s, got {g_low!r}", pts)
+    if not abs(g - right_g) <= 1e-6 * right_g:
+        hint = "eq. 10 gives the cut-off in rad/s from the long period st_d in seconds"
+        if abs(g - 2 * right_g) <= 1e-6 * right_g:
+            hint = "2 pi / st_d is the sampling frequency; the band split cuts at the Nyquist frequency, half of it"
+        elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
+            hint = "that is in Hz; the library's cut-offs are in rad/s"
+        elif any(abs(g - g_low_rad_s(t)) <= 1e-6 * g for t in (0.4, 0.6)):
+            hint = "that is the cut-off of a period the course showed before; this exercise's st_d is another one"
+        return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
+    if not isinstance(shares, dict) or set(shares) != set(CHANNELS):
+        return Verdict(False, f"not quite: shares must be a dict with the keys {list(CHANNELS)}", pts)
+    for c in CHANNELS:
+        share = _as_array(shares[c])
+        if share is None:
+            return Verdict(False, f"not quite: shares[{c!r}] must hold three finite shares, one per joint", pts)
+        ref, se = kept_share(c, right_g)
+        tol = np.maximum(N_SE * se, FLOOR)
+        if not (np.abs(share - ref) <= tol).all():
+            hint = f"spectrum.energy_below(shipped.stack({c!r}), shipped.period_s, g_low) gives one share per joint"
+            if (share > 1.5).any():
+                hint = "give shares in [0, 1], not percent"
+            elif (np.abs(1 - share - ref) <= tol).all():
+                hint = "that is the share above g_low; the question is the share below it"
+            elif any((np.abs(share - kept_share(o, right_g)[0]) <= FLOOR).all() for o in CHANNELS if o != c):
+                hint = "that is another channel's share: check which signal you stacked"
+            return Verdict(False, f"not quite: shares[{c!r}] = {np.round(share, 4).tolist()}. Hint: {hint}", pts)
+    tied = least_below(right_g)
+    line = f"g_LOW = {right_g:.2f} rad/s; " + "; ".join(
+        f"{c} keeps {np.round(kept_share(c, right_g)[0] * 100, 1).tolist()} %" for c in CHANNELS
+    )
+    if not all(least in t for t in tied):
+        return Verdict(
+            False,
+            f"not quite: your prediction {least!r}; {line} per joint. Hint: the velocity is the angle's "
+            "derivative: d/dt multiplies each frequency's amplitude by omega; where does that move the energy?",
+            pts,
+        )
+    return Verdict(True, f"correct: {line} per joint (least per joint, within the spread: {tied})", pts)
+
+
+# -- exercise 2: the longest hold of each group that keeps 98 % ------------------------------------
+
+
+def _periods() -> np.ndarray:
+    return np.round(np.arange(1, int(round(MAX_HOLD_S / STEP_S)) + 1) * STEP_S, 6)
+
+
+def accepted_holds(name: str, energy: float = ENERGY) -> tuple[list[float], dict]:
+    """(holds [s] that pass for the group ``name``, {period: (kept share (3,), its standard error (3,))}).
+
+    The group's three joints share one period, so every joint must keep ``energy`` below pi / T:
+    a period passes if each joint's kept share ties with ``energy`` or more (within two standard
+    errors over trials) and the next multiple of 20 ms does not clearly keep it on every joint.
+    ``spectrum.suggest_period``'s answer (the shortest joint's) passes too."""
+    table = {}
+    for t in _periods():
+        table[float(t)] = kept_share(name, math.pi / t)
+    ok = []
+    for t, (kept, se) in table.items():
+        nxt = table.get(round(t + STEP_S, 6))
+        clearly_longer = nxt is not None and bool((nxt[0] - N_SE * nxt[1] >= energy).all())
+        if (kept + N_SE * se >= energy).all() and not clearly_longer:
+            ok.append(t)
+    from_library = round(float(suggest_period(_stack(name), _period_s(), energy=energy).min()), 6)
+    return sorted(set(ok) | {from_library}), table
+
+
+def _stack(name: str) -> np.ndarray:
+    return stack(name)
+
+
+def _period_s() -> float:
+    return demos().period_s
+
+
+def _hold_verdict(name: str, value, pts: float) -> Verdict | None:
+    """None if ``value`` is an accepted hold for group ``name``; else a verdict with a hint."""
+    t = _number(value)
+    if t is None or not t > 0:
+        return Verdict(False, f"not quite: the {name} hold must be a positive number in s, got {value!r}", pts)
+    t = round(t, 6)
+    if t > 5:
+        return Verdict(False, f"not quite: {t:g} s for {name}: give the period in s, not ms", pts)
+    if abs(t / STEP_S - round(t / STEP_S)) > 1e-6:
+        return Verdict(
+            False, f"not quite: {t * 1e3:g} ms for {name} is not a multiple of 20 ms (the data's period)", pts
+        )
+    ok, table = accepted_holds(name)
+    if t in ok:
+        return None
+    kept, se = table.get(t, kept_share(name, math.pi / t))
+    if not (kept + N_SE * se >= ENERGY).all():
+        j = int(np.argmin(kept))
+        hint = f"at {t * 1e3:g} ms joint {j + 1} keeps less than 98 % below pi / T: try shorter holds"
+    else:
+        hint = "a longer hold still keeps 98 % on every joint: try longer ones"
+    return Verdict(False, f"not quite: {name} held {t * 1e3:g} ms. Hint: {hint}", pts)
+
+
+def check_hold_98(reaches_plt, theta_hold_s, tau_hold_s) -> Verdict:
+    """Exercise 2: the longest hold [s] (a multiple of 20 ms) of the angle group and of the torque
+    group whose Nyquist frequency pi / T keeps 98 % of every joint's energy below it, and the
+    prediction ``reaches_plt`` ("yes"/"no"): may the torque group be held as long as PLT holds the angle?"""
+    pts = POINTS["hold_98"]
+    if reaches_plt is None:
+        return not_done("predict whether the torque may be held as long as PLT holds the angle: 'yes' or 'no'", pts)
+    if reaches_plt not in YES_NO:
+        return Verdict(False, f"{reaches_plt!r}: the prediction must be 'yes' or 'no'", pts)
+    if theta_hold_s is None or tau_hold_s is None:
+        return not_done("give theta_hold_s and tau_hold_s, the longest holds keeping 98 %", pts)
+    for name, value in (("theta_s", theta_hold_s), ("tau_res_s", tau_hold_s)):
+        wrong = _hold_verdict(name, value, pts)
+        if wrong is not None:
+            return wrong
+    tau_ok = accepted_holds("tau_res_s")[0]
+    outcome = {"yes" if t >= PLT_THETA_S - 1e-9 else "no" for t in tau_ok}
+    line = (
+        f"theta held {float(theta_hold_s) * 1e3:.0f} ms, tau {float(tau_hold_s) * 1e3:.0f} ms keep 98 % on every joint"
+    )
+    if reaches_plt not in outcome:
+        return Verdict(
+            False,
+            f"not quite: {line}, but your prediction {reaches_plt!r} does not fit them (PLT holds theta 400 ms)",
+            pts,
+        )
+    return Verdict(True, f"correct: {line}; the torque may be held as long as 400 ms: {reaches_plt}", pts)
+
+
+# -- exercise 3: a small sweep of your own -------------------------------------------------------
+
+
+def live_outcome(grid: SweepGrid) -> tuple[float, set[str], np.ndarray, np.ndarray]:
+    """(mean F1 of the long hold minus CONV's 20 ms, the accepted readings, both cells' per-seed
+    F1) from a small sweep's grid: "better"/"worse" beyond two standard errors, else "same";
+    both readings near the line (within 5 % of it)."""
+    thetas = np.round(np.asarray(grid.theta_periods_s, dtype=float), 6)
+    i_ref, i_new = int(np.argmin(np.abs(thetas - 0.02))), int(np.argmin(np.abs(thetas - LIVE_HOLD_S)))
+    ref, new = np.asarray(grid.f1_seeds, float)[i_ref, 0], np.asarray(grid.f1_seeds, float)[i_new, 0]
+    diff = float(new.mean() - ref.mean())
+    word = {"larger": "better", "smaller": "worse", "same": "same"}
+    accepted = {word[compare_within_spread(new, ref)]}
+    for k in (1 - BORDER, 1 + BORDER):
+        accepted.add(word[compare_within_spread(new, ref, n_se=N_SE * k)])
+    return diff, accepted, new, ref
+
+
+def _config_problem(cfg) -> str | None:
+    if not isinstance(cfg, SweepConfig):
+        return f"small must be a lettersim.sweep.SweepConfig, got {type(cfg).__name__}"
+    if sorted(np.round(cfg.theta_periods_s, 6)) != [0.02, LIVE_HOLD_S]:
+        return f"theta_periods_s = {cfg.theta_periods_s}: give CONV's 20 ms and the hold the exercise asks for, in s"
+    if tuple(np.round(cfg.tau_periods_s, 6)) != (0.02,):
+        return f"tau_periods_s = {cfg.tau_periods_s}: hold the torque 20 ms only, as CONV and PLT"
+    if len(cfg.seeds) < 2:
+        return f"seeds = {cfg.seeds}: the spread over seeds needs at least two"
+    if len(cfg.heights_mm) != 1:
+        return f"heights_mm = {cfg.heights_mm}: one unlearned height is enough here"
+    if cfg.epochs > LIVE_MAX_EPOCHS:
+        return f"epochs = {cfg.epochs}: at most {LIVE_MAX_EPOCHS} here, so the notebook grades in time"
+    if cfg.duration_s > LIVE_MAX_DURATION_S:
+        return f"duration_s = {cfg.duration_s:g}: one letter (at most {LIVE_MAX_DURATION_S:g} s) is enough"
+    return None
+
+
+def check_live_sweep(prediction, small, live_dir, f1_diff, longer_hold) -> Verdict:
+    """Exercise 3: the student's small sweep ``small`` (a ``SweepConfig``: theta 20 ms and 1 s,
+    tau 20 ms, two seeds or more, one height) run into ``live_dir``; ``f1_diff``: the mean F1 of
+    the 1 s hold minus the 20 ms one, over the seeds; ``longer_hold``: "better", "same" or
+    "worse" within two standard errors over the seeds. Graded against the student's own run;
+    the prediction (made before the run) is required and reported, not graded."""
+    pts = POINTS["live_sweep"]
+    if prediction is None:
+        return not_done(
+            f"predict, before you run, how a 1 s hold writes against 20 ms: one of {list(LIVE_CHOICES)}", pts
+        )
+    if prediction not in LIVE_CHOICES:
+        return Verdict(False, f"{prediction!r}: the prediction must be one of {list(LIVE_CHOICES)}", pts)
+    if small is None:
+        return not_done("build the SweepConfig `small` and run it", pts)
+    problem = _config_problem(small)
+    if problem is not None:
+        return Verdict(False, f"not quite: {problem}", pts)
+    try:
+        grid = load_sweep(live_dir)
+    except (FileNotFoundError, TypeError, ValueError):
+        return not_done(f"run your sweep into live_dir ({live_dir!r} holds none)", pts)
+    axes = (tuple(np.round(grid.theta_periods_s, 6)), tuple(np.round(grid.tau_periods_s, 6)))
+    if axes != (tuple(sorted(np.round(small.theta_periods_s, 6))), (0.02,)) or grid.f1_seeds.shape[2] != len(
+        small.seeds
+    ):
+        return Verdict(
+            False, "not quite: live_dir holds another sweep than `small`; run `small` into a new folder", pts
+        )
+    if np.isnan(grid.f1_seeds).any():
+        return not_done("your sweep is not finished: run it again to finish the missing cells", pts)
+    if f1_diff is None or longer_hold is None:
+        return not_done("read your grid: f1_diff and longer_hold", pts)
+    diff, accepted, new, ref = live_outcome(grid)
+    mine = _number(f1_diff)
+    seeds = f"1 s: {np.round(new, 2).tolist()}, 20 ms: {np.round(ref, 2).tolist()} per seed"
+    if mine is None:
+        return Verdict(False, f"not quite: f1_diff must be a number, got {f1_diff!r}", pts)
+    if not abs(mine - diff) <= F1_TOL + 1e-9:
+        hint = "the mean over your seeds of the 1 s cell minus that of the 20 ms cell (live.f1_seeds)"
+        if abs(mine + diff) <= F1_TOL + 1e-9:
+            hint = "the sign: the 1 s cell minus the 20 ms cell"
+        return Verdict(False, f"not quite: f1_diff = {mine:.3f}. Hint: {hint}", pts)
+    if longer_hold not in LIVE_CHOICES:
+        return Verdict(False, f"{longer_hold!r}: longer_hold must be one of {list(LIVE_CHOICES)}", pts)
+    if longer_hold not in accepted:
+        return Verdict(
+            False,
+            f"not quite: {longer_hold!r} ({seeds}). Hint: is the difference of the means larger than two "
+            "standard errors, sqrt(s1^2 / n + s2^2 / n) with s the standard deviation over your n seeds?",
+            pts,
+        )
+    said = "as you predicted" if prediction in accepted else f"you had predicted {prediction!r}"
+    return Verdict(True, f"correct: {longer_hold} ({seeds}; difference {diff:+.3f}); {said}", pts)
+
+
+# -- exercise 4: the best cells of the shipped sweep ---------------------------------------------
+
+
+def shipped_sweep() -> SweepGrid:
+    """The shipped sweep (``data/sweep``), as ``load_sweep`` reads it now."""
+    return load_sweep(data_path("sweep"))
+
+
+def _cell_ms(grid: SweepGrid, i: int, j: int) -> tuple[float, float]:
+    return float(round(grid.theta_periods_s[i] * 1e3)), float(round(grid.tau_periods_s[j] * 1e3))
+
+
+def tied_with_best(grid: SweepGrid, n_se: float = N_SE) -> set[tuple[float, float]] | None:
+    """The cells (theta ms, tau ms) of ``grid`` whose mean F1 lies within ``n_se`` standard errors
+    (over the training seeds) of the best cell's: the best cell and every tie. None while a cell is missing."""
+    f1, seeds = np.asarray(grid.f1, float), np.asarray(grid.f1_seeds, float)
+    if np.isnan(seeds).any():
+        return None
+    bi, bj = np.unravel_index(int(np.argmax(f1)), f1.shape)
+    out = set()
+    for i in range(f1.shape[0]):
+        for j in range(f1.shape[1]):
+            if (i, j) == (bi, bj) or compare_within_spread(seeds[i, j], seeds[bi, bj], n_se=n_se) == "same":
+                out.add(_cell_ms(grid, i, j))
+    return out
+
+
+def breaking_period_ms(grid: SweepGrid, tau_period_s: float = 0.02, n_se: float = N_SE) -> float | None:
+    """The shortest theta period [ms] whose mean F1 over the seeds lies more than ``n_se`` standard
+    errors below the 20 ms cell's (CONV), at ``tau_period_s``; None if none does (or a cell is missing)."""
+    taus = np.asarray(grid.tau_periods_s, float)
+    j = int(np.argmin(np.abs(taus - tau_period_s)))
+    if abs(taus[j] - tau_period_s) > 1e-9:
+        raise ValueError(f"tau_period_s = {tau_period_s} s is not in the sweep; it has {sorted(taus.tolist())} s")
+    seeds = np.asarray(grid.f1_seeds, float)[:, j, :]
+    if seeds.shape[1] < 2:
+        raise ValueError(f"the sweep has {seeds.shape[1]} training seed per cell; a break needs at least 2")
+    if np.isnan(seeds).any():
+        return None
+    thetas = np.asarray(grid.theta_periods_s, float)
+    order = np.argsort(thetas)
+    for i in order[1:]:
+        if compare_within_spread(seeds[i], seeds[order[0]], n_se=n_se) == "smaller":
+            return float(round(thetas[i] * 1e3))
+    return None
+
+
+def _cells(value) -> set[tuple[float, float]] | None:
+    try:
+        cells = {(float(a), float(b)) for a, b in value}
+    except (TypeError, ValueError):
+        return None
+    return cells if cells and all(math.isfinite(a) and math.isfinite(b) for a, b in cells) else None
+
+
+def check_best_cells(plt_among_best, best_cells_ms, grid: SweepGrid | None = None) -> Verdict:
+    """Exercise 4: every cell (theta ms, tau ms) of the shipped sweep whose mean F1 ties with the
+    best one's within two standard errors over the seeds, and the prediction ``plt_among_best``
+    ("yes"/"no"): is PLT's cell (400 ms, 20 ms) one of them? ``grid``: the sweep (default: shipped)."""
+    pts = POINTS["best_cells"]
+    if plt_among_best is None:
+        return not_done("predict whether PLT's cell (theta 400 ms, tau 20 ms) is among the best: 'yes' or 'no'", pts)
+    if plt_among_best not in YES_NO:
+        return Verdict(False, f"{plt_among_best!r}: the prediction must be 'yes' or 'no'", pts)
+    if best_cells_ms is None:
+        return not_done("list the cells that tie with the best, as (theta ms, tau ms)", pts)
+    grid = shipped_sweep() if grid is None else grid
+    strict, loose, tight = (tied_with_best(grid, N_SE * k) for k in (1.0, 1 + BORDER, 1 - BORDER))
+    if strict is None:
+        return Verdict(False, "the sweep is not finished: some cells have no score yet", pts)
+    mine = _cells(best_cells_ms)
+    if mine is None:
+        return Verdict(False, "not quite: best_cells_ms must be a list of (theta ms, tau ms) pairs", pts)
+    known = {_cell_ms(grid, i, j) for i in range(len(grid.theta_periods_s)) for j in range(len(grid.tau_periods_s))}
+    if not mine <= known:
+        if all(a < 10 and b < 10 for a, b in mine):
+            return Verdict(False, "not quite: give the periods in ms, not s", pts)
+        return Verdict(False, f"not quite: {sorted(mine - known)} are not cells of the sweep (periods in ms)", pts)
+    if not tight <= mine <= loose:
+        if len(mine) == 1 and len(strict) > 1:
+            hint = "the highest mean alone is not the answer: which cells lie within two standard errors of it?"
+        elif mine - loose:
+            hint = f"{len(mine - loose)} of your cells lie more than two standard errors below the best"
+        else:
+            hint = f"{len(tight - mine)} cell(s) within two standard errors of the best are missing"
+        return Verdict(False, f"not quite: {len(mine)} cell(s). Hint: {hint} (the standard error of a "
+                       "difference of two means over n seeds: sqrt(s1^2 / n + s2^2 / n))", pts)  # fmt: skip
+    outcome = {"yes" if PLT_CELL_MS in s else "no" for s in (tight, loose)}
+    if plt_among_best not in outcome:
+        return Verdict(False, f"not quite: your cells are right, but PLT's cell is {'not ' * ('no' in outcome)}"
+                       "among them: your prediction does not fit", pts)  # fmt: skip
+    return Verdict(True, f"correct: {len(strict)} cell(s) tie with the best within two standard errors; "
+                   f"PLT's cell among them: {plt_among_best}", pts)  # fmt: skip
+
+
+# -- the answers, as a student could find them printed -------------------------------------------
+
+
+def answer_strings() -> list[str]:
+    """The checked answers, formatted as they could be printed (for the answer-leak tests)."""
+    g = g_low_rad_s(ST_D_S)
+    out = [f"{g:.2f} rad/s", f"{g:.3f} rad/s", f"{g:.1f} rad/s"]
+    for c in CHANNELS:
+        share = kept_share(c, g)[0]
+        out += [str(np.round(share * 100, 1).tolist()), str(np.round(share * 100, 1))]
+    for name in GROUPS:
+        ok, _ = accepted_holds(name)
+        out += [f"all: {t * 1e3:.0f} ms" for t in ok]
+        per_joint = np.round(1e3 * suggest_period(_stack(name), _period_s(), energy=ENERGY)).astype(int)
+        out.append(str(per_joint))
+    best = (tied_with_best(shipped_sweep()) or set()) - {PLT_CELL_MS}  # PLT's cell is named in the question
+    for th, ta in sorted(best):
+        out += [f"({th:.0f}, {ta:.0f})", f"θ {th:.0f} / τ {ta:.0f} ms", f"theta {th:.0f} / tau {ta:.0f} ms"]
+        out += [f"{th:.0f} ms / {ta:.0f} ms"]
+    return out
