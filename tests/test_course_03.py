@@ -9,7 +9,7 @@ from course_support import check_full_points, check_no_points, check_student_ver
 
 from lettersim.__main__ import main
 from lettersim.collect import collect
-from lettersim.course import NOT_DONE, course_notebooks, exercises, grade_notebook
+from lettersim.course import NOT_DONE, course_notebooks, exercises, grade_notebook, shipped
 from lettersim.course import demo_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import MinMax
@@ -128,7 +128,7 @@ def test_hold_pen_check(held):
     assert "120 ms" in checks.check_hold_pen("1 to 2 mm", checks.held_pen_error_mm(0.12)).message
     assert "not in um" in checks.check_hold_pen("1 to 2 mm", held * 1e3).message
     all_samples = []
-    for d in checks._demos():  # over every sample, pen up too
+    for d in shipped.demos():  # over every sample, pen up too
         k = np.arange(len(d)) // 5 * 5
         all_samples.append(np.sqrt(np.mean(np.sum((d.pen_xy_mm[k] - d.pen_xy_mm) ** 2, axis=1))))
     v = checks.check_hold_pen("1 to 2 mm", all_samples)
@@ -203,7 +203,7 @@ def test_unseen_height_check(trials_25):
     v = checks.check_unseen_height("all", trials, [True, False, True])
     assert not v.passed and "strict score says" in v.message
     assert "at least 3" in checks.check_unseen_height("all", list(trials)[:2], passed[:2]).message
-    assert "collect them at 25 mm" in checks.check_unseen_height("all", checks._demos().demos[:3], passed).message
+    assert "collect them at 25 mm" in checks.check_unseen_height("all", shipped.demos().demos[:3], passed).message
     assert "one of" in checks.check_unseen_height("most", trials, passed).message
     assert checks.check_unseen_height(None, None, None).message.startswith(NOT_DONE)
     assert checks.check_unseen_height("all", None, None).message.startswith(NOT_DONE)

@@ -1,6 +1,7 @@
 """No checked answer of any course exercise is printed where a student reads before answering:
-the student notebooks (their text, and what their non-exercise cells print in the committed run),
-the README and the instructors' guide (notebooks/README.md), and any docs."""
+the student notebooks up to the exercise's own (their text, and what their non-exercise cells
+print in the committed run; the course goes in order, so a later notebook may use an earlier
+answer), the README and the instructors' guide (notebooks/README.md), and any docs."""
 
 from __future__ import annotations
 
@@ -54,9 +55,20 @@ def test_every_course_notebooks_exercises_have_a_check_module():
             assert points.get(e["id"]) == e["max_points"], (path.name, e["id"])
 
 
-@pytest.mark.parametrize("module", CHECK_MODULES)
-def test_no_checked_answer_is_printed_where_a_student_reads(module, texts):
-    answers = importlib.import_module(f"lettersim.course.{module}").answer_strings()
+def _own_notebook(module) -> str:
+    """The name of the notebook that holds ``module``'s exercises."""
+    ids = set(module.POINTS)
+    names = [p.name for p in course_notebooks() if ids & {e["id"] for e in exercises(nbformat.read(p, as_version=4))}]
+    assert len(names) == 1, (module.__name__, names)
+    return names[0]
+
+
+@pytest.mark.parametrize("name", CHECK_MODULES)
+def test_no_checked_answer_is_printed_where_a_student_reads(name, texts):
+    module = importlib.import_module(f"lettersim.course.{name}")
+    answers = module.answer_strings()
     assert answers and all(isinstance(a, str) and len(a) >= 4 for a in answers), answers
-    leaks = [(a, where) for a in answers for where, text in texts.items() if a in text]
+    own = _own_notebook(module)
+    read = {w: t for w, t in texts.items() if not w.endswith(".ipynb") or w <= own}
+    leaks = [(a, where) for a in answers for where, text in read.items() if a in text]
     assert not leaks, leaks

@@ -14,12 +14,12 @@ import math
 
 import numpy as np
 
+from lettersim.course.shipped import demos
 from lettersim.course.verdict import Verdict, not_done
 from lettersim.data import Dataset, MinMax
 from lettersim.data.windows import hold_index
 from lettersim.metrics import score_run
 from lettersim.operator.letters import LETTER_A
-from lettersim.paths import data_path
 
 __all__ = [
     "BANDS",
@@ -57,11 +57,6 @@ CHOICES_25 = ("all", "some", "none")  # exercise 3: how many of the trials pass 
 N_SE = 2.0
 
 
-@functools.lru_cache(maxsize=1)
-def _demos() -> Dataset:
-    return Dataset.load(data_path("demos", "demos_20ms"))
-
-
 # -- exercise 1: build the min-max normalisation -----------------------------------------------
 
 
@@ -69,7 +64,7 @@ def minmax_cases() -> list[tuple[str, np.ndarray, np.ndarray]]:
     """(what, training data (..., F), data to normalise (..., F)): the shipped demonstrations'
     9 inputs, fitted on the 10 and 70 mm trials and applied to the 40 mm ones; and given inputs
     with a constant feature, three axes and values outside the training range."""
-    d = _demos()
+    d = demos()
     x = np.concatenate([d.stack(name) for name in FEATURES], axis=-1)  # (45, 750, 9)
     h = d.heights_mm
     rng = np.random.default_rng(3)
@@ -150,7 +145,7 @@ def check_minmax(my_minmax_fit, my_normalise, my_denormalise) -> Verdict:
 def held_pen_error_mm(period_s: float, dataset: Dataset | None = None) -> np.ndarray:
     """Per trial: the RMS distance [mm] between the pen held every ``period_s`` (a multiple of the
     data's period, ``windows.hold_index``) and the pen itself, over the samples where it inks."""
-    d = _demos() if dataset is None else dataset
+    d = demos() if dataset is None else dataset
     k = int(round(period_s / d.period_s))
     if k < 1 or abs(k * d.period_s - period_s) > 1e-9:
         raise ValueError(f"period_s = {period_s} s must be a whole multiple of {d.period_s} s")

@@ -14,10 +14,8 @@ import math
 
 import numpy as np
 
-from lettersim.course.spectrum_checks import FLOOR, N_SE, STEP_S, kept_share
-from lettersim.course.spectrum_checks import _demos as demos
-from lettersim.course.spectrum_checks import _per_trial as per_trial_share
-from lettersim.course.spectrum_checks import _stack as stack
+from lettersim.course.shipped import demos, stack
+from lettersim.course.spectrum_checks import FLOOR, N_SE, STEP_S, kept_share, per_trial_share
 from lettersim.course.verdict import Verdict, compare_within_spread, not_done
 from lettersim.data.preprocess import g_low_rad_s
 from lettersim.paths import data_path
@@ -179,12 +177,8 @@ def accepted_holds(name: str, energy: float = ENERGY) -> tuple[list[float], dict
         clearly_longer = nxt is not None and bool((nxt[0] - N_SE * nxt[1] >= energy).all())
         if (kept + N_SE * se >= energy).all() and not clearly_longer:
             ok.append(t)
-    from_library = round(float(suggest_period(_stack(name), _period_s(), energy=energy).min()), 6)
+    from_library = round(float(suggest_period(stack(name), _period_s(), energy=energy).min()), 6)
     return sorted(set(ok) | {from_library}), table
-
-
-def _stack(name: str) -> np.ndarray:
-    return stack(name)
 
 
 def _period_s() -> float:
@@ -444,7 +438,7 @@ def answer_strings() -> list[str]:
     for name in GROUPS:
         ok, _ = accepted_holds(name)
         out += [f"all: {t * 1e3:.0f} ms" for t in ok]
-        per_joint = np.round(1e3 * suggest_period(_stack(name), _period_s(), energy=ENERGY)).astype(int)
+        per_joint = np.round(1e3 * suggest_period(stack(name), _period_s(), energy=ENERGY)).astype(int)
         out.append(str(per_joint))
     best = (tied_with_best(shipped_sweep()) or set()) - {PLT_CELL_MS}  # PLT's cell is named in the question
     for th, ta in sorted(best):

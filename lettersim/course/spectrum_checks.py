@@ -15,10 +15,9 @@ import numpy as np
 from scipy import signal
 
 from lettersim.control.filters import lowpass_coeffs
+from lettersim.course.shipped import demos, stack
 from lettersim.course.verdict import Verdict, not_done
-from lettersim.data import Dataset
 from lettersim.data.preprocess import band_split, g_low_rad_s
-from lettersim.paths import data_path
 from lettersim.spectrum import psd
 
 __all__ = [
@@ -31,6 +30,7 @@ __all__ = [
     "check_glow_share",
     "check_hold_period",
     "kept_share",
+    "per_trial_share",
     "reference_band_split",
 ]
 
@@ -44,31 +44,21 @@ N_SE = 2.0  # a tie: within this many standard errors over trials
 FLOOR = 1e-3  # a share within 0.1 percentage point of the library's is right whatever the spread
 
 
-@functools.lru_cache(maxsize=1)
-def _demos():
-    return Dataset.load(data_path("demos", "demos_20ms"))
-
-
-@functools.lru_cache(maxsize=16)
-def _stack(name: str) -> np.ndarray:
-    return _demos().stack(name)
-
-
 @functools.lru_cache(maxsize=8)
 def _spectra(name: str):
     """(Welch over all trials, as the notebook computes it; each trial's own), for ``name``."""
-    x, period = _stack(name), _demos().period_s
+    x, period = stack(name), demos().period_s
     return psd(x, period), [psd(xi, period) for xi in x]
 
 
-def _per_trial(name: str, cutoff_rad_s: float) -> np.ndarray:
+def per_trial_share(name: str, cutoff_rad_s: float) -> np.ndarray:
     return np.array([s.energy_below(cutoff_rad_s) for s in _spectra(name)[1]])
 
 
 def kept_share(name: str, cutoff_rad_s: float) -> tuple[np.ndarray, np.ndarray]:
     """(share of ``name``'s energy below ``cutoff_rad_s`` per joint, Welch over all trials as in the
     notebook; its standard error over trials, from each trial's own share), both (3,)."""
-    per_trial = _per_trial(name, cutoff_rad_s)
+    per_trial = per_trial_share(name, cutoff_rad_s)
     return _spectra(name)[0].energy_below(cutoff_rad_s), per_trial.std(axis=0, ddof=1) / math.sqrt(len(per_trial))
 
 
@@ -85,7 +75,7 @@ def _as_array(value, n: int = 3) -> np.ndarray | None:
 
 def _which_keeps_more(cutoff_rad_s: float) -> list[str]:
     """Per joint: "theta", "tau" or "same" (the per-trial difference within two standard errors)."""
-    th, tq = _per_trial("theta_s", cutoff_rad_s), _per_trial("tau_res_s", cutoff_rad_s)
+    th, tq = per_trial_share("theta_s", cutoff_rad_s), per_trial_share("tau_res_s", cutoff_rad_s)
     diff = th - tq
     mean, se = diff.mean(axis=0), diff.std(axis=0, ddof=1) / math.sqrt(len(diff))
     return ["same" if abs(m) <= N_SE * s else ("theta" if m > 0 else "tau") for m, s in zip(mean, se, strict=True)]

@@ -15,15 +15,14 @@ import math
 import numpy as np
 import torch
 
+from lettersim.course.shipped import demos
 from lettersim.course.verdict import Verdict, not_done
-from lettersim.data import Dataset
 from lettersim.data.preprocess import g_low_rad_s
 from lettersim.data.windows import sample_windows
 from lettersim.models.md import MDConfig, MDModel
 from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM
 from lettersim.models.net import GROUPS, slave_master_arrays
 from lettersim.models.train import TrainConfig, Trainer, build_model, fit, split_trials, training_threads
-from lettersim.paths import data_path
 
 __all__ = [
     "HOLD_PERIODS_S",
@@ -53,13 +52,8 @@ WEIGHT_TOL = 1e-6  # exercise 3: largest |difference| of any weight after the up
 
 
 @functools.lru_cache(maxsize=1)
-def _demos():
-    return Dataset.load(data_path("demos", "demos_20ms"))
-
-
-@functools.lru_cache(maxsize=1)
 def _arrays() -> tuple[np.ndarray, np.ndarray]:
-    return slave_master_arrays(_demos())  # (45, 750, 9) each
+    return slave_master_arrays(demos())  # (45, 750, 9) each
 
 
 # -- exercise 1: hold periods of a multi-rate model ----------------------------------------------
@@ -263,7 +257,7 @@ def check_md_period(model, g_low, n_low, theta_rms, grows_more, st_d_s: float = 
 def _step_setup() -> tuple[MultiRateLSTM, dict]:
     """A fresh PLT (seed 0) with its normaliser fitted on the training trials, and its streams."""
     x, y = _arrays()
-    train_idx, _ = split_trials(_demos().heights_mm, STEP_CFG.val_per_height, STEP_CFG.seed)
+    train_idx, _ = split_trials(demos().heights_mm, STEP_CFG.val_per_height, STEP_CFG.seed)
     model = build_model("plt", seed=0)
     model.normaliser = model.fit_normaliser(x[train_idx], y[train_idx])
     return model, model.prepare(x[train_idx], y[train_idx])
@@ -354,7 +348,7 @@ def check_train_step(my_train_step, n_steps: int = N_CHECK_STEPS) -> Verdict:
 def step_loss_curves(my_train_step, epochs: int = 30, dataset=None) -> tuple[np.ndarray, np.ndarray]:
     """(student's, library's) training losses (epochs,): ``my_train_step`` run ``epochs`` times on a
     copy of the fresh PLT, on the windows ``fit(..., STEP_CFG)`` draws, beside ``fit`` itself."""
-    dataset = _demos() if dataset is None else dataset
+    dataset = demos() if dataset is None else dataset
     base, streams = _step_setup()
     mine = copy.deepcopy(base)
     optimiser = torch.optim.Adam(mine.parameters(), lr=STEP_CFG.lr)
