@@ -42,7 +42,8 @@ LAYERS = [
         "lettersim.exercises",
         "lettersim.course",  # the notebooks' exercises, graded
     ),
-    ("lettersim.plotting", "lettersim.render", "lettersim.widgets"),  # figures, images, panels
+    # figures, images, videos, panels
+    ("lettersim.plotting", "lettersim.render", "lettersim.animation", "lettersim.widgets"),
     ("lettersim.__main__", "lettersim"),  # the command line and the package's re-exports
 ]
 
