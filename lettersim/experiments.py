@@ -29,7 +29,7 @@ from lettersim.metrics import Criteria, letter_score, n_strokes, registered_lett
 from lettersim.models import fit, load_checkpoint
 from lettersim.operator.letters import LETTER_A
 from lettersim.operator.teleop import start_pose
-from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM
+from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM, Gains, Timing
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
 __all__ = [
@@ -131,9 +131,14 @@ def evaluate_model(
     save_trials: str | Path | None = None,
     progress: bool = True,
     return_trials: bool = False,
+    *,
+    gains: Gains = Gains(),
+    timing: Timing = Timing(),
 ):
     """Let a checkpoint write alone at every height x seed (one batch); score each letter.
 
+    gains, timing: the slave controller's (Table I's cut-offs, the 1 kHz control period) and the
+    model's period (20 ms), as ``run_autonomous`` takes them; the defaults are the paper's.
     Returns the scores, or (scores, trials) with ``return_trials``.
     """
     heights = [float(h) for h in np.atleast_1d(heights_mm)]
@@ -154,6 +159,8 @@ def evaluate_model(
         reference_strokes_mm=LETTER_A.strokes_mm,
         seed=0,
         world_ids=world_ids(grid_h, grid_s),
+        gains=gains,
+        timing=timing,
         progress=progress,
     )
     lo, hi = theta_range(ckpt.model)

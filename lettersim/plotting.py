@@ -461,7 +461,7 @@ def _check_joint(joint: int) -> None:
 
 def _two_axes(axes):
     if axes is None:
-        _, axes = plt.subplots(2, 1, figsize=(9, 4.5), sharex=True)
+        _, axes = plt.subplots(2, 1, figsize=(9, 4.8), sharex=True, layout="constrained")
     if len(axes) != 2:
         raise ValueError(f"axes has {len(axes)} axes; expected 2 (angle above torque)")
     return axes
@@ -472,33 +472,73 @@ def _pen_shading(ax, t_s: np.ndarray, f_contact_n: np.ndarray) -> None:
     ax.fill_between(t_s, 0, 1, where=on, color="0.92", transform=ax.get_xaxis_transform(), lw=0, zorder=0)
 
 
-def height_change(trial, change_t_s: float, joint: int = 1, window_s=(5.0, 5.0), axes=None):
+def height_change(
+    trial,
+    change_t_s: float | None = None,
+    joint: int = 1,
+    window_s=(5.0, 5.0),
+    axes=None,
+    *,
+    unmoved=None,
+    compare_s: tuple[float, float] | None = None,
+    seed: int = 0,
+):
     """Fig. 11: the slave's theta [rad] and tau_res [N m] of one joint around a sudden height change.
 
-    trial: a ``Trial`` (20 ms logs, slave (T, 9)); change_t_s: when the paper moved [s];
-    window_s: (before, after) [s]; joint: 0-based (1 is theta_2). Grey: pen on the paper.
-    Returns the two axes.
+    trial: an ``experiments.HeightChange`` (its run number ``seed``, the same run unmoved, the
+    change time and the compared window are taken from it), or a ``Trial`` (20 ms logs, slave
+    (T, 9)) with change_t_s, when the paper moved [s], and optionally ``unmoved`` (the same run
+    without the move) and ``compare_s`` (start, end) [s]. window_s: (before, after) the change
+    [s]; joint: 0-based (1 is theta_2). Grey: the moved run's pen on the paper; orange: the
+    compared window, darker where both pens are on the paper (the ticks the difference is
+    measured over). Overlaying the unmoved run shows what the change alone did: a pen lifting
+    changes the torque in both runs alike. Returns the two axes.
     """
     _check_joint(joint)
+    title = f"$\\theta_{joint + 1}$ and $\\tau^{{res}}_{joint + 1}$ around the height change"
+    if hasattr(trial, "moved") and hasattr(trial, "unmoved"):  # an experiments.HeightChange
+        result = trial
+        if not 0 <= seed < len(result.moved):
+            raise ValueError(f"seed = {seed!r} is out of range; allowed: 0 .. {len(result.moved) - 1}")
+        trial, unmoved = result.moved[seed], result.unmoved[seed]
+        change_t_s = result.at_s if change_t_s is None else change_t_s
+        compare_s = (result.at_s, result.at_s + result.window_s) if compare_s is None else compare_s
+        title = f"paper {result.from_mm:g} → {result.to_mm:g} mm at {result.at_s:g} s: " + title
+    if change_t_s is None:
+        raise ValueError("change_t_s: give when the paper moved [s] (or pass an experiments.HeightChange)")
     before, after = (float(w) for w in window_s)
     if not (before >= 0 and after >= 0 and before + after > 0):
         raise ValueError(f"window_s = {tuple(window_s)!r} s: both must be >= 0 and not both 0")
     t = np.asarray(trial.t_s)
     if not (np.isfinite(change_t_s) and t[0] <= change_t_s <= t[-1]):
         raise ValueError(f"change_t_s = {change_t_s!r} s is out of range; allowed: [{t[0]:g}, {t[-1]:g}] s")
+    if unmoved is not None and np.shape(unmoved.slave) != np.shape(trial.slave):
+        raise ValueError(f"unmoved.slave has shape {np.shape(unmoved.slave)}; the run's is {np.shape(trial.slave)}")
     keep = (t >= change_t_s - before) & (t <= change_t_s + after)
     axes = _two_axes(axes)
     slave = np.asarray(trial.slave)
+    f_moved = np.asarray(trial.contact_force_n)
     for ax, col, label in zip(
         axes, (joint, 6 + joint), (rf"$\theta_{joint + 1}$ [rad]", rf"$\tau^{{res}}_{joint + 1}$ [N m]"), strict=True
     ):
-        _pen_shading(ax, t[keep], np.asarray(trial.contact_force_n)[keep])
-        ax.plot(t[keep], slave[keep, col], color="tab:blue", lw=1.2, label="slave")
+        _pen_shading(ax, t[keep], f_moved[keep])
+        ax.plot(t[keep], slave[keep, col], color="tab:blue", lw=1.2, label="paper moved")
         ax.axvline(change_t_s, color="tab:red", ls="--", lw=1, label=f"height change at {change_t_s:g} s")
+        if unmoved is not None:
+            ax.plot(t[keep], np.asarray(unmoved.slave)[keep, col], color="0.35", ls=":", lw=1.4, label="unmoved run")
+        if compare_s is not None:
+            lo, hi = (float(c) for c in compare_s)
+            ax.axvspan(lo, hi, color="tab:orange", alpha=0.08, lw=0, zorder=0)
+            if unmoved is not None:
+                both = keep & (t >= lo) & (t < hi) & (f_moved > 0.3) & (np.asarray(unmoved.contact_force_n) > 0.3)
+                ax.fill_between(
+                    t[keep], 0, 1, where=both[keep], color="tab:orange", alpha=0.3, lw=0,
+                    transform=ax.get_xaxis_transform(), zorder=0, label="compared: both pens on the paper",
+                )  # fmt: skip
         ax.set_ylabel(label)
-    axes[0].set_title(f"θ{joint + 1} around the height change (grey: pen on the paper)", fontsize=9)
-    axes[0].legend(fontsize=8, loc="upper right")
-    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title(title + " (grey: pen on the paper)", fontsize=9)
+    axes[0].legend(fontsize=7, loc="best", ncol=2)
+    axes[-1].set_xlabel("time $t$ [s]")
     return axes
 
 

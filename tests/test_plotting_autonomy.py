@@ -137,7 +137,33 @@ def test_height_change_shows_angle_and_torque_of_the_joint_around_the_change():
     assert np.allclose(tau.get_ydata(), tr.slave[keep, 7])
     for ax in axes:
         assert np.allclose(ax.lines[1].get_xdata(), 10.0)  # the vertical line at the change
-    assert "θ2" in axes[0].get_title()
+    assert r"$\theta_2$" in axes[0].get_title()
+
+
+def test_height_change_overlays_the_unmoved_run_and_shades_the_compared_window():
+    from lettersim.experiments import HeightChange
+
+    moved, unmoved = trial(duration_s=15.0), trial(duration_s=15.0, offset=0.5)
+    z = np.zeros(1)
+    hc = HeightChange(55.0, 40.0, 7.0, 4.0, [moved], [unmoved], z, z, z, z, z, z)
+    axes = plotting.height_change(hc, window_s=(2.0, 5.0))
+    for ax, col in zip(axes, (1, 7), strict=True):
+        assert len(ax.lines) == 3  # moved, the change, unmoved
+        keep = (moved.t_s >= 5.0) & (moved.t_s <= 12.0)
+        assert np.allclose(ax.lines[0].get_ydata(), moved.slave[keep, col])
+        assert np.allclose(ax.lines[2].get_ydata(), unmoved.slave[keep, col])
+        assert np.allclose(ax.lines[1].get_xdata(), 7.0)
+        spans = [p for p in ax.patches if np.isclose(p.get_x(), 7.0)]  # the compared window, 7 to 11 s
+        assert len(spans) == 1 and np.isclose(spans[0].get_width(), 4.0)
+    assert "55 → 40 mm at 7 s" in axes[0].get_title()
+    labels = [t.get_text() for t in axes[0].get_legend().get_texts()]
+    assert "unmoved run" in labels and "compared: both pens on the paper" in labels
+    with pytest.raises(ValueError, match="seed = 1 is out of range"):
+        plotting.height_change(hc, seed=1)
+    with pytest.raises(ValueError, match="unmoved.slave has shape"):
+        plotting.height_change(moved, 7.0, unmoved=trial(duration_s=10.0))
+    with pytest.raises(ValueError, match="give when the paper moved"):
+        plotting.height_change(moved)
 
 
 @pytest.mark.parametrize(

@@ -1,7 +1,7 @@
 """Execute notebooks: keep their figures from a full run and the text that nbval checks from a FAST one.
 
 ``python tools/refresh_notebooks.py notebooks/*.ipynb`` runs each notebook twice: in full
-(LETTERSIM_FAST=0), keeping every cell's figures (PNG only, so a reader opening it cold or on a
+(LETTERSIM_FAST=0), keeping every cell's figures (PNG only, and embedded MP4 videos, so a reader opening it cold or on a
 repository page sees them), and as CI does (LETTERSIM_FAST=1), keeping the printed text of cells
 marked ``# NBVAL_CHECK_OUTPUT``, which becomes the reference that CI compares against. Progress
 bars, widget views and other text are dropped, and so is the widget state. ``--no-figures``
@@ -28,10 +28,17 @@ def _execute(path: str, fast: bool):
 
 
 def _figures(outputs) -> list:
+    """The PNG figures of a cell's outputs, and its embedded videos (``lettersim.animation``)."""
     kept = []
     for o in outputs:
-        if o.get("output_type") in ("display_data", "execute_result") and "image/png" in o.get("data", {}):
-            kept.append(nbformat.v4.new_output("display_data", data={"image/png": o["data"]["image/png"]}, metadata={}))
+        if o.get("output_type") not in ("display_data", "execute_result"):
+            continue
+        data = o.get("data", {})
+        if "image/png" in data:
+            kept.append(nbformat.v4.new_output("display_data", data={"image/png": data["image/png"]}, metadata={}))
+        elif "<video" in data.get("text/html", "") and "data:video/mp4;base64," in data.get("text/html", ""):
+            video = {k: data[k] for k in ("text/html", "text/plain") if k in data}
+            kept.append(nbformat.v4.new_output("display_data", data=video, metadata={}))
     return kept
 
 
