@@ -21,6 +21,7 @@ from tqdm.auto import tqdm
 from lettersim._io import atomic_write
 from lettersim.checks import check_range
 from lettersim.control.bilateral import SlaveController, common_inertia
+from lettersim.control.fused import FusedSlaveLoop, jit_enabled
 from lettersim.control.observers import friction_gravity
 from lettersim.identified import identified_or_nominal
 from lettersim.operator.letters import LETTER_A
@@ -101,6 +102,7 @@ def run_autonomous(
     letter_s: float | None = 15.0,
     warmup_s: float = 0.4,
     progress: bool = True,
+    jit: bool | None = None,
 ) -> list[Trial]:
     """Let ``policy`` write on paper at ``heights_mm`` (N,) for ``duration_s``; one Trial per world.
 
@@ -117,6 +119,9 @@ def run_autonomous(
     warmup_s: for this long after every start the policy reads the slave but the slave holds the
     pose it started the letter in. A zeroed LSTM's first outputs are a transient (PLT's first
     theta3 is 0.17 rad off): applied, they kick the arm off the demonstrations' path at once.
+    jit: run each 1 ms step's control and sensing as one compiled call (``control.fused``), or
+    not (the NumPy reference); the Trials are bit-identical either way. Default: compiled unless
+    ``LETTERSIM_NO_JIT=1`` (or numba is missing).
     """
     check_range("duration_s", duration_s, timing.model_period_s, 600.0, "s")
     if letter_s is not None:
@@ -154,9 +159,17 @@ def run_autonomous(
     tau[:, :3] = hold_m
     changed = height_change is None
     ref = None
+    # the fused loop (one compiled call per 1 ms) or the NumPy reference: the same bits
+    fused = FusedSlaveLoop(world, ctl, th[:, 3:], hold_m) if jit_enabled(encoder.resolution_rad, jit) else None
     for k in tqdm(range(steps), desc=f"writing alone in {n} worlds", disable=not progress, mininterval=0.5):
-        st = ctl.sense(th[:, 3:])
-        if k % every == 0:  # the policy runs every model period; its output is held in between
+        on_tick = k % every == 0  # the policy runs every model period; its output is held in between
+        if fused is None:
+            st = ctl.sense(th[:, 3:])
+        else:
+            fused.sense(act=not on_tick)
+        if on_tick:
+            if fused is not None:
+                st = fused.state()
             tick = k // every
             if tick and tick % letter_ticks == 0:
                 policy.reset(n)
@@ -168,12 +181,19 @@ def run_autonomous(
             log_s[tick] = np.concatenate([st.theta, st.dtheta, st.tau_res], axis=1)
             log_r[tick] = ref
             log_f[tick] = world.contact_force_n()
-        tau[:, 3:] = ctl.act(st, ref)
-        world.step6(tau)
-        th = world.encoders()
+            if fused is not None:
+                fused.act(ref)
+        if fused is None:
+            tau[:, 3:] = ctl.act(st, ref)
+            world.step6(tau)
+            th = world.encoders()
+        else:
+            fused.step()
         if not changed and world.time_s >= height_change[0]:
             world.set_paper_height(height_change[1])
             changed = True
+    if fused is not None:
+        fused.finish()
     strokes = np.asarray(reference_strokes_mm, dtype=float)
     strokes = np.broadcast_to(strokes, (n,) + strokes.shape[-3:])
     trials = []

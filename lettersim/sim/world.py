@@ -255,9 +255,7 @@ class TouchPairWorld:
     def encoders(self) -> np.ndarray:
         """Encoder angles of both arms as one (N, 6) array [master | slave] [rad]."""
         if self._noise_k >= self._noise.shape[1]:
-            std = self.encoder.noise_std_rad
-            self._noise = np.stack([r.normal(0.0, std, size=(_NOISE_BLOCK, 6)) for r in self._rngs])
-            self._noise_k = 0
+            self._draw_noise()
         theta = self._qpos[:, self._q6]
         theta[:, 2::3] += theta[:, 1::3]  # theta3 = shoulder + elbow: the forearm's own angle
         theta += self._noise[:, self._noise_k]
@@ -267,6 +265,12 @@ class TouchPairWorld:
             np.rint(theta, out=theta)
             theta *= self.encoder.resolution_rad
         return theta
+
+    def _draw_noise(self) -> None:
+        """The next block of every world's encoder noise, (N, _NOISE_BLOCK, 6), from its own stream."""
+        std = self.encoder.noise_std_rad
+        self._noise = np.stack([r.normal(0.0, std, size=(_NOISE_BLOCK, 6)) for r in self._rngs])
+        self._noise_k = 0
 
     # ------------------------------------------------------------------- step
     def step(self, tau_cmd_m: np.ndarray, tau_cmd_s: np.ndarray, f_hand_m: np.ndarray | None = None) -> None:
@@ -299,10 +303,7 @@ class TouchPairWorld:
             ctrl[:, 6:] = f_hand_m
             self._hand_on = True
         if not math.isfinite(ctrl.sum()):  # one reduction: NaN or inf anywhere
-            world = int(np.flatnonzero(~np.isfinite(ctrl).all(axis=1))[0])
-            raise ValueError(
-                f"world {world}: non-finite torque command or hand force at t = {self.time_s:.3f} s (N m, N)"
-            )
+            self._bad_command()
         if self._step_raw(None, 1, 0):  # the C call returns how many worlds failed
             self._batch._check(None, 1)  # raises mujoco.batch.SimulationError naming them
         self.steps += 1
@@ -310,10 +311,19 @@ class TouchPairWorld:
         if not np.abs(self._qvel).max() <= MAX_SPEED_RAD_S:
             self._diverged()
         if self._record_ink:
-            k = self.steps % _LOG_CHUNK
-            if k == 0:
-                self._log_chunks.append(np.empty((_LOG_CHUNK, self.n, 4), dtype=np.float32))
+            k = self._log_slot()  # first: it may start a new chunk
             self._log_chunks[-1][k] = self._sensor[:, :4]
+
+    def _log_slot(self) -> int:
+        """The row of the last log chunk that this step's (force, pen position) goes to (a new chunk when full)."""
+        k = self.steps % _LOG_CHUNK
+        if k == 0:
+            self._log_chunks.append(np.empty((_LOG_CHUNK, self.n, 4), dtype=np.float32))
+        return k
+
+    def _bad_command(self) -> None:
+        world = int(np.flatnonzero(~np.isfinite(self._ctrl).all(axis=1))[0])
+        raise ValueError(f"world {world}: non-finite torque command or hand force at t = {self.time_s:.3f} s (N m, N)")
 
     def _diverged(self) -> None:
         speed = np.where(np.isfinite(self._qvel), np.abs(self._qvel), np.inf).max(axis=1)
