@@ -16,6 +16,7 @@ from lettersim.control.filters import (
     lowpass_coeffs,
     pseudo_derivative_coeffs,
 )
+from lettersim.control.fused import FusedSlaveLoop, jit_enabled
 from lettersim.control.observers import (
     DisturbanceObserver,
     ReactionForceObserver,
@@ -29,6 +30,7 @@ __all__ = [
     "BilateralController",
     "ControlDiverged",
     "DisturbanceObserver",
+    "FusedSlaveLoop",
     "LowPass",
     "PseudoDerivative",
     "ReactionForceObserver",
@@ -36,6 +38,7 @@ __all__ = [
     "check_cutoff",
     "common_inertia",
     "four_channel_law",
+    "jit_enabled",
     "friction_gravity",
     "lowpass_coeffs",
     "pseudo_derivative_coeffs",

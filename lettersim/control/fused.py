@@ -67,7 +67,7 @@ def _first_order(p, k: int, u: float, u_prev: float, y_prev: float) -> float:
     return p[k] * u + p[k + 1] * u_prev - p[k + 2] * y_prev
 
 
-def _kernel(qpos, qvel, ctrl, sensor, noise, nk, chunk, kc, s, p, qs, flags):  # noqa: C901 one step, in order
+def _kernel(qpos, qvel, ctrl, sensor, noise, nk, chunk, kc, s, p, qs, flags):
     """One 1 ms step on (N, ...) arrays in place; returns 0, or what diverged (nothing after it is done)."""
     n = s.shape[0]
     if flags & POST:
@@ -207,6 +207,9 @@ class FusedSlaveLoop:
         if len(est.params) != 1:
             raise ValueError(f"FusedSlaveLoop runs one slave arm per world, the controller has {len(est.params)}")
         self.world, self.ctl = world, ctl
+        if world._hand_on:  # as step6 without a hand force: zero it once
+            world._ctrl[:, 6:] = 0.0
+            world._hand_on = False
         s = np.zeros((world.n, N_STATE))
         s[:, TH : TH + 3] = theta_s
         s[:, PD_U : PD_U + 3], s[:, PD_Y : PD_Y + 3] = est.pd.u, est.pd.y
@@ -235,41 +238,39 @@ class FusedSlaveLoop:
         self._log = LOG if world._record_ink else 0
         self._dt = ctl.timing.control_period_s
         self._stepped = False  # a MuJoCo step waits for its speed check, log and encoder read
+        self._post = POST | self._log
+        w = world
+        self._args = [w._qpos, w._qvel, w._ctrl, w._sensor, w._noise, 0, w._log_chunks[-1], 0, s, self.p, self.qs, 0]
 
     def _run(self, flags: int) -> None:
-        w = self.world
-        kc = 0
+        w, args = self.world, self._args
         if self._stepped:
-            flags |= POST | self._log
+            flags |= self._post
             if self._log:
-                kc = w._log_slot()
+                args[7] = w._log_slot()
+                args[6] = w._log_chunks[-1]
             if w._noise_k >= w._noise.shape[1]:
                 w._draw_noise()
-        code = _kernel(
-            w._qpos,
-            w._qvel,
-            w._ctrl,
-            w._sensor,
-            w._noise,
-            w._noise_k,
-            w._log_chunks[-1],
-            kc,
-            self.s,
-            self.p,
-            self.qs,
-            flags,
-        )
-        if code == SIM_DIVERGED:
-            w._diverged()
+                args[4] = w._noise
+            args[5] = w._noise_k
+        args[11] = flags
+        code = _kernel(*args)
         if self._stepped:
             w._noise_k += 1
             self._stepped = False
-        if code == CONTROL_DIVERGED:
-            _check_speed(self.s[:, DTH : DTH + 3], self.ctl.gains, (self.ctl.steps + 1) * self._dt, "slave")
         if flags & SENSE:
             self.ctl.steps += 1
+        if code:
+            self._raise(code)
+
+    def _raise(self, code: int) -> None:
+        """The NumPy path's exception for what the kernel found."""
+        if code == SIM_DIVERGED:
+            self.world._diverged()
+        if code == CONTROL_DIVERGED:
+            _check_speed(self.s[:, DTH : DTH + 3], self.ctl.gains, self.ctl.steps * self._dt, "slave")
         if code == BAD_COMMAND:
-            w._bad_command()
+            self.world._bad_command()
 
     def sense(self, act: bool) -> None:
         """Finish the last step (speed check, pen log, encoders), then the slave's state; ``act``: and its command."""
