@@ -156,7 +156,11 @@ def _trig(x, out):
 
 
 if numba is not None:
-    _jit = numba.njit(cache=True, fastmath=False, error_model="numpy")
+    try:  # compiled once, then loaded from __pycache__ (or numba's user cache folder)
+        _jit = numba.njit(cache=True, fastmath=False, error_model="numpy")
+        _jit(_trig)
+    except RuntimeError:  # no writable cache folder: compile in every process
+        _jit = numba.njit(cache=False, fastmath=False, error_model="numpy")
     _min, _max, _first_order = _jit(_min), _jit(_max), _jit(_first_order)
     _sense, _act, _kernel, _trig = _jit(_sense), _jit(_act), _jit(_kernel), _jit(_trig)
 
