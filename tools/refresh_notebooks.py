@@ -6,11 +6,17 @@ repository page sees them), and as CI does (LETTERSIM_FAST=1), keeping the print
 marked ``# NBVAL_CHECK_OUTPUT``, which becomes the reference that CI compares against. Progress
 bars, widget views and other text are dropped, and so is the widget state. ``--no-figures``
 skips the full run (and stores no figures).
+
+Each notebook's first cell states its run time on a line starting ``**Run time**:``; the refresh
+rewrites that line with the two runs it just timed (kernel start included), so the figure a
+reader sees is the last one measured. ``--no-figures`` leaves the line as it is.
 """
 
 from __future__ import annotations
 
+import datetime
 import os
+import re
 import sys
 import time
 
@@ -42,6 +48,33 @@ def _figures(outputs) -> list:
     return kept
 
 
+RUN_TIME = re.compile(r"^\*\*Run time\*\*:.*?(?=\n\n|\n\*\*|\Z)", re.S | re.M)
+
+
+def _about(seconds: float) -> str:
+    """A wall time rounded as a reader needs it: 5 s steps below a minute, 10 s steps above."""
+    step = 5 if seconds < 60 else 10
+    return f"{max(step, int(round(seconds / step)) * step)} s"
+
+
+def run_time_line(full_s: float, fast_s: float, cores: int | None = None, day: str | None = None) -> str:
+    """The first cell's run-time line for a full and a FAST run of ``full_s`` and ``fast_s`` seconds."""
+    cores = cores or os.cpu_count()
+    day = day or datetime.date.today().isoformat()
+    return (
+        f"**Run time**: about {_about(full_s)} in full, {_about(fast_s)} with `LETTERSIM_FAST=1` "
+        f"({cores} CPU cores, measured {day} by `tools/refresh_notebooks.py`)."
+    )
+
+
+def set_run_time(nb, full_s: float, fast_s: float) -> None:
+    """Rewrite the ``**Run time**:`` line of ``nb``'s first cell; a notebook without one is an error."""
+    first = nb.cells[0]
+    if first.cell_type != "markdown" or not RUN_TIME.search(first.source):
+        raise ValueError("the notebook's first cell has no '**Run time**:' line to update")
+    first.source = RUN_TIME.sub(run_time_line(full_s, fast_s), first.source, count=1)
+
+
 def refresh(path: str, figures: bool = True) -> None:
     t0 = time.perf_counter()
     nb = _execute(path, fast=True)
@@ -63,6 +96,8 @@ def refresh(path: str, figures: bool = True) -> None:
         else:
             cell.outputs = _figures(full.cells[i].outputs) if full is not None else []
     nb.metadata.pop("widgets", None)  # no stored widget state: it goes stale and bloats the file
+    if full is not None:
+        set_run_time(nb, t_full, t_fast)
     nbformat.write(nb, path)
     size_mb = os.path.getsize(path) / 1e6
     print(f"refreshed {path}: FAST run {t_fast:.0f} s, full run {t_full:.0f} s, {size_mb:.2f} MB")

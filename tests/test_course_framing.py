@@ -1,0 +1,52 @@
+"""Every notebook of the course is framed: what it teaches, what it assumes, the paper's section,
+its run time as the refresh tool measured it, and a summary at the end."""
+
+import importlib.util
+import re
+from pathlib import Path
+
+import nbformat
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("0*.ipynb"))
+_spec = importlib.util.spec_from_file_location("refresh_notebooks", ROOT / "tools" / "refresh_notebooks.py")
+refresh_tool = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(refresh_tool)
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_each_notebook_opens_with_its_objectives_needs_section_and_run_time(path):
+    first = nbformat.read(path, as_version=4).cells[0]
+    assert first.cell_type == "markdown" and first.source.startswith(f"# {path.name[:2]} ·")
+    for head in ("**You will**", "**You need**", "**Paper**:"):
+        assert head in first.source, head
+    objectives = re.search(r"\*\*You will\*\*(.*?)\n\n", first.source, re.S).group(1)
+    assert objectives.count("\n- ") >= 2, objectives  # three or so objectives, as bullets
+    line = refresh_tool.RUN_TIME.search(first.source).group(0)
+    assert re.fullmatch(
+        r"\*\*Run time\*\*: about \d+ s in full, \d+ s with `LETTERSIM_FAST=1` \(\d+ CPU cores, measured "
+        r"\d{4}-\d\d-\d\d by `tools/refresh_notebooks.py`\)\.",
+        line,
+    ), line  # written by the refresh tool, not typed
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_each_notebook_closes_with_a_summary(path):
+    last = nbformat.read(path, as_version=4).cells[-1]
+    assert last.cell_type == "markdown" and last.source.startswith("## Summary")
+    assert last.source.count("\n- ") >= 2
+
+
+def test_the_refresh_tool_rewrites_the_run_time_line():
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [
+        nbformat.v4.new_markdown_cell("# 09 · x\n\n**Paper**: Sec. I.\n\n**Run time**: about 3 s,\nold.\n\nmore")
+    ]
+    refresh_tool.set_run_time(nb, 184.0, 47.0)
+    assert "about 180 s in full, 45 s with `LETTERSIM_FAST=1`" in nb.cells[0].source
+    assert "old." not in nb.cells[0].source and nb.cells[0].source.endswith("\n\nmore")
+    assert refresh_tool._about(2.0) == "5 s" and refresh_tool._about(61.0) == "60 s"
+    nb.cells[0].source = "# 09 · x"
+    with pytest.raises(ValueError, match="no '\\*\\*Run time\\*\\*:' line"):
+        refresh_tool.set_run_time(nb, 1.0, 1.0)
