@@ -50,3 +50,53 @@ def test_the_refresh_tool_rewrites_the_run_time_line():
     nb.cells[0].source = "# 09 · x"
     with pytest.raises(ValueError, match="no '\\*\\*Run time\\*\\*:' line"):
         refresh_tool.set_run_time(nb, 1.0, 1.0)
+
+
+_spec2 = importlib.util.spec_from_file_location("course_syllabus", ROOT / "tools" / "course_syllabus.py")
+syllabus_tool = importlib.util.module_from_spec(_spec2)
+_spec2.loader.exec_module(syllabus_tool)
+GUIDE = ROOT / "notebooks" / "README.md"
+
+
+def _graded(path) -> dict[str, float]:
+    cells = nbformat.read(path, as_version=4).cells
+    return {
+        c.metadata["nbgrader"]["grade_id"]: c.metadata["nbgrader"]["points"]
+        for c in cells
+        if c.metadata.get("nbgrader", {}).get("grade")
+    }
+
+
+def _guide_rows() -> list[list[str]]:
+    """The instructors' exercise table: [notebook, id, points, knob, ...] per row."""
+    rows = [line.split("|")[1:-1] for line in GUIDE.read_text().splitlines() if re.match(r"\| 0\d \| `", line)]
+    return [[cell.strip() for cell in r] for r in rows]
+
+
+def test_the_guides_syllabus_is_what_the_notebooks_say():
+    text = GUIDE.read_text()
+    assert syllabus_tool.updated(text) == text, "run python tools/course_syllabus.py"
+    assert all(f"`{p.name}`" in text for p in NOTEBOOKS)
+
+
+def test_every_notebook_has_three_graded_exercises_and_the_guide_lists_each_with_its_points():
+    from lettersim.course import course_notebooks
+
+    assert course_notebooks() == NOTEBOOKS  # all eight are course notebooks
+    listed = {(r[0], r[1].strip("`")): float(r[2]) for r in _guide_rows()}
+    graded = {(p.name[:2], gid): float(pts) for p in NOTEBOOKS for gid, pts in _graded(p).items()}
+    assert listed == graded
+    assert all(sum(1 for nb, _ in graded if nb == p.name[:2]) >= 3 for p in NOTEBOOKS)
+
+
+def test_at_least_half_the_exercises_change_a_cutoff_or_a_period():
+    knobs = [r[3] for r in _guide_rows()]
+    changing = [k for k in knobs if "cut-off" in k or "period" in k]
+    assert len(changing) * 2 >= len(knobs), knobs
+
+
+def test_course_student_writes_the_eight_student_notebooks(tmp_path, capsys):
+    from lettersim.__main__ import main
+
+    assert main(["course", "student", "--out", str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.glob("*.ipynb")) == [p.name for p in NOTEBOOKS]
