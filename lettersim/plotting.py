@@ -99,13 +99,15 @@ def params_vs_table(rows: dict[str, tuple[float, float]], ax=None, title: str = 
     return ax
 
 
-def yours_vs_library(t_s, library, yours=None, ylabel: str = "", truth=None, ax=None, title: str | None = None):
+def yours_vs_library(
+    t_s, library, yours=None, ylabel: str = "", truth=None, ax=None, title: str | None = None, truth_label: str = "true"
+):
     """A build-it-yourself exercise's output beside the library's reference (and the truth, if known).
 
     ``yours`` None (not written yet) draws the reference alone and says so in the title."""
     ax = _axes(ax, (9, 3.2))
     if truth is not None:
-        ax.plot(t_s, truth, color="0.75", lw=3.0, label="true")
+        ax.plot(t_s, truth, color="0.75", lw=3.0, label=truth_label)
     ax.plot(t_s, library, color="tab:blue", lw=1.6, label="library's reference")
     if yours is not None:
         ax.plot(t_s, yours, "--", color="tab:orange", lw=1.2, label="yours")

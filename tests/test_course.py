@@ -281,3 +281,12 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
         before = _text_before(nb, at["four_channel"])
         for s in ("j_n / 2 * pos", "kf / 2 * (tau_res_m", "gains.kd * (dtheta_m - dtheta_s)"):
             assert s not in before
+
+
+def test_dob_step_beside_draws_the_students_estimate_or_none():
+    t, ref, mine, truth = checks.dob_step_beside(_tustin)
+    assert t.shape == ref.shape == mine.shape == truth.shape and np.allclose(mine, ref, atol=1e-12)
+    assert truth[-1] == 0.02 and abs(ref[-1] - 0.02) < 2e-4
+    assert not np.allclose(checks.dob_step_beside(_backward_euler)[2], ref, atol=1e-6)
+    assert checks.dob_step_beside(None)[2] is None and checks.dob_step_beside(lambda *a: None)[2] is None
+    assert checks.dob_step_beside(lambda *a: 1 / 0)[2] is None

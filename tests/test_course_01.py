@@ -189,3 +189,13 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
             assert s not in before, s
         for ls_abs, md_abs in figs.values():
             assert f"{ls_abs.mean():.3%}" not in before and f"{md_abs.mean():.3%}" not in before
+
+
+def test_ls_fit_beside_draws_the_students_fit_or_none():
+    t, measured, ref, mine = checks.ls_fit_beside(_fit)
+    assert t.shape == measured.shape == ref.shape == mine.shape and np.allclose(mine, ref, rtol=1e-6, atol=1e-9)
+    assert np.corrcoef(ref, measured)[0, 1] > 0.9  # the library's fit explains the torque
+    unfiltered = checks.ls_fit_beside(lambda *a: _fit(*a, filter_tau=False))[3]
+    assert not np.allclose(unfiltered, ref, rtol=1e-3)
+    assert checks.ls_fit_beside(None)[3] is None and checks.ls_fit_beside(lambda *a: None)[3] is None
+    assert checks.ls_fit_beside(lambda *a: 1 / 0)[3] is None

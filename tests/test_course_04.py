@@ -238,3 +238,12 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
         # exercise 3: the Tustin coefficients and the update
         answers = ["(a - 2) / (a + 2)", "a / (2 + a)", "b0 * (x[k] + x_prev)"]
         assert not _leaked(answers, _text_before(nb, at["band_split"]))
+
+
+def test_band_split_beside_draws_the_students_low_band_or_none():
+    t, x, ref, mine = checks.band_split_beside(_tustin_loop)
+    assert t.shape == x.shape == ref.shape == mine.shape and np.allclose(mine, ref, atol=1e-12)
+    _, _, _, euler = checks.band_split_beside(_backward_euler)
+    assert not np.allclose(euler, ref, atol=1e-6)  # a wrong split shows as a different line
+    assert checks.band_split_beside(None)[3] is None and checks.band_split_beside(lambda *a: None)[3] is None
+    assert checks.band_split_beside(lambda *a: 1 / 0)[3] is None  # the check cell reports the error

@@ -16,6 +16,7 @@ from lettersim.operator import teleoperate
 from lettersim.params import TRUE_MASTER, TRUE_SLAVE, Gains
 
 __all__ = [
+    "dob_step_beside",
     "CHOICES",
     "POINTS",
     "RFOB_CORR_MIN",
@@ -271,6 +272,19 @@ def _dob_hint(mine: np.ndarray, ref: np.ndarray, g: float, period: float) -> str
     if np.allclose(mine, np.array(euler) - jgd, atol=1e-9):
         return "that is backward Euler; substitute s <- (2/T)(1 - z^-1)/(1 + z^-1) (Tustin) into g/(s + g)"
     return "y[k] = b0 (u[k] + u[k-1]) - a1 y[k-1] with u = tau_cmd + J g dtheta; b0, a1 from Tustin's map"
+
+
+def dob_step_beside(dob_step, cutoff_rad_s: float = 40.0, period_s: float = 1e-3):
+    """Joint 1 of the check's run, for the notebook's figure: (t_s (T,), the library's estimate,
+    the student's estimate or None while it is not written or fails, the true disturbance) [N m]."""
+    _, _, tau_dis = _step_disturbance_inputs(period_s)
+    ref = reference_dob(cutoff_rad_s, period_s)
+    try:
+        mine = _run_student_dob(dob_step, cutoff_rad_s, period_s) if dob_step is not None else None
+    except Exception:  # the check cell reports the student's error; the figure shows the library's alone
+        mine = None
+    t_s = np.arange(len(ref)) * period_s
+    return t_s, ref[:, 0], None if mine is None else mine[:, 0], tau_dis[:, 0]
 
 
 # -- exercise 4: build one step of the four-channel law ----------------------------------------

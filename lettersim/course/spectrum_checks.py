@@ -21,6 +21,7 @@ from lettersim.data.preprocess import band_split, g_low_rad_s
 from lettersim.spectrum import psd
 
 __all__ = [
+    "band_split_beside",
     "BAND_CASES",
     "CHOICES",
     "ENERGY",
@@ -227,6 +228,19 @@ BAND_CASES = ((5.0, 0.02), (20.0, 0.02), (40.0, 0.001))  # (cut-off [rad/s], per
 def reference_band_split(cutoff_rad_s: float, period_s: float) -> tuple[np.ndarray, np.ndarray]:
     """The library's causal split of ``_band_inputs``: what a student's split must give."""
     return band_split(_band_inputs(period_s), period_s, cutoff_rad_s, zero_phase=False)
+
+
+def band_split_beside(my_band_split, cutoff_rad_s: float = 5.0, period_s: float = 0.02):
+    """Channel 1 of the check's signal, for the notebook's figure: (t_s (T,), the signal, the
+    library's low band, the student's low band or None while it is not written or fails)."""
+    x = _band_inputs(period_s)
+    ref_low, _ = reference_band_split(cutoff_rad_s, period_s)
+    try:
+        result = my_band_split(x.copy(), period_s, cutoff_rad_s) if my_band_split is not None else None
+        mine = None if result is None else np.asarray(result[0], dtype=float)[:, 0]
+    except Exception:  # the check cell reports the student's error; the figure shows the library's alone
+        mine = None
+    return np.arange(len(x)) * period_s, x[:, 0], ref_low[:, 0], mine
 
 
 def check_band_split(my_band_split) -> Verdict:

@@ -18,6 +18,7 @@ from lettersim.sysid.multidecimation import fit_joint1
 from lettersim.sysid.pipeline import true_params
 
 __all__ = [
+    "ls_fit_beside",
     "CHOICES",
     "DIRECTIONS",
     "J_TOLERANCE",
@@ -177,6 +178,29 @@ def _ls_hint(theta, tau, pre, window, got, ref) -> str:
     if close(np.linalg.lstsq(phi[:, :2], lowpass(tau, pre.cutoff_rad_s, pre.period_s, pre.order)[idx], rcond=None)[0]):
         return "the regressor lacks the constant column (the offset c)"
     return "filter theta and tau alike, differentiate, keep window_rows, then solve [ddtheta, dtheta, 1] p = tau"
+
+
+def ls_fit_beside(fit, seed: int = 0):
+    """The torque each fit explains on ``ls_inputs`` at 150 rad/s / 5 ms, for the notebook's figure:
+    (t_s (K,), the filtered torque (K,), the library's fit (K,), the student's fit (K,) or None
+    while it is not written or fails [N m])."""
+    theta, tau, window = ls_inputs(seed)
+    pre = Preprocess(LS_CASES[0][0], 2, LS_CASES[0][1])
+    thf = lowpass(theta, pre.cutoff_rad_s, pre.period_s, pre.order)
+    dth, ddth = derivatives(thf, pre.period_s)
+    idx = window_rows(window, pre, pre.period_s)
+    measured = lowpass(tau, pre.cutoff_rad_s, pre.period_s, pre.order)[idx]
+
+    def explained(p) -> np.ndarray:
+        return p["J"] * ddth[idx] + p["D"] * dth[idx] + p["c"]
+
+    ref = explained(fit_joint1(theta, tau, pre, window))
+    try:
+        mine = fit(theta.copy(), tau.copy(), pre, window) if fit is not None else None
+        mine = None if mine is None else explained({k: float(mine[k]) for k in ("J", "D", "c")})
+    except Exception:  # the check cell reports the student's error; the figure shows the library's alone
+        mine = None
+    return idx * pre.period_s, measured, ref, mine
 
 
 # -- exercise 3: MD against single decimation at 5x the encoder noise ---------------------------
