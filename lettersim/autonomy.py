@@ -103,6 +103,7 @@ def run_autonomous(
     warmup_s: float = 0.4,
     progress: bool = True,
     jit: bool | None = None,
+    nthread: int | None = None,
 ) -> list[Trial]:
     """Let ``policy`` write on paper at ``heights_mm`` (N,) for ``duration_s``; one Trial per world.
 
@@ -136,7 +137,7 @@ def run_autonomous(
     if reference_strokes_mm is None:
         reference_strokes_mm = LETTER_A.strokes_mm
     world_ids = range(n) if world_ids is None else world_ids
-    world = TouchPairWorld(n, heights, encoder=encoder, seed=seed, world_ids=world_ids)
+    world = TouchPairWorld(n, heights, encoder=encoder, seed=seed, world_ids=world_ids, nthread=nthread)
     theta0 = np.broadcast_to(np.asarray(theta0, dtype=float), (n, 3)).copy()
     world.reset(heights, theta0=theta0)
     ctl = SlaveController(control_slave, gains, timing, n, j_nominal=common_inertia(control_master, control_slave))

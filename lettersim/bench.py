@@ -31,7 +31,7 @@ from lettersim.operator.teleop import Teleop
 from lettersim.params import INK_THRESHOLD_N, TRAINED_HEIGHTS_MM, Timing
 from lettersim.paths import data_path
 from lettersim.sim.kinematics import tip_jacobian
-from lettersim.sim.world import TouchPairWorld
+from lettersim.sim.world import TouchPairWorld, batch_threads
 
 __all__ = ["bench_rollout", "bench_sim", "bench_teleop", "bench_train", "BENCHES"]
 
@@ -273,12 +273,18 @@ def _jittered_start(heights_mm: np.ndarray, unjittered: int) -> np.ndarray:
     return start_pose(heights_mm, jitter_mm=jitter)
 
 
-def _clocked_rollout(clock: _TickClock, heights_mm: np.ndarray, theta0: np.ndarray) -> list:
+def _clocked_rollout(clock: _TickClock, heights_mm: np.ndarray, theta0: np.ndarray, nthread: int | None = None) -> list:
     """``run_autonomous`` just long enough to reach the clock's last tick; the Trials."""
     clock.arm()
     duration_s = (clock.last + 1) * Timing().model_period_s
     return run_autonomous(
-        clock, heights_mm, duration_s, theta0=theta0, reference_strokes_mm=LETTER_A.strokes_mm, progress=False
+        clock,
+        heights_mm,
+        duration_s,
+        theta0=theta0,
+        reference_strokes_mm=LETTER_A.strokes_mm,
+        progress=False,
+        nthread=nthread,
     )
 
 
@@ -299,7 +305,10 @@ def bench_rollout(
     are on the paper) for ``steps`` 1 ms steps (rounded up to whole 20 ms ticks), so the set-up
     and the Trials are not timed. Each repeat is one such run, then ``steps`` raw ``mj_step``
     of one pair in the writing state (the baseline of ``bench_sim``); ``ratio_to_raw`` is the
-    median over repeats of n_worlds * t_raw / t_rollout. ``model_path``: the checkpoint
+    median over repeats of n_worlds * t_raw / t_rollout, the loop stepping its worlds on
+    ``batch_threads`` threads as it does in use (the CPUs not busy now: 2 on an idle 2-core
+    machine), and ``ratio_to_raw_one_thread`` the same with the loop held to one thread, like
+    the raw baseline. ``model_path``: the checkpoint
     (default: the shipped PLT).
 
     ``sweep_estimate_s``: the wall time of the whole height sweep (CONV, MD, PLT x 7 heights x 5
@@ -337,16 +346,19 @@ def bench_rollout(
     for _ in range(500):
         pair.step(tau_m, tau_s)
     raw = raw_pair_stepper(pair, steps, pair.ctrl()[0])
+    threads = batch_threads(n_worlds)  # what the loop picks now (the CPUs not busy): raw mj_step has one
     trials = _clocked_rollout(clock, heights, theta0)  # warm up both
     raw()
-    t_run, t_raw = [], []
+    t_run, t_one, t_raw = [], [], []
     for _ in range(repeats):
-        _clocked_rollout(clock, heights, theta0)
+        _clocked_rollout(clock, heights, theta0, nthread=threads)
         t_run.append(clock.seconds())
+        _clocked_rollout(clock, heights, theta0, nthread=1)  # the same loop on one thread, like raw mj_step
+        t_one.append(clock.seconds())
         t0 = time.perf_counter()
         raw()
         t_raw.append(time.perf_counter() - t0)
-    t_run, t_raw = np.array(t_run), np.array(t_raw)
+    t_run, t_one, t_raw = np.array(t_run), np.array(t_one), np.array(t_raw)
     force = np.stack([tr.contact_force_n[first:last] for tr in trials])  # (N, ticks) [N], the timed ticks
 
     grid = np.repeat(SWEEP_HEIGHTS_MM, SWEEP_SEEDS)  # (35,) as evaluate_model lays out its batch
@@ -374,6 +386,8 @@ def bench_rollout(
         "world_steps_per_s": round(n_worlds * steps / float(np.median(t_run))),
         "raw_mj_step_per_s": round(steps / float(np.median(t_raw))),
         "ratio_to_raw": round(n_worlds * float(np.median(t_raw / t_run)), 3),  # median over interleaved repeats
+        "batch_threads": threads,
+        "ratio_to_raw_one_thread": round(n_worlds * float(np.median(t_raw / t_one)), 3),
         "pen_on_paper_share": round(float((force > INK_THRESHOLD_N).mean()), 3),
         "sweep_estimate_s": round(sum(batch_s.values()), 1),
         "sweep_estimate_basis": (

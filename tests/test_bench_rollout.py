@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 
 import pytest
 
@@ -20,8 +21,15 @@ def test_rollout_reports_positive_rates_for_its_worlds(tiny):
     assert tiny["worlds"] == 3
     assert tiny["steps"] == 200
     assert tiny["start_s"] == pytest.approx(0.1)
-    for key in ("world_steps_per_s", "raw_mj_step_per_s", "ratio_to_raw", "sweep_estimate_s"):
+    for key in (
+        "world_steps_per_s",
+        "raw_mj_step_per_s",
+        "ratio_to_raw",
+        "ratio_to_raw_one_thread",
+        "sweep_estimate_s",
+    ):
         assert math.isfinite(tiny[key]) and tiny[key] > 0, key
+    assert tiny["batch_threads"] in (1, 2, 3) and tiny["batch_threads"] <= (os.cpu_count() or 1)
     # timed from 0.1 to 0.3 s: inside the 0.4 s warm-up the slave holds its start pose 15 mm above the paper
     assert tiny["pen_on_paper_share"] == 0.0
     assert set(tiny["sweep_batch_s"]) == {"conv", "md", "plt"}
