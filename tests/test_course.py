@@ -290,3 +290,19 @@ def test_dob_step_beside_draws_the_students_estimate_or_none():
     assert not np.allclose(checks.dob_step_beside(_backward_euler)[2], ref, atol=1e-6)
     assert checks.dob_step_beside(None)[2] is None and checks.dob_step_beside(lambda *a: None)[2] is None
     assert checks.dob_step_beside(lambda *a: 1 / 0)[2] is None
+
+
+def test_the_grader_does_not_run_interactive_widgets(tmp_path):
+    """A widget cell is skipped while grading (executing widgets headless can hang) and kept as it was."""
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [
+        nbformat.v4.new_code_cell("# NBVAL_IGNORE_OUTPUT\nwidgets.train_and_try(undefined_dataset)"),
+        nbformat.v4.new_code_cell("1 / 0  # not a widget: it runs, and fails"),
+    ]
+    path = tmp_path / "w.ipynb"
+    nbformat.write(nb, path)
+    executed = tmp_path / "w.graded.ipynb"
+    assert grade_notebook(path, save_executed=executed)["error"] is None
+    cells = nbformat.read(executed, as_version=4).cells
+    assert cells[0].source.endswith("widgets.train_and_try(undefined_dataset)") and not cells[0].outputs  # no NameError
+    assert [o.ename for o in cells[1].outputs if o.output_type == "error"] == ["ZeroDivisionError"]  # it ran

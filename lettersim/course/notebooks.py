@@ -17,6 +17,7 @@ solution notebook (a student cannot edit a check away), executes the notebook wi
 
 from __future__ import annotations
 
+import re
 import time
 from pathlib import Path
 
@@ -33,6 +34,10 @@ __all__ = [
 ]
 
 STUB = "pass  # YOUR CODE HERE"  # what a solution region becomes in the student version
+# Interactive widgets are not graded, and executing them headless now and then never returns
+# (the kernel idle, the client waiting for its reply: jupyter/nbclient#312, seen here on 04 and 07)
+WIDGET_CALL = re.compile(r"\b(widgets\.\w+|band_split_explorer)\(")
+SKIPPED_WIDGET = "pass  # an interactive widget: the grader does not run it"
 NOTEBOOKS_DIR = Path(__file__).resolve().parents[2] / "notebooks"  # the checkout's solution notebooks
 
 
@@ -123,12 +128,17 @@ def grade_notebook(
     source = Path(source) if source is not None else NOTEBOOKS_DIR / path.name
     if source.exists() and source.resolve() != path.resolve():
         _restore_grade_cells(nb, nbformat.read(source, as_version=4))
+    widgets = {i: c.source for i, c in enumerate(nb.cells) if _is_widget_cell(c)}
+    for i in widgets:
+        nb.cells[i].source = SKIPPED_WIDGET
     t0 = time.perf_counter()
     error = None
     try:
         Execute(timeout=timeout_s).preprocess(nb, {"metadata": {"path": str(path.parent.resolve())}})
     except Exception as err:  # a dead kernel: grade what ran, every check after it gets 0
         error = f"{type(err).__name__}: {err}"
+    for i, source in widgets.items():
+        nb.cells[i].source = source
     seconds = time.perf_counter() - t0
     if save_executed is not None:
         nbformat.write(nb, save_executed)
@@ -143,6 +153,11 @@ def grade_notebook(
         "error": error,
         "records": records,
     }
+
+
+def _is_widget_cell(cell) -> bool:
+    """A code cell outside the exercises that shows an interactive widget (``lettersim.widgets``)."""
+    return cell.cell_type == "code" and not _nbgrader(cell) and bool(WIDGET_CALL.search(cell.source))
 
 
 def score(nb) -> list[dict]:
