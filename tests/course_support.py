@@ -1,13 +1,16 @@
-"""What every course notebook's tests share: its solution regions and its student version checked."""
+"""What every course notebook's tests share: its solution regions and its student version checked,
+the grading of both versions, and the text a student reads before an exercise."""
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
 import nbformat
 
-from lettersim.course import NOT_DONE, STUB, exercises, student_version
+from lettersim.__main__ import main
+from lettersim.course import NOT_DONE, STUB, exercises, grade_notebook, student_version
 
 
 def solution_regions(source: str) -> list[str]:
@@ -49,3 +52,39 @@ def check_full_points(result: dict, n_exercises: int, max_points: float) -> None
     """A solution notebook: every exercise passed, every verdict "correct"."""
     assert (result["passed"], result["points"]) == (n_exercises, max_points), result["records"]
     assert all(r["verdict"].startswith("correct") for r in result["records"])
+
+
+def grade_student_version(path: Path, out: Path) -> tuple[Path, Path, dict]:
+    """Write the student version of ``path`` into ``out`` with the CLI and grade it untouched:
+    (student notebook, its executed copy, the grader's result)."""
+    assert main(["course", "student", str(path), "--out", str(out)]) == 0
+    student, executed = out / path.name, out / "executed.ipynb"
+    return student, executed, grade_notebook(student, save_executed=executed)
+
+
+def grade_by_cli(path: Path, capsys) -> dict:
+    """``python -m lettersim course grade PATH --json``: its one JSON line, parsed."""
+    capsys.readouterr()
+    assert main(["course", "grade", str(path), "--json"]) == 0
+    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+
+
+def text_before(nb, cell_index: int) -> str:
+    """What a student reads above cell ``cell_index``: the cells' text and what they print (figures'
+    and videos' base64 left out: it is not text, and would match short strings by chance)."""
+    parts = []
+    for c in nb.cells[:cell_index]:
+        parts.append(c.source)
+        for o in c.get("outputs", []):
+            data = {
+                k: v
+                for k, v in o.get("data", {}).items()
+                if not k.startswith("image/") and not (k == "text/html" and "base64," in v)
+            }
+            parts.append(o.get("text", "") + json.dumps(data))
+    return "\n".join(parts)
+
+
+def leaked(strings, text: str) -> list[str]:
+    """The ``strings`` found in ``text`` (a list, not ``assert s not in text``: pytest would diff it all)."""
+    return [s for s in strings if s in text]

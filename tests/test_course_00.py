@@ -1,17 +1,22 @@
 """The course on notebook 00: student version, grading, each check (right and wrong), no leaked answers."""
 
-import json
-
 import nbformat
 import numpy as np
 import pytest
-from course_support import check_full_points, check_no_points, check_student_version
+from course_support import (
+    check_full_points,
+    check_no_points,
+    check_student_version,
+    grade_by_cli,
+    grade_student_version,
+    leaked,
+    text_before,
+)
 from scipy import signal
 
-from lettersim.__main__ import main
 from lettersim.control import PseudoDerivative
 from lettersim.control.filters import lowpass_coeffs
-from lettersim.course import NOT_DONE, course_notebooks, exercises, grade_notebook
+from lettersim.course import NOT_DONE, course_notebooks, exercises
 from lettersim.course import world_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 
@@ -31,11 +36,7 @@ def test_notebook_points_are_the_checks_points():
 @pytest.fixture(scope="module")
 def graded_student(tmp_path_factory):
     """Notebook 00's student version, written and graded by the CLI (executed once)."""
-    out = tmp_path_factory.mktemp("student00")
-    assert main(["course", "student", str(NB00), "--out", str(out)]) == 0
-    path, executed = out / NB00.name, out / "executed.ipynb"
-    result = grade_notebook(path, save_executed=executed)
-    return path, executed, result
+    return grade_student_version(NB00, tmp_path_factory.mktemp("student00"))
 
 
 def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
@@ -45,10 +46,7 @@ def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student
 
 
 def test_solution_notebook_gets_full_points(capsys):
-    capsys.readouterr()
-    assert main(["course", "grade", str(NB00), "--json"]) == 0
-    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    check_full_points(result, 3, 7.0)
+    check_full_points(grade_by_cli(NB00, capsys), 3, 7.0)
 
 
 # -- exercise 1: build the pseudo-derivative ---------------------------------------------------------
@@ -180,20 +178,6 @@ def test_sheet_reach_check():
 # -- no answer shows before its exercise ---------------------------------------------------------
 
 
-def _text_before(nb, cell_index: int) -> str:
-    parts = []
-    for c in nb.cells[:cell_index]:
-        parts.append(c.source)
-        for o in c.get("outputs", []):
-            data = {k: v for k, v in o.get("data", {}).items() if not k.startswith("image/")}  # base64 only
-            parts.append(o.get("text", "") + json.dumps(data))
-    return "\n".join(parts)
-
-
-def _leaked(strings, before: str) -> list[str]:
-    return [s for s in strings if s in before]  # not `assert s not in before`: pytest diffs the whole text
-
-
 def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_student, still):
     path, executed, _ = graded_student
     _, rms, rms_40 = still
@@ -202,14 +186,14 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
         at = {e["id"]: e["cell"] for e in exercises(nb)}
         # exercise 1: the Tustin coefficients and the update
         answers = ["(gT - 2) / (gT + 2)", "2 * cutoff_rad_s / (2 + gT)", "b0 * (theta[k] - theta_prev)"]
-        assert not _leaked(answers, _text_before(nb, at["pseudo_derivative"]))
+        assert not leaked(answers, text_before(nb, at["pseudo_derivative"]))
         # exercise 2: the noise at 120 rad/s and the factor
         answers = [f"{(rms / rms_40).mean():.2f}", "grows_by = 3", str(np.round(rms * 1e3, 2))]
         answers += [f"{r * 1e3:.2f}" for r in rms]
-        assert not _leaked(answers, _text_before(nb, at["velocity_noise"]))
+        assert not leaked(answers, text_before(nb, at["velocity_noise"]))
         # exercise 3: the height and what binds
         answers = [f"{answer:.0f} mm", f"{answer:.0f}.", f"= {answer:.0f}", f'binds_first = "{binds}"']
-        assert not _leaked(answers, _text_before(nb, at["sheet_reach"]))
+        assert not leaked(answers, text_before(nb, at["sheet_reach"]))
 
 
 def test_answer_strings_name_the_checked_answers(still):

@@ -5,7 +5,7 @@ import json
 import nbformat
 import numpy as np
 import pytest
-from course_support import check_full_points, check_no_points, check_student_version
+from course_support import check_full_points, check_no_points, check_student_version, text_before
 
 import lettersim as ls
 from lettersim import sysid
@@ -150,15 +150,6 @@ def test_md_mid_noise_check(md_mid):
 # -- no answer shows before its exercise ---------------------------------------------------------
 
 
-def _text_before(nb, cell_index: int) -> str:
-    parts = []
-    for c in nb.cells[:cell_index]:
-        parts.append(c.source)
-        for o in c.get("outputs", []):
-            parts.append(o.get("text", "") + json.dumps(o.get("data", {})))
-    return "\n".join(parts)
-
-
 def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_student, noisy, md_mid):
     path, executed = graded_student
     if not executed.exists():  # the grading test wrote it; run alone, grade here
@@ -170,7 +161,7 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
     for nb in (nbformat.read(path, as_version=4), nbformat.read(executed, as_version=4)):
         at = {e["id"]: e["cell"] for e in exercises(nb)}
         # exercise 1: the direction, a passing setting, the errors at 20x noise
-        before = _text_before(nb, at["lpf_setting"])
+        before = text_before(nb, at["lpf_setting"])
         for s in (
             'prediction_cutoff = "lower"',
             "cutoff_rad_s=60",
@@ -180,11 +171,11 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
         ):
             assert s not in before, s
         # exercise 2: the regressor and the solve
-        before = _text_before(nb, at["ls_fit"])
+        before = text_before(nb, at["ls_fit"])
         for s in ("np.ones(len(idx))", "np.linalg.lstsq", "[ddth[idx], dth[idx]"):
             assert s not in before, s
         # exercise 3: the directions and the figures at 5x noise
-        before = _text_before(nb, at["md_mid_noise"])
+        before = text_before(nb, at["md_mid_noise"])
         for s in ('"D": "smaller"', '"J": "same"', "noise_std_rad=5", "MD smaller", "MD same"):
             assert s not in before, s
         for ls_abs, md_abs in figs.values():

@@ -1,15 +1,20 @@
 """The course on notebook 03: student version, grading, each check (right and wrong), no leaked answers."""
 
-import json
-
 import nbformat
 import numpy as np
 import pytest
-from course_support import check_full_points, check_no_points, check_student_version
+from course_support import (
+    check_full_points,
+    check_no_points,
+    check_student_version,
+    grade_by_cli,
+    grade_student_version,
+    leaked,
+    text_before,
+)
 
-from lettersim.__main__ import main
 from lettersim.collect import collect
-from lettersim.course import NOT_DONE, course_notebooks, exercises, grade_notebook, shipped
+from lettersim.course import NOT_DONE, course_notebooks, exercises, shipped
 from lettersim.course import demo_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import MinMax
@@ -30,11 +35,7 @@ def test_notebook_points_are_the_checks_points():
 @pytest.fixture(scope="module")
 def graded_student(tmp_path_factory):
     """Notebook 03's student version, written and graded by the CLI (executed once)."""
-    out = tmp_path_factory.mktemp("student03")
-    assert main(["course", "student", str(NB03), "--out", str(out)]) == 0
-    path, executed = out / NB03.name, out / "executed.ipynb"
-    result = grade_notebook(path, save_executed=executed)
-    return path, executed, result
+    return grade_student_version(NB03, tmp_path_factory.mktemp("student03"))
 
 
 def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
@@ -44,10 +45,7 @@ def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student
 
 
 def test_solution_notebook_gets_full_points(capsys):
-    capsys.readouterr()
-    assert main(["course", "grade", str(NB03), "--json"]) == 0
-    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    check_full_points(result, 4, 9.0)
+    check_full_points(grade_by_cli(NB03, capsys), 4, 9.0)
 
 
 # -- exercise 1: build the min-max normalisation -------------------------------------------------------
@@ -217,20 +215,6 @@ def test_unseen_height_rejects_short_trials():
 # -- no answer shows before its exercise ---------------------------------------------------------
 
 
-def _text_before(nb, cell_index: int) -> str:
-    parts = []
-    for c in nb.cells[:cell_index]:
-        parts.append(c.source)
-        for o in c.get("outputs", []):
-            data = {k: v for k, v in o.get("data", {}).items() if not k.startswith("image/")}  # base64 only
-            parts.append(o.get("text", "") + json.dumps(data))
-    return "\n".join(parts)
-
-
-def _leaked(strings, before: str) -> list[str]:
-    return [s for s in strings if s in before]  # not `assert s not in before`: pytest diffs the whole text
-
-
 def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_student, held):
     path, executed, _ = graded_student
     for nb in (nbformat.read(path, as_version=4), nbformat.read(executed, as_version=4)):
@@ -242,18 +226,18 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
             "d_min + 1.0)",
             "reshape(-1, x.shape[-1])",
         ]
-        assert not _leaked(answers, _text_before(nb, at["minmax"]))
+        assert not leaked(answers, text_before(nb, at["minmax"]))
         # exercise 2: the held pen's distance at 100 ms and its band
         answers = [f"{held.mean():.2f} mm", f"{held.mean():.3f}", 'pen_band = "', "hold_index(len(demo), 5)"]
-        assert not _leaked(answers, _text_before(nb, at["hold_pen"]))
+        assert not leaked(answers, text_before(nb, at["hold_pen"]))
         # exercise 3: the longest hold, its distance, the guess
         ok, table = checks.hold_limit_table()
         answers = ["predicted_limit_ms = 1"]
         for t in ok:
             answers += [f"{t * 1e3:.0f} ms", f"= {t:g}", f"{table[t][0]:.2f} mm"]
-        assert not _leaked(answers, _text_before(nb, at["hold_limit"]))
+        assert not leaked(answers, text_before(nb, at["hold_limit"]))
         # exercise 4: the prediction
-        assert not _leaked(['pass_25 = "'], _text_before(nb, at["unseen_height"]))
+        assert not leaked(['pass_25 = "'], text_before(nb, at["unseen_height"]))
 
 
 def test_answer_strings_name_the_checked_answers(held):

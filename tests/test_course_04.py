@@ -1,17 +1,23 @@
 """The course on notebook 04: student version, grading, each check (right and wrong), no leaked answers."""
 
-import json
 import math
 
 import nbformat
 import numpy as np
 import pytest
-from course_support import check_full_points, check_no_points, check_student_version
+from course_support import (
+    check_full_points,
+    check_no_points,
+    check_student_version,
+    grade_by_cli,
+    grade_student_version,
+    leaked,
+    text_before,
+)
 from scipy import signal
 
-from lettersim.__main__ import main
 from lettersim.control.filters import lowpass_coeffs
-from lettersim.course import NOT_DONE, course_notebooks, exercises, grade_notebook
+from lettersim.course import NOT_DONE, course_notebooks, exercises
 from lettersim.course import spectrum_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import band_split, g_low_rad_s
@@ -32,11 +38,7 @@ def test_notebook_points_are_the_checks_points():
 @pytest.fixture(scope="module")
 def graded_student(tmp_path_factory):
     """Notebook 04's student version, written and graded by the CLI (executed once, about 20 s)."""
-    out = tmp_path_factory.mktemp("student04")
-    assert main(["course", "student", str(NB04), "--out", str(out)]) == 0
-    path, executed = out / NB04.name, out / "executed.ipynb"
-    result = grade_notebook(path, save_executed=executed)
-    return path, executed, result
+    return grade_student_version(NB04, tmp_path_factory.mktemp("student04"))
 
 
 def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
@@ -46,10 +48,7 @@ def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student
 
 
 def test_solution_notebook_gets_full_points(capsys):
-    capsys.readouterr()
-    assert main(["course", "grade", str(NB04), "--json"]) == 0
-    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    check_full_points(result, 3, 7.0)
+    check_full_points(grade_by_cli(NB04, capsys), 3, 7.0)
 
 
 # -- exercise 1: g_LOW for st_d = 600 ms and the torque's share below it --------------------------
@@ -199,20 +198,6 @@ def test_band_split_check():
 # -- no answer shows before its exercise ---------------------------------------------------------
 
 
-def _text_before(nb, cell_index: int) -> str:
-    parts = []
-    for c in nb.cells[:cell_index]:
-        parts.append(c.source)
-        for o in c.get("outputs", []):
-            data = {k: v for k, v in o.get("data", {}).items() if not k.startswith("image/")}  # base64 only
-            parts.append(o.get("text", "") + json.dumps(data))
-    return "\n".join(parts)
-
-
-def _leaked(strings, before: str) -> list[str]:
-    return [s for s in strings if s in before]  # not `assert s not in before`: pytest diffs the whole text
-
-
 def _shares(share) -> list[str]:
     """The ways a per-joint share may be printed: rounded percent lists, single values."""
     out = [str(np.round(share * 100, 1)), str(np.round(share * 100, 1).tolist())]
@@ -229,15 +214,15 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
         at = {e["id"]: e["cell"] for e in exercises(nb)}
         # exercise 1: g_LOW at 600 ms, the torque's shares below it, the prediction
         answers = [f"{g:.2f}", f"{g:.3f}", f"{g:.4g}", "pi / 0.6", "g_low_rad_s(0.6)", 'keeps_more = "theta"']
-        assert not _leaked(answers + _shares(share), _text_before(nb, at["glow_share"]))
+        assert not leaked(answers + _shares(share), text_before(nb, at["glow_share"]))
         # exercise 2: the longest period, in every unit, and the shares lost there
         answers = [f"{1 - table[t][0]:.2%}" for t in ok]
         for t in ok:
             answers += [f"{t * 1e3:.0f} ms", f"{t * 1e3:g}]", f" {t * 1e3:.0f} ", f"= {t:g}", f"{t:.2f}"]
-        assert not _leaked(answers, _text_before(nb, at["hold_period"]))
+        assert not leaked(answers, text_before(nb, at["hold_period"]))
         # exercise 3: the Tustin coefficients and the update
         answers = ["(a - 2) / (a + 2)", "a / (2 + a)", "b0 * (x[k] + x_prev)"]
-        assert not _leaked(answers, _text_before(nb, at["band_split"]))
+        assert not leaked(answers, text_before(nb, at["band_split"]))
 
 
 def test_band_split_beside_draws_the_students_low_band_or_none():

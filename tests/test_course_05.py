@@ -1,16 +1,21 @@
 """The course on notebook 05: student version, grading, each check (right and wrong), no leaked answers."""
 
-import json
-
 import nbformat
 import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
-from course_support import check_full_points, check_no_points, check_student_version
+from course_support import (
+    check_full_points,
+    check_no_points,
+    check_student_version,
+    grade_by_cli,
+    grade_student_version,
+    leaked,
+    text_before,
+)
 
-from lettersim.__main__ import main
-from lettersim.course import NOT_DONE, course_notebooks, exercises, grade_notebook
+from lettersim.course import NOT_DONE, course_notebooks, exercises
 from lettersim.course import training_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import g_low_rad_s
@@ -32,11 +37,7 @@ def test_notebook_points_are_the_checks_points():
 @pytest.fixture(scope="module")
 def graded_student(tmp_path_factory):
     """Notebook 05's student version, written and graded by the CLI (executed once)."""
-    out = tmp_path_factory.mktemp("student05")
-    assert main(["course", "student", str(NB05), "--out", str(out)]) == 0
-    path, executed = out / NB05.name, out / "executed.ipynb"
-    result = grade_notebook(path, save_executed=executed)
-    return path, executed, result
+    return grade_student_version(NB05, tmp_path_factory.mktemp("student05"))
 
 
 def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
@@ -46,10 +47,7 @@ def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student
 
 
 def test_solution_notebook_gets_full_points(capsys):
-    capsys.readouterr()
-    assert main(["course", "grade", str(NB05), "--json"]) == 0
-    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    check_full_points(result, 3, 7.0)
+    check_full_points(grade_by_cli(NB05, capsys), 3, 7.0)
 
 
 # -- exercise 1: hold periods of a multi-rate model -----------------------------------------------
@@ -220,20 +218,6 @@ def test_step_loss_curves_lie_on_the_library_curve():
 # -- no answer shows before its exercise ---------------------------------------------------------
 
 
-def _text_before(nb, cell_index: int) -> str:
-    parts = []
-    for c in nb.cells[:cell_index]:
-        parts.append(c.source)
-        for o in c.get("outputs", []):
-            data = {k: v for k, v in o.get("data", {}).items() if not k.startswith("image/")}  # base64 only
-            parts.append(o.get("text", "") + json.dumps(data))
-    return "\n".join(parts)
-
-
-def _leaked(strings, before: str) -> list[str]:
-    return [s for s in strings if s in before]  # not `assert s not in before`: pytest diffs the whole text
-
-
 def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_student, md_800):
     path, executed, _ = graded_student
     _, g, rms = md_800
@@ -243,15 +227,15 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
         # exercise 1: the counts and the held copy errors
         answers = ["24 changes", "'theta': 24", "'tau': 249", "= 24", "750 // 30", "theta_period_s=0.6"]
         answers += [f"{held['theta'] * 1e3:.1f} mrad", f"{held['tau'] * 1e3:.1f} mN m", f"{held['theta']:.4f}"]
-        assert not _leaked(answers, _text_before(nb, at["hold_counts"]))
+        assert not leaked(answers, text_before(nb, at["hold_counts"]))
         # exercise 2: g_LOW at 800 ms, RNN_LOW's inputs, the errors there, the prediction
         answers = [f"{g:.2f}", f"{g:.3f}", "pi / 0.8", "long_period_s=0.8", "19 RNN_LOW", 'grows_more = "interp"']
         for r in rms.values():
             answers += [f"{r * 1e3:.1f} mrad", f"{r * 1e3:.2f} mrad", f"{r:.4f}"]
-        assert not _leaked(answers, _text_before(nb, at["md_period"]))
+        assert not leaked(answers, text_before(nb, at["md_period"]))
         # exercise 3: the body of the step
         answers = ["loss.backward()", "optimiser.zero_grad()", "start[:, None] + torch.arange"]
-        assert not _leaked(answers, _text_before(nb, at["train_step"]))
+        assert not leaked(answers, text_before(nb, at["train_step"]))
 
 
 def test_answer_strings_are_the_checked_answers():

@@ -1,15 +1,20 @@
 """The course on notebook 06: student version, grading, each check (right and wrong), no leaked answers."""
 
 import dataclasses
-import json
 
 import nbformat
 import numpy as np
 import pytest
-from course_support import check_full_points, check_no_points, check_student_version
+from course_support import (
+    check_full_points,
+    check_no_points,
+    check_student_version,
+    grade_by_cli,
+    grade_student_version,
+    text_before,
+)
 
-from lettersim.__main__ import main
-from lettersim.course import NOT_DONE, course_notebooks, exercises, grade_notebook
+from lettersim.course import NOT_DONE, course_notebooks, exercises
 from lettersim.course import height_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.experiments import evaluate_model
@@ -33,11 +38,7 @@ def test_notebook_points_are_the_checks_points():
 @pytest.fixture(scope="module")
 def graded_student(tmp_path_factory):
     """Notebook 06's student version, written and graded by the CLI (the whole notebook runs once)."""
-    out = tmp_path_factory.mktemp("student06")
-    assert main(["course", "student", str(NB06), "--out", str(out)]) == 0
-    path, executed = out / NB06.name, out / "executed.ipynb"
-    result = grade_notebook(path, save_executed=executed)
-    return path, executed, result
+    return grade_student_version(NB06, tmp_path_factory.mktemp("student06"))
 
 
 def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
@@ -47,10 +48,7 @@ def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student
 
 
 def test_solution_notebook_gets_full_points(capsys):
-    capsys.readouterr()
-    assert main(["course", "grade", str(NB06), "--json"]) == 0
-    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    check_full_points(result, 3, 6.0)
+    check_full_points(grade_by_cli(NB06, capsys), 3, 6.0)
 
 
 # -- the runs the checks judge (the shipped PLT, as the notebook makes them under FAST) -------------
@@ -165,16 +163,6 @@ def test_pen_speed_of_a_known_path():
 # -- no answer shows before its exercise -----------------------------------------------------------
 
 
-def _text_before(nb, cell_index: int) -> str:
-    parts = []
-    for c in nb.cells[:cell_index]:
-        parts.append(c.source)
-        for o in c.get("outputs", []):
-            data = {k: v for k, v in o.get("data", {}).items() if not k.startswith(("image/", "text/html"))}
-            parts.append(o.get("text", "") + json.dumps(data))
-    return "\n".join(parts)
-
-
 def test_answer_strings_and_no_answer_appears_before_its_exercise(graded_student):
     strings = checks.answer_strings()
     assert len(strings) >= 5 and all(len(s) >= 5 for s in strings)
@@ -187,6 +175,6 @@ def test_answer_strings_and_no_answer_appears_before_its_exercise(graded_student
     }
     for nb in (nbformat.read(path, as_version=4), nbformat.read(executed, as_version=4)):
         for e in exercises(nb):
-            before = _text_before(nb, e["cell"])
+            before = text_before(nb, e["cell"])
             leaked = [s for s in strings + literals[e["id"]] if s in before]
             assert not leaked, (e["id"], leaked)

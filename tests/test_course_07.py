@@ -10,10 +10,17 @@ import math
 import nbformat
 import numpy as np
 import pytest
-from course_support import check_full_points, check_no_points, check_student_version
+from course_support import (
+    check_full_points,
+    check_no_points,
+    check_student_version,
+    grade_by_cli,
+    grade_student_version,
+    leaked,
+    text_before,
+)
 
-from lettersim.__main__ import main
-from lettersim.course import NOT_DONE, course_notebooks, exercises, grade_notebook
+from lettersim.course import NOT_DONE, course_notebooks, exercises
 from lettersim.course import explorer_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import g_low_rad_s
@@ -35,11 +42,7 @@ def test_notebook_points_are_the_checks_points():
 @pytest.fixture(scope="module")
 def graded_student(tmp_path_factory):
     """Notebook 07's student version, written and graded by the CLI (executed once)."""
-    out = tmp_path_factory.mktemp("student07")
-    assert main(["course", "student", str(NB07), "--out", str(out)]) == 0
-    path, executed = out / NB07.name, out / "executed.ipynb"
-    result = grade_notebook(path, save_executed=executed)
-    return path, executed, result
+    return grade_student_version(NB07, tmp_path_factory.mktemp("student07"))
 
 
 def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
@@ -49,10 +52,7 @@ def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student
 
 
 def test_solution_notebook_gets_full_points(capsys):
-    capsys.readouterr()
-    assert main(["course", "grade", str(NB07), "--json"]) == 0
-    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    check_full_points(result, 4, 9.0)
+    check_full_points(grade_by_cli(NB07, capsys), 4, 9.0)
 
 
 # -- exercise 1: g_LOW for st_d = 300 ms and each channel's share below it -------------------------
@@ -274,20 +274,6 @@ def test_answer_strings_come_from_the_checks():
 # -- no answer shows before its exercise ---------------------------------------------------------
 
 
-def _text_before(nb, cell_index: int) -> str:
-    parts = []
-    for c in nb.cells[:cell_index]:
-        parts.append(c.source)
-        for o in c.get("outputs", []):
-            data = {k: v for k, v in o.get("data", {}).items() if not k.startswith("image/")}  # base64 only
-            parts.append(o.get("text", "") + json.dumps(data))
-    return "\n".join(parts)
-
-
-def _leaked(strings, before: str) -> list[str]:
-    return [s for s in strings if s in before]  # not `assert s not in before`: pytest diffs the whole text
-
-
 def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_student, shares_300):
     path, executed, _ = graded_student
     g, shares = shares_300
@@ -299,17 +285,17 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
         # exercise 1: g_LOW at 300 ms, the shares below it, the prediction
         answers = [f"{g:.2f}", f"{g:.3f}", "pi / 0.3", "g_low_rad_s(0.3)", 'keeps_least = "dtheta_s"']
         answers += [str(np.round(s * 100, 1).tolist()) for s in shares.values()]
-        assert not _leaked(answers, _text_before(nb, at["glow_cutoff"]))
+        assert not leaked(answers, text_before(nb, at["glow_cutoff"]))
         # exercise 2: the longest holds at 98 %, and how one gets them
         answers = ["energy=0.98", "energy = 0.98", 'torque_as_long = "no"']
         answers += [f"all: {t * 1e3:.0f} ms" for t in theta_ok + tau_ok]
-        assert not _leaked(answers, _text_before(nb, at["hold_98"]))
+        assert not leaked(answers, text_before(nb, at["hold_98"]))
         # exercise 3: the solution's sweep and reading
         answers = ["seeds=(0, 1),\n", "var(ddof=1)", "(0.02, 1.0)),"]
-        assert not _leaked(answers, _text_before(nb, at["live_sweep"]))
+        assert not leaked(answers, text_before(nb, at["live_sweep"]))
         # exercise 4: the tied cells in every format, their count, the conclusions of the sweep
         answers = ["within two standard errors of the best:", "Ties, not a winner", "tied_with_best("]
         for th, ta in best:
             answers += [f"({th:.0f}, {ta:.0f})", f"theta {th:.0f} / tau {ta:.0f} ms", f"θ {th:.0f} / τ {ta:.0f} ms"]
         answers = [a for a in answers if a != "(400, 20)"]  # PLT's cell is named in the question itself
-        assert not _leaked(answers, _text_before(nb, at["best_cells"]))
+        assert not leaked(answers, text_before(nb, at["best_cells"]))
