@@ -5,7 +5,7 @@ import json
 import nbformat
 import numpy as np
 import pytest
-from course_support import check_full_points, check_no_points, check_student_version, solution_regions
+from course_support import check_full_points, check_no_points, check_student_version, solution_regions, text_before
 
 import lettersim as ls
 from lettersim.__main__ import main
@@ -241,15 +241,6 @@ def test_reference_dob_recovers_the_step():
 # -- no answer shows before its exercise ---------------------------------------------------------
 
 
-def _text_before(nb, cell_index: int) -> str:
-    parts = []
-    for c in nb.cells[:cell_index]:
-        parts.append(c.source)
-        for o in c.get("outputs", []):
-            parts.append(o.get("text", "") + json.dumps(o.get("data", {})))
-    return "\n".join(parts)
-
-
 def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_student, softer_runs, rfob_runs):
     path, executed = graded_student
     if not executed.exists():  # the grading test wrote it; run alone, grade here
@@ -259,7 +250,7 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
         # exercise 1: the directions, and the figures measured at 15 rad/s
         ref, low, _ = softer_runs
         fig = checks.softer_dob_figures(low)
-        before = _text_before(nb, at["softer_dob"])
+        before = text_before(nb, at["softer_dob"])
         answer = _measured(ref, low)
         assert f'"sync_contact": "{answer["sync_contact"]}"' not in before
         assert f"{fig['sync_contact'].mean():.1f} mrad" not in before
@@ -267,18 +258,18 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
         # exercise 2: the lowest cut-off that passes, and its correlation
         passing = [g for g in rfob_runs if checks.check_rfob_cutoff(g, rfob_runs, 0.0).passed]
         assert passing == [10.0]
-        before = _text_before(nb, at["rfob_cutoff"])
+        before = text_before(nb, at["rfob_cutoff"])
         corr = checks.rfob_correlations(rfob_runs)
         for g in passing:
             for s in (f"{g:g} rad/s", f"{g:.1f} rad/s", f"g_rfob_rad_s={g:g}", f"lowest_g_rfob = {g:g}"):
                 assert s not in before, s
             assert f"{corr[g][0]:.3f}" not in before
         # exercise 3: the Tustin coefficients and the update
-        before = _text_before(nb, at["dob_step"])
+        before = text_before(nb, at["dob_step"])
         for s in ("(a - 2) / (a + 2)", "a / (2 + a)", "b0 * (u + u_prev)"):
             assert s not in before
         # exercise 4: the law's code
-        before = _text_before(nb, at["four_channel"])
+        before = text_before(nb, at["four_channel"])
         for s in ("j_n / 2 * pos", "kf / 2 * (tau_res_m", "gains.kd * (dtheta_m - dtheta_s)"):
             assert s not in before
 
@@ -306,3 +297,11 @@ def test_the_grader_does_not_run_interactive_widgets(tmp_path):
     cells = nbformat.read(executed, as_version=4).cells
     assert cells[0].source.endswith("widgets.train_and_try(undefined_dataset)") and not cells[0].outputs  # no NameError
     assert [o.ename for o in cells[1].outputs if o.output_type == "error"] == ["ZeroDivisionError"]  # it ran
+
+
+def test_standard_error_is_the_spread_of_the_mean_over_axis_0():
+    from lettersim.course.verdict import standard_error
+
+    x = np.array([[1.0, 10.0], [2.0, 14.0], [4.0, 12.0]])
+    np.testing.assert_allclose(standard_error(x), x.std(axis=0, ddof=1) / np.sqrt(3), rtol=0, atol=0)
+    assert standard_error([2.0, 4.0]) == pytest.approx(1.0)  # std 1.414 / sqrt(2)

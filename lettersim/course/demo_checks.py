@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from lettersim.course.shipped import demos
-from lettersim.course.verdict import Verdict, not_done
+from lettersim.course.verdict import Verdict, not_done, standard_error
 from lettersim.data import Dataset, MinMax
 from lettersim.data.windows import hold_index
 from lettersim.metrics import score_run
@@ -178,7 +178,7 @@ def check_hold_pen(prediction, pen_error_mm, period_s: float = HOLD_PERIOD_S) ->
         mine = np.zeros(0)
     if mine.shape != ref.shape or not np.isfinite(mine).all():
         return Verdict(False, f"not quite: pen_error_mm must hold {len(ref)} finite distances, one per trial [mm]", pts)
-    se = ref.std(ddof=1) / math.sqrt(len(ref))
+    se = standard_error(ref)
     if not abs(mine.mean() - ref.mean()) <= N_SE * se + 1e-6:
         hint = "the RMS over the inked samples of |pen_xy_mm[hold_index(len(d), k)] - pen_xy_mm|, per trial"
         for other in (0.04, 0.02 * round(period_s / 0.02 - 1), 0.02 * round(period_s / 0.02 + 1)):
@@ -219,7 +219,7 @@ def hold_limit_table() -> tuple[list[float], dict[float, tuple[float, float]]]:
     for k in range(1, int(round(MAX_HOLD_S / STEP_S)) + 1):
         t = round(k * STEP_S, 6)
         e = held_pen_error_mm(t)
-        table[t] = (float(e.mean()), float(e.std(ddof=1) / math.sqrt(len(e))))
+        table[t] = (float(e.mean()), float(standard_error(e)))
     ok = []
     for t, (mm, se) in table.items():
         nxt = table.get(round(t + STEP_S, 6))
@@ -255,7 +255,7 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
         ref = table.get(t)
         if ref is None:
             e = held_pen_error_mm(t)
-            ref = (float(e.mean()), float(e.std(ddof=1) / math.sqrt(len(e))))
+            ref = (float(e.mean()), float(standard_error(e)))
         if not abs(v - ref[0]) <= N_SE * ref[1] + 1e-6:
             hint = "the mean over the 45 trials of your exercise-2 figure, at each period"
             if abs(v / 1e3 - ref[0]) <= N_SE * ref[1] + 1e-6:

@@ -16,7 +16,7 @@ import numpy as np
 
 from lettersim.course.shipped import demos, stack
 from lettersim.course.spectrum_checks import FLOOR, N_SE, STEP_S, kept_share, per_trial_share
-from lettersim.course.verdict import Verdict, compare_within_spread, not_done
+from lettersim.course.verdict import Verdict, compare_within_spread, not_done, standard_error
 from lettersim.data.preprocess import g_low_rad_s
 from lettersim.paths import data_path
 from lettersim.spectrum import suggest_period
@@ -93,7 +93,7 @@ def least_below(cutoff_rad_s: float) -> list[list[str]]:
         tied = []
         for c in CHANNELS:
             d = shares[c][:, j] - shares[low][:, j]
-            if c == low or abs(d.mean()) <= N_SE * d.std(ddof=1) / math.sqrt(len(d)):
+            if c == low or abs(d.mean()) <= N_SE * standard_error(d):
                 tied.append(c)
         out.append(tied)
     return out

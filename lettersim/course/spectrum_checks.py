@@ -16,7 +16,7 @@ from scipy import signal
 
 from lettersim.control.filters import lowpass_coeffs
 from lettersim.course.shipped import demos, stack
-from lettersim.course.verdict import Verdict, not_done
+from lettersim.course.verdict import Verdict, not_done, standard_error
 from lettersim.data.preprocess import band_split, g_low_rad_s
 from lettersim.spectrum import psd
 
@@ -60,7 +60,7 @@ def kept_share(name: str, cutoff_rad_s: float) -> tuple[np.ndarray, np.ndarray]:
     """(share of ``name``'s energy below ``cutoff_rad_s`` per joint, Welch over all trials as in the
     notebook; its standard error over trials, from each trial's own share), both (3,)."""
     per_trial = per_trial_share(name, cutoff_rad_s)
-    return _spectra(name)[0].energy_below(cutoff_rad_s), per_trial.std(axis=0, ddof=1) / math.sqrt(len(per_trial))
+    return _spectra(name)[0].energy_below(cutoff_rad_s), standard_error(per_trial)
 
 
 def _as_array(value, n: int = 3) -> np.ndarray | None:
@@ -78,7 +78,7 @@ def _which_keeps_more(cutoff_rad_s: float) -> list[str]:
     """Per joint: "theta", "tau" or "same" (the per-trial difference within two standard errors)."""
     th, tq = per_trial_share("theta_s", cutoff_rad_s), per_trial_share("tau_res_s", cutoff_rad_s)
     diff = th - tq
-    mean, se = diff.mean(axis=0), diff.std(axis=0, ddof=1) / math.sqrt(len(diff))
+    mean, se = diff.mean(axis=0), standard_error(diff)
     return ["same" if abs(m) <= N_SE * s else ("theta" if m > 0 else "tau") for m, s in zip(mean, se, strict=True)]
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 import lettersim
-from lettersim.course.verdict import Verdict, compare_within_spread, not_done
+from lettersim.course.verdict import Verdict, compare_within_spread, not_done, standard_error
 from lettersim.params import EncoderConfig
 from lettersim.sysid.experiments import InertiaExperiment, inertia_plans, run_plans
 from lettersim.sysid.identify import Preprocess, derivatives, identify_inertia, lowpass, window_rows
@@ -65,7 +65,7 @@ def j1_errors(pre: Preprocess, recs) -> np.ndarray:
 def _mean_abs(e: np.ndarray) -> tuple[float, float]:
     """Mean |error| and its standard error over the cases."""
     a = np.abs(e)
-    return float(a.mean()), float(a.std(ddof=1) / np.sqrt(len(a))) if len(a) > 1 else 0.0
+    return float(a.mean()), float(standard_error(a)) if len(a) > 1 else 0.0
 
 
 def check_lpf_setting(prediction, pre, recs=None) -> Verdict:

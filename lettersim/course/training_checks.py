@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from lettersim.course.shipped import demos
-from lettersim.course.verdict import Verdict, not_done
+from lettersim.course.verdict import Verdict, not_done, standard_error
 from lettersim.data.preprocess import g_low_rad_s
 from lettersim.data.windows import sample_windows
 from lettersim.models.md import MDConfig, MDModel
@@ -82,7 +82,7 @@ def copy_rmse(model: MultiRateLSTM | None = None) -> tuple[dict[str, float], dic
     for g, cols in GROUPS.items():
         per_trial = np.sqrt(np.mean(err[..., cols] ** 2, axis=(1, 2)))
         rms[g] = float(np.sqrt(np.mean(err[..., cols] ** 2)))
-        se[g] = float(per_trial.std(ddof=1) / math.sqrt(len(per_trial)))
+        se[g] = float(standard_error(per_trial))
     return rms, se
 
 
@@ -166,14 +166,14 @@ def low_theta_rms(long_period_s: float, mode: str) -> tuple[float, float]:
     combined, truth = md.ideal_low(_arrays()[1], mode)
     per_trial = _ideal_low_per_trial(long_period_s, mode)
     rms = float(np.sqrt(np.mean((combined - truth)[..., GROUPS["theta"]] ** 2)))
-    return rms, float(per_trial.std(ddof=1) / math.sqrt(len(per_trial)))
+    return rms, float(standard_error(per_trial))
 
 
 def _growth(st_d_s: float) -> str:
     """Which error grows by the larger factor from 400 ms to ``st_d_s``: 'hold', 'interp' or 'same'."""
     ratio = {m: _ideal_low_per_trial(st_d_s, m) / _ideal_low_per_trial(0.4, m) for m in ("hold", "interp")}
     diff = ratio["interp"] - ratio["hold"]
-    if abs(diff.mean()) <= N_SE * diff.std(ddof=1) / math.sqrt(len(diff)):
+    if abs(diff.mean()) <= N_SE * standard_error(diff):
         return "same"
     return "interp" if diff.mean() > 0 else "hold"
 

@@ -6,11 +6,12 @@ A check returns a ``Verdict``; the notebook's check cell prints it and ends with
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["NOT_DONE", "Verdict", "block_means", "compare_within_spread", "not_done"]
+__all__ = ["NOT_DONE", "Verdict", "block_means", "compare_within_spread", "not_done", "standard_error"]
 
 NOT_DONE = "not done yet"  # how every check's message starts while the answer is missing
 
@@ -41,6 +42,12 @@ def not_done(what: str, max_points: float) -> Verdict:
 def block_means(values: np.ndarray, n_blocks: int = 5) -> np.ndarray:
     """Split ``values`` (T,) into ``n_blocks`` consecutive blocks; return each block's mean."""
     return np.array([b.mean() for b in np.array_split(np.asarray(values, dtype=float), n_blocks)])
+
+
+def standard_error(values) -> np.ndarray | float:
+    """The standard error of the mean over axis 0 (trials, seeds, blocks): std (ddof=1) / sqrt(n)."""
+    values = np.asarray(values)  # its own dtype: the checks' figures stay what they were
+    return values.std(axis=0, ddof=1) / math.sqrt(len(values))
 
 
 def compare_within_spread(new: np.ndarray, ref: np.ndarray, n_se: float = 2.0) -> str:
