@@ -1,5 +1,7 @@
 """Videos of recorded runs: frames rendered from joint angles, a valid MP4, an embedded video."""
 
+import re
+
 import imageio_ffmpeg
 import numpy as np
 import pytest
@@ -55,7 +57,7 @@ def test_write_mp4_bad_input_errors(tmp_path):
     with pytest.raises(ValueError, match="quality"):
         write_mp4(good, tmp_path / "x.mp4", quality=60)
     (tmp_path / "file").write_text("not a folder")
-    with pytest.raises(NotWritableError):
+    with pytest.raises(NotWritableError, match=re.escape(str(tmp_path / "file"))):  # names the path
         write_mp4(good, tmp_path / "file" / "x.mp4")
     assert not (tmp_path / "x.mp4").exists()
 
