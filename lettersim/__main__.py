@@ -223,6 +223,24 @@ def _sysid(args: argparse.Namespace) -> int:
     return 0
 
 
+RECIPE_FLAGS = {  # TrainConfig fields that train and seeds can change (Science §5's shorter trainings)
+    "lr": (float, "Adam's step size (default 1e-3)"),
+    "lr_schedule": (str, "constant (default) or cosine: warm-up, then half a cosine to 0"),
+    "warmup": (int, "cosine only: updates of linear warm-up (default 0)"),
+    "batch_windows": (int, "windows per mini-batch (default 100, as in the paper)"),
+    "window_len": (int, "samples per window (default 300, as in the paper)"),
+}
+
+
+def _add_recipe_flags(p: argparse.ArgumentParser) -> None:
+    for name, (kind, text) in RECIPE_FLAGS.items():
+        p.add_argument(f"--{name.replace('_', '-')}", type=kind, default=None, help=text)
+
+
+def _recipe(args: argparse.Namespace) -> dict:
+    return {k: getattr(args, k) for k in RECIPE_FLAGS if getattr(args, k) is not None}
+
+
 def _train(args: argparse.Namespace) -> int:
     writable_dir(Path(args.out).parent)
     summary = train_and_save(
@@ -233,6 +251,7 @@ def _train(args: argparse.Namespace) -> int:
         seed=args.seed,
         input_noise=args.input_noise,
         progress=not args.json,
+        recipe=_recipe(args),
     )
     print(json.dumps(summary) if args.json else "\n".join(f"{k}: {v}" for k, v in summary.items()))
     return 0
@@ -240,7 +259,14 @@ def _train(args: argparse.Namespace) -> int:
 
 def _seeds(args: argparse.Namespace) -> int:
     summaries = train_seeds(
-        args.models, args.seeds, args.out, args.data, args.epochs, args.input_noise, progress=not args.json
+        args.models,
+        args.seeds,
+        args.out,
+        args.data,
+        args.epochs,
+        args.input_noise,
+        progress=not args.json,
+        recipe=_recipe(args),
     )
     rows = [{k: s.get(k) for k in ("model", "seed", "epochs", "input_noise", "wall_s", "kept")} for s in summaries]
     if args.json:
@@ -395,6 +421,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="std of the Gaussian noise on the normalised inputs (default 0.3; 0: the paper's plain recipe)",
     )
+    _add_recipe_flags(p)
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_train)
     p = sub.add_parser("seeds", help="train each model once per training seed into data/models/seeds/ (resumable)")
@@ -404,6 +431,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", default=None, help="dataset folder holding demos_20ms (default: the shipped demos/)")
     p.add_argument("--epochs", type=int, default=None, help="mini-batch updates (default: the recipe's)")
     p.add_argument("--input-noise", type=float, default=None, help="default: the recipe's (0.3)")
+    _add_recipe_flags(p)
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_seeds)
     p = sub.add_parser("protocol", help="every training seed at every height x evaluation seed, with intervals")

@@ -23,7 +23,7 @@ import torch
 from lettersim.autonomy import run_autonomous
 from lettersim.checks import check_range
 from lettersim.control.observers import friction_gravity
-from lettersim.data.windows import sample_windows
+from lettersim.data.windows import fixed_windows, sample_windows
 from lettersim.experiments import evaluate_model, start_pose
 from lettersim.models import MODELS, TrainConfig, build_model, load_checkpoint
 from lettersim.models import train as training
@@ -217,9 +217,23 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
         t_plain.append(plain())
         for name in MODELS:
             t_model[name].append(ours(name))
+    val_ms = {}  # one validation pass (3 held-out trials, as fit's default split holds out), per model
+    for name, (trainer, n_steps, cfg_m) in trainers.items():
+        windows = fixed_windows(3, n_steps, cfg_m.window_len)
+        with training.training_threads():
+            trainer.loss(trainer.streams, *windows)  # warm up
+            t0 = time.perf_counter()
+            trainer.loss(trainer.streams, *windows)
+            val_ms[name] = 1e3 * (time.perf_counter() - t0)
     for trainer, _, _ in trainers.values():
         trainer.close()
     ms = {name: 1e3 * float(np.median(t)) for name, t in t_model.items()}
+
+    def recipe_end_s(name: str) -> float:
+        cfg_m = trainers[name][2]
+        passes = cfg_m.epochs // cfg_m.val_every + 1 if cfg_m.val_per_height else 0
+        return (cfg_m.epochs * ms[name] + passes * val_ms[name]) / 1e3
+
     ratio = {name: float(np.median(np.asarray(t) / np.asarray(t_plain))) for name, t in t_model.items()}
     return {
         "bench": "train",
@@ -239,6 +253,9 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
         # each model's whole default training (its epochs x its step), data preparation left out
         "training_s": {name: round(trainers[name][2].epochs * v / 1e3, 1) for name, v in ms.items()},
         "windows": {name: f"{t[2].batch_windows}x{t[2].window_len}" for name, t in trainers.items()},
+        # seconds to the recipe's end: its updates and its validation passes (data preparation left out)
+        "recipe_end_s": {name: round(recipe_end_s(name), 1) for name in MODELS},
+        "epochs": {name: t[2].epochs for name, t in trainers.items()},
     }
 
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +29,7 @@ from lettersim.checks import check_range, check_size
 from lettersim.data.dataset import file_sha256
 from lettersim.experiments import evaluate_model
 from lettersim.metrics import SuccessRate, permutation_test, success_rate
-from lettersim.models import MODELS, TrainConfig, build_model
+from lettersim.models import MODELS, TrainConfig, build_model, config_key
 from lettersim.models.recipe import DATASET_NAME, train_and_save
 from lettersim.paths import data_dir, data_path
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
@@ -74,17 +74,25 @@ def seed_checkpoints(models: Sequence[str] = ("conv", "md", "plt"), seeds=TRAINI
     return out
 
 
-def _same_recipe(summary_path: Path, cfg: TrainConfig, dataset_sha: str) -> bool:
+def _same_recipe(summary_path: Path, cfg: TrainConfig, dataset_sha: str, base: TrainConfig) -> bool:
+    """Whether the summary there shows a training with ``cfg`` on the dataset ``dataset_sha``.
+
+    Summaries written before they recorded the whole ``train_config`` show epochs, seed and input
+    noise only; they were trained with the model's recipe (``base``) otherwise.
+    """
     try:
         info = json.loads(summary_path.read_text())
     except (OSError, ValueError):
         return False
-    return (
-        info.get("epochs") == cfg.epochs
-        and info.get("seed") == cfg.seed
-        and info.get("input_noise") == cfg.input_noise
-        and info.get("dataset", {}).get("npz_sha256") == dataset_sha
-    )
+    if info.get("dataset", {}).get("npz_sha256") != dataset_sha:
+        return False
+    if "train_config" in info:
+        return info["train_config"] == config_key(cfg)
+    shown = {"epochs": info.get("epochs"), "seed": info.get("seed"), "input_noise": info.get("input_noise")}
+    try:
+        return config_key(cfg) == config_key(replace(base, **shown))
+    except (TypeError, ValueError):  # a summary with missing or bad figures
+        return False
 
 
 def train_seeds(
@@ -95,11 +103,13 @@ def train_seeds(
     epochs: int | None = None,
     input_noise: float | None = None,
     progress: bool = True,
+    recipe: dict | None = None,
 ) -> list[dict]:
     """Train every model once per seed into ``out`` (default ``data/models/seeds/``); return the summaries.
 
-    A checkpoint already there whose summary shows the same epochs, seed, input noise and
-    dataset is kept (its summary returned with ``"kept": True``): an interrupted run resumes.
+    recipe: other ``TrainConfig`` fields to change (Science §5's shorter trainings). A checkpoint
+    already there whose summary shows the same training configuration and dataset is kept (its
+    summary returned with ``"kept": True``): an interrupted run resumes.
     """
     for m in models:
         if m not in MODELS:
@@ -116,11 +126,12 @@ def train_seeds(
         changes = build_model(m).train_config_changes() | {"seed": s}  # ACT's window, AR's epochs: as train
         changes |= {"epochs": epochs} if epochs is not None else {}
         changes |= {"input_noise": input_noise} if input_noise is not None else {}
-        cfg = TrainConfig(**changes)
-        if path.exists() and _same_recipe(path.with_suffix(".json"), cfg, sha):
+        base = TrainConfig(**changes)
+        cfg = replace(base, **(recipe or {}))
+        if path.exists() and _same_recipe(path.with_suffix(".json"), cfg, sha, base):
             summaries.append(json.loads(path.with_suffix(".json").read_text()) | {"kept": True})
             continue
-        summaries.append(train_and_save(m, data, path, epochs, s, input_noise, progress=False))
+        summaries.append(train_and_save(m, data, path, epochs, s, input_noise, progress=False, recipe=recipe))
     return summaries
 
 

@@ -64,7 +64,7 @@ from lettersim.data import Dataset
 from lettersim.data.dataset import file_sha256
 from lettersim.experiments import train_and_write
 from lettersim.identified import identified_or_nominal
-from lettersim.models import MultiRateConfig, MultiRateLSTM, TrainConfig
+from lettersim.models import MultiRateConfig, MultiRateLSTM, TrainConfig, config_key
 from lettersim.models.recipe import DATASET_NAME
 from lettersim.params import MODEL_PERIOD_S, SUCCESS_F1
 from lettersim.paths import data_path
@@ -256,7 +256,7 @@ def _cell_config(cfg: SweepConfig, cell: tuple[float, float, int], dataset_sha25
         "duration_s": cfg.duration_s,
         "seed": seed,
         "model_config": asdict(model_cfg),
-        "train_config": asdict(train_cfg),
+        "train_config": config_key(train_cfg),  # fields added since a cell was made do not redo it
         "dataset_npz_sha256": dataset_sha256,
         "score": SCORE,
         "control_params": {"master": asdict(control[0]), "slave": asdict(control[1])},

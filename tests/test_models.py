@@ -287,6 +287,9 @@ def test_bench_train_prints_one_json_line(capsys):
     assert set(result["ratio_to_plain_lstm"]) == set(result["training_s"]) == set(MODELS)
     assert result["windows"]["act"] == "100x59" and result["windows"]["plt"] == "100x300"
     assert result["training_s"]["ar"] == pytest.approx(800 * result["ar_ms"] / 1e3, abs=0.1)  # AR: 800 updates
+    # to the recipe's end: the updates and 101 validation passes (every 20 of 2000 updates, and after the last)
+    assert result["epochs"]["plt"] == 2000
+    assert all(result["recipe_end_s"][m] > result["training_s"][m] for m in MODELS)
 
 
 class _Oracle:

@@ -87,3 +87,27 @@ def test_an_act_seed_resumes_with_its_own_recipe(tmp_path):
     assert again[0].get("kept") is True
     with pytest.raises(ValueError, match="model = 'gpt'"):
         train_seeds(("gpt",), (0,), tmp_path, epochs=2, progress=False)
+
+
+def test_a_seed_resumes_only_with_the_same_schedule_and_window(tmp_path):
+    """Science §5's shorter recipes: another schedule, warm-up or window is another checkpoint;
+    a summary from before the whole train_config was recorded (the shipped seeds) still resumes
+    the default recipe, and only it."""
+    cosine = {"lr_schedule": "cosine", "warmup": 1}
+    first = train_seeds(("plt",), (0,), tmp_path, epochs=3, progress=False, recipe=cosine)
+    info = json.loads(seed_checkpoint("plt", 0, tmp_path).with_suffix(".json").read_text())
+    assert info["train_config"]["lr_schedule"] == "cosine" and info["train_config"]["warmup"] == 1
+    assert "--lr-schedule cosine --warmup 1" in info["command"] and not first[0].get("kept")
+    assert train_seeds(("plt",), (0,), tmp_path, epochs=3, progress=False, recipe=cosine)[0].get("kept") is True
+    window = {"window_len": 200}
+    assert not train_seeds(("plt",), (0,), tmp_path, epochs=3, progress=False, recipe=window)[0].get("kept")
+    # the default recipe: its record leaves the later fields out, as records made before them do
+    plain = train_seeds(("plt",), (0,), tmp_path, epochs=3, progress=False)
+    assert not plain[0].get("kept")
+    path = seed_checkpoint("plt", 0, tmp_path).with_suffix(".json")
+    info = json.loads(path.read_text())
+    assert "lr_schedule" not in info["train_config"] and "warmup" not in info["train_config"]
+    del info["train_config"]  # as the shipped seeds' summaries: epochs, seed and input noise only
+    path.write_text(json.dumps(info))
+    assert train_seeds(("plt",), (0,), tmp_path, epochs=3, progress=False)[0].get("kept") is True
+    assert not train_seeds(("plt",), (0,), tmp_path, epochs=3, progress=False, recipe=cosine)[0].get("kept")

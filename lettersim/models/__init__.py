@@ -17,7 +17,17 @@ from lettersim.models.checkpoint import Checkpoint, CheckpointError, load_checkp
 from lettersim.models.md import MDConfig, MDModel, MDStepper, combine_low
 from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM, MultiRateStepper
 from lettersim.models.net import CellNet, LSTMNet, SeqModel, slave_master_arrays
-from lettersim.models.train import MODELS, History, TrainConfig, build_model, evaluate, fit, split_trials
+from lettersim.models.train import (
+    LR_SCHEDULES,
+    MODELS,
+    History,
+    TrainConfig,
+    build_model,
+    config_key,
+    evaluate,
+    fit,
+    split_trials,
+)
 
 __all__ = [
     "ACTConfig",
@@ -40,6 +50,8 @@ __all__ = [
     "MultiRateStepper",
     "SeqModel",
     "TrainConfig",
+    "LR_SCHEDULES",
+    "config_key",
     "build_model",
     "combine_low",
     "ensemble_weights",

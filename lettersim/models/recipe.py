@@ -17,7 +17,7 @@ from lettersim._version import __version__
 from lettersim.data import Dataset
 from lettersim.data.dataset import file_sha256
 from lettersim.models.checkpoint import save_checkpoint
-from lettersim.models.train import TrainConfig, build_model, evaluate, fit
+from lettersim.models.train import TrainConfig, build_model, config_key, evaluate, fit
 
 __all__ = ["DATASET_NAME", "train_and_save"]
 
@@ -32,8 +32,12 @@ def train_and_save(
     seed: int = 0,
     input_noise: float | None = None,
     progress: bool = True,
+    recipe: dict | None = None,
 ) -> dict:
-    """Train ``model`` (a name of ``MODELS``) on ``data``/demos_20ms, save ``out`` (+ ``.json``); return the summary."""
+    """Train ``model`` (a name of ``MODELS``) on ``data``/demos_20ms, save ``out`` (+ ``.json``); return the summary.
+
+    recipe: other ``TrainConfig`` fields to change (e.g. ``{"lr": 3e-3, "lr_schedule": "cosine"}``).
+    """
     data, out = Path(data), Path(out)
     dataset_path = data / DATASET_NAME
     dataset = Dataset.load(dataset_path)
@@ -43,16 +47,19 @@ def train_and_save(
         changes["epochs"] = epochs
     if input_noise is not None:
         changes["input_noise"] = input_noise
+    changes |= recipe or {}
     cfg = TrainConfig(**changes)
+    extra = "".join(f" --{k.replace('_', '-')} {v}" for k, v in (recipe or {}).items())
     history = fit(net, dataset, cfg, progress=progress)
     errors = evaluate(net, dataset, history.val_trials)
     summary = {
         "model": net.name,
         "command": f"python -m lettersim train --model {model} --data {data} --out {out} "
-        f"--epochs {cfg.epochs} --seed {seed} --input-noise {cfg.input_noise:g}",
+        f"--epochs {cfg.epochs} --seed {seed} --input-noise {cfg.input_noise:g}{extra}",
         "epochs": cfg.epochs,
         "seed": seed,
         "input_noise": cfg.input_noise,
+        "train_config": config_key(cfg),
         "wall_s": round(history.wall_s, 1),
         "ms_per_epoch": round(1e3 * history.wall_s / cfg.epochs, 1),
         "final_train_loss": history.final_train_loss,

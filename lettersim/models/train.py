@@ -42,8 +42,22 @@ from lettersim.models.md import MDConfig, MDModel
 from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM
 from lettersim.models.net import GROUPS, UNITS, SeqModel, slave_master_arrays
 
-__all__ = ["MODELS", "History", "TrainConfig", "build_model", "evaluate", "fit", "split_trials"]
+__all__ = [
+    "LR_SCHEDULES",
+    "MODELS",
+    "History",
+    "TrainConfig",
+    "build_model",
+    "config_key",
+    "evaluate",
+    "fit",
+    "split_trials",
+]
 
+LR_SCHEDULES = ("constant", "cosine")
+# Fields added to TrainConfig after results were shipped, with the value that gives the behaviour
+# from before them: config_key leaves them out while they hold it, so older records still match.
+LATER_FIELDS = {"lr_schedule": "constant", "warmup": 0}
 MODELS = ("conv", "md", "plt", "act", "ar")  # the paper's three, then its successors (models/act.py, ar.py)
 
 
@@ -77,6 +91,8 @@ class TrainConfig:
     chunks: int = 2  # parts of a mini-batch run at once, one thread each (results depend on it, not on cores)
     input_noise: float = 0.3  # not in the paper: std of Gaussian noise on the normalised inputs (0: none)
     burn_in: int = 0  # not in the paper: steps at each window's start left out of the loss (the LSTM's warm-up)
+    lr_schedule: str = "constant"  # not in the paper: "constant" (Adam at lr throughout) or "cosine" (see lr_at)
+    warmup: int = 0  # not in the paper: "cosine" only: updates of linear warm-up from lr / warmup to lr
 
     def __post_init__(self) -> None:
         check_size("epochs", self.epochs, 1, 10_000_000)
@@ -95,6 +111,26 @@ class TrainConfig:
             raise ValueError(f"input_noise = {self.input_noise!r} is out of range; allowed: [0, 2] (normalised units)")
         if self.chunks > self.batch_windows:
             raise ValueError(f"chunks = {self.chunks} must not exceed batch_windows = {self.batch_windows}")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ValueError(f"lr_schedule = {self.lr_schedule!r} is not known; allowed: {', '.join(LR_SCHEDULES)}")
+        check_size("warmup", self.warmup, 0, self.epochs - 1)
+        if self.warmup and self.lr_schedule == "constant":
+            raise ValueError(f"warmup = {self.warmup} updates needs lr_schedule 'cosine', not 'constant'")
+
+    def lr_at(self, update: int) -> float:
+        """Adam's step size for update ``update`` (0-based) of ``epochs``.
+
+        "constant": ``lr``. "cosine": ``lr * (update + 1) / warmup`` for the first ``warmup``
+        updates, then half a cosine from ``lr`` down to 0 at the last update (Loshchilov & Hutter
+        2017, SGDR, one cycle without restarts): a larger early step with a small final one, so
+        fewer updates can reach the same loss.
+        """
+        if self.lr_schedule == "constant":
+            return self.lr
+        if update < self.warmup:
+            return self.lr * (update + 1) / self.warmup
+        span = max(self.epochs - self.warmup, 1)
+        return self.lr * 0.5 * (1.0 + math.cos(math.pi * (update - self.warmup) / span))
 
 
 @dataclass(frozen=True, eq=False)
@@ -231,6 +267,7 @@ class Trainer:
         self.noise_gen = torch.Generator().manual_seed(cfg.seed + 1)  # apart from the windows' generator
         self.params = [p for p in model.parameters() if p.requires_grad]
         self.opt = torch.optim.Adam(self.params, lr=cfg.lr)
+        self.updates = 0  # done so far: the step size of the next one is cfg.lr_at(updates)
         workers = min(cfg.chunks, _cpus()) - 1
         self.pool = ThreadPoolExecutor(workers, initializer=torch.set_num_threads, initargs=(1,)) if workers else None
 
@@ -271,7 +308,11 @@ class Trainer:
             for r in results[1:]:
                 g = g + r[1][i]
             p.grad = g
+        if self.cfg.lr_schedule != "constant":
+            for group in self.opt.param_groups:
+                group["lr"] = self.cfg.lr_at(self.updates)
         self.opt.step()
+        self.updates += 1
         return float(sum(r[0] for r in results))
 
     def loss(self, streams: dict, trial: torch.Tensor, start: torch.Tensor) -> float:
@@ -364,3 +405,9 @@ def evaluate(model: SeqModel, dataset, trials=None) -> dict:
 def config_dict(cfg) -> dict:
     """A dataclass config as a plain dict (for checkpoints and JSON summaries)."""
     return asdict(cfg)
+
+
+def config_key(cfg: TrainConfig) -> dict:
+    """``cfg`` as a dict for comparing with stored records: ``LATER_FIELDS`` left out while they
+    hold the value from before they existed (a record made then matches the same recipe now)."""
+    return {k: v for k, v in asdict(cfg).items() if not (k in LATER_FIELDS and v == LATER_FIELDS[k])}
