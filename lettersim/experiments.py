@@ -323,8 +323,13 @@ def height_sweep(
     return summaries, trials
 
 
-def table_markdown(summaries: dict[str, dict]) -> str:
-    """Models x heights: F1 mean ± std and success rate, as a Markdown table (trained heights marked)."""
+def table_markdown(summaries: dict[str, dict], f1: bool = True) -> str:
+    """Models x heights: F1 mean ± std and success rate, as a Markdown table (trained heights marked).
+
+    f1=False: the success rates alone. They are what a run on another CPU gives again: the closed
+    loop amplifies the last bits in which CPUs differ (NumPy's and oneDNN's kernels), which moves a
+    run's F1 by about 0.01 but leaves a letter's verdict where it is unless it lies at the threshold.
+    """
     heights = sorted({float(h) for s in summaries.values() for h in s}, key=float)
     head = " | ".join(f"{h:g} mm{' (trained)' if h in TRAINED_HEIGHTS_MM else ''}" for h in heights)
     lines = [f"| model | {head} |", "|---" * (len(heights) + 1) + "|"]
@@ -335,7 +340,8 @@ def table_markdown(summaries: dict[str, dict]) -> str:
             if row is None:
                 cells.append("–")
             else:
-                cells.append(f"{row['f1_mean']:.2f} ± {row['f1_std']:.2f} ({row['success_rate']:.0%})")
+                rate = f"{row['success_rate']:.0%}"
+                cells.append(f"{row['f1_mean']:.2f} ± {row['f1_std']:.2f} ({rate})" if f1 else rate)
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

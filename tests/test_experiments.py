@@ -173,3 +173,10 @@ def test_evaluate_cli_prints_one_json_line(capsys):
 def test_evaluate_bad_input(kwargs, match):
     with pytest.raises(ValueError, match=match):
         evaluate_model(DATA / "models" / "plt.pt", duration_s=0.5, progress=False, **kwargs)
+
+
+def test_table_markdown_without_f1_shows_the_success_shares_only():
+    """What notebook 06 checks in CI: verdicts, which do not move with a CPU's last bits."""
+    summaries = {"PLT": {"55": {"f1_mean": 0.91, "f1_std": 0.02, "success_rate": 2 / 3}}}
+    assert table_markdown(summaries, f1=False).splitlines()[2] == "| PLT | 67% |"
+    assert table_markdown(summaries).splitlines()[2] == "| PLT | 0.91 ± 0.02 (67%) |"

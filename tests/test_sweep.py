@@ -202,15 +202,30 @@ def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
 
 def test_a_reference_cell_recomputes_bit_for_bit():
     """A tiny cell (PLT's periods, 3 updates, 1.5 s of writing at 55 mm) through run_sweep and
-    run_cell: training, closed loop and score equal tests/data/sweep_cell.json to the last bit, so
-    any change in them shows. Meant a change? Regenerate: python -m tools.sweep_reference"""
-    from tools.sweep_reference import REFERENCE, fingerprint
+    run_cell: training, closed loop and score equal this platform's reference in
+    tests/data/sweep_cell.json to the last bit, so any change in them shows. On a platform without
+    one (NumPy's SIMD kernels and numba's target CPU set the last bits), within RTOL/ATOL of every
+    stored one, with a warning. Meant a change? Regenerate: python -m tools.sweep_reference"""
+    import warnings
 
-    reference = json.loads(REFERENCE.read_text())
+    from tools.sweep_reference import REFERENCE, close_to, fingerprint, load_references, platform_key
+
+    common, platforms = load_references()
     got = fingerprint(DATA)
-    assert got["dataset_npz_sha256"] == reference["dataset_npz_sha256"], "the shipped dataset changed"
-    for part in ("sweep_config", "training", "trial", "score"):  # the first that differs says where
-        assert got[part] == reference[part], f"{part} differs from {REFERENCE.name}: {reference['command']}?"
+    assert got["dataset_npz_sha256"] == common["dataset_npz_sha256"], "the shipped dataset changed"
+    assert got["sweep_config"] == common["sweep_config"]
+    key = platform_key()
+    if key in platforms:
+        for part in ("training", "trial", "score"):  # the first that differs says where
+            assert got[part] == platforms[key][part], f"{part} differs from {REFERENCE.name}: {common['command']}?"
+        return
+    for name, ref in platforms.items():
+        far = close_to({p: got[p] for p in ref}, ref)
+        assert not far, f"beyond another platform's last bits from {name!r}: {far[:3]}; {common['command']}?"
+    warnings.warn(
+        f"no reference for {key!r} in {REFERENCE.name}: compared within tolerance; add it: {common['command']}",
+        stacklevel=1,
+    )
 
 
 def test_the_shipped_sweep_matches_this_codes_configuration_and_its_cells():
@@ -285,3 +300,17 @@ def test_ctrl_c_stops_the_pool_and_says_how_far_it_got(tmp_path):
     assert all(json.loads(p.read_text())["config"]["epochs"] == 30 for p in done)
     assert stderr.strip() == f"interrupted: {len(done)} cells done, run again to resume"  # no traceback, no leak
     assert stdout == ""
+
+
+def test_another_platforms_reference_is_matched_within_its_tolerance_only():
+    """close_to: the check on a CPU without its own reference passes rounding-level spread and
+    nothing more (ATOL 1e-7 beside the 3e-9 seen between an AVX-512 and an earlier machine)."""
+    from tools.sweep_reference import ATOL, RTOL, close_to
+
+    ref = {"trial": {"ink_samples": 1021, "slave_last": [0.5, -0.04541606568], "sha256": {"slave": "ab"}}}
+    near = {"trial": {"ink_samples": 1021, "slave_last": [0.5, -0.04541606521], "sha256": {"slave": "cd"}}}
+    assert close_to(near, ref) == []  # other last bits, other hashes: the same cell
+    far = {"trial": {"ink_samples": 1021, "slave_last": [0.5, -0.0454 + 10 * ATOL], "sha256": {"slave": "ab"}}}
+    assert close_to(far, ref) == [".trial.slave_last[1]: -0.045399 against -0.04541606568"]
+    other_ink = {"trial": {"ink_samples": 1020, "slave_last": [0.5 * (1 + 0.5 * RTOL), -0.04541606568]}}
+    assert close_to(other_ink, ref) == [".trial.ink_samples: 1020 against 1021"]

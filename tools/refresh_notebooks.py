@@ -5,7 +5,9 @@
 repository page sees them), and as CI does (LETTERSIM_FAST=1), keeping the printed text of cells
 marked ``# NBVAL_CHECK_OUTPUT``, which becomes the reference that CI compares against. Progress
 bars, widget views and other text are dropped, and so is the widget state. ``--no-figures``
-skips the full run (and stores no figures).
+skips the full run (and stores no figures). ``--text-only`` runs FAST only and replaces just the
+checked cells' text, keeping every other cell's stored figures and the run-time line (for a change
+to what a checked cell prints, not to a figure; the cells must be the same ones as before).
 
 Each notebook's first cell states its run time on a line starting ``**Run time**:``; the refresh
 rewrites that line with the two runs it just timed (kernel start included), so the figure a
@@ -75,6 +77,22 @@ def set_run_time(nb, full_s: float, fast_s: float) -> None:
     first.source = RUN_TIME.sub(run_time_line(full_s, fast_s), first.source, count=1)
 
 
+def refresh_text(path: str) -> None:
+    """Only the checked cells' text, from a FAST run; every other stored output stays."""
+    stored = nbformat.read(path, as_version=4)
+    t0 = time.perf_counter()
+    nb = _execute(path, fast=True)
+    if len(nb.cells) != len(stored.cells):
+        raise ValueError(f"{path}: the cells changed since the run; refresh it whole")
+    for cell, run in zip(stored.cells, nb.cells, strict=True):
+        if cell.cell_type == "code" and "NBVAL_CHECK_OUTPUT" in cell.source:
+            cell.outputs = [o for o in run.outputs if o.get("output_type") == "stream"]
+            for o in cell.outputs:
+                o.pop("execution_count", None)
+    nbformat.write(stored, path)
+    print(f"refreshed the checked text of {path}: FAST run {time.perf_counter() - t0:.0f} s")
+
+
 def refresh(path: str, figures: bool = True) -> None:
     t0 = time.perf_counter()
     nb = _execute(path, fast=True)
@@ -106,5 +124,8 @@ def refresh(path: str, figures: bool = True) -> None:
 if __name__ == "__main__":
     args = sys.argv[1:]
     with_figures = "--no-figures" not in args
-    for p in (a for a in args if a != "--no-figures"):
-        refresh(p, figures=with_figures)
+    for p in (a for a in args if not a.startswith("--")):
+        if "--text-only" in args:
+            refresh_text(p)
+        else:
+            refresh(p, figures=with_figures)
