@@ -33,6 +33,7 @@ from lettersim.protocol import (
     seed_checkpoints,
     train_seeds,
 )
+from lettersim.recipe_check import CHECK_HEIGHTS_MM, check_recipe
 from lettersim.reproduce import reproduce
 from lettersim.sweep import BACKENDS, SweepConfig, SweepInterrupted, run_sweep
 from lettersim.sysid import format_table_ii, peer_identify, peer_json, run_sysid, save_identified, table_ii
@@ -295,6 +296,33 @@ def _protocol(args: argparse.Namespace) -> int:
     return 0
 
 
+def _recipe_check(args: argparse.Namespace) -> int:
+    protocol = Protocol(tuple(args.heights_mm), args.eval_seeds, args.duration_s)
+    result = check_recipe(
+        _recipe(args) | ({"input_noise": args.input_noise} if args.input_noise is not None else {}),
+        args.epochs,
+        args.models,
+        args.seeds,
+        args.out,
+        protocol,
+        args.data,
+        progress=not args.json,
+    )
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    print(f"recipe {result['tag']} ({result['rule']}):")
+    for m, r in result["models"].items():
+        c, s = r["candidate"], r["shipped"]
+        print(
+            f"  {m}: {c['rate']:.0%} [{c['wilson95'][0]:.0%}, {c['wilson95'][1]:.0%}] of {c['n']} letters against "
+            f"the shipped {s['rate']:.0%} [{s['wilson95'][0]:.0%}, {s['wilson95'][1]:.0%}], p = {r['p']:.3f}; "
+            f"{r['mean_training_s']:.0f} s per training; reaches: {r['reaches']}, fast: {r['fast']}"
+        )
+    print(f"wrote {Path(args.out) / result['tag'] / 'recipe_check.json'}")
+    return 0
+
+
 def _claims(args: argparse.Namespace) -> int:
     out = Path(args.out)
     writable_dir(out.parent)
@@ -450,6 +478,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds-dir", default=None, help="training seeds (default: models/seeds/ in lettersim.data_dir())")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_claims)
+    p = sub.add_parser(
+        "recipe-check", help="Science §5: train a shorter recipe per seed, score it beside the shipped one"
+    )
+    p.add_argument("--models", nargs="+", choices=list(MODELS), default=["plt"])
+    p.add_argument("--seeds", type=int, nargs="+", default=list(TRAINING_SEEDS), help="training seeds")
+    p.add_argument("--out", default="results/recipes", help="folder: one subfolder per recipe")
+    p.add_argument("--data", default=None, help="dataset folder holding demos_20ms (default: the shipped demos/)")
+    p.add_argument("--epochs", type=int, default=None, help="mini-batch updates (default: the recipe's 2000)")
+    p.add_argument("--input-noise", type=float, default=None, help="default: the recipe's (0.3)")
+    _add_recipe_flags(p)
+    p.add_argument("--heights-mm", type=float, nargs="+", default=list(CHECK_HEIGHTS_MM))
+    p.add_argument("--eval-seeds", type=int, default=5)
+    p.add_argument("--duration-s", type=float, default=45.0)
+    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    p.set_defaults(func=_recipe_check)
     return parser
 
 

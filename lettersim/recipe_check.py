@@ -1,0 +1,137 @@
+"""Science §5: does a shorter training write as well as the shipped recipe? ``check_recipe``.
+
+A candidate recipe (``TrainConfig`` changes: fewer updates, a cosine schedule, another batch or
+window) is trained once per training seed (``protocol.train_seeds`` into ``out/<tag>/``, resumable),
+every checkpoint writes alone at the trained and interpolated heights x evaluation seeds
+(``protocol.evaluate_seeds``, the strict score), and the letters are set beside the shipped
+recipe's five training seeds under the same protocol: read from ``data/results/claims.json`` when
+that file was made with the same evaluation seeds and run length, else evaluated (and cached).
+
+The rule, fixed in code before any candidate ran: per model, the candidate *reaches* the shipped
+recipe when, pooled over the heights and training seeds, its share of letters that succeed is at
+least the shipped share minus ``MARGIN``, and a permutation test on the per-training-seed shares
+(each seed's letters pooled over the heights) does not find it worse (p >= 0.05 whenever it is
+lower). It is *fast* when its trainings took ``TARGET_S`` or less on average, as timed by
+``fit`` on this machine (a loaded machine reads long: say so beside the figure).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from lettersim._io import atomic_write_text, writable_dir
+from lettersim.metrics import permutation_test, wilson_interval
+from lettersim.models import TrainConfig
+from lettersim.paths import data_dir
+from lettersim.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
+
+__all__ = ["CHECK_HEIGHTS_MM", "MARGIN", "TARGET_S", "check_recipe", "recipe_tag"]
+
+CHECK_HEIGHTS_MM = (10.0, 25.0, 40.0, 55.0, 70.0)  # the trained heights and the two between them
+MARGIN = 0.05  # a candidate may succeed this much less often (pooled share) and still reach the recipe
+TARGET_S = 60.0  # Science §5: a writing model in a minute on 2 cores
+ALPHA = 0.05
+
+
+def recipe_tag(epochs: int | None, recipe: dict) -> str:
+    """A folder name for a candidate: its changes in a fixed order, e.g. ``epochs600_lr0.003_lr_schedulecosine``."""
+    items = ({"epochs": epochs} if epochs is not None else {}) | dict(sorted(recipe.items()))
+    return "_".join(f"{k}{v:g}" if isinstance(v, float) else f"{k}{v}" for k, v in items.items()) or "shipped"
+
+
+def _per_seed(letters_by_height: dict, heights: Sequence[float]) -> list[tuple[int, int]]:
+    """(letters_ok, n_letters) per training seed, pooled over ``heights``."""
+    n_seeds = len(letters_by_height[float(heights[0])])
+    return [
+        (
+            sum(r[0] for h in heights for r in letters_by_height[float(h)][k]),
+            sum(r[1] for h in heights for r in letters_by_height[float(h)][k]),
+        )
+        for k in range(n_seeds)
+    ]
+
+
+def _from_claims(model: str, protocol: Protocol, claims_path: Path) -> list[tuple[int, int]] | None:
+    """The shipped seeds' (ok, n) per training seed from claims.json, if it was made with ``protocol``."""
+    try:
+        stored = json.loads(claims_path.read_text())["protocol"]
+        same = stored["protocol"]["eval_seeds"] == protocol.eval_seeds
+        same &= stored["protocol"]["duration_s"] == protocol.duration_s
+        rows = stored["models"][model]
+        per_height = [rows[f"{h:g}"]["per_training_seed"] for h in protocol.heights_mm]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if not same:
+        return None
+    n_seeds = len(per_height[0])
+    return [(sum(p[k]["successes"] for p in per_height), sum(p[k]["n"] for p in per_height)) for k in range(n_seeds)]
+
+
+def _summary(per_seed: list[tuple[int, int]]) -> dict:
+    ok, n = sum(s for s, _ in per_seed), sum(m for _, m in per_seed)
+    lo, hi = wilson_interval(ok, n)
+    return {
+        "successes": ok,
+        "n": n,
+        "rate": round(ok / n, 4) if n else 0.0,
+        "wilson95": [round(lo, 4), round(hi, 4)],
+        "per_training_seed": [round(s / m, 4) if m else 0.0 for s, m in per_seed],
+    }
+
+
+def check_recipe(
+    recipe: dict,
+    epochs: int | None = None,
+    models: Sequence[str] = ("plt",),
+    seeds: Sequence[int] = TRAINING_SEEDS,
+    out: str | Path = "results/recipes",
+    protocol: Protocol = Protocol(CHECK_HEIGHTS_MM),
+    data: str | Path | None = None,
+    shipped_seeds: str | Path | None = None,
+    claims: str | Path | None = None,
+    progress: bool = True,
+) -> dict:
+    """Train ``recipe`` (TrainConfig changes; ``epochs`` updates) per seed, score it beside the shipped recipe.
+
+    Writes ``out/<tag>/recipe_check.json`` (atomically) and returns it: per model the candidate's
+    and the shipped recipe's pooled success with its Wilson 95 % interval and per-seed shares, the
+    permutation p, the candidate's mean training wall time [s], ``reaches`` and ``fast``.
+    """
+    TrainConfig(**(({"epochs": epochs} if epochs is not None else {}) | recipe))  # a bad recipe fails here, not later
+    folder = writable_dir(Path(out) / recipe_tag(epochs, recipe))
+    trained = train_seeds(models, seeds, folder, data, epochs, progress=progress, recipe=recipe)
+    cand = evaluate_seeds(seed_checkpoints(models, seeds, folder), protocol, folder / "_cache", progress)
+    claims_path = Path(claims) if claims is not None else data_dir() / "results" / "claims.json"
+    result = {
+        "recipe": ({"epochs": epochs} if epochs is not None else {}) | recipe,
+        "tag": folder.name,
+        "protocol": {"heights_mm": list(protocol.heights_mm), "eval_seeds": protocol.eval_seeds},
+        "rule": f"reaches: pooled share >= shipped - {MARGIN:g} and, if lower, permutation p >= {ALPHA:g}; "
+        f"fast: mean training <= {TARGET_S:g} s",
+        "models": {},
+    }
+    for i, m in enumerate(models):
+        shipped = _from_claims(m, protocol, claims_path) if shipped_seeds is None else None
+        source = f"{claims_path} (its protocol)"
+        if shipped is None:
+            ship = evaluate_seeds(seed_checkpoints((m,), seeds, shipped_seeds), protocol, folder / "_shipped", progress)
+            shipped, source = _per_seed(ship.letters[m], protocol.heights_mm), "the shipped seeds, evaluated"
+        mine = _per_seed(cand.letters[m], protocol.heights_mm)
+        a, b = _summary(mine), _summary(shipped)
+        p = permutation_test(a["per_training_seed"], b["per_training_seed"])
+        mean_s = float(np.mean([s["wall_s"] for s in trained[i * len(seeds) : (i + 1) * len(seeds)]]))
+        reaches = a["rate"] >= b["rate"] - MARGIN and (a["rate"] >= b["rate"] or p >= ALPHA)
+        result["models"][m] = {
+            "candidate": a,
+            "shipped": b | {"from": source},
+            "p": round(p, 4),
+            "mean_training_s": round(mean_s, 1),
+            "reaches": bool(reaches),
+            "fast": bool(mean_s <= TARGET_S),
+        }
+    atomic_write_text(folder / "recipe_check.json", json.dumps(result, indent=1) + "\n")
+    return result

@@ -1,0 +1,77 @@
+"""Science §5's check of a shorter recipe: trained per seed, scored beside the shipped recipe by a fixed rule."""
+
+import json
+
+import pytest
+
+from lettersim.__main__ import main
+from lettersim.protocol import Protocol
+from lettersim.recipe_check import check_recipe, recipe_tag
+
+TINY = Protocol((40.0,), eval_seeds=1, duration_s=15.0)
+
+
+def _claims(tmp_path, successes: list[int], eval_seeds: int = 1):
+    """A claims.json whose protocol holds the shipped PLT seeds' letters at 40 mm: one letter per seed."""
+    per_seed = [{"successes": s, "n": 1, "rate": float(s), "wilson95": [0.0, 1.0]} for s in successes]
+    protocol = {"protocol": {"heights_mm": [40.0], "eval_seeds": eval_seeds, "duration_s": 15.0}}
+    path = tmp_path / "claims.json"
+    path.write_text(json.dumps({"protocol": protocol | {"models": {"plt": {"40": {"per_training_seed": per_seed}}}}}))
+    return path
+
+
+@pytest.fixture(scope="module")
+def candidate(tmp_path_factory):
+    """Two seeds of a 3-update cosine recipe: they do not write (no letter succeeds)."""
+    tmp = tmp_path_factory.mktemp("recipes")
+    recipe = {"lr_schedule": "cosine", "warmup": 1}
+    claims = _claims(tmp, [1, 1])
+    result = check_recipe(recipe, 3, ("plt",), (0, 1), tmp / "out", TINY, claims=claims, progress=False)
+    return tmp, recipe, result
+
+
+def test_a_recipe_that_writes_less_than_the_shipped_one_does_not_reach_it(candidate):
+    tmp, recipe, r = candidate
+    assert r["tag"] == "epochs3_lr_schedulecosine_warmup1" == recipe_tag(3, recipe)
+    plt = r["models"]["plt"]
+    assert plt["candidate"]["successes"] == 0 and plt["candidate"]["n"] == 2  # one 15 s letter per seed
+    assert plt["shipped"]["rate"] == 1.0 and plt["shipped"]["per_training_seed"] == [1.0, 1.0]
+    assert plt["p"] == pytest.approx(2 / 6, abs=1e-4)  # 2 of the 6 relabelings of [0, 0 | 1, 1]
+    assert plt["reaches"] is False and plt["mean_training_s"] > 0
+    stored = json.loads((tmp / "out" / r["tag"] / "recipe_check.json").read_text())
+    assert stored == r
+
+
+def test_the_rule_reaches_when_the_shipped_share_is_no_higher(candidate):
+    """The same trained seeds (resumed, not retrained) beside a shipped recipe that wrote nothing."""
+    tmp, recipe, _ = candidate
+    claims = _claims(tmp, [0, 0])
+    r = check_recipe(recipe, 3, ("plt",), (0, 1), tmp / "out", TINY, claims=claims, progress=False)
+    assert r["models"]["plt"]["reaches"] is True and r["models"]["plt"]["p"] == 1.0
+
+
+def test_a_claims_file_of_another_protocol_is_not_the_baseline(candidate, tmp_path):
+    """Made with 5 evaluation seeds, not 1: the shipped seeds are evaluated instead (here the candidate's own)."""
+    tmp, recipe, r = candidate
+    claims = _claims(tmp_path, [1, 1], eval_seeds=5)
+    again = check_recipe(
+        recipe,
+        3,
+        ("plt",),
+        (0, 1),
+        tmp / "out",
+        TINY,
+        shipped_seeds=tmp / "out" / r["tag"],
+        claims=claims,
+        progress=False,
+    )
+    plt = again["models"]["plt"]
+    assert plt["shipped"]["from"] == "the shipped seeds, evaluated" and plt["shipped"]["n"] == 2
+    assert plt["candidate"] == {k: v for k, v in plt["shipped"].items() if k != "from"}
+    assert plt["p"] == 1.0 and plt["reaches"] is True
+
+
+def test_the_command_names_a_bad_recipe(capsys, tmp_path):
+    assert main(["recipe-check", "--out", str(tmp_path), "--lr-schedule", "step"]) == 2
+    assert "lr_schedule = 'step' is not known" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []  # refused before any folder or training
