@@ -282,7 +282,7 @@ def _seeds(args: argparse.Namespace) -> int:
 def _protocol(args: argparse.Namespace) -> int:
     out = Path(args.out)
     writable_dir(out.parent)
-    protocol = Protocol(tuple(args.heights_mm), args.eval_seeds, args.duration_s)
+    protocol = Protocol(tuple(args.heights_mm), args.eval_seeds, args.duration_s, args.device)
     ckpts = seed_checkpoints(args.models, args.seeds, args.seeds_dir)
     result = evaluate_seeds(ckpts, protocol, cache=out.parent / f"{out.stem}_cache", progress=not args.json)
     atomic_write_text(out, json.dumps(result.to_dict(), indent=1) + "\n")
@@ -297,7 +297,7 @@ def _protocol(args: argparse.Namespace) -> int:
 
 
 def _recipe_check(args: argparse.Namespace) -> int:
-    protocol = Protocol(tuple(args.heights_mm), args.eval_seeds, args.duration_s)
+    protocol = Protocol(tuple(args.heights_mm), args.eval_seeds, args.duration_s, args.device)
     result = check_recipe(
         _recipe(args) | ({"input_noise": args.input_noise} if args.input_noise is not None else {}),
         args.epochs,
@@ -470,6 +470,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--heights-mm", type=float, nargs="+", default=list(PROTOCOL_HEIGHTS_MM))
     p.add_argument("--eval-seeds", type=int, default=5)
     p.add_argument("--duration-s", type=float, default=45.0)
+    p.add_argument("--device", choices=sorted(DEVICE_PRESETS), default="ideal", help="the hardware that writes")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_protocol)
     p = sub.add_parser("claims", help="the paper's claims C1-C6 under Science's protocol (reproduce's claims stage)")
@@ -491,6 +492,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--heights-mm", type=float, nargs="+", default=list(CHECK_HEIGHTS_MM))
     p.add_argument("--eval-seeds", type=int, default=5)
     p.add_argument("--duration-s", type=float, default=45.0)
+    p.add_argument("--device", choices=sorted(DEVICE_PRESETS), default="ideal", help="the hardware that writes")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_recipe_check)
     return parser

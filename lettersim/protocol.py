@@ -31,6 +31,7 @@ from lettersim.experiments import evaluate_model
 from lettersim.metrics import SuccessRate, permutation_test, success_rate
 from lettersim.models import MODELS, TrainConfig, build_model, config_key
 from lettersim.models.recipe import DATASET_NAME, train_and_save
+from lettersim.params import DEVICE_PRESETS
 from lettersim.paths import data_dir, data_path
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
@@ -142,9 +143,12 @@ class Protocol:
     heights_mm: tuple = PROTOCOL_HEIGHTS_MM
     eval_seeds: int = 5  # Science §1: at least five evaluation seeds (encoder noise, start offset)
     duration_s: float = 45.0  # three 15 s letters, as long as a demonstration trial
+    device: str = "ideal"  # the simulated hardware that writes: a name of params.DEVICE_PRESETS (Science §2)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "heights_mm", tuple(float(h) for h in self.heights_mm))
+        if self.device not in DEVICE_PRESETS:
+            raise ValueError(f"device = {self.device!r} is not a device preset; allowed: {', '.join(DEVICE_PRESETS)}")
         if not self.heights_mm:
             raise ValueError("heights_mm is empty: give at least one paper height in mm")
         for i, h in enumerate(self.heights_mm):
@@ -157,6 +161,8 @@ def _evaluate_one(path: Path, protocol: Protocol, cache: Path | None) -> dict:
     """{height: [(letters_ok, n_letters, f1) per eval seed]} of one checkpoint, from the cache if it has them."""
     sha = file_sha256(path)
     key = {"checkpoint_sha256": sha, "eval_seeds": protocol.eval_seeds, "duration_s": protocol.duration_s}
+    if protocol.device != "ideal":  # the ideal device's key as before, so caches made before stay valid
+        key["device"] = protocol.device
     file = cache / f"{path.stem}.json" if cache is not None else None
     stored = {}
     if file is not None and file.exists():
@@ -168,7 +174,9 @@ def _evaluate_one(path: Path, protocol: Protocol, cache: Path | None) -> dict:
             stored = {}
     todo = [h for h in protocol.heights_mm if f"{h:g}" not in stored]
     if todo:
-        scores = evaluate_model(path, todo, protocol.eval_seeds, protocol.duration_s, progress=False)
+        scores = evaluate_model(
+            path, todo, protocol.eval_seeds, protocol.duration_s, progress=False, device=protocol.device
+        )
         for h in todo:
             rows = sorted((s for s in scores if s.height_mm == h), key=lambda s: s.seed)
             stored[f"{h:g}"] = [[s.letters_ok, s.n_letters, round(float(s.f1), 4)] for s in rows]

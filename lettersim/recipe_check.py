@@ -61,6 +61,7 @@ def _from_claims(model: str, protocol: Protocol, claims_path: Path) -> list[tupl
         stored = json.loads(claims_path.read_text())["protocol"]
         same = stored["protocol"]["eval_seeds"] == protocol.eval_seeds
         same &= stored["protocol"]["duration_s"] == protocol.duration_s
+        same &= stored["protocol"].get("device", "ideal") == protocol.device
         rows = stored["models"][model]
         per_height = [rows[f"{h:g}"]["per_training_seed"] for h in protocol.heights_mm]
     except (OSError, ValueError, KeyError, TypeError):

@@ -111,3 +111,20 @@ def test_a_seed_resumes_only_with_the_same_schedule_and_window(tmp_path):
     path.write_text(json.dumps(info))
     assert train_seeds(("plt",), (0,), tmp_path, epochs=3, progress=False)[0].get("kept") is True
     assert not train_seeds(("plt",), (0,), tmp_path, epochs=3, progress=False, recipe=cosine)[0].get("kept")
+
+
+def test_the_protocol_writes_on_the_device_it_names(seeds, tmp_path):
+    """Science §4's conditions: the touch device's letters are its own (another cache entry, the
+    same numbers as evaluate_model on that device); the ideal device keeps the key it had."""
+    out, _ = seeds
+    ckpts = seed_checkpoints(("plt",), (0,), out)
+    touch = Protocol((40.0,), eval_seeds=1, duration_s=15.0, device="touch")
+    r = evaluate_seeds(ckpts, touch, cache=tmp_path, progress=False)
+    direct = evaluate_model(ckpts["plt"][0], [40.0], 1, 15.0, progress=False, device="touch")
+    assert r.letters["plt"][40.0][0] == [[s.letters_ok, s.n_letters, round(float(s.f1), 4)] for s in direct]
+    assert json.loads((tmp_path / "plt_seed0.json").read_text())["key"]["device"] == "touch"
+    ideal = evaluate_seeds(ckpts, Protocol((40.0,), 1, 15.0), cache=tmp_path, progress=False)
+    assert "device" not in json.loads((tmp_path / "plt_seed0.json").read_text())["key"]
+    assert ideal.letters["plt"][40.0][0][0][2] != r.letters["plt"][40.0][0][0][2]  # friction moves the letter
+    with pytest.raises(ValueError, match="device = 'phantom' is not a device preset; allowed: ideal, touch"):
+        Protocol(device="phantom")
