@@ -9,6 +9,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from lettersim._io import NotWritableError, atomic_write_text, writable_dir
@@ -23,6 +24,7 @@ from lettersim.identified import default_path
 from lettersim.models import MODELS
 from lettersim.models.recipe import train_and_save
 from lettersim.operator import HUMAN_PRESETS
+from lettersim.operator.human import CONTACT_BY, human_config
 from lettersim.params import DEVICE_PRESETS, TRAINED_HEIGHTS_MM
 from lettersim.paths import DataNotFound, data_dir, data_path
 from lettersim.protocol import (
@@ -72,7 +74,7 @@ def _collect(args: argparse.Namespace) -> int:
         args.duration_s,
         seed=args.seed,
         progress=not args.json,
-        operator=args.operator,
+        operator=replace(human_config(args.operator), contact_by=args.contact_by),
         device=args.device,
     )
     elapsed = time.perf_counter() - t0
@@ -366,6 +368,13 @@ def build_parser() -> argparse.ArgumentParser:
         choices=sorted(HUMAN_PRESETS),
         default="today",
         help="who writes: today (the shipped demonstrations) or varied (docs/operator.md)",
+    )
+    p.add_argument(
+        "--contact-by",
+        choices=list(CONTACT_BY),
+        default="feel",
+        help="how the operator finds the paper: feel (the shipped demonstrations) or sight (the ink, 0.2 s late; "
+        "for --device touch, docs/device.md)",
     )
     p.add_argument(
         "--device", choices=sorted(DEVICE_PRESETS), default="ideal", help="the simulated hardware (default: ideal)"

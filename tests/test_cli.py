@@ -207,6 +207,17 @@ def test_collect_with_the_varied_operator_records_it_in_the_sidecar(tmp_path, ca
     assert bad.value.code == 2 and "invalid choice: 'sloppy'" in capsys.readouterr().err
 
 
+def test_collect_with_the_operator_who_watches_the_ink_records_it(tmp_path, capsys):
+    args = ["collect", "--out", str(tmp_path), "--heights-mm", "40", "--trials", "1", "--duration-s", "1"]
+    assert main([*args, "--period-ms", "0", "--contact-by", "sight", "--json"]) == 0
+    meta = json.loads((tmp_path / "demos_1ms.json").read_text())
+    assert meta["operator"]["preset"] is None  # today's preset with another way to find the paper
+    assert meta["operator"]["config"]["contact_by"] == "sight" and meta["operator"]["config"]["sight_delay_s"] == 0.2
+    with pytest.raises(SystemExit) as bad:
+        main([*args, "--contact-by", "smell"])
+    assert bad.value.code == 2 and "invalid choice: 'smell'" in capsys.readouterr().err
+
+
 def test_collect_and_evaluate_take_the_device(tmp_path, capsys):
     """``--device touch`` reaches the simulation: the dataset's sidecar and evaluate's JSON name it."""
     args = ["collect", "--out", str(tmp_path), "--heights-mm", "40", "--trials", "1", "--duration-s", "2"]

@@ -142,6 +142,33 @@ def test_under_touch_the_letter_fails_at_10_mm_because_the_operator_feels_the_fr
     assert above["ideal"] < 1.0 and above["touch"] > 5.0, above  # the remembered paper [mm above the real one]
 
 
+def test_an_operator_who_watches_the_ink_finds_the_paper_under_touch(reports):
+    """contact_by="sight" (the ink seen 0.2 s late, not the felt push): under touch at 10 mm the pen
+    is on the paper over 3 s (feel: about 1 s), the remembered paper lies within 5 mm of the real one (seed 0: 2.6 mm),
+    the letter covers far more (seed 0: 0.78 against feel's 0.36) and the master's lead falls back
+    under 10 mrad; docs/device.md has seeds 0-2 at every height."""
+    from dataclasses import replace
+
+    from lettersim.operator import HUMAN_PRESETS
+
+    sight = replace(HUMAN_PRESETS["today"], contact_by="sight")
+    tele = Teleop([10.0], seed=0, device="touch", human=sight)
+    worst = 0.0
+    for k in range(15000):
+        tele.step()
+        if k % 50 == 0 and tele.operator.z_found[0]:
+            worst = max(worst, abs(tele.operator.z_paper[0] - tip_z_m(10.0)) * 1e3)
+    assert worst < 5.0, worst  # the eye's 0.2 s at the 20 mm/s descent: up to 4 mm deep (feel: 13-30 mm high)
+    (demo,) = teleoperate([10.0], 15.0, seed=0, progress=False, device="touch", human=sight)
+    r = teleop_report(demo, TRUE_SLAVE)
+    felt = reports["touch"][0]
+    assert r.force.contact_s > 3.0 > felt.force.contact_s
+    assert r.letter.coverage > felt.letter.coverage + 0.3
+    assert r.sync_free_rms_rad.max() < 0.010 < felt.sync_free_rms_rad.max() + 0.001
+    with pytest.raises(ValueError, match="contact_by = 'touch' is not known; allowed: feel, sight"):
+        replace(sight, contact_by="touch")
+
+
 def test_least_squares_without_a_coulomb_term_takes_it_as_viscous_friction():
     """On the touch device the friction fit's slope through +-v absorbs the Coulomb step:
     D_hat = D + F_c sum|v| / sum v^2 over the runs' cruise speeds (the same number of samples each)."""

@@ -21,7 +21,9 @@ import numpy as np
 from lettersim.checks import check_range
 from lettersim.operator.letters import DESCEND, HOLD, LETTER_A, LIFT, MOVE, WRITE, Letter
 
-__all__ = ["HUMAN_PRESETS", "HumanConfig", "Operator", "TrialVariation", "human_config"]
+__all__ = ["CONTACT_BY", "HUMAN_PRESETS", "HumanConfig", "Operator", "TrialVariation", "human_config"]
+
+CONTACT_BY = ("feel", "sight")
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,11 @@ class HumanConfig:
     descend_mm_s: float = 20.0
     hover_mm: float = 8.0  # pen-up height above the remembered paper
     contact_felt_n: float = 0.3  # felt force that means "the pen is on the paper"
+    # how a descent finds the paper: "feel" (the felt push passes contact_felt_n: today's) or
+    # "sight" (the ink is seen to appear under the slave's pen, sight_delay_s later): the lead's
+    # choice for a device with dry friction, whose felt push passes 0.3 N in the air (docs/device.md)
+    contact_by: str = "feel"
+    sight_delay_s: float = 0.2  # engineering estimate: a simple visual reaction time, ~0.2 s (Welford 1980)
     pressure_gain_m_ns: float = 0.01  # integral gain of pressure-by-feel [m/(N s)]
     vision_gain_1_s: float = 6.0  # how fast position errors seen on the paper are corrected
     plan_period_s: float = 0.01
@@ -81,6 +88,9 @@ class HumanConfig:
         check_range("tremor_mm", self.tremor_mm, 0.0, 2.0, "mm")
         check_range("descend_mm_s", self.descend_mm_s, 1.0, 100.0, "mm/s")
         check_range("hover_mm", self.hover_mm, 2.0, 30.0, "mm")
+        if self.contact_by not in CONTACT_BY:
+            raise ValueError(f"contact_by = {self.contact_by!r} is not known; allowed: {', '.join(CONTACT_BY)}")
+        check_range("sight_delay_s", self.sight_delay_s, 0.0, 1.0, "s")
 
 
 # The operators a dataset can be collected with (``collect(operator=...)``, ``--operator``).
@@ -249,6 +259,9 @@ class Operator:
         self._target_prev = self.start_tip.copy()
         self._plan_t = -np.inf
         self._felt = np.zeros(n)
+        # what the eye reports, sight_delay_s late: ink seen under the pen, per plan step
+        self._seen = np.zeros((round(cfg.sight_delay_s / cfg.plan_period_s) + 1, n), dtype=bool)
+        self._ink = np.zeros(n, dtype=bool)
         self.finished = np.zeros(n, dtype=bool)
 
     # ----------------------------------------------------------------- plan
@@ -268,7 +281,12 @@ class Operator:
         kind = self.kinds[p]
         elapsed = t - self.phase_t0
         done = elapsed >= self.durations[ar, p]
-        touched = (kind == DESCEND) & (felt_n > cfg.contact_felt_n)
+        if cfg.contact_by == "sight":
+            self._seen = np.roll(self._seen, 1, axis=0)
+            self._seen[0] = self._ink
+            touched = (kind == DESCEND) & self._seen[-1]
+        else:
+            touched = (kind == DESCEND) & (felt_n > cfg.contact_felt_n)
         pause = self.var.pause_s[ar, np.clip((p - 1) // 4, 0, self.var.pause_s.shape[1] - 1)]
         gave_up = (kind == DESCEND) & (elapsed > 4.0 + pause)  # no paper within reach: lift and go on
         if touched.any():
@@ -318,13 +336,23 @@ class Operator:
         self._plan_t = t
 
     # ----------------------------------------------------------------- step
-    def force(self, t: float, tip_m: np.ndarray, tip_vel_m_s: np.ndarray, pen_tip_m: np.ndarray) -> np.ndarray:
+    def force(
+        self,
+        t: float,
+        tip_m: np.ndarray,
+        tip_vel_m_s: np.ndarray,
+        pen_tip_m: np.ndarray,
+        ink: np.ndarray | None = None,
+    ) -> np.ndarray:
         """The hand's force on the master's stylus, (N, 3) [N], in the arm's base frame.
 
         tip_m, tip_vel_m_s: the master stylus tip (felt by the hand); pen_tip_m: the slave's
-        pen (seen on the paper), all (N, 3) in each arm's base frame.
+        pen (seen on the paper), all (N, 3) in each arm's base frame; ink: (N,) whether the
+        slave's pen leaves a trace now (what ``contact_by="sight"`` watches; None: none seen).
         """
         self.tip = tip_m
+        if ink is not None:
+            self._ink = np.asarray(ink, dtype=bool)
         if t - self._plan_t >= self.cfg.plan_period_s - 1e-9:
             self._advance(t, self._felt, self._arm_to_paper(pen_tip_m))
         a = min(1.0, (t - self._plan_t) / self.cfg.plan_period_s)

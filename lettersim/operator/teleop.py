@@ -12,7 +12,16 @@ from lettersim.data.demo import Demo
 from lettersim.identified import identified_or_nominal
 from lettersim.operator.human import HumanConfig, Operator, human_config
 from lettersim.operator.letters import LETTER_A, Letter
-from lettersim.params import TRUE_MASTER, TRUE_SLAVE, DeviceConfig, EncoderConfig, Gains, Timing, tip_z_m
+from lettersim.params import (
+    INK_THRESHOLD_N,
+    TRUE_MASTER,
+    TRUE_SLAVE,
+    DeviceConfig,
+    EncoderConfig,
+    Gains,
+    Timing,
+    tip_z_m,
+)
 from lettersim.sim.kinematics import inverse_kinematics
 from lettersim.sim.touch import PairLayout
 from lettersim.sim.world import TouchPairWorld
@@ -99,7 +108,10 @@ class Teleop:
         w = self.world
         tau, st = self.ctl.step6(self._theta)
         sensor = w.sensordata  # the hand feels the stylus, the eye sees the pen (last step's state)
-        f = self.operator.force(w.time_s, sensor[:, 4:7] - self._base_m, sensor[:, 7:10], sensor[:, 1:4] - self._base_s)
+        ink = sensor[:, 0] > INK_THRESHOLD_N  # the trace appears under the pen (contact_by="sight" watches it)
+        f = self.operator.force(
+            w.time_s, sensor[:, 4:7] - self._base_m, sensor[:, 7:10], sensor[:, 1:4] - self._base_s, ink
+        )
         w.step6(tau, f)
         self._theta = w.encoders()
         return tau, st, f
