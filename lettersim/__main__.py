@@ -16,6 +16,7 @@ from lettersim._io import NotWritableError, atomic_write_text, writable_dir
 from lettersim.bench import BENCHES
 from lettersim.claims import measure_claims
 from lettersim.collect import collect
+from lettersim.conditions import CONDITIONS, NOISES, run_conditions
 from lettersim.course import grade_notebook, write_student_versions
 from lettersim.data import Dataset
 from lettersim.data.export import export_lerobot
@@ -325,6 +326,31 @@ def _recipe_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _conditions(args: argparse.Namespace) -> int:
+    table = run_conditions(
+        args.conditions,
+        args.noises,
+        args.out,
+        args.models,
+        args.seeds,
+        _recipe(args),
+        args.epochs,
+        args.eval_seeds,
+        progress=not args.json,
+    )
+    if args.json:
+        print(json.dumps(table))
+        return 0
+    for name, a in table["answers"].items():
+        print(f"{name} (lead {a['lead_sync_free_max_mrad']} mrad):")
+        if "Q1" in a:
+            print(f"  Q1 plain recipe writes at 10/40/70 mm: {a['Q1']}")
+        for noise in table["noises"]:
+            print(f"  noise {noise:g}: Q3 writes up to {a[f'noise {noise:g}']['Q3']} mm")
+    print(f"wrote {Path(args.out) / 'conditions.json'}")
+    return 0
+
+
 def _claims(args: argparse.Namespace) -> int:
     out = Path(args.out)
     writable_dir(out.parent)
@@ -488,6 +514,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds-dir", default=None, help="training seeds (default: models/seeds/ in lettersim.data_dir())")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_claims)
+    p = sub.add_parser("conditions", help="Science §4: Q1-Q4 under {ideal, touch} x {today, varied} x input noise")
+    p.add_argument("--conditions", nargs="+", choices=list(CONDITIONS), default=list(CONDITIONS))
+    p.add_argument("--noises", type=float, nargs="+", default=list(NOISES), help="input noises (default 0 0.3)")
+    p.add_argument("--models", nargs="+", choices=list(MODELS), default=["conv", "md", "plt"])
+    p.add_argument("--seeds", type=int, nargs="+", default=list(TRAINING_SEEDS), help="training seeds")
+    p.add_argument("--out", default="results/conditions", help="folder: demonstrations, seeds, conditions.json")
+    p.add_argument("--epochs", type=int, default=None, help="mini-batch updates (default: the recipe's 2000)")
+    _add_recipe_flags(p)
+    p.add_argument("--eval-seeds", type=int, default=5)
+    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    p.set_defaults(func=_conditions)
     p = sub.add_parser(
         "recipe-check", help="Science §5: train a shorter recipe per seed, score it beside the shipped one"
     )

@@ -1,0 +1,203 @@
+"""Science §4: the paper's questions under {ideal, touch} x {today's operator, the varied one} x input noise.
+
+A *condition* is a device preset and an operator preset, the operator finding the paper by the ink
+(``contact_by="sight"``: the same person on both devices; with "feel" the touch device's friction
+reads as paper in the air, docs/device.md). Per condition: ``collect`` the 45 demonstrations (15 per
+trained height, seed 0) into ``root/<condition>/demos``; per input noise, the training seeds of each
+model (``protocol.train_seeds``, with any recipe of Science §5) into ``root/<condition>/noise<σ>``;
+every checkpoint writes alone *on the condition's device* at the trained heights, 25/55/85 mm and
+70-100 mm in 5 mm steps x the evaluation seeds (``protocol.evaluate_seeds``, the strict score).
+Every stage resumes: a dataset whose ``condition.json`` shows the same condition and sizes is kept,
+checkpoints and evaluations by their own checks.
+
+The answers, by the rules of ``lettersim.claims`` (fixed before any run):
+
+- Q1: does the plain recipe (input noise 0) write at the trained heights? per model, "writes"
+  (pooled success >= 80 %, Wilson lower bound >= 60 %) at each of 10, 40 and 70 mm.
+- Q2: at 25, 55 and 85 mm, does CONV fail (upper bound < 20 %) where PLT writes? with the
+  permutation p of their per-training-seed rates.
+- Q3: per model, the highest height of 70, 75, ..., 100 mm up to which every height writes (None:
+  not even 70 mm).
+- Q4: what input noise does: per model the success pooled over the trained and interpolated
+  heights with and without it and the permutation p; beside it the mechanism's figures: the master's
+  lead over the slave in the demonstrations (free-motion sync error, worst joint, ``teleop_report``)
+  and each model's one-step error on held-out trials against copying the slave (the seeds' summaries).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from lettersim._io import atomic_write_text, writable_dir
+from lettersim.claims import FAILS_HI, WRITES_LO, WRITES_RATE
+from lettersim.collect import collect
+from lettersim.data import Dataset
+from lettersim.metrics import permutation_test, success_rate, teleop_report
+from lettersim.models.recipe import DATASET_NAME
+from lettersim.operator.human import human_config
+from lettersim.params import TRAINED_HEIGHTS_MM, TRUE_SLAVE
+from lettersim.protocol import TRAINING_SEEDS, Protocol, ProtocolResult, evaluate_seeds, seed_checkpoints, train_seeds
+
+__all__ = ["CONDITIONS", "NOISES", "Q2_HEIGHTS_MM", "Q3_HEIGHTS_MM", "answer", "condition_demos", "run_conditions"]
+
+CONDITIONS = {  # name: (device preset, operator preset); the operator watches the ink on both devices
+    "ideal-today": ("ideal", "today"),
+    "ideal-varied": ("ideal", "varied"),
+    "touch-today": ("touch", "today"),
+    "touch-varied": ("touch", "varied"),
+}
+NOISES = (0.0, 0.3)  # the paper's plain recipe, and the shipped one's input noise (TrainConfig.input_noise)
+Q2_HEIGHTS_MM = (25.0, 55.0, 85.0)  # Sec. V-B's unlearned heights
+Q3_HEIGHTS_MM = tuple(float(h) for h in range(70, 101, 5))  # from the highest trained height to 100 mm
+
+
+def _writes(r) -> bool:
+    return r.rate >= WRITES_RATE and r.lo >= WRITES_LO
+
+
+def condition_demos(name: str, root: str | Path, trials: int = 15, duration_s: float = 15.0, progress=True) -> Path:
+    """The condition's demonstrations (``demos_20ms``) in ``root/<name>/demos``, collected unless already there.
+
+    Also writes ``lead.json`` beside them: per demonstration the master's free-motion lead over the
+    slave (worst joint's sync RMS [rad], ``teleop_report`` on the 1 ms run, which is not kept).
+    """
+    if name not in CONDITIONS:
+        raise ValueError(f"condition = {name!r} is not known; allowed: {', '.join(CONDITIONS)}")
+    device, operator = CONDITIONS[name]
+    human = replace(human_config(operator), contact_by="sight")
+    folder = writable_dir(Path(root) / name / "demos")
+    spec = {"condition": name, "device": device, "operator": asdict(human), "trials": trials, "duration_s": duration_s}
+    done = folder / "condition.json"
+    if done.exists() and (folder / f"{DATASET_NAME}.npz").exists():
+        try:
+            if json.loads(done.read_text()) == json.loads(json.dumps(spec)):
+                return folder
+        except ValueError:
+            pass
+    ds = collect(TRAINED_HEIGHTS_MM, trials, duration_s, seed=0, progress=progress, operator=human, device=device)
+    lead = [float(np.max(teleop_report(d, TRUE_SLAVE).sync_free_rms_rad)) for d in ds]
+    short = Dataset(tuple(d.resample(0.02) for d in ds), ds.meta)
+    short.save(folder / DATASET_NAME)
+    atomic_write_text(folder / "lead.json", json.dumps({"sync_free_max_rad": lead}) + "\n")
+    atomic_write_text(done, json.dumps(spec, indent=1) + "\n")  # last: the folder is whole once it is there
+    return folder
+
+
+def _pooled(result: ProtocolResult, model: str, heights: Sequence[float]):
+    """Success pooled over ``heights``, per training seed summed (a SuccessRate)."""
+    per = [result.rate(model, h).per_seed for h in heights]
+    return success_rate([(sum(p[k][0] for p in per), sum(p[k][1] for p in per)) for k in range(len(per[0]))])
+
+
+def _of_model(summaries: list, models: Sequence[str], model: str) -> list:
+    """The summaries of ``model`` among ``train_seeds``'s, which come model by model, seed by seed."""
+    per = len(summaries) // len(models)
+    i = list(models).index(model)
+    return summaries[i * per : (i + 1) * per]
+
+
+def answer(results: dict, summaries: dict, lead: dict, models: Sequence[str]) -> dict:
+    """Q1-Q4 from {condition: {noise: ProtocolResult}}, the seeds' {condition: {noise: [summary]}} and
+    {condition: [lead per demonstration]}; see the module's doc for the rules."""
+    out = {}
+    for cond, by_noise in results.items():
+        rows = {}
+        plain = by_noise.get(0.0)
+        if plain is not None:
+            rows["Q1"] = {m: {f"{h:g}": _writes(plain.rate(m, h)) for h in TRAINED_HEIGHTS_MM} for m in models}
+        for noise, res in by_noise.items():
+            q = rows.setdefault(f"noise {noise:g}", {})
+            if "conv" in models and "plt" in models:
+                q["Q2"] = {
+                    f"{h:g}": {
+                        "conv_fails": res.rate("conv", h).hi < FAILS_HI,
+                        "plt_writes": _writes(res.rate("plt", h)),
+                        "p": round(res.compare("conv", "plt", h), 4),
+                    }
+                    for h in Q2_HEIGHTS_MM
+                }
+            q["Q3"] = {}
+            for m in models:
+                top = None
+                for h in Q3_HEIGHTS_MM:
+                    if not _writes(res.rate(m, h)):
+                        break
+                    top = h
+                q["Q3"][m] = top
+        if len(by_noise) >= 2 and 0.0 in by_noise:
+            heights = TRAINED_HEIGHTS_MM + Q2_HEIGHTS_MM
+            q4 = {}
+            for noise, res in by_noise.items():
+                if noise == 0.0:
+                    continue
+                for m in models:
+                    a, b = _pooled(res, m, heights), _pooled(by_noise[0.0], m, heights)
+                    rates = [[p[2] for p in r.per_seed] for r in (a, b)]
+                    q4[m] = {
+                        f"noise {noise:g}": round(a.rate, 4),
+                        "noise 0": round(b.rate, 4),
+                        "p": round(permutation_test(*rates), 4),
+                        "one_step_vs_copy": {
+                            f"noise {n:g}": [
+                                {
+                                    g: round(s["one_step_rmse_val"][g] / s["copy_slave_rmse_val"][g], 3)
+                                    for g in s["one_step_rmse_val"]
+                                }
+                                for s in _of_model(summaries[cond][n], models, m)
+                            ]
+                            for n in by_noise
+                        },
+                    }
+            rows["Q4"] = q4
+        rows["lead_sync_free_max_mrad"] = round(1e3 * float(np.median(lead[cond])), 2)
+        out[cond] = rows
+    return out
+
+
+def run_conditions(
+    names: Sequence[str] = tuple(CONDITIONS),
+    noises: Sequence[float] = NOISES,
+    root: str | Path = "results/conditions",
+    models: Sequence[str] = ("conv", "md", "plt"),
+    seeds: Sequence[int] = TRAINING_SEEDS,
+    recipe: dict | None = None,
+    epochs: int | None = None,
+    eval_seeds: int = 5,
+    trials: int = 15,
+    eval_duration_s: float = 45.0,
+    progress: bool = True,
+) -> dict:
+    """Every stage for every condition and noise (resumable); writes ``root/conditions.json`` and returns it."""
+    root = writable_dir(root)
+    heights = tuple(sorted(set(TRAINED_HEIGHTS_MM) | set(Q2_HEIGHTS_MM) | set(Q3_HEIGHTS_MM)))
+    results, summaries, lead = {}, {}, {}
+    for name in tqdm(names, desc="conditions", disable=not progress):
+        demos = condition_demos(name, root, trials, progress=progress)
+        lead[name] = json.loads((demos / "lead.json").read_text())["sync_free_max_rad"]
+        device = CONDITIONS[name][0]
+        protocol = Protocol(heights, eval_seeds, eval_duration_s, device)
+        for noise in noises:
+            folder = root / name / f"noise{noise:g}"
+            got = train_seeds(models, seeds, folder, demos, epochs, noise, progress=progress, recipe=recipe)
+            summaries.setdefault(name, {})[noise] = got
+            ckpts = seed_checkpoints(models, seeds, folder)
+            results.setdefault(name, {})[noise] = evaluate_seeds(ckpts, protocol, folder / "_cache", progress)
+    table = {
+        "conditions": {
+            n: {"device": CONDITIONS[n][0], "operator": CONDITIONS[n][1], "contact_by": "sight"} for n in names
+        },
+        "noises": list(noises),
+        "recipe": ({"epochs": epochs} if epochs is not None else {}) | (recipe or {}),
+        "n_training_seeds": len(seeds),
+        "n_eval_seeds": eval_seeds,
+        "answers": answer(results, summaries, lead, models),
+        "success": {n: {f"{s:g}": results[n][s].to_dict()["models"] for s in noises} for n in names},
+    }
+    atomic_write_text(root / "conditions.json", json.dumps(table, indent=1) + "\n")
+    return table

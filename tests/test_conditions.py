@@ -1,0 +1,81 @@
+"""Science §4's conditions: demonstrations per device and operator, seeds per input noise, Q1-Q4 by fixed rules."""
+
+import json
+
+import pytest
+
+from lettersim.conditions import CONDITIONS, Q3_HEIGHTS_MM, answer, condition_demos, run_conditions
+from lettersim.data import Dataset
+from lettersim.protocol import Protocol, ProtocolResult
+
+HEIGHTS = (10.0, 25.0, 40.0, 55.0, 70.0, *Q3_HEIGHTS_MM[1:])
+
+
+def _result(ok: dict) -> ProtocolResult:
+    """Two training seeds x one evaluation seed of 10 letters; ``ok[model](height)`` letters succeed."""
+    letters = {m: {h: [[[f(h), 10, 0.9]] for _ in range(2)] for h in HEIGHTS} for m, f in ok.items()}
+    return ProtocolResult(Protocol(HEIGHTS, 1, 15.0), {m: ["a.pt", "b.pt"] for m in ok}, letters)
+
+
+def _summary(model: str, ratio: float) -> dict:
+    groups = ("theta", "dtheta", "tau")
+    return {
+        "model": model,
+        "one_step_rmse_val": dict.fromkeys(groups, ratio),
+        "copy_slave_rmse_val": dict.fromkeys(groups, 1.0),
+    }
+
+
+def test_the_answers_follow_the_claims_rules():
+    """PLT writes up to 80 mm (10 of 10), CONV writes nothing; without noise neither writes."""
+    noisy = _result({"conv": lambda h: 0, "plt": lambda h: 10 if h <= 80 else 3})
+    plain = _result({"conv": lambda h: 0, "plt": lambda h: 0})
+    summaries = {"touch-today": {n: [_summary("CONV", 1.2)] * 2 + [_summary("PLT", 0.9)] * 2 for n in (0.0, 0.3)}}
+    a = answer({"touch-today": {0.0: plain, 0.3: noisy}}, summaries, {"touch-today": [0.004, 0.006]}, ("conv", "plt"))
+    t = a["touch-today"]
+    assert t["Q1"] == {"conv": {"10": False, "40": False, "70": False}, "plt": {"10": False, "40": False, "70": False}}
+    q2 = t["noise 0.3"]["Q2"]
+    assert q2["25"]["conv_fails"] and q2["25"]["plt_writes"] and q2["55"]["plt_writes"] and not q2["85"]["plt_writes"]
+    assert q2["25"]["p"] == pytest.approx(1 / 3, abs=1e-4)  # two seeds against two: 2 of 6 relabelings
+    assert t["noise 0.3"]["Q3"] == {"conv": None, "plt": 80.0} and t["noise 0"]["Q3"] == {"conv": None, "plt": None}
+    q4 = t["Q4"]["plt"]
+    assert q4["noise 0.3"] == pytest.approx(53 / 60, abs=1e-4) and q4["noise 0"] == 0.0  # 10-70 mm 10 of 10; 85 mm 3
+    assert q4["one_step_vs_copy"]["noise 0.3"] == [{"theta": 0.9, "dtheta": 0.9, "tau": 0.9}] * 2
+    assert t["lead_sync_free_max_mrad"] == 5.0
+
+
+def test_a_condition_runs_through_and_resumes(tmp_path):
+    """touch with today's operator watching the ink, one PLT seed per noise, tiny sizes (2 s of writing)."""
+    kw = dict(
+        names=("touch-today",),
+        noises=(0.0, 0.3),
+        root=tmp_path,
+        models=("plt",),
+        seeds=(0,),
+        epochs=2,
+        eval_seeds=1,
+        trials=2,
+        eval_duration_s=2.0,
+        progress=False,
+    )
+    table = run_conditions(**kw)
+    assert json.loads((tmp_path / "conditions.json").read_text()) == json.loads(json.dumps(table))
+    demos = tmp_path / "touch-today" / "demos"
+    spec = json.loads((demos / "condition.json").read_text())
+    assert spec["device"] == "touch" and spec["operator"]["contact_by"] == "sight" and spec["trials"] == 2
+    assert (
+        len(Dataset.load(demos / "demos_20ms")) == 6
+        and len(json.loads((demos / "lead.json").read_text())["sync_free_max_rad"]) == 6
+    )
+    t = table["answers"]["touch-today"]
+    assert (
+        set(t) == {"Q1", "noise 0", "noise 0.3", "Q4", "lead_sync_free_max_mrad"} and t["lead_sync_free_max_mrad"] > 0
+    )
+    assert set(t["Q4"]) == {"plt"} and len(t["Q4"]["plt"]["one_step_vs_copy"]["noise 0"]) == 1
+    assert "Q2" not in t["noise 0.3"] and set(t["noise 0.3"]["Q3"]) == {"plt"}  # Q2 needs CONV beside PLT
+    assert set(table["success"]["touch-today"]["0.3"]["plt"]) == {f"{h:g}" for h in HEIGHTS}
+    stamp = (demos / "condition.json").stat().st_mtime_ns
+    again = run_conditions(**kw)  # nothing collected, trained or evaluated again
+    assert (demos / "condition.json").stat().st_mtime_ns == stamp and again["answers"] == table["answers"]
+    with pytest.raises(ValueError, match="condition = 'moon' is not known; allowed: " + ", ".join(CONDITIONS)):
+        condition_demos("moon", tmp_path)
