@@ -294,8 +294,8 @@ def _run_joblib(todo, cfg, dataset, control, n_jobs) -> Iterator[dict]:
     from joblib import Parallel, delayed
 
     # On Ctrl-C (or an early close) joblib aborts: it shuts the loky pool down, killing the running cells
-    # batch_size=1: joblib's automatic batching groups short tasks, so a cell finished early would
-    # wait for its batch-mates before it is written (seen: all four tiny cells of a test at once)
+    # batch_size=1: one cell per task, so that joblib's automatic batching never makes a finished
+    # cell wait for a batch-mate before it is written
     parallel = Parallel(n_jobs=n_jobs, backend="loky", return_as="generator_unordered", batch_size=1)
     yield from parallel(delayed(_worker_cell_task)(cfg, *cell, dataset, control) for cell in todo)
 

@@ -281,8 +281,17 @@ def test_ctrl_c_stops_the_pool_and_says_how_far_it_got(tmp_path):
     argv = [sys.executable, "-m", "lettersim", "sweep", "--out", str(out), "--data", str(DATA), "--jobs", "2"]
     argv += ["--theta-periods-ms", "20", "400", "--tau-periods-ms", "20", "--seeds", "0", "1", "--epochs", "30"]
     argv += ["--heights-mm", "55", "--duration-s", "1", "--json"]
+    # SIGINT as a terminal's process has it: an ignored SIGINT is inherited across exec, and Python
+    # then installs no KeyboardInterrupt handler; something earlier in a full pytest run leaves it
+    # ignored in this process (seen: the sweep ran to its end and exited 0)
     proc = subprocess.Popen(
-        argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+        argv,
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         deadline = time.monotonic() + 120
