@@ -38,11 +38,11 @@ from lettersim._io import atomic_write_text, writable_dir
 from lettersim.claims import FAILS_HI, WRITES_LO, WRITES_RATE
 from lettersim.collect import collect
 from lettersim.data import Dataset
-from lettersim.metrics import permutation_test, success_rate, teleop_report
+from lettersim.metrics import permutation_test, teleop_report
 from lettersim.models.recipe import DATASET_NAME
 from lettersim.operator.human import human_config
 from lettersim.params import TRAINED_HEIGHTS_MM, TRUE_SLAVE
-from lettersim.protocol import TRAINING_SEEDS, Protocol, ProtocolResult, evaluate_seeds, seed_checkpoints, train_seeds
+from lettersim.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
 
 __all__ = ["CONDITIONS", "NOISES", "Q2_HEIGHTS_MM", "Q3_HEIGHTS_MM", "answer", "condition_demos", "run_conditions"]
 
@@ -89,12 +89,6 @@ def condition_demos(name: str, root: str | Path, trials: int = 15, duration_s: f
     return folder
 
 
-def _pooled(result: ProtocolResult, model: str, heights: Sequence[float]):
-    """Success pooled over ``heights``, per training seed summed (a SuccessRate)."""
-    per = [result.rate(model, h).per_seed for h in heights]
-    return success_rate([(sum(p[k][0] for p in per), sum(p[k][1] for p in per)) for k in range(len(per[0]))])
-
-
 def _of_model(summaries: list, models: Sequence[str], model: str) -> list:
     """The summaries of ``model`` among ``train_seeds``'s, which come model by model, seed by seed."""
     per = len(summaries) // len(models)
@@ -137,7 +131,7 @@ def answer(results: dict, summaries: dict, lead: dict, models: Sequence[str]) ->
                 if noise == 0.0:
                     continue
                 for m in models:
-                    a, b = _pooled(res, m, heights), _pooled(by_noise[0.0], m, heights)
+                    a, b = res.pooled(m, heights), by_noise[0.0].pooled(m, heights)
                     rates = [[p[2] for p in r.per_seed] for r in (a, b)]
                     q4[m] = {
                         f"noise {noise:g}": round(a.rate, 4),

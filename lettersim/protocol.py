@@ -199,6 +199,14 @@ class ProtocolResult:
         rows = self._rows(model, height_mm)
         return success_rate([(sum(r[0] for r in seed), sum(r[1] for r in seed)) for seed in rows])
 
+    def pooled(self, model: str, heights_mm: Sequence[float]) -> SuccessRate:
+        """Letters that succeed over all of ``heights_mm``, pooled and per training seed (each seed's
+        letters at those heights summed)."""
+        if not len(heights_mm):
+            raise ValueError("heights_mm is empty: give at least one evaluated height [mm]")
+        per = [self.rate(model, h).per_seed for h in heights_mm]
+        return success_rate([(sum(p[k][0] for p in per), sum(p[k][1] for p in per)) for k in range(len(per[0]))])
+
     def f1(self, model: str, height_mm: float) -> np.ndarray:
         """The mean letter F1 per training seed, (n_training_seeds,)."""
         return np.array([np.mean([r[2] for r in seed]) for seed in self._rows(model, height_mm)])

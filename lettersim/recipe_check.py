@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from lettersim._io import atomic_write_text, writable_dir
-from lettersim.metrics import permutation_test, wilson_interval
+from lettersim.metrics import SuccessRate, permutation_test, success_rate
 from lettersim.models import TrainConfig
 from lettersim.paths import data_dir
 from lettersim.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
@@ -43,20 +43,8 @@ def recipe_tag(epochs: int | None, recipe: dict) -> str:
     return "_".join(f"{k}{v:g}" if isinstance(v, float) else f"{k}{v}" for k, v in items.items()) or "shipped"
 
 
-def _per_seed(letters_by_height: dict, heights: Sequence[float]) -> list[tuple[int, int]]:
-    """(letters_ok, n_letters) per training seed, pooled over ``heights``."""
-    n_seeds = len(letters_by_height[float(heights[0])])
-    return [
-        (
-            sum(r[0] for h in heights for r in letters_by_height[float(h)][k]),
-            sum(r[1] for h in heights for r in letters_by_height[float(h)][k]),
-        )
-        for k in range(n_seeds)
-    ]
-
-
-def _from_claims(model: str, protocol: Protocol, claims_path: Path) -> list[tuple[int, int]] | None:
-    """The shipped seeds' (ok, n) per training seed from claims.json, if it was made with ``protocol``."""
+def _from_claims(model: str, protocol: Protocol, claims_path: Path) -> SuccessRate | None:
+    """The shipped seeds' pooled rate from claims.json, if it was made with ``protocol``."""
     try:
         stored = json.loads(claims_path.read_text())["protocol"]
         same = stored["protocol"]["eval_seeds"] == protocol.eval_seeds
@@ -69,19 +57,14 @@ def _from_claims(model: str, protocol: Protocol, claims_path: Path) -> list[tupl
     if not same:
         return None
     n_seeds = len(per_height[0])
-    return [(sum(p[k]["successes"] for p in per_height), sum(p[k]["n"] for p in per_height)) for k in range(n_seeds)]
+    return success_rate(
+        [(sum(p[k]["successes"] for p in per_height), sum(p[k]["n"] for p in per_height)) for k in range(n_seeds)]
+    )
 
 
-def _summary(per_seed: list[tuple[int, int]]) -> dict:
-    ok, n = sum(s for s, _ in per_seed), sum(m for _, m in per_seed)
-    lo, hi = wilson_interval(ok, n)
-    return {
-        "successes": ok,
-        "n": n,
-        "rate": round(ok / n, 4) if n else 0.0,
-        "wilson95": [round(lo, 4), round(hi, 4)],
-        "per_training_seed": [round(s / m, 4) if m else 0.0 for s, m in per_seed],
-    }
+def _summary(rate: SuccessRate) -> dict:
+    """The record's form of a pooled rate: its per-seed shares as plain numbers (the permutation's units)."""
+    return rate.to_dict() | {"per_training_seed": [round(r, 4) for _, _, r, _, _ in rate.per_seed]}
 
 
 def check_recipe(
@@ -120,9 +103,8 @@ def check_recipe(
         source = f"{claims_path} (its protocol)"
         if shipped is None:
             ship = evaluate_seeds(seed_checkpoints((m,), seeds, shipped_seeds), protocol, folder / "_shipped", progress)
-            shipped, source = _per_seed(ship.letters[m], protocol.heights_mm), "the shipped seeds, evaluated"
-        mine = _per_seed(cand.letters[m], protocol.heights_mm)
-        a, b = _summary(mine), _summary(shipped)
+            shipped, source = ship.pooled(m, protocol.heights_mm), "the shipped seeds, evaluated"
+        a, b = _summary(cand.pooled(m, protocol.heights_mm)), _summary(shipped)
         p = permutation_test(a["per_training_seed"], b["per_training_seed"])
         mean_s = float(np.mean([s["wall_s"] for s in trained[i * len(seeds) : (i + 1) * len(seeds)]]))
         reaches = a["rate"] >= b["rate"] - MARGIN and (a["rate"] >= b["rate"] or p >= ALPHA)

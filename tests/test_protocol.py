@@ -128,3 +128,25 @@ def test_the_protocol_writes_on_the_device_it_names(seeds, tmp_path):
     assert ideal.letters["plt"][40.0][0][0][2] != r.letters["plt"][40.0][0][0][2]  # friction moves the letter
     with pytest.raises(ValueError, match="device = 'phantom' is not a device preset; allowed: ideal, touch"):
         Protocol(device="phantom")
+
+
+def test_pooled_sums_each_seeds_letters_over_the_heights():
+    from lettersim.protocol import ProtocolResult
+
+    # seed 0: 3/5 + 1/5 letters at 10 and 40 mm; seed 1: 0/5 + 5/5 (two evaluation seeds each)
+    letters = {
+        "plt": {
+            10.0: [[[2, 3, 0.9], [1, 2, 0.9]], [[0, 3, 0.5], [0, 2, 0.5]]],
+            40.0: [[[1, 3, 0.9], [0, 2, 0.9]], [[3, 3, 1.0], [2, 2, 1.0]]],
+        }
+    }
+    res = ProtocolResult(Protocol((10.0, 40.0), 2, 15.0), {"plt": ["a", "b"]}, letters)
+    both = res.pooled("plt", (10.0, 40.0))
+    assert (both.successes, both.n) == (9, 20)
+    assert [(k, n) for k, n, *_ in both.per_seed] == [(4, 10), (5, 10)]
+    one = res.pooled("plt", (40.0,))
+    assert (one.successes, one.n) == (6, 10) and one.to_dict() == res.rate("plt", 40.0).to_dict()
+    with pytest.raises(ValueError, match="heights_mm is empty"):
+        res.pooled("plt", ())
+    with pytest.raises(KeyError, match="25.0 mm was not evaluated"):
+        res.pooled("plt", (10.0, 25.0))
