@@ -68,6 +68,26 @@ def test_the_clock_token_reads_the_time_since_the_letter_began():
     assert np.abs(want - other).max() > 1e-4
 
 
+def test_a_chunk_from_the_last_sample_starts_there_and_the_stepper_agrees():
+    """from_last_sample: at the start the skip is the identity, so a decoder that outputs zeros gives
+    the slave's last sample in every chunk step; the NumPy stepper runs the same skip."""
+    model = ACTModel(ACTConfig(**{**SMALL_ACT.__dict__, "from_last_sample": True}), seed=0)
+    plain = ACTModel(SMALL_ACT, seed=0)
+    x = torch.randn(3, 4, 9)
+    with torch.no_grad():
+        np.testing.assert_allclose((model(x) - plain(x)).numpy(), x[:, -1:].expand(-1, 3, -1).numpy(), atol=1e-6)
+        model.skip.weight.mul_(0.5)  # a trained skip, not the identity
+    data = np.random.default_rng(1).standard_normal((2, 10, 9))
+    model.normaliser = model.fit_normaliser(data, data)
+    step = model.stepper()
+    step.reset(2)
+    for t in range(10):
+        step.cell_step(data[:, t])
+    np.testing.assert_allclose(step.last_chunk, model.chunks(data)[:, 9], atol=1e-5)
+    with pytest.raises(ValueError, match="from_last_sample = 1 must be True or False"):
+        ACTConfig(from_last_sample=1)
+
+
 def test_shapes_and_windows(small):
     model = ACTModel(SMALL_ACT)
     assert model(torch.zeros(5, 4, 9)).shape == (5, 3, 9)

@@ -65,6 +65,8 @@ class ACTConfig:
     temporal_ensemble_coeff: float = 0.01  # ACT: m = 0.01 in w_i = exp(-m i) (LeRobot's note on ACT's value)
     clock_token: bool = True  # not in ACT: one more token, the time since the letter began (module doc, the sweep)
     letter_s: float = 15.0  # the clock's scale: a demonstration is one 15 s letter (run_autonomous's letter_s)
+    from_last_sample: bool = False  # not in ACT: the chunk as a change from the slave's last sample (a linear
+    # skip from it, identity at the start, plus the decoder's output), as relative actions in later ACT variants
 
     def __post_init__(self) -> None:
         check_size("history_steps", self.history_steps, 1, 500)
@@ -84,8 +86,9 @@ class ACTConfig:
         check_range("kl_weight", self.kl_weight, 0.0, 1000.0, "(dimensionless)")
         check_range("dropout", self.dropout, 0.0, 0.9, "(probability)")
         check_range("temporal_ensemble_coeff", self.temporal_ensemble_coeff, 0.0, 10.0, "per chunk step")
-        if not isinstance(self.clock_token, bool):
-            raise ValueError(f"clock_token = {self.clock_token!r} must be True or False")
+        for name in ("clock_token", "from_last_sample"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be True or False")
         check_range("letter_s", self.letter_s, 0.1, 600.0, "s")
 
     @property
@@ -144,6 +147,11 @@ class ACTModel(SeqModel):
         dec_layer = nn.TransformerDecoderLayer(d, c.n_heads, c.dim_feedforward, c.dropout, batch_first=True)
         self.decoder = nn.TransformerDecoder(dec_layer, c.n_decoder_layers, norm=nn.LayerNorm(d))
         self.head = nn.Linear(d, N_FEATURES)
+        if c.from_last_sample:  # the master's chunk starts where the slave stands: identity, then learned
+            self.skip = nn.Linear(N_FEATURES, N_FEATURES)
+            with torch.no_grad():
+                self.skip.weight.copy_(torch.eye(N_FEATURES))
+                self.skip.bias.zero_()
         if c.use_vae:  # the CVAE's encoder: [CLS, slave now, k targets] -> mu, log sigma^2
             self.vae_cls = nn.Parameter(0.02 * torch.randn(1, d))
             self.vae_x_proj = nn.Linear(N_FEATURES, d)
@@ -176,7 +184,8 @@ class ACTModel(SeqModel):
         tokens = torch.cat([*parts, self.in_proj(x_hist)], dim=1) + self.enc_pos  # (B, n_tokens, d)
         memory = self.encoder(tokens)
         tgt = self.queries.expand(b, -1, -1)  # (B, k, d)
-        return self.head(self.decoder(tgt, memory))  # (B, k, 9)
+        out = self.head(self.decoder(tgt, memory))  # (B, k, 9)
+        return out + self.skip(x_hist[:, -1])[:, None] if self.config.from_last_sample else out
 
     def posterior(self, x_now: torch.Tensor, y_chunk: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The CVAE encoder: x_now (B, 9), y_chunk (B, k, 9) -> mu, log sigma^2, (B, latent) each."""

@@ -107,6 +107,7 @@ class TransformerNumpy:
         self.t0 = _layer_norm(q + sa(q, q), n1)  # the first layer's self-attention over the queries alone
         self.final = _norm(model.decoder.norm)
         self.head_w, self.head_b = _linear(model.head)
+        self.skip = _linear(model.skip) if c.from_last_sample else None
 
     def chunk(self, hist: np.ndarray, t_s: float = 0.0) -> np.ndarray:
         """hist (n, H, 9); t_s: seconds since the letter began (the clock token's input, if any)."""
@@ -127,4 +128,7 @@ class TransformerNumpy:
                 t = _layer_norm(t + sa(t, t), n1)
             t = _layer_norm(t + cross(t, x), n2)
             t = _layer_norm(t + ff(t), n3)
-        return _layer_norm(t, self.final) @ self.head_w + self.head_b
+        out = _layer_norm(t, self.final) @ self.head_w + self.head_b
+        if self.skip is not None:  # (n, 1, 9) @ (9, 9) per world: batch-invariant as the rest
+            out = out + (hist[:, -1:] @ self.skip[0] + self.skip[1])
+        return out
