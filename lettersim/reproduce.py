@@ -9,7 +9,9 @@ to ``data/results/`` and writes the README's results section from them), and the
 C1-C6 under Science's protocol into ``results/claims.json`` (``claims.measure_claims``; C1-C3 and
 C5 need the training seeds of ``python -m lettersim seeds``).
 ``--retrain`` trains CONV, MD and PLT afresh into ``results/models/`` first (about 8 min; with
-``--fast`` a few hundred updates, enough to run the pipeline, not to write well).
+``--fast`` a few hundred updates, enough to run the pipeline, not to write well). The paper's
+successors ACT and AR write beside them from their shipped checkpoints, when present
+(``per_model_successors``; ``table.md`` lists all five).
 """
 
 from __future__ import annotations
@@ -160,6 +162,14 @@ FAST_SWEEP = {"heights_mm": (10.0, 55.0), "seeds": 1, "duration_s": 15.0}
 FULL_SWEEP = {"heights_mm": (10.0, 25.0, 40.0, 55.0, 70.0, 85.0, 100.0), "seeds": 5, "duration_s": 45.0}
 
 
+SUCCESSORS = {"act": "ACT", "ar": "AR"}  # the paper's successors (models/act.py, ar.py): shipped, never retrained
+
+
+def successor_paths() -> dict[str, Path]:
+    """The successors' shipped checkpoints that exist (``data/models/{act,ar}.pt``), by model name."""
+    return {k: p for k in SUCCESSORS if (p := data_path("models", f"{k}.pt")).exists()}
+
+
 def checkpoint_paths(out: Path, fast: bool, retrain: bool) -> dict[str, Path]:
     if not retrain:
         return {name: data_path("models", f"{name}.pt") for name in ("conv", "md", "plt")}
@@ -181,9 +191,12 @@ def _autonomy(out: Path, fast: bool, retrain: bool) -> dict:
     paths = checkpoint_paths(out, fast, retrain)
     sweep = FAST_SWEEP if fast else FULL_SWEEP
     names = {"conv": "CONV", "md": "MD", "plt": "PLT"}
-    summaries, trials = height_sweep({names[k]: p for k, p in paths.items()}, progress=False, **sweep)
-    atomic_write_text(out / "table.md", table_markdown(summaries))
-    fig, axes = plt.subplots(3, len(sweep["heights_mm"]), figsize=(2.2 * len(sweep["heights_mm"]), 7), squeeze=False)
+    models = {names[k]: p for k, p in paths.items()} | {SUCCESSORS[k]: p for k, p in successor_paths().items()}
+    summaries, trials = height_sweep(models, progress=False, **sweep)
+    atomic_write_text(out / "table.md", table_markdown(summaries))  # the paper's three, then its successors
+    rows = len(trials)
+    fig, axes = plt.subplots(rows, len(sweep["heights_mm"]), figsize=(2.2 * len(sweep["heights_mm"]), 2.3 * rows))
+    axes = np.atleast_2d(axes)
     plotting.ink_grid(trials, axes=axes)
     _save_figure(fig, out / "ink_grid.png")
     plt.close(fig)
@@ -201,12 +214,17 @@ def _autonomy(out: Path, fast: bool, retrain: bool) -> dict:
     keys = ("f1_mean", "f1_std", "success_rate", "letters", "f1_whole_mean", "success_rate_whole", "force_mean_n")
     keys += ("theta_outside",)
 
-    def per_model(summ: dict) -> dict:
-        return {name: {h: {k: row[k] for k in keys} for h, row in s.items()} for name, s in summ.items()}
+    def per_model(summ: dict, only=None) -> dict:
+        return {
+            name: {h: {k: row[k] for k in keys} for h, row in s.items()}
+            for name, s in summ.items()
+            if only is None or name in only
+        }
 
     return {
         "sweep": dict(sweep),
-        "per_model": per_model(summaries),
+        "per_model": per_model(summaries, names.values()),
+        "per_model_successors": per_model(summaries, SUCCESSORS.values()),
         "per_model_plain": per_model(plain),
         "height_change_plt": change.to_dict(),
     }

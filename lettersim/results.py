@@ -36,6 +36,7 @@ def headline(summary: dict) -> dict:
         "sweep": auto["sweep"],
         "models": table(auto["per_model"]),
         "plain": table(auto["per_model_plain"]),
+        "successors": table(auto.get("per_model_successors", {})),  # ACT, AR (not yet in the README's section)
         "height_change_plt": {
             "from_mm": change["from_mm"],
             "to_mm": change["to_mm"],

@@ -39,6 +39,10 @@ def test_reproduce_writes_summary_and_figures(tmp_path):
     assert slave["gc1_nm"]["model"] == pytest.approx(139.0, rel=0.01)
     head = json.loads((out / "headline.json").read_text())
     assert head["fast"] is True and set(head["models"]) == set(head["plain"]) == {"CONV", "MD", "PLT"}
+    successors = {"ACT", "AR"} & {n.upper() for n in ("act", "ar") if (data_dir() / "models" / f"{n}.pt").exists()}
+    assert set(head["successors"]) == successors
+    table = (out / "table.md").read_text().splitlines()
+    assert [row.split("|")[1].strip() for row in table[2:]] == ["CONV", "MD", "PLT", *sorted(successors)]
     for png in ("touch_pair.png", "workspace.png"):
         assert (out / png).stat().st_size > 10_000
     claims = json.loads((out / "claims.json").read_text())

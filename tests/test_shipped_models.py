@@ -71,5 +71,28 @@ def test_shipped_history_is_what_this_code_trains(shipped, name, folder):
     np.testing.assert_allclose(again.val_loss[0], ck.history.val_loss[0], rtol=1e-4)  # before training
 
 
+SUCCESSORS = ("act", "ar")  # models/act.py, ar.py: trained by their own defaults (docs/act.md)
+
+
+@pytest.mark.parametrize("name", SUCCESSORS)
+def test_shipped_successor_is_its_default_training(shipped, name):
+    """data/models/{act,ar}.pt: `train --model NAME` with the model's own recipe (its window, no
+    input noise, AR's 800 updates) on the shipped dataset; its first 5 updates come back."""
+    ck = load_checkpoint(MODELS / f"{name}.pt", expect=name)
+    net = build_model(name, seed=0)
+    want = {"seed": 0, **net.train_config_changes()}
+    assert {k: getattr(ck.train_config, k) for k in want} == want
+    assert len(ck.history.train_loss) == ck.train_config.epochs
+    assert ck.meta["dataset"]["npz_sha256"] == file_sha256(DATASET.with_suffix(".npz")), (
+        f"the shipped dataset changed since data/models/{name}.pt was trained: "
+        f"run `python -m lettersim train --model {name} --data data/demos --out data/models/{name}.pt`"
+    )
+    summary = json.loads((MODELS / f"{name}.json").read_text())
+    assert summary["final_val_loss"] == pytest.approx(ck.history.final_val_loss)
+    again = fit(net, shipped, replace(ck.train_config, epochs=5), progress=False)
+    np.testing.assert_allclose(again.train_loss, ck.history.train_loss[:5], rtol=1e-4)
+
+
 def test_shipped_checkpoints_are_small():
-    assert sum(p.stat().st_size for p in MODELS.rglob("*.pt")) < 5e6
+    # the paper's three models x (shipped, plain, five seeds) and the two successors
+    assert sum(p.stat().st_size for p in MODELS.rglob("*.pt")) < 8e6

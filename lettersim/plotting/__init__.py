@@ -10,6 +10,7 @@ from lettersim.plotting.claims import claims_table, protocol_success
 from lettersim.plotting.common import channel_label
 from lettersim.plotting.explorer import ink_against_letter, period_panel, sweep_heatmap
 from lettersim.plotting.spectra import band_split_view, energy_bars, spectra
+from lettersim.plotting.successors import chunk_vs_truth, horizon_error
 from lettersim.plotting.sysid import md_bands, md_sweep, sysid_errors, sysid_fit, sysid_recording, sysid_residuals
 from lettersim.plotting.training import (
     held_inputs,
@@ -34,11 +35,13 @@ from lettersim.plotting.world import (
 __all__ = [
     "band_split_view",
     "channel_label",
+    "chunk_vs_truth",
     "claims_table",
     "closed_loop_envelope",
     "energy_bars",
     "height_change",
     "held_inputs",
+    "horizon_error",
     "image",
     "ink",
     "ink_against_letter",

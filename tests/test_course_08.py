@@ -1,0 +1,147 @@
+"""The course on notebook 08: student version, grading, each check (right and wrong), no leaked answers."""
+
+import nbformat
+import numpy as np
+import pytest
+from course_support import (
+    check_full_points,
+    check_no_points,
+    check_student_version,
+    grade_by_cli,
+    grade_student_version,
+    leaked,
+    text_before,
+)
+
+from lettersim.course import NOT_DONE, course_notebooks, exercises
+from lettersim.course import successor_checks as checks
+from lettersim.course.notebooks import NOTEBOOKS_DIR
+from lettersim.models.act import temporal_ensemble
+
+NB08 = NOTEBOOKS_DIR / "08_after_the_paper.ipynb"
+
+
+def test_student_version_stubs_every_solution():
+    check_student_version(NB08, n_regions=5, n_exercises=3)
+
+
+def test_notebook_points_are_the_checks_points():
+    nb = nbformat.read(NB08, as_version=4)
+    assert {e["id"]: e["max_points"] for e in exercises(nb)} == checks.POINTS
+    assert NB08 in course_notebooks()
+
+
+@pytest.fixture(scope="module")
+def graded_student(tmp_path_factory):
+    """Notebook 08's student version, written and graded by the CLI (executed once)."""
+    return grade_student_version(NB08, tmp_path_factory.mktemp("student08"))
+
+
+def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
+    _, executed, result = graded_student
+    assert result["error"] is None
+    check_no_points(result, executed, list(checks.POINTS), 7.0)
+
+
+def test_solution_notebook_gets_full_points(capsys):
+    check_full_points(grade_by_cli(NB08, capsys), 3, 7.0)
+
+
+def test_no_answer_is_printed_before_its_check(graded_student):
+    """What a student reads above each check (the text and the outputs of the untouched student
+    version) holds none of the measured figures the check compares."""
+    _, executed, _ = graded_student
+    nb = nbformat.read(executed, as_version=4)
+    cells = {e["id"]: e["cell"] for e in exercises(nb)}
+    k = checks.held_out()[2].shape[2]
+    first, last = checks.horizon_rmse(0)[0], checks.horizon_rmse(k - 1)[0]
+    old = checks.weight_rmse(checks.M_OLD)[0]
+    for gid, values in (("horizon", (first, last)), ("ensemble_weight", (old,))):
+        text = text_before(nb, cells[gid])
+        strings = [f"{v:.4f}" for v in values] + [f"{v * 1e3:.1f} mrad" for v in values]
+        assert not leaked(strings, text), gid
+
+
+# -- exercise 1: temporal ensembling, built ------------------------------------------------------
+
+
+def _newest_first(chunks, coeff):
+    return checks._newest_first(chunks, coeff)
+
+
+def test_ensemble_check():
+    right = checks.check_ensemble(temporal_ensemble)
+    assert right.passed and right.points == 3.0 and right.message.startswith("correct")
+    reversed_ = checks.check_ensemble(_newest_first)
+    assert not reversed_.passed and "reversed" in reversed_.message
+    plain_mean = checks.check_ensemble(lambda c, m: temporal_ensemble(c, 0.0))  # right only where m = 0
+    assert not plain_mean.passed and "Hint:" in plain_mean.message
+    newest = checks.check_ensemble(lambda c, m: c[:, :, 0])  # no ensembling: the newest chunk's next step
+    assert not newest.passed and "first row is right" in newest.message
+    assert "shape" in checks.check_ensemble(lambda c, m: c[:, :, 0, 0]).message
+    assert "raised ValueError" in checks.check_ensemble(lambda c, m: np.zeros(3).reshape(2, 2)).message
+    assert checks.check_ensemble(None).message.startswith(NOT_DONE)
+    assert checks.check_ensemble(lambda c, m: None).message.startswith(NOT_DONE)
+
+
+def test_ensemble_beside_draws_yours_or_nothing():
+    t, lib, yours = checks.ensemble_beside(temporal_ensemble)
+    np.testing.assert_array_equal(lib, yours)
+    assert np.isnan(checks.ensemble_beside(None)[2]).all() and len(t) == len(lib)
+    assert np.isnan(checks.ensemble_beside(lambda c, m: None)[2]).all()  # the student's stub
+
+
+# -- exercises 2 and 3: on the shipped ACT's held-out letters ------------------------------------
+
+
+@pytest.fixture(scope="module")
+def horizon():
+    k = checks.held_out()[2].shape[2]
+    return k, checks.horizon_rmse(0), checks.horizon_rmse(k - 1)
+
+
+def _outcome(new, ref):
+    from lettersim.course.verdict import compare_within_spread
+
+    return compare_within_spread(new, ref, checks.N_SE)
+
+
+def test_horizon_check(horizon):
+    k, (first, b_first), (last, b_last) = horizon
+    x, y, chunks = checks.held_out()
+    to_rad = checks.shipped_act().model.normaliser["y"].inverse
+    pred = to_rad(chunks[:, :-1, 0])[..., :3]
+    assert first == pytest.approx(float(np.sqrt(((pred - y[:, 1:, :3]) ** 2).mean())), rel=1e-12)
+    outcome = _outcome(b_last, b_first)
+    right = checks.check_horizon(outcome, first, last)
+    assert right.passed and right.points == 2.0 and right.message.startswith("correct")
+    for wrong in set(checks.CHOICES) - {outcome}:
+        v = checks.check_horizon(wrong, first, last)
+        assert not v.passed and "Hint:" in v.message
+    se = b_first.std(ddof=1) / np.sqrt(len(b_first))
+    assert checks.check_horizon(outcome, first + 1.5 * se, last).passed  # within the spread
+    assert not checks.check_horizon(outcome, first + 3 * se + 1e-5, last).passed
+    assert "mrad" in checks.check_horizon(outcome, first * 1e3, last).message
+    slip = checks.check_horizon(outcome, first, checks.horizon_rmse(k - 2)[0])
+    assert slip.passed or f"element {k - 2}" in slip.message  # the one-off slip is named unless the two tie
+    assert checks.check_horizon(None, None, None).message.startswith(NOT_DONE)
+    assert checks.check_horizon(outcome, None, last).message.startswith(NOT_DONE)
+    assert "finite numbers" in checks.check_horizon(outcome, float("nan"), last).message
+    assert "must be one of" in checks.check_horizon("bigger", first, last).message
+    with pytest.raises(ValueError, match="step = 50 is out of range"):
+        checks.horizon_rmse(k)
+
+
+def test_ensemble_weight_check():
+    (old, b_old), (base, b_base) = checks.weight_rmse(checks.M_OLD), checks.weight_rmse(checks.M_BASE)
+    outcome = _outcome(b_old, b_base)
+    right = checks.check_ensemble_weight(outcome, old)
+    assert right.passed and right.points == 2.0 and right.message.startswith("correct")
+    for wrong in set(checks.CHOICES) - {outcome}:
+        assert not checks.check_ensemble_weight(wrong, old).passed
+    if not checks._near(base, old, b_old):
+        assert "m = 0.01" in checks.check_ensemble_weight(outcome, base).message
+    assert "mrad" in checks.check_ensemble_weight(outcome, old * 1e3).message
+    assert checks.check_ensemble_weight(None, None).message.startswith(NOT_DONE)
+    assert checks.check_ensemble_weight(outcome, None).message.startswith(NOT_DONE)
+    assert "finite number" in checks.check_ensemble_weight(outcome, "a lot").message
