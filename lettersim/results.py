@@ -113,11 +113,15 @@ def _claim_lines(claims: dict) -> list[str]:
 def _sweep_lines(sw: dict) -> list[str]:
     taus = sw["tau_periods_s"]
     j = taus.index(0.02) if 0.02 in taus else 0
-    means = " / ".join(f"{row[j]:.2f}" for row in sw["f1_mean"])
+    strict = sw.get("score") == "strict"
+    means = " / ".join(
+        f"{row[j]:.2f}" + (f" ({share[j]:.0%})" if strict else "")
+        for row, share in zip(sw["f1_mean"], sw["success_rate"], strict=True)
+    )
     thetas = " / ".join(f"{t * 1e3:g}" for t in sw["theta_periods_s"])
     stds = [row[j] for row in sw["f1_std"]]
     score = sw.get("score", "whole-run registered F1 (before the strict score; not yet re-scored)")
-    score = "the strict score; in brackets the share of letters that succeed" if score == "strict" else score
+    score = "the strict score; in brackets the share of letters that succeed" if strict else score
     heights = "/".join(f"{h:g}" for h in sw["heights_mm"])
     return [
         f"Sampling periods (`data/sweep`, notebook 07; mean F1 at {heights} mm over "

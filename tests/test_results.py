@@ -112,3 +112,16 @@ def test_a_changed_claim_is_noticed(tmp_path):
     (tmp_path / "claims.json").write_text(json.dumps({"claims": [claim], "missing": []}))
     problem = readme_mismatch(readme, head, SWEEP)
     assert problem is not None and "**reproduced**" in problem
+
+
+def test_the_sweep_line_names_its_score_and_gives_shares_when_strict():
+    from lettersim.results import _sweep_lines
+
+    sw = {"tau_periods_s": [0.02, 0.2], "theta_periods_s": [0.02, 0.4], "seeds": [0, 1], "heights_mm": [25.0, 55.0]}
+    sw |= {"f1_mean": [[0.71, 0.5], [0.78, 0.6]], "f1_std": [[0.1, 0.1], [0.2, 0.1]]}
+    sw |= {"success_rate": [[0.25, 0.0], [0.5, 0.0]], "score": "strict"}
+    (line,) = _sweep_lines(sw)
+    assert "give 0.71 (25%) / 0.78 (50%)," in line and "the strict score; in brackets" in line
+    old = {k: v for k, v in sw.items() if k != "score"}  # cells made before the strict score
+    (line,) = _sweep_lines(old)
+    assert "give 0.71 / 0.78," in line and "before the strict score" in line
