@@ -229,12 +229,11 @@ def test_a_reference_cell_recomputes_bit_for_bit():
 
 
 def test_the_shipped_sweep_matches_this_codes_configuration_and_its_cells():
-    """data/sweep: made by the README's command on the shipped dataset, before the strict score.
-    Its cells say so (no "score" in their configuration: a rerun redoes them); given the strict
-    score's key, a rerun finds every cell done, so every other part of every cell's configuration
-    (periods, epochs, model and training configs, dataset hash, control parameters) is the one this
-    code would use, and summary.json is what its cells give. It retrains nothing: that the numbers
-    are this code's is test_a_reference_cell_recomputes_bit_for_bit's job."""
+    """data/sweep: made by the README's command on the shipped dataset, scored strictly. A rerun
+    finds every cell done, so every part of every cell's configuration (periods, epochs, model and
+    training configs, the score, dataset hash, control parameters) is the one this code would use,
+    and summary.json is what its cells give. It retrains nothing: that the numbers are this code's
+    is test_a_reference_cell_recomputes_bit_for_bit's job."""
     import tempfile
 
     from lettersim.data.dataset import file_sha256
@@ -255,15 +254,12 @@ def test_the_shipped_sweep_matches_this_codes_configuration_and_its_cells():
         copy = Path(tmp) / "sweep"
         shutil.copytree(shipped, copy)
         for path in copy.glob("cell_*.json"):
-            record = json.loads(path.read_text())
-            assert "score" not in record["config"], f"{path.name} is scored strictly: update this test"
-            record["config"]["score"] = SCORE
-            path.write_text(json.dumps(record))
+            assert json.loads(path.read_text())["config"]["score"] == SCORE, f"{path.name}: not the strict score"
         again = run_sweep(cfg, copy, backend="serial", data=DATA, progress=False)
     assert again["computed"] == [] and len(again["skipped"]) == len(cfg.cells)
     for key in ("f1", "f1_mean", "f1_std", "f1_seeds", "success_rate", "success_f1", "cells"):
         assert again[key] == summary[key], f"data/sweep/summary.json's {key} is not what its cell files give"
-    assert again["score"] != SCORE  # the summary says the cells were scored before the strict score
+    assert again["score"] == summary["score"] == SCORE
 
 
 def test_ctrl_c_stops_the_pool_and_says_how_far_it_got(tmp_path):
