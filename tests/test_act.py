@@ -79,11 +79,8 @@ def test_a_chunk_from_the_last_sample_starts_there_and_the_stepper_agrees():
         model.skip.weight.mul_(0.5)  # a trained skip, not the identity
     data = np.random.default_rng(1).standard_normal((2, 10, 9))
     model.normaliser = model.fit_normaliser(data, data)
-    step = model.stepper()
-    step.reset(2)
-    for t in range(10):
-        step.cell_step(data[:, t])
-    np.testing.assert_allclose(step.last_chunk, model.chunks(data)[:, 9], atol=1e-5)
+    _, chunks = _run(model.stepper(), data)
+    np.testing.assert_allclose(chunks[:, -1], model.chunks(data)[:, 9], atol=1e-5)
     with pytest.raises(ValueError, match="from_last_sample = 1 must be True or False"):
         ACTConfig(from_last_sample=1)
 

@@ -16,6 +16,7 @@ from course_support import (
 from lettersim.course import NOT_DONE, course_notebooks, exercises
 from lettersim.course import successor_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
+from lettersim.course.verdict import compare_within_spread, standard_error
 from lettersim.models.act import temporal_ensemble
 
 NB08 = NOTEBOOKS_DIR / "08_after_the_paper.ipynb"
@@ -66,7 +67,14 @@ def test_no_answer_is_printed_before_its_check(graded_student):
 
 
 def _newest_first(chunks, coeff):
-    return checks._newest_first(chunks, coeff)
+    """The slip a student makes: weight 1 on the newest chunk, exp(-m) less for each older one."""
+    n, t_len, k, f = chunks.shape
+    out = np.zeros((n, t_len, f))
+    for t in range(t_len):
+        ages = np.arange(min(t, k - 1) + 1)  # j, newest first
+        w = np.exp(-coeff * ages)
+        out[:, t] = np.einsum("j,njf->nf", w, chunks[:, t - ages, ages]) / w.sum()
+    return out
 
 
 def test_ensemble_check():
@@ -101,8 +109,6 @@ def horizon():
 
 
 def _outcome(new, ref):
-    from lettersim.course.verdict import compare_within_spread
-
     return compare_within_spread(new, ref, checks.N_SE)
 
 
@@ -118,7 +124,7 @@ def test_horizon_check(horizon):
     for wrong in set(checks.CHOICES) - {outcome}:
         v = checks.check_horizon(wrong, first, last)
         assert not v.passed and "Hint:" in v.message
-    se = b_first.std(ddof=1) / np.sqrt(len(b_first))
+    se = standard_error(b_first)
     assert checks.check_horizon(outcome, first + 1.5 * se, last).passed  # within the spread
     assert not checks.check_horizon(outcome, first + 3 * se + 1e-5, last).passed
     assert "mrad" in checks.check_horizon(outcome, first * 1e3, last).message

@@ -16,7 +16,7 @@ from scipy import signal
 
 from lettersim.control.filters import lowpass_coeffs
 from lettersim.course.shipped import demos, stack
-from lettersim.course.verdict import Verdict, not_done, standard_error
+from lettersim.course.verdict import Verdict, not_done, prediction_verdict, standard_error
 from lettersim.data.preprocess import band_split, g_low_rad_s
 from lettersim.spectrum import psd
 
@@ -87,10 +87,8 @@ def check_glow_share(prediction, g_low, tau_share_below, st_d_s: float = ST_D_S)
     per joint (Welch over the 45 shipped trials, as ``spectrum.energy_below``), and the prediction
     whether theta or tau keeps more energy below it (one of ``CHOICES``)."""
     pts = POINTS["glow_share"]
-    if prediction is None:
-        return not_done(f"predict which keeps more energy below g_LOW: one of {list(CHOICES)}", pts)
-    if prediction not in CHOICES:
-        return Verdict(False, f"{prediction!r}: the prediction must be one of {list(CHOICES)}", pts)
+    if (bad := prediction_verdict(prediction, CHOICES, "which keeps more energy below g_LOW", pts)) is not None:
+        return bad
     if g_low is None or tau_share_below is None:
         return not_done(f"compute g_low for st_d = {st_d_s * 1e3:g} ms and tau_share_below (one share per joint)", pts)
     right_g = g_low_rad_s(st_d_s)

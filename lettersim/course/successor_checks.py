@@ -15,7 +15,14 @@ import functools
 import numpy as np
 
 from lettersim.course.shipped import demos
-from lettersim.course.verdict import Verdict, block_means, compare_within_spread, not_done
+from lettersim.course.verdict import (
+    Verdict,
+    block_means,
+    compare_within_spread,
+    not_done,
+    prediction_verdict,
+    standard_error,
+)
 from lettersim.models.act import temporal_ensemble
 from lettersim.models.checkpoint import load_checkpoint
 from lettersim.models.net import slave_master_arrays
@@ -69,6 +76,14 @@ def _blocks(sq_err: np.ndarray) -> np.ndarray:
     return np.sqrt(np.concatenate([block_means(e, N_BLOCKS) for e in sq_err]))
 
 
+def _theta_rmse(pred_norm: np.ndarray, truth: np.ndarray) -> tuple[float, np.ndarray]:
+    """Normalised master predictions (n, T', 9) against the master's theta (n, T', 3) [rad]: (RMSE
+    over the held-out trials [rad], per block [rad])."""
+    pred = shipped_act().model.normaliser["y"].inverse(pred_norm)[..., :3]
+    sq = ((pred - truth) ** 2).mean(axis=-1)  # (n, T')
+    return float(np.sqrt(sq.mean())), _blocks(sq)
+
+
 def horizon_rmse(step: int) -> tuple[float, np.ndarray]:
     """The chunk's theta error ``step`` model periods ahead (0: the next 20 ms): (RMSE over the
     held-out trials [rad], per block [rad]). Element j of the chunk made at t is the master at t + 1 + j."""
@@ -76,18 +91,14 @@ def horizon_rmse(step: int) -> tuple[float, np.ndarray]:
     k = chunks.shape[2]
     if not 0 <= step < k:
         raise ValueError(f"step = {step} is out of range; allowed: 0 .. {k - 1} (the chunk's k = {k} steps)")
-    pred = shipped_act().model.normaliser["y"].inverse(chunks[:, : x.shape[1] - 1 - step, step])[..., :3]
-    sq = ((pred - y[:, 1 + step :, :3]) ** 2).mean(axis=-1)  # (n, T - 1 - step)
-    return float(np.sqrt(sq.mean())), _blocks(sq)
+    return _theta_rmse(chunks[:, : x.shape[1] - 1 - step, step], y[:, 1 + step :, :3])
 
 
 def weight_rmse(coeff: float) -> tuple[float, np.ndarray]:
     """The executed (temporally ensembled, weight ``coeff``) theta error against the master's next
     sample over the held-out trials: (RMSE [rad], per block [rad])."""
-    x, y, chunks = held_out()
-    ens = shipped_act().model.normaliser["y"].inverse(temporal_ensemble(chunks.astype(float), coeff))[..., :3]
-    sq = ((ens[:, :-1] - y[:, 1:, :3]) ** 2).mean(axis=-1)
-    return float(np.sqrt(sq.mean())), _blocks(sq)
+    _, y, chunks = held_out()
+    return _theta_rmse(temporal_ensemble(chunks.astype(float), coeff)[:, :-1], y[:, 1:, :3])
 
 
 def _number(value) -> float | None:
@@ -99,8 +110,7 @@ def _number(value) -> float | None:
 
 
 def _near(value: float, ref: float, blocks: np.ndarray) -> bool:
-    se = blocks.std(ddof=1) / np.sqrt(len(blocks))
-    return abs(value - ref) <= max(N_SE * se, FLOOR)
+    return abs(value - ref) <= max(N_SE * standard_error(blocks), FLOOR)
 
 
 # -- exercise 1: temporal ensembling, built ---------------------------------------------------------
@@ -136,23 +146,12 @@ def check_ensemble(fn) -> Verdict:
             hint = "row t averages chunk[t - j, j] over j = 0 .. min(t, k - 1): every chunk that predicted step t + 1"
             if np.allclose(got[:, 0], want[:, 0], atol=1e-9) and not np.allclose(got[:, -1], want[:, -1], atol=1e-9):
                 hint = "the first row is right, later ones not: " + hint
-            if m and np.allclose(got, _newest_first(chunks, m), rtol=0, atol=1e-9):
+            if m and np.allclose(got, temporal_ensemble(chunks, -m), rtol=0, atol=1e-9):  # newest weighted 1
                 hint = (
                     "the weights are reversed: ACT gives the oldest chunk (largest j) weight 1, each newer exp(-m) less"
                 )
             return Verdict(False, f"not quite for N, T, k, F = {n, t, k, f}, m = {m}. Hint: {hint}", pts)
     return Verdict(True, f"correct: your ensemble equals the library's on {len(ENSEMBLE_CASES)} cases", pts)
-
-
-def _newest_first(chunks: np.ndarray, coeff: float) -> np.ndarray:
-    """The usual slip: weight 1 on the newest chunk, exp(-m) less for each older one."""
-    n, t_len, k, f = chunks.shape
-    out = np.zeros((n, t_len, f))
-    for t in range(t_len):
-        ages = np.arange(min(t, k - 1) + 1)  # j, newest first
-        w = np.exp(-coeff * ages)
-        out[:, t] = np.einsum("j,njf->nf", w, chunks[:, t - ages, ages]) / w.sum()
-    return out
 
 
 def ensemble_beside(fn, case: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -172,10 +171,8 @@ def check_horizon(prediction, theta_rmse_first, theta_rmse_last) -> Verdict:
     (k steps ahead) over the held-out trials [rad], and the prediction whether the last is
     "larger", "same" or "smaller" than the first (a tie: within two standard errors over blocks)."""
     pts = POINTS["horizon"]
-    if prediction is None:
-        return not_done(f"predict the last step's error against the first's: one of {list(CHOICES)}", pts)
-    if prediction not in CHOICES:
-        return Verdict(False, f"{prediction!r}: the prediction must be one of {list(CHOICES)}", pts)
+    if (bad := prediction_verdict(prediction, CHOICES, "the last step's error against the first's", pts)) is not None:
+        return bad
     first, last = _number(theta_rmse_first), _number(theta_rmse_last)
     if theta_rmse_first is None or theta_rmse_last is None:
         return not_done("compute theta_rmse_first and theta_rmse_last [rad]", pts)
@@ -216,10 +213,9 @@ def check_ensemble_weight(prediction, theta_rmse_old) -> Verdict:
     """Exercise 3: the executed theta error over the held-out trials with m = ``M_OLD`` [rad], and the
     prediction whether it is "larger", "same" or "smaller" than with ACT's m = ``M_BASE``."""
     pts = POINTS["ensemble_weight"]
-    if prediction is None:
-        return not_done(f"predict the error with m = {M_OLD:g} against m = {M_BASE:g}: one of {list(CHOICES)}", pts)
-    if prediction not in CHOICES:
-        return Verdict(False, f"{prediction!r}: the prediction must be one of {list(CHOICES)}", pts)
+    what = f"the error with m = {M_OLD:g} against m = {M_BASE:g}"
+    if (bad := prediction_verdict(prediction, CHOICES, what, pts)) is not None:
+        return bad
     if theta_rmse_old is None:
         return not_done(f"compute theta_rmse_old [rad], the ensemble's error with m = {M_OLD:g}", pts)
     got = _number(theta_rmse_old)

@@ -11,7 +11,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["NOT_DONE", "Verdict", "block_means", "compare_within_spread", "not_done", "standard_error"]
+__all__ = [
+    "NOT_DONE",
+    "Verdict",
+    "block_means",
+    "compare_within_spread",
+    "not_done",
+    "prediction_verdict",
+    "standard_error",
+]
 
 NOT_DONE = "not done yet"  # how every check's message starts while the answer is missing
 
@@ -37,6 +45,16 @@ class Verdict:
 def not_done(what: str, max_points: float) -> Verdict:
     """The verdict of an exercise whose answer is still missing: no points, no error."""
     return Verdict(False, f"{NOT_DONE}: {what}", max_points, done=False)
+
+
+def prediction_verdict(prediction, choices, what: str, max_points: float) -> Verdict | None:
+    """The verdict on a prediction that is missing (``not done yet``: "predict <what>: one of ...")
+    or not one of ``choices``; None when it is one of them and the check goes on."""
+    if prediction is None:
+        return not_done(f"predict {what}: one of {list(choices)}", max_points)
+    if prediction not in choices:
+        return Verdict(False, f"{prediction!r}: the prediction must be one of {list(choices)}", max_points)
+    return None
 
 
 def block_means(values: np.ndarray, n_blocks: int = 5) -> np.ndarray:
