@@ -19,12 +19,11 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy import stats as sps
 
 from lettersim import spectrum
 from lettersim.data import Dataset, g_low_rad_s
 from lettersim.experiments import height_change
-from lettersim.metrics import permutation_test
+from lettersim.metrics import permutation_test, t_interval
 from lettersim.params import LONG_PERIOD_S, PAPER_MASTER, PAPER_SLAVE
 from lettersim.paths import data_path
 from lettersim.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints
@@ -135,7 +134,7 @@ def claim_c2(result, heights_mm=INTERPOLATED_MM) -> Claim:
         f"(CONV {f1['conv'].mean():.2f}, p = {p_capture:.3f}); MD's success {rate['md'].mean():.0%} "
         f"(PLT {rate['plt'].mean():.0%}, p = {p_short:.3f}), over training seeds",
         float(f1["md"].mean()),
-        _t_interval(f1["md"]),
+        t_interval(f1["md"]),
         *_seeds(result, "md"),
         verdict,
         f"captures (F1 above CONV's, p < {P_SIGNIFICANT}): {'yes' if captures else 'no'}; imperfect "
@@ -194,19 +193,11 @@ def claim_c4(theta_share: np.ndarray, tau_share: np.ndarray, cutoff_rad_s: float
     )
 
 
-def _t_interval(x: np.ndarray) -> list:
-    x = np.asarray(x, float)
-    if len(x) < 2:
-        return [float("nan"), float("nan")]
-    half = sps.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))
-    return [float(x.mean() - half), float(x.mean() + half)]
-
-
 def claim_c5(dtheta2_rad: np.ndarray, dtau2_rel: np.ndarray, n_eval_seeds: int, from_to_mm=(55.0, 40.0)) -> Claim:
     """C5: after a sudden height change the angle changes, the torque scarcely. Per PLT training
     seed (n,): the mean change of theta2 [rad] and of tau_res2 relative to the writing torque."""
     dth, dta = np.asarray(dtheta2_rad, float), np.abs(np.asarray(dtau2_rel, float))
-    ci_th, ci_ta = _t_interval(dth), _t_interval(dta)
+    ci_th, ci_ta = t_interval(dth), t_interval(dta)
     angle = bool(np.isfinite(ci_th).all() and (ci_th[0] > 0 or ci_th[1] < 0))
     scarcely = bool(np.isfinite(ci_ta).all() and ci_ta[1] < SCARCELY)
     verdict = "reproduced" if angle and scarcely else ("partly" if angle or scarcely else "not reproduced")

@@ -71,8 +71,9 @@ def test_the_clock_token_reads_the_time_since_the_letter_began():
 def test_a_chunk_from_the_last_sample_starts_there_and_the_stepper_agrees():
     """from_last_sample: at the start the skip is the identity, so a decoder that outputs zeros gives
     the slave's last sample in every chunk step; the NumPy stepper runs the same skip."""
-    model = ACTModel(ACTConfig(**{**SMALL_ACT.__dict__, "from_last_sample": True}), seed=0)
-    plain = ACTModel(SMALL_ACT, seed=0)
+    assert SMALL_ACT.from_last_sample  # the default
+    model = ACTModel(SMALL_ACT, seed=0)
+    plain = ACTModel(ACTConfig(**{**SMALL_ACT.__dict__, "from_last_sample": False}), seed=0)
     x = torch.randn(3, 4, 9)
     with torch.no_grad():
         np.testing.assert_allclose((model(x) - plain(x)).numpy(), x[:, -1:].expand(-1, 3, -1).numpy(), atol=1e-6)
@@ -96,7 +97,7 @@ def test_shapes_and_windows(small):
     s = model.prepare(x, y)
     t = x.shape[1] - 1
     assert s["x"].shape == s["y"].shape == (6, 3 + t + 2, 9) and s["pad"].shape == (6, 3 + t + 2)
-    assert model.train_config_changes() == {"window_len": 6, "input_noise": 0.0}
+    assert model.train_config_changes() == {"window_len": 6, "input_noise": 0.1}
     # a window's inputs end at the sample whose next master is the chunk's first target
     trial, start = torch.tensor([1]), torch.tensor([100])
     norm = model.normaliser
@@ -236,5 +237,5 @@ def test_cli_trains_and_the_checkpoint_loads_by_itself(small, tmp_path, capsys):
     capsys.readouterr()
     ck = load_checkpoint(out)
     assert isinstance(ck.model, ACTModel) and ck.train_config.window_len == 59  # H + k - 1 of the defaults
-    assert ck.train_config.input_noise == 0.0 and ck.model.config.clock_token
+    assert ck.train_config.input_noise == 0.1 and ck.model.config.clock_token and ck.model.config.from_last_sample
     assert build_model("act").config == ACTConfig()

@@ -80,9 +80,10 @@ def test_protocol_rejects_bad_values(kw, match):
 
 
 def test_an_act_seed_resumes_with_its_own_recipe(tmp_path):
-    """ACT trains without input noise (its train_config_changes): the resume check must use that recipe."""
+    """ACT trains with its own input noise, 0.1, not the LSTMs' 0.3 (its train_config_changes): the resume
+    check must use that recipe."""
     first = train_seeds(("act",), (0,), tmp_path, epochs=2, progress=False)
-    assert first[0]["input_noise"] == 0.0
+    assert first[0]["input_noise"] == 0.1
     again = train_seeds(("act",), (0,), tmp_path, epochs=2, progress=False)
     assert again[0].get("kept") is True
     with pytest.raises(ValueError, match="model = 'gpt'"):

@@ -94,5 +94,6 @@ def test_shipped_successor_is_its_default_training(shipped, name):
 
 
 def test_shipped_checkpoints_are_small():
-    # the paper's three models x (shipped, plain, five seeds) and the two successors
-    assert sum(p.stat().st_size for p in MODELS.rglob("*.pt")) < 8e6
+    # the paper's three models x (shipped, plain, five seeds) and the two successors x (shipped, five
+    # seeds): about 11 MB, ACT's checkpoints 1 MB each (a transformer of 0.25 M float32 weights)
+    assert sum(p.stat().st_size for p in MODELS.rglob("*.pt")) < 12e6

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from lettersim.metrics import permutation_test, success_rate, wilson_interval
+from lettersim.metrics import permutation_test, success_rate, t_interval, wilson_interval
 
 
 def test_wilson_matches_published_values():
@@ -73,3 +73,10 @@ def test_permutation_random_when_large_and_seeded():
         permutation_test([np.nan, 1], [0, 1])
     with pytest.raises(ValueError, match="both samples need values"):
         permutation_test([], [0, 1])
+
+
+def test_t_interval_is_students_for_the_mean_and_nan_without_spread():
+    # mean 2, sd 1, n 3: half-width t(0.975, 2) / sqrt(3) = 4.3027 / 1.7321
+    np.testing.assert_allclose(t_interval([1.0, 2.0, 3.0]), [2 - 2.48414, 2 + 2.48414], atol=1e-4)
+    np.testing.assert_allclose(t_interval([1.0, 2.0, 3.0], confidence=0.9), [2 - 1.68585, 2 + 1.68585], atol=1e-4)
+    assert np.isnan(t_interval([5.0])).all()

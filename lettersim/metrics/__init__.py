@@ -17,7 +17,7 @@ from lettersim.metrics.letter import (
     registered_letter_score,
     stroke_samples,
 )
-from lettersim.metrics.stats import SuccessRate, permutation_test, success_rate, wilson_interval
+from lettersim.metrics.stats import SuccessRate, permutation_test, success_rate, t_interval, wilson_interval
 from lettersim.metrics.strict import (
     Criteria,
     LetterVerdict,
@@ -52,6 +52,7 @@ __all__ = [
     "score_run",
     "stroke_samples",
     "success_rate",
+    "t_interval",
     "teleop_report",
     "wilson_interval",
     "writing_force",

@@ -15,8 +15,9 @@ from dataclasses import dataclass
 from statistics import NormalDist
 
 import numpy as np
+from scipy import stats as sps
 
-__all__ = ["SuccessRate", "permutation_test", "success_rate", "wilson_interval"]
+__all__ = ["SuccessRate", "permutation_test", "success_rate", "t_interval", "wilson_interval"]
 
 MAX_EXACT_LABELINGS = 20_000  # above this the permutation test draws its labelings at random
 
@@ -114,3 +115,13 @@ def permutation_test(a, b, n_resamples: int = 10_000, seed: int = 0) -> float:
         s = pooled[rng.permutation(len(pooled))[: len(a)]].sum()
         hits += abs(s / len(a) - (total - s) / len(b)) >= observed - tol
     return (hits + 1) / (n_resamples + 1)  # the observed labeling counts once
+
+
+def t_interval(x, confidence: float = 0.95) -> list[float]:
+    """Student's t interval [lo, hi] for the mean of ``x`` (1-D, e.g. one figure per training seed);
+    [nan, nan] with fewer than two values (no spread to say anything with)."""
+    x = np.asarray(x, float)
+    if len(x) < 2:
+        return [float("nan"), float("nan")]
+    half = sps.t.ppf(0.5 + confidence / 2, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))
+    return [float(x.mean() - half), float(x.mean() + half)]

@@ -22,7 +22,10 @@ Deviations from ACT kept on purpose: positional embeddings are added once to the
 at every attention layer as in DETR/ACT, so torch's stock transformer layers can be used; the
 ``clock_token`` (on by default; the sweep in docs/act.md) adds one token, the time since the letter began
 (t / letter_s): ACT reads the task's phase from its camera images, an LSTM from a state it
-builds up from its reset, and a window of H samples of an arm standing still tells neither.
+builds up from its reset, and a window of H samples of an arm standing still tells neither; and
+``from_last_sample`` (on by default): the chunk is a learned skip from the slave's last sample (the
+identity at the start) plus the decoder's output, trained with input noise 0.1, without which the
+decoder under-fits the near steps and the letter's crossbar lands low (docs/act.md, five seeds).
 The stepper runs the same weights in NumPy float32 (``TransformerNumpy``), batch-invariant.
 """
 
@@ -65,8 +68,9 @@ class ACTConfig:
     temporal_ensemble_coeff: float = 0.01  # ACT: m = 0.01 in w_i = exp(-m i) (LeRobot's note on ACT's value)
     clock_token: bool = True  # not in ACT: one more token, the time since the letter began (module doc, the sweep)
     letter_s: float = 15.0  # the clock's scale: a demonstration is one 15 s letter (run_autonomous's letter_s)
-    from_last_sample: bool = False  # not in ACT: the chunk as a change from the slave's last sample (a linear
-    # skip from it, identity at the start, plus the decoder's output), as relative actions in later ACT variants
+    from_last_sample: bool = True  # not in ACT: the chunk as a change from the slave's last sample (a linear
+    # skip from it, identity at the start, plus the decoder's output), as relative actions in later ACT variants;
+    # with input noise 0.1 (train_config_changes) five training seeds write 93 % at 10/40/70 mm (docs/act.md)
 
     def __post_init__(self) -> None:
         check_size("history_steps", self.history_steps, 1, 500)
@@ -166,9 +170,10 @@ class ACTModel(SeqModel):
 
     def train_config_changes(self) -> dict:
         """A training window is one sample (H inputs, whose last step is the first of the k targets');
-        no input noise: it is there to stop the LSTMs copying the slave one step ahead, ACT's chunk
-        asks for 1 s ahead, and the sweep (docs/act.md) scored ACT better without it."""
-        return {"window_len": self.config.history_steps + self.config.chunk_steps - 1, "input_noise": 0.0}
+        input noise 0.1, not the LSTMs' 0.3: with the skip from the slave's last sample the chunk's
+        first steps are nearly the input, and without noise ACT learns to copy it (0 of 18 letters,
+        docs/act.md); 0.3 blurs the start of the letter (8 of 18), 0.1 writes (five seeds, 93 %)."""
+        return {"window_len": self.config.history_steps + self.config.chunk_steps - 1, "input_noise": 0.1}
 
     def forward(
         self, x_hist: torch.Tensor, z: torch.Tensor | None = None, t_s: torch.Tensor | None = None
