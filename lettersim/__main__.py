@@ -1,6 +1,6 @@
 """Command line: ``python -m lettersim COMMAND``, one per stage (``--help`` lists them).
 
-bench, claims, collect, course, evaluate, export, protocol, reproduce, score, seeds, sweep, sysid, train.
+bench, benchmark, claims, collect, course, evaluate, export, protocol, reproduce, score, seeds, sweep, sysid, train.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from pathlib import Path
 
 from lettersim._io import NotWritableError, atomic_write_text, writable_dir
 from lettersim.bench import BENCHES
+from lettersim.benchmark import BENCHMARK_MODELS, benchmark_table, measure_benchmark
 from lettersim.claims import measure_claims
 from lettersim.collect import collect
 from lettersim.conditions import CONDITIONS, NOISES, run_conditions
@@ -367,6 +368,26 @@ def _claims(args: argparse.Namespace) -> int:
     return 0
 
 
+def _benchmark(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    writable_dir(out.parent)
+    try:
+        bench = measure_benchmark(
+            args.fast, args.seeds_dir, out.parent / f"{out.stem}_cache", args.models, progress=not args.json
+        )
+    except FileNotFoundError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    atomic_write_text(out, json.dumps(bench, indent=1) + "\n")
+    if args.json:
+        verdicts = {m: {g: r["verdict"] for g, r in rows.items()} for m, rows in bench["groups"].items()}
+        print(json.dumps({"out": str(out), "verdicts": verdicts}))
+    else:
+        print("\n".join(benchmark_table(bench)))
+        print(f"wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m lettersim", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -514,6 +535,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds-dir", default=None, help="training seeds (default: models/seeds/ in lettersim.data_dir())")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_claims)
+    p = sub.add_parser("benchmark", help="Successors: all five models' training seeds under Science's protocol")
+    p.add_argument("--out", default="results/benchmark.json", help="JSON file (a _cache folder goes beside it)")
+    p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+    p.add_argument("--models", nargs="+", choices=list(MODELS), default=list(BENCHMARK_MODELS))
+    p.add_argument("--seeds-dir", default=None, help="training seeds (default: models/seeds/ in lettersim.data_dir())")
+    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    p.set_defaults(func=_benchmark)
     p = sub.add_parser("conditions", help="Science §4: Q1-Q4 under {ideal, touch} x {today, varied} x input noise")
     p.add_argument("--conditions", nargs="+", choices=list(CONDITIONS), default=list(CONDITIONS))
     p.add_argument("--noises", type=float, nargs="+", default=list(NOISES), help="input noises (default 0 0.3)")

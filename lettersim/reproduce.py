@@ -11,7 +11,8 @@ C5 need the training seeds of ``python -m lettersim seeds``).
 ``--retrain`` trains CONV, MD and PLT afresh into ``results/models/`` first (about 8 min; with
 ``--fast`` a few hundred updates, enough to run the pipeline, not to write well). The paper's
 successors ACT and AR write beside them from their shipped checkpoints, when present
-(``per_model_successors``; ``table.md`` lists all five).
+(``per_model_successors``; ``table.md`` lists all five), and all five models' training seeds
+make the successors' benchmark, ``results/benchmark.json`` (``benchmark.measure_benchmark``).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import numpy as np
 
 from lettersim import spectrum
 from lettersim._io import atomic_write, atomic_write_text
+from lettersim.benchmark import measure_benchmark
 from lettersim.claims import measure_claims
 from lettersim.data import Dataset, g_low_rad_s
 from lettersim.experiments import height_change, height_sweep, table_markdown
@@ -247,6 +249,15 @@ def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = F
         "verdicts": {c["id"]: c["verdict"] for c in claims["claims"]},
     }
     atomic_write_text(out / "claims.json", json.dumps(claims, indent=1) + "\n")
+    try:  # the same cache: CONV, MD and PLT's seeds were evaluated for the claims just now
+        bench = measure_benchmark(fast, cache=out / "claims_cache")
+    except FileNotFoundError as err:
+        summary["stages"]["benchmark"] = {"missing": str(err)}
+    else:
+        summary["stages"]["benchmark"] = {
+            "verdicts": {m: {g: r["verdict"] for g, r in rows.items()} for m, rows in bench["groups"].items()}
+        }
+        atomic_write_text(out / "benchmark.json", json.dumps(bench, indent=1) + "\n")
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
     atomic_write_text(out / "headline.json", json.dumps(headline(summary), indent=1) + "\n")
     return summary

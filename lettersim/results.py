@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 
 from lettersim._io import atomic_write_text
+from lettersim.benchmark import benchmark_table
 from lettersim.params import TRAINED_HEIGHTS_MM
 
 __all__ = ["BEGIN", "END", "headline", "readme_mismatch", "readme_section", "update_readme"]
@@ -64,9 +65,12 @@ def _model_table(models: dict) -> list[str]:
     return lines
 
 
-def readme_section(head: dict, sweep_summary: dict | None = None, claims: dict | None = None) -> str:
+def readme_section(
+    head: dict, sweep_summary: dict | None = None, claims: dict | None = None, bench: dict | None = None
+) -> str:
     """The README's results section (Markdown, between the markers); with ``claims`` (``claims.json``),
-    the paper's claims under Science's protocol first."""
+    the paper's claims under Science's protocol first, then with ``bench`` (``benchmark.json``) the
+    five models' benchmark."""
     s = head["sweep"]
     lines = [
         f"Measured (`python -m lettersim reproduce`: {s['seeds']} evaluation seeds × {s['duration_s']:g} s = "
@@ -90,9 +94,27 @@ def readme_section(head: dict, sweep_summary: dict | None = None, claims: dict |
         ]
     if sweep_summary is not None:
         lines += ["", *_sweep_lines(sweep_summary)]
-    if claims is not None:
-        lines = [*_claim_lines(claims), "", "One training seed (the shipped checkpoints):", "", *lines]
+    first = [*(_claim_lines(claims) if claims is not None else []), *(_bench_lines(bench) if bench is not None else [])]
+    if first:
+        lines = [*first, "", "One training seed (the shipped checkpoints):", "", *lines]
     return "\n".join(lines)
+
+
+def _bench_lines(bench: dict) -> list[str]:
+    p = bench["protocol"]
+    seeds = max(p["n_training_seeds"].values())
+    per = int(p["protocol"]["duration_s"] // 15) * p["protocol"]["eval_seeds"]
+    c = next(iter(bench["height_change"].values()))
+    return [
+        "",
+        f"The paper's models and their successors (`python -m lettersim benchmark`; {seeds} training seeds × "
+        f"{per} letters per height, strict score, success pooled with Wilson 95 % intervals and judged by the "
+        "claims' rules; p: a permutation test against PLT on the per-seed shares; the sudden height change "
+        f"{c['from_mm']:g} → {c['to_mm']:g} mm of every training seed: how many write on through it, and τ2's change "
+        "relative to the writing torque):",
+        "",
+        *benchmark_table(bench),
+    ]
 
 
 def _claim_lines(claims: dict) -> list[str]:
@@ -138,16 +160,16 @@ def _split(text: str) -> tuple[str, str, str]:
     return before, middle, after
 
 
-def _load(headline_path: Path, sweep_summary_path: Path | None) -> tuple[dict, dict | None, dict | None]:
-    """The headline, the sweep's summary and the claims (``claims.json`` beside the headline), if there."""
+def _load(headline_path: Path, sweep_summary_path: Path | None) -> tuple[dict, dict | None, dict | None, dict | None]:
+    """The headline, the sweep's summary, the claims and the benchmark (``claims.json``, ``benchmark.json``
+    beside the headline), those that are there."""
     head = json.loads(Path(headline_path).read_text())
-    sweep = claims = None
+    sweep = None
     if sweep_summary_path is not None and Path(sweep_summary_path).exists():
         sweep = json.loads(Path(sweep_summary_path).read_text())
-    claims_path = Path(headline_path).with_name("claims.json")
-    if claims_path.exists():
-        claims = json.loads(claims_path.read_text())
-    return head, sweep, claims
+    beside = [Path(headline_path).with_name(n) for n in ("claims.json", "benchmark.json")]
+    claims, bench = (json.loads(p.read_text()) if p.exists() else None for p in beside)
+    return head, sweep, claims, bench
 
 
 def update_readme(readme: str | Path, headline_path: str | Path, sweep_summary_path: str | Path | None = None) -> bool:

@@ -6,7 +6,9 @@ from pathlib import Path
 import pytest
 
 from lettersim.__main__ import main
+from lettersim.benchmark import BENCHMARK_MODELS
 from lettersim.paths import data_dir
+from lettersim.protocol import TRAINING_SEEDS, seed_checkpoint
 
 
 def test_bench_sim_prints_one_json_line(capsys):
@@ -53,6 +55,15 @@ def test_reproduce_writes_summary_and_figures(tmp_path):
     for c in claims["claims"]:
         assert c["verdict"] in ("reproduced", "partly", "not reproduced") and len(c["interval"]) == 2, c
     assert summary["stages"]["claims"]["verdicts"] == {c["id"]: c["verdict"] for c in claims["claims"]}
+    five = all(seed_checkpoint(m, k).exists() for m in BENCHMARK_MODELS for k in TRAINING_SEEDS)
+    if five:  # the successors' benchmark: every model's seeds, the claims' FAST protocol
+        bench = json.loads((out / "benchmark.json").read_text())
+        assert bench["fast"] is True and set(bench["groups"]) == set(BENCHMARK_MODELS)
+        verdicts = {m: {g: r["verdict"] for g, r in rows.items()} for m, rows in bench["groups"].items()}
+        assert summary["stages"]["benchmark"]["verdicts"] == verdicts
+    else:
+        assert "training seeds of" in summary["stages"]["benchmark"]["missing"]
+        assert not (out / "benchmark.json").exists()
     assert not list(out.glob(".*.tmp"))  # atomic writes leave no temporaries
 
 
@@ -84,6 +95,7 @@ WRITERS = {
     "seeds": (["--out", "{out}", "--models", "plt"], "lettersim.protocol.train_and_save"),
     "protocol": (["--out", "{out}/protocol.json"], "lettersim.__main__.evaluate_seeds"),
     "claims": (["--out", "{out}/claims.json", "--fast"], "lettersim.__main__.measure_claims"),
+    "benchmark": (["--out", "{out}/benchmark.json", "--fast"], "lettersim.__main__.measure_benchmark"),
 }
 
 
