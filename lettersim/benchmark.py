@@ -27,7 +27,15 @@ from lettersim.metrics import permutation_test, t_interval
 from lettersim.params import TRAINED_HEIGHTS_MM
 from lettersim.protocol import TRAINING_SEEDS, Protocol, ProtocolResult, evaluate_seeds, seed_checkpoints
 
-__all__ = ["BENCHMARK_MODELS", "HEIGHT_GROUPS", "benchmark_table", "group_rates", "measure_benchmark", "verdict"]
+__all__ = [
+    "BENCHMARK_MODELS",
+    "HEIGHT_GROUPS",
+    "against_plt",
+    "benchmark_table",
+    "group_rates",
+    "measure_benchmark",
+    "verdict",
+]
 
 BENCHMARK_MODELS = ("conv", "md", "plt", "act", "ar")
 NAMES = {"conv": "CONV", "md": "MD", "plt": "PLT", "act": "ACT", "ar": "AR"}
@@ -137,4 +145,24 @@ def benchmark_table(bench: dict) -> list[str]:
             f"| {NAMES.get(m, m)} | " + " | ".join(cells) + f" | {c['seeds_writing_through']} of {c['seeds']} | "
             f"{tau_cell} |"
         )
+    return lines
+
+
+def against_plt(bench: dict) -> list[str]:
+    """One line per model other than PLT and height group: its success beside PLT's and whether it
+    writes better ("better"/"worse": p < ``P_SIGNIFICANT`` by the permutation test, else "no difference")."""
+    plt = bench["groups"].get("plt")
+    if plt is None:
+        raise ValueError("the benchmark has no PLT to compare with: run it with --models ... plt")
+    lines = []
+    for m, rows in bench["groups"].items():
+        if m == "plt":
+            continue
+        for g, r in rows.items():
+            base = plt[g]["rate"]
+            word = "no difference"
+            if r["p_vs_plt"] < P_SIGNIFICANT:
+                word = "better" if r["rate"] > base else "worse"
+            name, p = NAMES.get(m, m), r["p_vs_plt"]
+            lines.append(f"{name} against PLT, {g}: {r['rate']:.0%} against {base:.0%}, p = {p:.3f}: {word}")
     return lines

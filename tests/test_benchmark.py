@@ -5,7 +5,7 @@ import json
 import pytest
 
 from lettersim.__main__ import main
-from lettersim.benchmark import benchmark_table, group_rates, measure_benchmark, verdict
+from lettersim.benchmark import against_plt, benchmark_table, group_rates, measure_benchmark, verdict
 from lettersim.protocol import Protocol, ProtocolResult, train_seeds
 
 
@@ -34,6 +34,17 @@ def test_groups_pool_the_protocols_heights_and_judge_them_by_the_claims_rules():
     # 0/5 seeds against 5/5: the smallest exact p of five against five, 2/252
     assert rows["act"]["between"]["p_vs_plt"] == pytest.approx(2 / 252, abs=1e-4)
     assert rows["act"]["trained"]["p_vs_plt"] == 1.0
+
+
+def test_against_plt_says_better_or_worse_only_where_the_test_finds_it():
+    lines = against_plt({"groups": group_rates(_result(), ("plt", "act"))})
+    assert lines == [
+        "ACT against PLT, trained: 100% against 100%, p = 1.000: no difference",
+        "ACT against PLT, between: 0% against 100%, p = 0.008: worse",
+        "ACT against PLT, 85 mm: 20% against 100%, p = 0.048: worse",
+    ]
+    with pytest.raises(ValueError, match="no PLT to compare with"):
+        against_plt({"groups": group_rates(_result(), ("act",))})
 
 
 def test_verdict_edges():
