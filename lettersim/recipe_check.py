@@ -29,7 +29,7 @@ from lettersim.models import TrainConfig
 from lettersim.paths import data_dir
 from lettersim.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
 
-__all__ = ["CHECK_HEIGHTS_MM", "MARGIN", "TARGET_S", "check_recipe", "recipe_tag"]
+__all__ = ["CHECK_HEIGHTS_MM", "MARGIN", "TARGET_S", "check_recipe", "load_checks", "recipe_samples", "recipe_tag"]
 
 CHECK_HEIGHTS_MM = (10.0, 25.0, 40.0, 55.0, 70.0)  # the trained heights and the two between them
 MARGIN = 0.05  # a candidate may succeed this much less often (pooled share) and still reach the recipe
@@ -118,3 +118,24 @@ def check_recipe(
         }
     atomic_write_text(folder / "recipe_check.json", json.dumps(result, indent=1) + "\n")
     return result
+
+
+def recipe_samples(recipe: dict) -> int:
+    """Samples one training processes (updates x windows x window length): the recipe's cost on any
+    machine, where its seconds depend on the CPU and what else runs (``recipe`` as stored, its
+    other fields the shipped ``TrainConfig``'s)."""
+    cfg = TrainConfig(**recipe)
+    return cfg.epochs * cfg.batch_windows * cfg.window_len
+
+
+def load_checks(folder: str | Path | None = None) -> list[dict]:
+    """The recipe checks in ``folder`` (default: the shipped ``data/results/recipes/``; one
+    ``recipe_check.json`` each, named by its tag), in order of their cost (``recipe_samples``)."""
+    folder = Path(folder) if folder is not None else data_dir() / "results" / "recipes"
+    files = sorted(folder.glob("*.json"))
+    if not files:
+        raise FileNotFoundError(
+            f"no recipe checks in {folder}: make them with `python -m lettersim recipe-check --models plt ...`"
+        )
+    checks = [json.loads(f.read_text()) for f in files]
+    return sorted(checks, key=lambda c: (recipe_samples(c["recipe"]), c["tag"]))

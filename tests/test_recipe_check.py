@@ -75,3 +75,46 @@ def test_the_command_names_a_bad_recipe(capsys, tmp_path):
     assert main(["recipe-check", "--out", str(tmp_path), "--lr-schedule", "step"]) == 2
     assert "lr_schedule = 'step' is not known" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []  # refused before any folder or training
+
+
+def test_the_shipped_checks_are_what_the_command_writes_and_load_by_cost():
+    from lettersim.recipe_check import load_checks, recipe_samples
+
+    checks = load_checks()
+    assert len(checks) >= 5
+    costs = [recipe_samples(c["recipe"]) for c in checks]
+    assert costs == sorted(costs) and recipe_samples({}) == 2000 * 100 * 300  # the shipped recipe's
+    assert recipe_samples({"epochs": 600, "window_len": 150, "batch_windows": 32}) == 600 * 32 * 150
+    for c in checks:  # each is a recipe_check.json of today's rule and protocol, named by its tag
+        epochs = c["recipe"].get("epochs")
+        rest = {k: v for k, v in c["recipe"].items() if k != "epochs"}
+        assert c["tag"] == recipe_tag(epochs, rest)
+        assert c["protocol"] == {"heights_mm": [10.0, 25.0, 40.0, 55.0, 70.0], "eval_seeds": 5}
+        plt = c["models"]["plt"]
+        assert plt["candidate"]["n"] == plt["shipped"]["n"] == 375
+        assert plt["reaches"] == (
+            plt["candidate"]["rate"] >= plt["shipped"]["rate"] - 0.05
+            and (plt["candidate"]["rate"] >= plt["shipped"]["rate"] or plt["p"] >= 0.05)
+        )
+
+
+def test_load_checks_names_the_command_when_there_are_none(tmp_path):
+    from lettersim.recipe_check import load_checks
+
+    with pytest.raises(FileNotFoundError, match="python -m lettersim recipe-check"):
+        load_checks(tmp_path)
+
+
+def test_the_tradeoff_figure_draws_every_check_and_the_shipped_point():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from lettersim import plotting
+    from lettersim.recipe_check import load_checks, recipe_samples
+
+    checks = load_checks()
+    ax = plotting.recipe_tradeoff(checks, [recipe_samples(c["recipe"]) for c in checks], shipped_samples=6e7)
+    assert len(ax.containers) == len(checks) + 1  # an error bar per check and the shipped one
+    assert [t.get_text() for t in ax.texts][-1] == "shipped"
+    with pytest.raises(ValueError, match="same non-zero length"):
+        plotting.recipe_tradeoff(checks, [1])

@@ -18,6 +18,7 @@ from lettersim.plotting.training import (
     low_combination,
     md_inputs,
     one_step_predictions,
+    recipe_tradeoff,
     training_losses,
 )
 from lettersim.plotting.world import (
@@ -54,6 +55,7 @@ __all__ = [
     "md_inputs",
     "md_sweep",
     "one_step_predictions",
+    "recipe_tradeoff",
     "params_vs_table",
     "period_panel",
     "protocol_success",

@@ -7,7 +7,15 @@ import numpy as np
 
 from lettersim.plotting.common import axes_or_new
 
-__all__ = ["held_inputs", "loss_curves", "low_combination", "md_inputs", "one_step_predictions", "training_losses"]
+__all__ = [
+    "held_inputs",
+    "loss_curves",
+    "low_combination",
+    "md_inputs",
+    "one_step_predictions",
+    "recipe_tradeoff",
+    "training_losses",
+]
 
 
 def loss_curves(history, ax=None, label: str | None = None, color=None):
@@ -103,4 +111,55 @@ def training_losses(curves: dict, ax=None):
     ax.set_xlabel("epoch (one mini-batch update)")
     ax.set_ylabel("loss (normalised MSE)")
     ax.legend(fontsize=8, loc="upper right")
+    return ax
+
+
+def _short(recipe: dict) -> str:
+    names = {
+        "epochs": "{} updates",
+        "lr": "lr {:g}",
+        "lr_schedule": "{}",
+        "warmup": "warm-up {}",
+        "batch_windows": "{} windows",
+        "window_len": "x {}",
+    }
+    return ", ".join(names.get(k, k + " {}").format(v) for k, v in recipe.items())
+
+
+def recipe_tradeoff(
+    checks: list[dict], samples: list[int], model: str = "plt", shipped_samples: int | None = None, ax=None
+):
+    """Science §5: each candidate recipe's pooled success (Wilson 95 % bars, a dot per training seed)
+    against what one training costs (``samples`` per check, millions of samples processed), beside
+    the shipped recipe's (grey: its interval as a band, and its point at ``shipped_samples``); the
+    labels give each change and the measured seconds per training."""
+    if not checks or len(checks) != len(samples):
+        raise ValueError(f"checks ({len(checks)}) and samples ({len(samples)}) must be the same non-zero length")
+    ax = axes_or_new(ax, (9, 4.5))
+    ship = checks[0]["models"][model]["shipped"]
+    ax.axhspan(*ship["wilson95"], color="0.9", zorder=0, label=f"shipped recipe: {ship['rate']:.0%}, 95 % interval")
+    points = [
+        (n / 1e6, c["models"][model]["candidate"], c["models"][model], _short(c["recipe"]))
+        for c, n in zip(checks, samples, strict=True)
+    ]
+    if shipped_samples is not None:
+        points.append((shipped_samples / 1e6, ship, None, "shipped"))
+    seen: dict = {}
+    for x, rate, r, label in points:
+        k = seen[round(x)] = seen.get(round(x), -1) + 1
+        x += 1.5 * k  # side by side where two recipes cost the same
+        colour = "0.45" if r is None else ("tab:green" if r["reaches"] else "tab:red")
+        lo, hi = rate["wilson95"]
+        ax.errorbar(x, rate["rate"], yerr=[[rate["rate"] - lo], [hi - rate["rate"]]], fmt="o", color=colour, capsize=3)
+        ax.plot(np.full(len(rate["per_training_seed"]), x), rate["per_training_seed"], ".", color=colour, alpha=0.4)
+        text = label if r is None else f"{label}: {r['mean_training_s']:.0f} s"
+        ax.annotate(
+            text, (x, rate["rate"]), textcoords="offset points", xytext=(6, 0), fontsize=7, rotation=20, va="bottom"
+        )
+    ax.plot([], [], "o", color="tab:green", label="reaches the shipped recipe")
+    ax.plot([], [], "o", color="tab:red", label="does not")
+    ax.set(xlabel="one training's cost [million samples processed]", ylabel="letters that succeed, 10-70 mm")
+    ax.set_ylim(-0.04, 1.1)
+    ax.set_xlim(0, max(x for x, *_ in points) * 1.25)
+    ax.legend(fontsize=8, loc="upper left")
     return ax
