@@ -74,6 +74,11 @@ def group_rates(result: ProtocolResult, models: Sequence[str]) -> dict:
     return out
 
 
+def _interval(x: list) -> list | None:
+    """The t interval over the seeds, or None with fewer than two (JSON has no NaN)."""
+    return t_interval(x) if len(x) >= 2 else None
+
+
 def _change(paths: Sequence, n_eval: int, progress: bool) -> dict:
     """The height change of every training seed, read as claim C5 reads PLT's."""
     dth, dta, writing = [], [], 0
@@ -90,8 +95,8 @@ def _change(paths: Sequence, n_eval: int, progress: bool) -> dict:
         "to_mm": first.to_mm,
         "seeds_writing_through": writing,
         "seeds": len(paths),
-        "dtheta2_rad": {"mean": float(np.mean(dth)) if dth else None, "t95": t_interval(dth)},
-        "dtau2_rel": {"mean": float(np.mean(dta)) if dta else None, "t95": t_interval(dta)},
+        "dtheta2_rad": {"mean": float(np.mean(dth)) if dth else None, "t95": _interval(dth)},
+        "dtau2_rel": {"mean": float(np.mean(dta)) if dta else None, "t95": _interval(dta)},
     }
 
 
@@ -124,7 +129,7 @@ def measure_benchmark(
 
 def _pct(row: dict) -> str:
     lo, hi = row["wilson95"]
-    p = f"; p = {row['p_vs_plt']:.2f}" if "p_vs_plt" in row else ""
+    p = f"; p = {row['p_vs_plt']:.3f}" if "p_vs_plt" in row else ""
     return f"{row['rate']:.0%} [{lo:.0%}, {hi:.0%}] {row['verdict']}{p}"
 
 

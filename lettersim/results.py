@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 
 from lettersim._io import atomic_write_text
-from lettersim.benchmark import benchmark_table
+from lettersim.benchmark import against_plt, benchmark_table
 from lettersim.params import TRAINED_HEIGHTS_MM
 
 __all__ = ["BEGIN", "END", "headline", "readme_mismatch", "readme_section", "update_readme"]
@@ -114,6 +114,11 @@ def _bench_lines(bench: dict) -> list[str]:
         "relative to the writing torque):",
         "",
         *benchmark_table(bench),
+        "",
+        "Where a successor or MD/CONV writes differently from PLT by that test (p < 0.05; everywhere else the "
+        "seeds cannot tell them apart): "
+        + ("; ".join(line for line in against_plt(bench) if not line.endswith("no difference")) or "nowhere")
+        + ".",
     ]
 
 

@@ -66,7 +66,7 @@ def test_the_table_has_a_row_per_model_and_a_cell_per_group():
     assert lines[0] == "| model | trained | between | 85 mm | height change: seeds writing through | τ2 change |"
     writes = "100% [80%, 100%] writes"
     assert lines[2] == f"| PLT | {writes} | {writes} | {writes} | 5 of 5 | 4% |"
-    assert lines[3].startswith("| ACT | 100% [80%, 100%] writes; p = 1.00 | 0% [0%, 11%] fails; p = 0.01 |")
+    assert lines[3].startswith("| ACT | 100% [80%, 100%] writes; p = 1.000 | 0% [0%, 11%] fails; p = 0.008 |")
     assert lines[3].endswith("| 0 of 5 | – |")
 
 
@@ -82,7 +82,7 @@ def test_measure_benchmark_end_to_end_on_tiny_seeds(tmp_path, monkeypatch):
     change = bench["height_change"]["act"]
     assert change["seeds"] == 5 and 0 <= change["seeds_writing_through"] <= 5
     assert sorted(p.name for p in (tmp_path / "cache").iterdir())[:2] == ["act_seed0.json", "act_seed1.json"]
-    json.dumps(bench)  # it goes to a file as it is
+    json.dumps(bench, allow_nan=False)  # it goes to a file as it is: no NaN where a figure has too few seeds
 
 
 def test_cli_names_the_missing_seeds_and_writes_nothing(tmp_path, capsys):

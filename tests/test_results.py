@@ -37,8 +37,9 @@ def test_a_changed_figure_is_noticed(tmp_path):
     head["models"]["PLT"]["85"]["success_rate"] = 0.123
     changed = tmp_path / "headline.json"
     changed.write_text(json.dumps(head))
-    if SHIPPED.with_name("claims.json").exists():  # the README shows the claims shipped beside the headline
-        shutil.copy(SHIPPED.with_name("claims.json"), tmp_path / "claims.json")
+    for name in ("claims.json", "benchmark.json"):  # the README shows those shipped beside the headline
+        if SHIPPED.with_name(name).exists():
+            shutil.copy(SHIPPED.with_name(name), tmp_path / name)
     problem = readme_mismatch(readme, changed, SWEEP)
     assert problem is not None and "12%" in problem
     assert update_readme(readme, changed, SWEEP) is True
@@ -125,3 +126,16 @@ def test_the_sweep_line_names_its_score_and_gives_shares_when_strict():
     old = {k: v for k, v in sw.items() if k != "score"}  # cells made before the strict score
     (line,) = _sweep_lines(old)
     assert "give 0.71 / 0.78," in line and "before the strict score" in line
+
+
+def test_the_shipped_benchmark_is_a_full_run_of_five_models_and_a_changed_figure_shows(tmp_path):
+    bench = json.loads(SHIPPED.with_name("benchmark.json").read_text())
+    assert bench["fast"] is False and list(bench["groups"]) == ["conv", "md", "plt", "act", "ar"]
+    assert set(bench["protocol"]["n_training_seeds"].values()) == {5}
+    assert bench["protocol"]["protocol"]["eval_seeds"] == 5 and len(bench["protocol"]["protocol"]["heights_mm"]) == 7
+    for name in ("headline.json", "claims.json"):
+        shutil.copy(SHIPPED.with_name(name), tmp_path / name)
+    bench["groups"]["act"]["trained"]["rate"] = 0.123
+    (tmp_path / "benchmark.json").write_text(json.dumps(bench))
+    problem = readme_mismatch(ROOT / "README.md", tmp_path / "headline.json", SWEEP)
+    assert problem is not None and "| ACT | 12% [" in problem
