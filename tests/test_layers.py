@@ -42,6 +42,7 @@ LAYERS = [
         "lettersim.course",  # the notebooks' exercises, graded
         "lettersim.protocol",  # training seeds x evaluation seeds (Science)
         "lettersim.claims",  # the paper's claims measured under that protocol
+        "lettersim.benchmark",  # all five models under that protocol (Successors)
         "lettersim.recipe_check",  # a shorter training recipe under that protocol (Science §5)
         "lettersim.conditions",  # the protocol per device x operator x input noise (Science §4)
     ),
