@@ -14,7 +14,7 @@ from pathlib import Path
 
 from lettersim._io import NotWritableError, atomic_write_text, writable_dir
 from lettersim.bench import BENCHES
-from lettersim.benchmark import BENCHMARK_MODELS, benchmark_table, measure_benchmark
+from lettersim.benchmark import BENCHMARK_MODELS, benchmark_table, measure_benchmark, verdicts
 from lettersim.claims import measure_claims
 from lettersim.collect import collect
 from lettersim.conditions import CONDITIONS, NOISES, run_conditions
@@ -380,8 +380,7 @@ def _benchmark(args: argparse.Namespace) -> int:
         return 2
     atomic_write_text(out, json.dumps(bench, indent=1) + "\n")
     if args.json:
-        verdicts = {m: {g: r["verdict"] for g, r in rows.items()} for m, rows in bench["groups"].items()}
-        print(json.dumps({"out": str(out), "verdicts": verdicts}))
+        print(json.dumps({"out": str(out), "verdicts": verdicts(bench)}))
     else:
         print("\n".join(benchmark_table(bench)))
         print(f"wrote {out}")

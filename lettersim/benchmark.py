@@ -21,7 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from lettersim.claims import FAILS_HI, FAST_PROTOCOL, P_SIGNIFICANT, WRITES_LO, WRITES_RATE
+from lettersim.claims import FAILS_HI, FAST_PROTOCOL, P_SIGNIFICANT, WRITES_LO, WRITES_RATE, verdict
 from lettersim.experiments import height_change
 from lettersim.metrics import permutation_test, t_interval
 from lettersim.params import TRAINED_HEIGHTS_MM
@@ -35,6 +35,7 @@ __all__ = [
     "group_rates",
     "measure_benchmark",
     "verdict",
+    "verdicts",
 ]
 
 BENCHMARK_MODELS = ("conv", "md", "plt", "act", "ar")
@@ -47,11 +48,9 @@ HEIGHT_GROUPS = {  # Sec. V-B's heights: those the demonstrations had, those bet
 }
 
 
-def verdict(rate: float, lo: float, hi: float) -> str:
-    """The claims' rules: "writes" (rate >= 80 %, lower bound >= 60 %), "fails" (upper bound < 20 %), else "neither"."""
-    if rate >= WRITES_RATE and lo >= WRITES_LO:
-        return "writes"
-    return "fails" if hi < FAILS_HI else "neither"
+def verdicts(bench: dict) -> dict:
+    """{model: {height group: verdict}} of a benchmark (the command's and reproduce's summary)."""
+    return {m: {g: r["verdict"] for g, r in rows.items()} for m, rows in bench["groups"].items()}
 
 
 def group_rates(result: ProtocolResult, models: Sequence[str]) -> dict:
@@ -80,7 +79,9 @@ def _interval(x: list) -> list | None:
 
 
 def _change(paths: Sequence, n_eval: int, progress: bool) -> dict:
-    """The height change of every training seed, read as claim C5 reads PLT's."""
+    """The height change of every training seed, as claim C5 reads PLT's (seeds writing together for
+    0.2 s or more), except that tau_res2's change is the mean of |change| / writing torque per seed,
+    where C5 takes |mean of change / writing torque|."""
     dth, dta, writing = [], [], 0
     for p in paths:
         c = height_change(p, seeds=n_eval, progress=progress)

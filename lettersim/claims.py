@@ -41,6 +41,7 @@ __all__ = [
     "claim_c4",
     "claim_c5",
     "claim_c6",
+    "verdict",
 ]
 
 WRITES_RATE = 0.8  # Science's goal figure: a model writes where >= 80 % of its letters succeed ...
@@ -73,12 +74,20 @@ class Claim:
         return asdict(self)
 
 
+def verdict(rate: float, lo: float, hi: float) -> str:
+    """The rules above for one success rate and its Wilson interval: "writes" (rate >= 80 %, lower bound
+    >= 60 %), "fails" (upper bound < 20 %), else "neither"."""
+    if rate >= WRITES_RATE and lo >= WRITES_LO:
+        return "writes"
+    return "fails" if hi < FAILS_HI else "neither"
+
+
 def _writes(r) -> bool:
-    return r.rate >= WRITES_RATE and r.lo >= WRITES_LO
+    return verdict(r.rate, r.lo, r.hi) == "writes"
 
 
 def _fails(r) -> bool:
-    return r.hi < FAILS_HI
+    return verdict(r.rate, r.lo, r.hi) == "fails"
 
 
 def _fmt(r) -> str:

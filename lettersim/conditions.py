@@ -35,7 +35,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from lettersim._io import atomic_write_text, writable_dir
-from lettersim.claims import FAILS_HI, WRITES_LO, WRITES_RATE
+from lettersim.claims import verdict
 from lettersim.collect import collect
 from lettersim.data import Dataset
 from lettersim.metrics import permutation_test, teleop_report
@@ -58,7 +58,11 @@ Q3_HEIGHTS_MM = tuple(float(h) for h in range(70, 101, 5))  # from the highest t
 
 
 def _writes(r) -> bool:
-    return r.rate >= WRITES_RATE and r.lo >= WRITES_LO
+    return verdict(r.rate, r.lo, r.hi) == "writes"
+
+
+def _fails(r) -> bool:
+    return verdict(r.rate, r.lo, r.hi) == "fails"
 
 
 def condition_demos(name: str, root: str | Path, trials: int = 15, duration_s: float = 15.0, progress=True) -> Path:
@@ -110,7 +114,7 @@ def answer(results: dict, summaries: dict, lead: dict, models: Sequence[str]) ->
             if "conv" in models and "plt" in models:
                 q["Q2"] = {
                     f"{h:g}": {
-                        "conv_fails": res.rate("conv", h).hi < FAILS_HI,
+                        "conv_fails": _fails(res.rate("conv", h)),
                         "plt_writes": _writes(res.rate("plt", h)),
                         "p": round(res.compare("conv", "plt", h), 4),
                     }

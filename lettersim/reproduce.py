@@ -24,7 +24,7 @@ import numpy as np
 
 from lettersim import spectrum
 from lettersim._io import atomic_write, atomic_write_text
-from lettersim.benchmark import measure_benchmark
+from lettersim.benchmark import measure_benchmark, verdicts
 from lettersim.claims import measure_claims
 from lettersim.data import Dataset, g_low_rad_s
 from lettersim.experiments import height_change, height_sweep, table_markdown
@@ -254,9 +254,7 @@ def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = F
     except FileNotFoundError as err:
         summary["stages"]["benchmark"] = {"missing": str(err)}
     else:
-        summary["stages"]["benchmark"] = {
-            "verdicts": {m: {g: r["verdict"] for g, r in rows.items()} for m, rows in bench["groups"].items()}
-        }
+        summary["stages"]["benchmark"] = {"verdicts": verdicts(bench)}
         atomic_write_text(out / "benchmark.json", json.dumps(bench, indent=1) + "\n")
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
     atomic_write_text(out / "headline.json", json.dumps(headline(summary), indent=1) + "\n")
