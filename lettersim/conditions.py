@@ -8,7 +8,13 @@ model (``protocol.train_seeds``, with any recipe of Science §5) into ``root/<co
 every checkpoint writes alone *on the condition's device* at the trained heights, 25/55/85 mm and
 70-100 mm in 5 mm steps x the evaluation seeds (``protocol.evaluate_seeds``, the strict score).
 Every stage resumes: a dataset whose ``condition.json`` shows the same condition and sizes is kept,
-checkpoints and evaluations by their own checks.
+checkpoints and evaluations by their own checks. Each (condition, noise) ends in a record,
+``root/<condition>/noise<σ>/stage.json`` (the condition, every seed's training configuration and the
+protocol it was run under; the letters of every checkpoint, the seeds' summaries, the master's lead),
+written last; a record whose spec is the one asked for is the stage done, without its checkpoints
+or demonstrations. The records are small and shipped (``data/results/conditions``), so a run that
+takes more than one machine's session goes on where the last one stopped; the dataset's hash is
+kept in the record but not compared (another CPU's demonstrations differ in their last bits).
 
 The answers, by the rules of ``lettersim.claims`` (fixed before any run):
 
@@ -38,13 +44,32 @@ from lettersim._io import atomic_write_text, writable_dir
 from lettersim.claims import verdict
 from lettersim.collect import collect
 from lettersim.data import Dataset
+from lettersim.data.dataset import file_sha256
 from lettersim.metrics import permutation_test, teleop_report
+from lettersim.models import config_key
 from lettersim.models.recipe import DATASET_NAME
 from lettersim.operator.human import human_config
 from lettersim.params import TRAINED_HEIGHTS_MM, TRUE_SLAVE
-from lettersim.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
+from lettersim.protocol import (
+    TRAINING_SEEDS,
+    Protocol,
+    ProtocolResult,
+    evaluate_seeds,
+    seed_checkpoints,
+    seed_config,
+    train_seeds,
+)
 
-__all__ = ["CONDITIONS", "NOISES", "Q2_HEIGHTS_MM", "Q3_HEIGHTS_MM", "answer", "condition_demos", "run_conditions"]
+__all__ = [
+    "CONDITIONS",
+    "NOISES",
+    "Q2_HEIGHTS_MM",
+    "Q3_HEIGHTS_MM",
+    "STAGE",
+    "answer",
+    "condition_demos",
+    "run_conditions",
+]
 
 CONDITIONS = {  # name: (device preset, operator preset); the operator watches the ink on both devices
     "ideal-today": ("ideal", "today"),
@@ -55,6 +80,8 @@ CONDITIONS = {  # name: (device preset, operator preset); the operator watches t
 NOISES = (0.0, 0.3)  # the paper's plain recipe, and the shipped one's input noise (TrainConfig.input_noise)
 Q2_HEIGHTS_MM = (25.0, 55.0, 85.0)  # Sec. V-B's unlearned heights
 Q3_HEIGHTS_MM = tuple(float(h) for h in range(70, 101, 5))  # from the highest trained height to 100 mm
+STAGE = "stage.json"  # one (condition, noise)'s record
+TRIAL_S = 15.0  # one demonstration trial, as the shipped demonstrations' (Sec. V-A: three letters)
 
 
 def _writes(r) -> bool:
@@ -65,18 +92,43 @@ def _fails(r) -> bool:
     return verdict(r.rate, r.lo, r.hi) == "fails"
 
 
-def condition_demos(name: str, root: str | Path, trials: int = 15, duration_s: float = 15.0, progress=True) -> Path:
+def _demos_spec(name: str, trials: int, duration_s: float) -> dict:
+    if name not in CONDITIONS:
+        raise ValueError(f"condition = {name!r} is not known; allowed: {', '.join(CONDITIONS)}")
+    device, operator = CONDITIONS[name]
+    human = replace(human_config(operator), contact_by="sight")
+    spec = {"condition": name, "device": device, "operator": asdict(human), "trials": trials, "duration_s": duration_s}
+    return json.loads(json.dumps(spec))  # as it reads back from a file
+
+
+def _stage_spec(demos: dict, noise: float, models, seeds, epochs, recipe, protocol: Protocol) -> dict:
+    training = {m: [config_key(seed_config(m, s, epochs, noise, recipe)) for s in seeds] for m in models}
+    return json.loads(json.dumps({"demos": demos, "noise": noise, "training": training, "protocol": asdict(protocol)}))
+
+
+def _load_stage(file: Path, spec: dict) -> dict | None:
+    """The record there if it was made under ``spec``; None if it is missing, unreadable or another run's."""
+    try:
+        got = json.loads(file.read_text())
+    except (OSError, ValueError):
+        return None
+    return got if isinstance(got, dict) and got.get("spec") == spec else None
+
+
+def _stage_result(stage: dict, protocol: Protocol) -> ProtocolResult:
+    letters = {m: {float(h): rows for h, rows in by_h.items()} for m, by_h in stage["letters"].items()}
+    return ProtocolResult(protocol, {m: [Path(p) for p in ps] for m, ps in stage["checkpoints"].items()}, letters)
+
+
+def condition_demos(name: str, root: str | Path, trials: int = 15, duration_s: float = TRIAL_S, progress=True) -> Path:
     """The condition's demonstrations (``demos_20ms``) in ``root/<name>/demos``, collected unless already there.
 
     Also writes ``lead.json`` beside them: per demonstration the master's free-motion lead over the
     slave (worst joint's sync RMS [rad], ``teleop_report`` on the 1 ms run, which is not kept).
     """
-    if name not in CONDITIONS:
-        raise ValueError(f"condition = {name!r} is not known; allowed: {', '.join(CONDITIONS)}")
-    device, operator = CONDITIONS[name]
-    human = replace(human_config(operator), contact_by="sight")
+    spec = _demos_spec(name, trials, duration_s)
+    human = replace(human_config(CONDITIONS[name][1]), contact_by="sight")
     folder = writable_dir(Path(root) / name / "demos")
-    spec = {"condition": name, "device": device, "operator": asdict(human), "trials": trials, "duration_s": duration_s}
     done = folder / "condition.json"
     if done.exists() and (folder / f"{DATASET_NAME}.npz").exists():
         try:
@@ -84,7 +136,9 @@ def condition_demos(name: str, root: str | Path, trials: int = 15, duration_s: f
                 return folder
         except ValueError:
             pass
-    ds = collect(TRAINED_HEIGHTS_MM, trials, duration_s, seed=0, progress=progress, operator=human, device=device)
+    ds = collect(
+        TRAINED_HEIGHTS_MM, trials, duration_s, seed=0, progress=progress, operator=human, device=spec["device"]
+    )
     lead = [float(np.max(teleop_report(d, TRUE_SLAVE).sync_free_rms_rad)) for d in ds]
     short = Dataset(tuple(d.resample(0.02) for d in ds), ds.meta)
     short.save(folder / DATASET_NAME)
@@ -176,16 +230,29 @@ def run_conditions(
     heights = tuple(sorted(set(TRAINED_HEIGHTS_MM) | set(Q2_HEIGHTS_MM) | set(Q3_HEIGHTS_MM)))
     results, summaries, lead = {}, {}, {}
     for name in tqdm(names, desc="conditions", disable=not progress):
-        demos = condition_demos(name, root, trials, progress=progress)
-        lead[name] = json.loads((demos / "lead.json").read_text())["sync_free_max_rad"]
-        device = CONDITIONS[name][0]
-        protocol = Protocol(heights, eval_seeds, eval_duration_s, device)
+        demos_spec = _demos_spec(name, trials, TRIAL_S)
+        protocol = Protocol(heights, eval_seeds, eval_duration_s, CONDITIONS[name][0])
         for noise in noises:
             folder = root / name / f"noise{noise:g}"
-            got = train_seeds(models, seeds, folder, demos, epochs, noise, progress=progress, recipe=recipe)
-            summaries.setdefault(name, {})[noise] = got
-            ckpts = seed_checkpoints(models, seeds, folder)
-            results.setdefault(name, {})[noise] = evaluate_seeds(ckpts, protocol, folder / "_cache", progress)
+            spec = _stage_spec(demos_spec, float(noise), models, seeds, epochs, recipe, protocol)
+            stage = _load_stage(folder / STAGE, spec)
+            if stage is None:
+                demos = condition_demos(name, root, trials, progress=progress)
+                got = train_seeds(models, seeds, folder, demos, epochs, noise, progress=progress, recipe=recipe)
+                ckpts = seed_checkpoints(models, seeds, folder)
+                res = evaluate_seeds(ckpts, protocol, folder / "_cache", progress)
+                stage = {
+                    "spec": spec,
+                    "dataset_npz_sha256": file_sha256(demos / f"{DATASET_NAME}.npz"),
+                    "lead_sync_free_max_rad": json.loads((demos / "lead.json").read_text())["sync_free_max_rad"],
+                    "summaries": [{k: v for k, v in g.items() if k != "kept"} for g in got],
+                    "checkpoints": {m: [str(p) for p in ps] for m, ps in ckpts.items()},
+                    "letters": {m: {f"{h:g}": rows for h, rows in by_h.items()} for m, by_h in res.letters.items()},
+                }
+                atomic_write_text(folder / STAGE, json.dumps(stage) + "\n")
+            summaries.setdefault(name, {})[noise] = stage["summaries"]
+            results.setdefault(name, {})[noise] = _stage_result(stage, protocol)
+            lead[name] = stage["lead_sync_free_max_rad"]
     table = {
         "conditions": {
             n: {"device": CONDITIONS[n][0], "operator": CONDITIONS[n][1], "contact_by": "sight"} for n in names

@@ -43,6 +43,7 @@ __all__ = [
     "evaluate_seeds",
     "seed_checkpoint",
     "seed_checkpoints",
+    "seed_config",
     "train_seeds",
 ]
 
@@ -96,6 +97,22 @@ def _same_recipe(summary_path: Path, cfg: TrainConfig, dataset_sha: str, base: T
         return False
 
 
+def _base_config(model: str, seed: int, epochs: int | None, input_noise: float | None) -> TrainConfig:
+    changes = build_model(model).train_config_changes() | {"seed": int(seed)}  # ACT's window, AR's epochs: as train
+    changes |= {"epochs": epochs} if epochs is not None else {}
+    changes |= {"input_noise": input_noise} if input_noise is not None else {}
+    return TrainConfig(**changes)
+
+
+def seed_config(
+    model: str, seed: int, epochs: int | None = None, input_noise: float | None = None, recipe: dict | None = None
+) -> TrainConfig:
+    """The training configuration ``train_seeds`` uses for training seed ``seed`` of ``model``."""
+    if model not in MODELS:
+        raise ValueError(f"model = {model!r} is not one of {', '.join(MODELS)}")
+    return replace(_base_config(model, seed, epochs, input_noise), **(recipe or {}))
+
+
 def train_seeds(
     models: Sequence[str] = ("conv", "md", "plt"),
     seeds: Sequence[int] = TRAINING_SEEDS,
@@ -124,10 +141,7 @@ def train_seeds(
     summaries = []
     for m, s in tqdm(jobs, desc="training seeds", disable=not progress):
         path = seed_checkpoint(m, s, out)
-        changes = build_model(m).train_config_changes() | {"seed": s}  # ACT's window, AR's epochs: as train
-        changes |= {"epochs": epochs} if epochs is not None else {}
-        changes |= {"input_noise": input_noise} if input_noise is not None else {}
-        base = TrainConfig(**changes)
+        base = _base_config(m, s, epochs, input_noise)
         cfg = replace(base, **(recipe or {}))
         if path.exists() and _same_recipe(path.with_suffix(".json"), cfg, sha, base):
             summaries.append(json.loads(path.with_suffix(".json").read_text()) | {"kept": True})

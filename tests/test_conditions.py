@@ -77,5 +77,23 @@ def test_a_condition_runs_through_and_resumes(tmp_path):
     stamp = (demos / "condition.json").stat().st_mtime_ns
     again = run_conditions(**kw)  # nothing collected, trained or evaluated again
     assert (demos / "condition.json").stat().st_mtime_ns == stamp and again["answers"] == table["answers"]
+    # Another machine: only the shipped records (stage.json) are there; the table is made from them alone.
+    stages = sorted(tmp_path.glob("touch-today/noise*/stage.json"))
+    assert [p.parent.name for p in stages] == ["noise0", "noise0.3"]
+    other = tmp_path / "other"
+    for p in stages:
+        (other / p.parent.relative_to(tmp_path)).mkdir(parents=True)
+        (other / p.relative_to(tmp_path)).write_bytes(p.read_bytes())
+    shipped = run_conditions(**(kw | {"root": other}))
+    assert shipped["answers"] == table["answers"] and shipped["success"] == table["success"]
+    assert sorted(q.name for q in other.rglob("*") if q.is_file()) == ["conditions.json", "stage.json", "stage.json"]
+    # A record made under another protocol is not this run's: the stage is done again.
+    more = run_conditions(**(kw | {"root": other, "noises": (0.3,), "eval_seeds": 2}))
+    assert more["success"]["touch-today"]["0.3"]["plt"]["10"] != table["success"]["touch-today"]["0.3"]["plt"]["10"]
+    assert (other / "touch-today" / "noise0.3" / "plt_seed0.pt").exists()
+    assert (
+        json.loads((other / "touch-today" / "noise0.3" / "stage.json").read_text())["spec"]["protocol"]["eval_seeds"]
+        == 2
+    )
     with pytest.raises(ValueError, match="condition = 'moon' is not known; allowed: " + ", ".join(CONDITIONS)):
         condition_demos("moon", tmp_path)
