@@ -12,12 +12,12 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from lettersim._io import NotWritableError, atomic_write_text, writable_dir
+from lettersim._io import NotWritableError, atomic_write, atomic_write_text, writable_dir
 from lettersim.bench import BENCHES
 from lettersim.benchmark import BENCHMARK_MODELS, benchmark_table, measure_benchmark, verdicts
 from lettersim.claims import measure_claims
 from lettersim.collect import collect
-from lettersim.conditions import CONDITIONS, NOISES, run_conditions
+from lettersim.conditions import CONDITIONS, NOISES, answers_markdown, run_conditions
 from lettersim.course import grade_notebook, write_student_versions
 from lettersim.data import Dataset
 from lettersim.data.export import export_lerobot
@@ -337,8 +337,13 @@ def _conditions(args: argparse.Namespace) -> int:
         _recipe(args),
         args.epochs,
         args.eval_seeds,
+        args.trials,
+        args.duration_s,
         progress=not args.json,
     )
+    out = Path(args.out)
+    atomic_write_text(out / "conditions.md", answers_markdown(table))
+    _conditions_figure(table, out / "conditions.png")
     if args.json:
         print(json.dumps(table))
         return 0
@@ -348,8 +353,21 @@ def _conditions(args: argparse.Namespace) -> int:
             print(f"  Q1 plain recipe writes at 10/40/70 mm: {a['Q1']}")
         for noise in table["noises"]:
             print(f"  noise {noise:g}: Q3 writes up to {a[f'noise {noise:g}']['Q3']} mm")
-    print(f"wrote {Path(args.out) / 'conditions.json'}")
+    print(f"wrote {out / 'conditions.json'}, conditions.md (the Q1-Q4 table) and conditions.png (success per panel)")
     return 0
+
+
+def _conditions_figure(table: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from lettersim.plotting import conditions_success
+
+    fig = conditions_success(table)[0, 0].figure
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=90), suffix=".png")
+    plt.close(fig)
 
 
 def _claims(args: argparse.Namespace) -> int:
@@ -550,6 +568,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--epochs", type=int, default=None, help="mini-batch updates (default: the recipe's 2000)")
     _add_recipe_flags(p)
     p.add_argument("--eval-seeds", type=int, default=5)
+    p.add_argument("--trials", type=int, default=15, help="demonstrations per trained height (default 15)")
+    p.add_argument("--duration-s", type=float, default=45.0, help="each evaluation run [s] (default 45)")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_conditions)
     p = sub.add_parser(

@@ -45,7 +45,7 @@ from lettersim.claims import verdict
 from lettersim.collect import collect
 from lettersim.data import Dataset
 from lettersim.data.dataset import file_sha256
-from lettersim.metrics import permutation_test, teleop_report
+from lettersim.metrics import permutation_test, success_rate, teleop_report
 from lettersim.models import config_key
 from lettersim.models.recipe import DATASET_NAME
 from lettersim.operator.human import human_config
@@ -67,6 +67,7 @@ __all__ = [
     "Q3_HEIGHTS_MM",
     "STAGE",
     "answer",
+    "answers_markdown",
     "condition_demos",
     "run_conditions",
 ]
@@ -246,7 +247,7 @@ def run_conditions(
                     "dataset_npz_sha256": file_sha256(demos / f"{DATASET_NAME}.npz"),
                     "lead_sync_free_max_rad": json.loads((demos / "lead.json").read_text())["sync_free_max_rad"],
                     "summaries": [{k: v for k, v in g.items() if k != "kept"} for g in got],
-                    "checkpoints": {m: [str(p) for p in ps] for m, ps in ckpts.items()},
+                    "checkpoints": {m: [str(p.relative_to(root)) for p in ps] for m, ps in ckpts.items()},
                     "letters": {m: {f"{h:g}": rows for h, rows in by_h.items()} for m, by_h in res.letters.items()},
                 }
                 atomic_write_text(folder / STAGE, json.dumps(stage) + "\n")
@@ -266,3 +267,79 @@ def run_conditions(
     }
     atomic_write_text(root / "conditions.json", json.dumps(table, indent=1) + "\n")
     return table
+
+
+def _pooled_text(models: dict, model: str, heights: Sequence[float]) -> str:
+    """``model``'s success pooled over ``heights`` with its Wilson 95 % interval, from conditions.json's success."""
+    per = [models[model][f"{h:g}"]["per_training_seed"] for h in heights]
+    r = success_rate([(sum(p[k]["successes"] for p in per), sum(p[k]["n"] for p in per)) for k in range(len(per[0]))])
+    return f"{r.rate:.0%} [{r.lo:.0%}, {r.hi:.0%}]"
+
+
+def answers_markdown(table: dict) -> str:
+    """Q1-Q4 of ``conditions.json`` as one Markdown table, a row per condition and input noise.
+
+    ✓ writes / ✗ does not (the claims' rules); Q2's cell per height: CONV fails, PLT writes, and the
+    permutation p of their per-seed rates; Q3: the highest of 70-100 mm up to which each model writes
+    (- none); Q4: each model's success pooled over 10-70 mm (trained and between) with its Wilson 95 %
+    interval and, on the noisy row, p against noise 0; one-step / copy: each model's held-out one-step
+    error over copying the slave (angle, median over training seeds; < 1 beats the copy).
+    """
+    answers, success = table.get("answers"), table.get("success")
+    if not answers or not success:
+        raise ValueError("table has no answers: expected conditions.json (run_conditions' result)")
+    heights = TRAINED_HEIGHTS_MM + Q2_HEIGHTS_MM[:2]
+    head = [
+        "condition",
+        "noise",
+        "lead [mrad]",
+        "Q1 plain writes 10/40/70",
+        "Q2 25/55/85: CONV fails, PLT writes (p)",
+        "Q3 writes up to [mm]",
+        "Q4 10-70 mm success",
+        "one-step / copy (θ)",
+    ]
+    rows = []
+    for cond, a in answers.items():
+        for noise in table["noises"]:
+            key = f"noise {noise:g}"
+            models = success[cond][f"{noise:g}"]
+            q1 = "; ".join(
+                f"{m.upper()} " + "".join("✓" if w else "✗" for w in v.values()) for m, v in a.get("Q1", {}).items()
+            )
+            q2 = a[key].get("Q2")
+            q2 = (
+                "; ".join(
+                    f"{h}: {'✓' if c['conv_fails'] else '✗'}{'✓' if c['plt_writes'] else '✗'} ({c['p']:.2f})"
+                    for h, c in q2.items()
+                )
+                if q2
+                else "(needs CONV and PLT)"
+            )
+            q3 = "; ".join(f"{m.upper()} {'-' if top is None else f'{top:g}'}" for m, top in a[key]["Q3"].items())
+            q4 = a.get("Q4", {})
+            rates = []
+            for m in models:
+                p = q4.get(m, {}).get("p") if noise != 0.0 else None
+                rates.append(
+                    f"{m.upper()} {_pooled_text(models, m, heights)}" + (f" p {p:.2f}" if p is not None else "")
+                )
+            ratio = []
+            for m in models:
+                got = q4.get(m, {}).get("one_step_vs_copy", {}).get(key)
+                ratio.append(f"{m.upper()} {np.median([g['theta'] for g in got]):.2f}" if got else f"{m.upper()} ?")
+            lead = a["lead_sync_free_max_mrad"]
+            rows.append(
+                [
+                    cond,
+                    f"{noise:g}",
+                    f"{lead:g}",
+                    q1 if noise == 0.0 else "",
+                    q2,
+                    q3,
+                    "; ".join(rates),
+                    "; ".join(ratio),
+                ]
+            )
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows]) + "\n"

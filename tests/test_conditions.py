@@ -4,7 +4,8 @@ import json
 
 import pytest
 
-from lettersim.conditions import CONDITIONS, Q3_HEIGHTS_MM, answer, condition_demos, run_conditions
+from lettersim.__main__ import main
+from lettersim.conditions import CONDITIONS, Q3_HEIGHTS_MM, answer, answers_markdown, condition_demos, run_conditions
 from lettersim.data import Dataset
 from lettersim.protocol import Protocol, ProtocolResult
 
@@ -42,9 +43,24 @@ def test_the_answers_follow_the_claims_rules():
     assert q4["noise 0.3"] == pytest.approx(53 / 60, abs=1e-4) and q4["noise 0"] == 0.0  # 10-70 mm 10 of 10; 85 mm 3
     assert q4["one_step_vs_copy"]["noise 0.3"] == [{"theta": 0.9, "dtheta": 0.9, "tau": 0.9}] * 2
     assert t["lead_sync_free_max_mrad"] == 5.0
+    table = {
+        "noises": [0.0, 0.3],
+        "answers": a,
+        "success": {"touch-today": {"0": plain.to_dict()["models"], "0.3": noisy.to_dict()["models"]}},
+    }
+    head, rule, zero, noisy_row = answers_markdown(table).splitlines()
+    assert head.startswith("| condition | noise |") and rule == "|" + "---|" * 8
+    cells = [c.strip() for c in noisy_row.strip("|").split("|")]
+    assert cells[:4] == ["touch-today", "0.3", "5", ""]  # Q1 on the plain row only
+    assert cells[4] == "25: ✓✓ (0.33); 55: ✓✓ (0.33); 85: ✓✗ (0.33)" and cells[5] == "CONV -; PLT 80"
+    assert cells[6] == "CONV 0% [0%, 4%] p 1.00; PLT 100% [96%, 100%] p 0.33"  # 100 letters: Wilson 96.3 %
+    assert cells[7] == "CONV 1.20; PLT 0.90"
+    assert "CONV ✗✗✗; PLT ✗✗✗" in zero and "PLT 0% [0%, 4%] |" in zero
+    with pytest.raises(ValueError, match="no answers"):
+        answers_markdown({})
 
 
-def test_a_condition_runs_through_and_resumes(tmp_path):
+def test_a_condition_runs_through_and_resumes(tmp_path, capsys):
     """touch with today's operator watching the ink, one PLT seed per noise, tiny sizes (2 s of writing)."""
     kw = dict(
         names=("touch-today",),
@@ -84,9 +100,16 @@ def test_a_condition_runs_through_and_resumes(tmp_path):
     for p in stages:
         (other / p.parent.relative_to(tmp_path)).mkdir(parents=True)
         (other / p.relative_to(tmp_path)).write_bytes(p.read_bytes())
-    shipped = run_conditions(**(kw | {"root": other}))
+    flags = "--models plt --seeds 0 --epochs 2 --eval-seeds 1 --trials 2 --duration-s 2 --json"
+    assert (
+        main(["conditions", "--conditions", "touch-today", "--noises", "0", "0.3", "--out", str(other), *flags.split()])
+        == 0
+    )
+    shipped = json.loads(capsys.readouterr().out)
     assert shipped["answers"] == table["answers"] and shipped["success"] == table["success"]
-    assert sorted(q.name for q in other.rglob("*") if q.is_file()) == ["conditions.json", "stage.json", "stage.json"]
+    files = sorted(q.name for q in other.rglob("*") if q.is_file())
+    assert files == ["conditions.json", "conditions.md", "conditions.png", "stage.json", "stage.json"]
+    assert (other / "conditions.md").read_text() == answers_markdown(table)
     # A record made under another protocol is not this run's: the stage is done again.
     more = run_conditions(**(kw | {"root": other, "noises": (0.3,), "eval_seeds": 2}))
     assert more["success"]["touch-today"]["0.3"]["plt"]["10"] != table["success"]["touch-today"]["0.3"]["plt"]["10"]

@@ -9,7 +9,7 @@ import numpy as np
 from lettersim.params import TRAINED_HEIGHTS_MM
 from lettersim.plotting.common import axes_or_new
 
-__all__ = ["claims_table", "protocol_success"]
+__all__ = ["claims_table", "conditions_success", "protocol_success"]
 
 VERDICT_COLOURS = {"reproduced": "#c7e9c0", "partly": "#fdd0a2", "not reproduced": "#fcbba1"}
 
@@ -66,3 +66,30 @@ def claims_table(claims: list[dict], ax=None, width: int = 70):
         if r > 0 and c == 3:
             cell.set_facecolor(VERDICT_COLOURS.get(rows[r - 1][3], "white"))
     return ax
+
+
+def conditions_success(table: dict, axes=None):
+    """Science §4 on one page: a panel per condition (columns) and input noise (rows), each model's
+    success against height with Wilson 95 % bars and dots per training seed (``protocol_success``),
+    from ``conditions.json``. Returns the axes, (n_noises, n_conditions)."""
+    import matplotlib.pyplot as plt
+
+    success = table.get("success") if isinstance(table, dict) else None
+    if not success:
+        raise ValueError("table has no success: expected conditions.json (run_conditions' result)")
+    names, noises = list(success), [f"{n:g}" for n in table["noises"]]
+    if axes is None:
+        _, axes = plt.subplots(len(noises), len(names), figsize=(3.6 * len(names), 3.0 * len(noises)), squeeze=False)
+        axes[0, 0].figure.set_layout_engine("constrained")
+    for j, name in enumerate(names):
+        for i, noise in enumerate(noises):
+            ax = axes[i, j]
+            protocol_success({"models": success[name][noise]}, ax)
+            ax.set_title(f"{name}, input noise {noise}", fontsize=9)
+            if (i, j) != (0, 0):
+                ax.get_legend().remove()
+            if i < len(noises) - 1:
+                ax.set_xlabel("")
+            if j > 0:
+                ax.set_ylabel("")
+    return axes
