@@ -8,11 +8,11 @@ model (``protocol.train_seeds``, with any recipe of Science §5) into ``root/<co
 every checkpoint writes alone *on the condition's device* at the trained heights, 25/55/85 mm and
 70-100 mm in 5 mm steps x the evaluation seeds (``protocol.evaluate_seeds``, the strict score).
 Every stage resumes: a dataset whose ``condition.json`` shows the same condition and sizes is kept,
-checkpoints and evaluations by their own checks. Each (condition, noise) ends in a record,
-``root/<condition>/noise<σ>/stage.json`` (the condition, every seed's training configuration and the
-protocol it was run under; the letters of every checkpoint, the seeds' summaries, the master's lead),
-written last; a record whose spec is the one asked for is the stage done, without its checkpoints
-or demonstrations. The records are small and shipped (``data/results/conditions``), so a run that
+checkpoints and evaluations by their own checks. Each training seed, once trained and evaluated,
+ends in a record, ``root/<condition>/noise<σ>/records/<model>_seed<k>.json`` (its spec: the condition,
+the seed's training configuration and the protocol; its letters, its summary, the master's lead),
+written last; a record whose spec is the one asked for is that seed done, without its checkpoint or
+the demonstrations. The records are small and shipped (``data/results/conditions``), so a run that
 takes more than one machine's session goes on where the last one stopped; the dataset's hash is
 kept in the record but not compared (another CPU's demonstrations differ in their last bits).
 
@@ -65,7 +65,7 @@ __all__ = [
     "NOISES",
     "Q2_HEIGHTS_MM",
     "Q3_HEIGHTS_MM",
-    "STAGE",
+    "RECORDS",
     "answer",
     "answers_markdown",
     "condition_demos",
@@ -81,7 +81,7 @@ CONDITIONS = {  # name: (device preset, operator preset); the operator watches t
 NOISES = (0.0, 0.3)  # the paper's plain recipe, and the shipped one's input noise (TrainConfig.input_noise)
 Q2_HEIGHTS_MM = (25.0, 55.0, 85.0)  # Sec. V-B's unlearned heights
 Q3_HEIGHTS_MM = tuple(float(h) for h in range(70, 101, 5))  # from the highest trained height to 100 mm
-STAGE = "stage.json"  # one (condition, noise)'s record
+RECORDS = "records"  # root/<condition>/noise<σ>/records/<model>_seed<k>.json: one training seed's record
 TRIAL_S = 15.0  # one demonstration trial, as the shipped demonstrations' (Sec. V-A: three letters)
 
 
@@ -102,12 +102,13 @@ def _demos_spec(name: str, trials: int, duration_s: float) -> dict:
     return json.loads(json.dumps(spec))  # as it reads back from a file
 
 
-def _stage_spec(demos: dict, noise: float, models, seeds, epochs, recipe, protocol: Protocol) -> dict:
-    training = {m: [config_key(seed_config(m, s, epochs, noise, recipe)) for s in seeds] for m in models}
-    return json.loads(json.dumps({"demos": demos, "noise": noise, "training": training, "protocol": asdict(protocol)}))
+def _record_spec(demos: dict, noise: float, model: str, seed: int, epochs, recipe, protocol: Protocol) -> dict:
+    training = config_key(seed_config(model, seed, epochs, noise, recipe))
+    spec = {"demos": demos, "noise": noise, "model": model, "training": training, "protocol": asdict(protocol)}
+    return json.loads(json.dumps(spec))
 
 
-def _load_stage(file: Path, spec: dict) -> dict | None:
+def _load_record(file: Path, spec: dict) -> dict | None:
     """The record there if it was made under ``spec``; None if it is missing, unreadable or another run's."""
     try:
         got = json.loads(file.read_text())
@@ -116,9 +117,24 @@ def _load_stage(file: Path, spec: dict) -> dict | None:
     return got if isinstance(got, dict) and got.get("spec") == spec else None
 
 
-def _stage_result(stage: dict, protocol: Protocol) -> ProtocolResult:
-    letters = {m: {float(h): rows for h, rows in by_h.items()} for m, by_h in stage["letters"].items()}
-    return ProtocolResult(protocol, {m: [Path(p) for p in ps] for m, ps in stage["checkpoints"].items()}, letters)
+def _seed_record(name, root: Path, folder: Path, spec: dict, model: str, seed: int, run: dict, progress) -> dict:
+    """Train (unless its checkpoint is there) and evaluate one training seed; its record, written last."""
+    demos = condition_demos(name, root, run["trials"], progress=progress)
+    got = train_seeds(
+        [model], [seed], folder, demos, run["epochs"], spec["noise"], progress=False, recipe=run["recipe"]
+    )
+    path = seed_checkpoints([model], [seed], folder)[model][0]
+    res = evaluate_seeds({model: [path]}, run["protocol"], folder / "_cache", progress=False)
+    record = {
+        "spec": spec,
+        "dataset_npz_sha256": file_sha256(demos / f"{DATASET_NAME}.npz"),
+        "lead_sync_free_max_rad": json.loads((demos / "lead.json").read_text())["sync_free_max_rad"],
+        "summary": {k: v for k, v in got[0].items() if k != "kept"},
+        "checkpoint": str(path.relative_to(root)),
+        "letters": {f"{h:g}": rows[0] for h, rows in res.letters[model].items()},
+    }
+    atomic_write_text(folder / RECORDS / f"{model}_seed{seed}.json", json.dumps(record) + "\n")
+    return record
 
 
 def condition_demos(name: str, root: str | Path, trials: int = 15, duration_s: float = TRIAL_S, progress=True) -> Path:
@@ -229,31 +245,28 @@ def run_conditions(
     """Every stage for every condition and noise (resumable); writes ``root/conditions.json`` and returns it."""
     root = writable_dir(root)
     heights = tuple(sorted(set(TRAINED_HEIGHTS_MM) | set(Q2_HEIGHTS_MM) | set(Q3_HEIGHTS_MM)))
-    results, summaries, lead = {}, {}, {}
-    for name in tqdm(names, desc="conditions", disable=not progress):
-        demos_spec = _demos_spec(name, trials, TRIAL_S)
+    results, summaries, lead, records = {}, {}, {}, {}
+    jobs = [(n, float(noise), m, int(k)) for n in names for noise in noises for m in models for k in seeds]
+    bar = tqdm(jobs, desc="conditions (training seeds)", disable=not progress)
+    for name, noise, m, k in bar:
+        bar.set_postfix_str(f"{name}, noise {noise:g}, {m} seed {k}")
         protocol = Protocol(heights, eval_seeds, eval_duration_s, CONDITIONS[name][0])
-        for noise in noises:
-            folder = root / name / f"noise{noise:g}"
-            spec = _stage_spec(demos_spec, float(noise), models, seeds, epochs, recipe, protocol)
-            stage = _load_stage(folder / STAGE, spec)
-            if stage is None:
-                demos = condition_demos(name, root, trials, progress=progress)
-                got = train_seeds(models, seeds, folder, demos, epochs, noise, progress=progress, recipe=recipe)
-                ckpts = seed_checkpoints(models, seeds, folder)
-                res = evaluate_seeds(ckpts, protocol, folder / "_cache", progress)
-                stage = {
-                    "spec": spec,
-                    "dataset_npz_sha256": file_sha256(demos / f"{DATASET_NAME}.npz"),
-                    "lead_sync_free_max_rad": json.loads((demos / "lead.json").read_text())["sync_free_max_rad"],
-                    "summaries": [{k: v for k, v in g.items() if k != "kept"} for g in got],
-                    "checkpoints": {m: [str(p.relative_to(root)) for p in ps] for m, ps in ckpts.items()},
-                    "letters": {m: {f"{h:g}": rows for h, rows in by_h.items()} for m, by_h in res.letters.items()},
-                }
-                atomic_write_text(folder / STAGE, json.dumps(stage) + "\n")
-            summaries.setdefault(name, {})[noise] = stage["summaries"]
-            results.setdefault(name, {})[noise] = _stage_result(stage, protocol)
-            lead[name] = stage["lead_sync_free_max_rad"]
+        run = {"trials": trials, "epochs": epochs, "recipe": recipe, "protocol": protocol}
+        folder = root / name / f"noise{noise:g}"
+        spec = _record_spec(_demos_spec(name, trials, TRIAL_S), noise, m, k, epochs, recipe, protocol)
+        record = _load_record(folder / RECORDS / f"{m}_seed{k}.json", spec)
+        if record is None:
+            record = _seed_record(name, root, folder, spec, m, k, run, progress)
+        records[(name, noise, m, k)] = record
+        lead.setdefault(name, record["lead_sync_free_max_rad"])
+    for name in names:
+        protocol = Protocol(heights, eval_seeds, eval_duration_s, CONDITIONS[name][0])
+        for noise in map(float, noises):
+            got = {m: [records[(name, noise, m, int(k))] for k in seeds] for m in models}
+            letters = {m: {h: [r["letters"][f"{h:g}"] for r in rs] for h in heights} for m, rs in got.items()}
+            paths = {m: [Path(r["checkpoint"]) for r in rs] for m, rs in got.items()}  # relative to root
+            results.setdefault(name, {})[noise] = ProtocolResult(protocol, paths, letters)
+            summaries.setdefault(name, {})[noise] = [r["summary"] for m in models for r in got[m]]
     table = {
         "conditions": {
             n: {"device": CONDITIONS[n][0], "operator": CONDITIONS[n][1], "contact_by": "sight"} for n in names

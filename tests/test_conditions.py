@@ -93,11 +93,14 @@ def test_a_condition_runs_through_and_resumes(tmp_path, capsys):
     stamp = (demos / "condition.json").stat().st_mtime_ns
     again = run_conditions(**kw)  # nothing collected, trained or evaluated again
     assert (demos / "condition.json").stat().st_mtime_ns == stamp and again["answers"] == table["answers"]
-    # Another machine: only the shipped records (stage.json) are there; the table is made from them alone.
-    stages = sorted(tmp_path.glob("touch-today/noise*/stage.json"))
-    assert [p.parent.name for p in stages] == ["noise0", "noise0.3"]
+    # Another machine: only the shipped records are there; the table is made from them alone.
+    records = sorted(tmp_path.glob("touch-today/noise*/records/*.json"))
+    assert [str(p.relative_to(tmp_path)) for p in records] == [
+        "touch-today/noise0/records/plt_seed0.json",
+        "touch-today/noise0.3/records/plt_seed0.json",
+    ]
     other = tmp_path / "other"
-    for p in stages:
+    for p in records:
         (other / p.parent.relative_to(tmp_path)).mkdir(parents=True)
         (other / p.relative_to(tmp_path)).write_bytes(p.read_bytes())
     flags = "--models plt --seeds 0 --epochs 2 --eval-seeds 1 --trials 2 --duration-s 2 --json"
@@ -107,16 +110,16 @@ def test_a_condition_runs_through_and_resumes(tmp_path, capsys):
     )
     shipped = json.loads(capsys.readouterr().out)
     assert shipped["answers"] == table["answers"] and shipped["success"] == table["success"]
-    files = sorted(q.name for q in other.rglob("*") if q.is_file())
-    assert files == ["conditions.json", "conditions.md", "conditions.png", "stage.json", "stage.json"]
+    files = sorted(str(q.relative_to(other)) for q in other.rglob("*") if q.is_file())
+    assert files == sorted(
+        ["conditions.json", "conditions.md", "conditions.png", *(str(p.relative_to(tmp_path)) for p in records)]
+    )
     assert (other / "conditions.md").read_text() == answers_markdown(table)
-    # A record made under another protocol is not this run's: the stage is done again.
+    # A record made under another protocol is not this run's: that seed is done again.
     more = run_conditions(**(kw | {"root": other, "noises": (0.3,), "eval_seeds": 2}))
     assert more["success"]["touch-today"]["0.3"]["plt"]["10"] != table["success"]["touch-today"]["0.3"]["plt"]["10"]
     assert (other / "touch-today" / "noise0.3" / "plt_seed0.pt").exists()
-    assert (
-        json.loads((other / "touch-today" / "noise0.3" / "stage.json").read_text())["spec"]["protocol"]["eval_seeds"]
-        == 2
-    )
+    redone = json.loads((other / "touch-today" / "noise0.3" / "records" / "plt_seed0.json").read_text())
+    assert redone["spec"]["protocol"]["eval_seeds"] == 2 and len(redone["letters"]["10"]) == 2
     with pytest.raises(ValueError, match="condition = 'moon' is not known; allowed: " + ", ".join(CONDITIONS)):
         condition_demos("moon", tmp_path)
