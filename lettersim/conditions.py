@@ -246,7 +246,8 @@ def run_conditions(
     root = writable_dir(root)
     heights = tuple(sorted(set(TRAINED_HEIGHTS_MM) | set(Q2_HEIGHTS_MM) | set(Q3_HEIGHTS_MM)))
     results, summaries, lead, records = {}, {}, {}, {}
-    jobs = [(n, float(noise), m, int(k)) for n in names for noise in noises for m in models for k in seeds]
+    # model by model, both noises each: a run stopped part-way has whole models (the first named first)
+    jobs = [(n, float(noise), m, int(k)) for n in names for m in models for noise in noises for k in seeds]
     bar = tqdm(jobs, desc="conditions (training seeds)", disable=not progress)
     for name, noise, m, k in bar:
         bar.set_postfix_str(f"{name}, noise {noise:g}, {m} seed {k}")
