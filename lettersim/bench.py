@@ -8,6 +8,8 @@ block with the measured code, so that a noisy shared machine slows both alike.
   the height sweep's wall time.
 - ``train``: one training step of CONV, MD, PLT, ACT and AR against a plain ``nn.LSTM``, and
   each one's whole default training (``training_s``: its epochs x its step).
+- ``score``: the letter registration's nearest-ink search (a KD-tree) against the full distance
+  matrix it replaced, on the shipped letters, with a check that every distance is the same.
 """
 
 from __future__ import annotations
@@ -23,8 +25,10 @@ import torch
 from lettersim.autonomy import run_autonomous
 from lettersim.checks import check_range
 from lettersim.control.observers import friction_gravity
+from lettersim.data import Dataset
 from lettersim.data.windows import fixed_windows, sample_windows
 from lettersim.experiments import evaluate_model, start_pose
+from lettersim.metrics.letter import registered_letter_score, stroke_samples
 from lettersim.models import MODELS, TrainConfig, build_model, load_checkpoint
 from lettersim.models import train as training
 from lettersim.operator import LETTER_A
@@ -34,7 +38,7 @@ from lettersim.paths import data_path
 from lettersim.sim.kinematics import tip_jacobian
 from lettersim.sim.world import TouchPairWorld, batch_threads
 
-__all__ = ["bench_rollout", "bench_sim", "bench_teleop", "bench_train", "BENCHES"]
+__all__ = ["bench_rollout", "bench_score", "bench_sim", "bench_teleop", "bench_train", "BENCHES"]
 
 SWEEP_HEIGHTS_MM = (10.0, 25.0, 40.0, 55.0, 70.0, 85.0, 100.0)  # the height sweep (Figs. 8 and 10)
 SWEEP_MODELS = ("conv", "md", "plt")
@@ -423,8 +427,61 @@ def bench_rollout(
     }
 
 
+def bench_score(steps: int = 45, repeats: int = 5, n_worlds: int | None = None, transforms: int = 100) -> dict:
+    """The nearest-ink distances of ``register_letter``'s chamfer cost, from the strokes' 1 mm samples
+    under ``transforms`` random shifts, scales and rotations to each of the first ``steps`` shipped
+    letters' ink: a ``cKDTree`` built per letter (as the registration does) against the full
+    (samples x ink) distance matrix it replaced. ``identical``: every distance equal to the bit (the
+    scores cannot move). ``registered_letter_score_ms``: the whole registration and score per letter.
+    ``n_worlds`` is ignored."""
+    from scipy.spatial import cKDTree
+
+    if steps < 1 or repeats < 1 or transforms < 1:
+        raise ValueError(f"steps, repeats, transforms = {steps}, {repeats}, {transforms}; each must be >= 1")
+    ds = Dataset.load(data_path("demos") / "demos_20ms")
+    inks = [d.pen_xy_mm[d.f_contact_n > INK_THRESHOLD_N] for d in list(ds)[:steps]]
+    inks = [ink[:: max(1, int(np.ceil(len(ink) / 600)))] for ink in inks]  # as register_letter thins it
+    samples = stroke_samples(np.asarray(LETTER_A.strokes_mm, dtype=float), 1.0)
+    rng = np.random.default_rng(0)
+    moved = []
+    for _ in range(transforms):
+        (dx, dy), k, r = rng.uniform(-6, 6, 2), rng.uniform(0.85, 1.15), rng.uniform(-0.1, 0.1)
+        moved.append(samples * k @ np.array([[np.cos(r), np.sin(r)], [-np.sin(r), np.cos(r)]]) + (dx, dy))
+    got = {}
+
+    def matrix() -> None:
+        got["matrix"] = [[np.sqrt(((m[:, None] - ink[None]) ** 2).sum(-1)).min(axis=1) for m in moved] for ink in inks]
+
+    def tree() -> None:
+        got["tree"] = []
+        for ink in inks:
+            t = cKDTree(ink)
+            got["tree"].append([t.query(m)[0] for m in moved])
+
+    t_matrix, t_tree, ratio = _interleaved(matrix, tree, repeats)
+    same = all(
+        np.array_equal(a, b)
+        for la, lb in zip(got["matrix"], got["tree"], strict=True)
+        for a, b in zip(la, lb, strict=True)
+    )
+    t0 = time.perf_counter()
+    for d in list(ds)[:steps]:
+        registered_letter_score(d.pen_xy_mm[d.f_contact_n > INK_THRESHOLD_N], LETTER_A.strokes_mm)
+    return {
+        "bench": "score",
+        "letters": len(inks),
+        "transforms": transforms,
+        "matrix_ms_per_letter": round(1e3 * t_matrix / len(inks), 3),
+        "tree_ms_per_letter": round(1e3 * t_tree / len(inks), 3),
+        "ratio_tree_to_matrix": round(ratio, 4),
+        "identical": bool(same),
+        "registered_letter_score_ms": round(1e3 * (time.perf_counter() - t0) / len(inks), 2),
+    }
+
+
 BENCHES: dict[str, Callable[..., dict]] = {
     "rollout": bench_rollout,
+    "score": bench_score,
     "sim": bench_sim,
     "teleop": bench_teleop,
     "train": bench_train,
