@@ -273,8 +273,10 @@ def run_conditions(
             n: {"device": CONDITIONS[n][0], "operator": CONDITIONS[n][1], "contact_by": "sight"} for n in names
         },
         "noises": list(noises),
+        "models": list(models),
         "recipe": ({"epochs": epochs} if epochs is not None else {}) | (recipe or {}),
         "n_training_seeds": len(seeds),
+        "training_seeds": [int(k) for k in seeds],
         "n_eval_seeds": eval_seeds,
         "answers": answer(results, summaries, lead, models),
         "success": {n: {f"{s:g}": results[n][s].to_dict()["models"] for s in noises} for n in names},

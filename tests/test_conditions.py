@@ -7,6 +7,7 @@ import pytest
 from lettersim.__main__ import main
 from lettersim.conditions import CONDITIONS, Q3_HEIGHTS_MM, answer, answers_markdown, condition_demos, run_conditions
 from lettersim.data import Dataset
+from lettersim.paths import data_path
 from lettersim.protocol import Protocol, ProtocolResult
 
 HEIGHTS = (10.0, 25.0, 40.0, 55.0, 70.0, *Q3_HEIGHTS_MM[1:])
@@ -123,3 +124,24 @@ def test_a_condition_runs_through_and_resumes(tmp_path, capsys):
     assert redone["spec"]["protocol"]["eval_seeds"] == 2 and len(redone["letters"]["10"]) == 2
     with pytest.raises(ValueError, match="condition = 'moon' is not known; allowed: " + ", ".join(CONDITIONS)):
         condition_demos("moon", tmp_path)
+
+
+def test_the_shipped_table_is_made_from_the_shipped_records(tmp_path):
+    """data/results/conditions: conditions.json, .md again from its records alone (nothing trained or evaluated)."""
+    shipped = data_path("results") / "conditions"
+    table = json.loads((shipped / "conditions.json").read_text())
+    for p in shipped.glob("*/noise*/records/*.json"):
+        (tmp_path / p.parent.relative_to(shipped)).mkdir(parents=True, exist_ok=True)
+        (tmp_path / p.relative_to(shipped)).write_bytes(p.read_bytes())
+    n = len(list(tmp_path.rglob("*.json")))
+    again = run_conditions(
+        table["conditions"],
+        table["noises"],
+        tmp_path,
+        table["models"],
+        range(table["n_training_seeds"]),
+        progress=False,
+    )
+    assert again == table and (shipped / "conditions.md").read_text() == answers_markdown(table)
+    assert len(list(tmp_path.rglob("*.json"))) == n + 1 and not list(tmp_path.rglob("*.pt"))  # + conditions.json
+    assert table["n_training_seeds"] == 5 and table["n_eval_seeds"] == 5  # Science §1's protocol
