@@ -191,6 +191,16 @@ def answer(results: dict, summaries: dict, lead: dict, models: Sequence[str]) ->
                     }
                     for h in Q2_HEIGHTS_MM
                 }
+            q["one_step_vs_copy"] = {
+                m: [
+                    {
+                        g: round(s["one_step_rmse_val"][g] / s["copy_slave_rmse_val"][g], 3)
+                        for g in s["one_step_rmse_val"]
+                    }
+                    for s in _of_model(summaries[cond][noise], models, m)
+                ]
+                for m in models
+            }
             q["Q3"] = {}
             for m in models:
                 top = None
@@ -212,16 +222,6 @@ def answer(results: dict, summaries: dict, lead: dict, models: Sequence[str]) ->
                         f"noise {noise:g}": round(a.rate, 4),
                         "noise 0": round(b.rate, 4),
                         "p": round(permutation_test(*rates), 4),
-                        "one_step_vs_copy": {
-                            f"noise {n:g}": [
-                                {
-                                    g: round(s["one_step_rmse_val"][g] / s["copy_slave_rmse_val"][g], 3)
-                                    for g in s["one_step_rmse_val"]
-                                }
-                                for s in _of_model(summaries[cond][n], models, m)
-                            ]
-                            for n in by_noise
-                        },
                     }
             rows["Q4"] = q4
         rows["lead_sync_free_max_mrad"] = round(1e3 * float(np.median(lead[cond])), 2)
@@ -298,8 +298,9 @@ def answers_markdown(table: dict) -> str:
     ✓ writes / ✗ does not (the claims' rules); Q2's cell per height: CONV fails, PLT writes, and the
     permutation p of their per-seed rates; Q3: the highest of 70-100 mm up to which each model writes
     (- none); Q4: each model's success pooled over 10-70 mm (trained and between) with its Wilson 95 %
-    interval and, on the noisy row, p against noise 0; one-step / copy: each model's held-out one-step
-    error over copying the slave (angle, median over training seeds; < 1 beats the copy).
+    interval and, on the noisy row, p against noise 0; mean F1: the letters' F1 over those heights and
+    training seeds (how much of the letter a model draws where it fails); one-step / copy: each model's
+    held-out one-step error over copying the slave (angle, median over training seeds; < 1 beats it).
     """
     answers, success = table.get("answers"), table.get("success")
     if not answers or not success:
@@ -313,6 +314,7 @@ def answers_markdown(table: dict) -> str:
         "Q2 25/55/85: CONV fails, PLT writes (p)",
         "Q3 writes up to [mm]",
         "Q4 10-70 mm success",
+        "mean F1 10-70 mm",
         "one-step / copy (θ)",
     ]
     rows = []
@@ -340,10 +342,12 @@ def answers_markdown(table: dict) -> str:
                 rates.append(
                     f"{m.upper()} {_pooled_text(models, m, heights)}" + (f" p {p:.2f}" if p is not None else "")
                 )
-            ratio = []
-            for m in models:
-                got = q4.get(m, {}).get("one_step_vs_copy", {}).get(key)
-                ratio.append(f"{m.upper()} {np.median([g['theta'] for g in got]):.2f}" if got else f"{m.upper()} ?")
+            f1 = [
+                f"{m.upper()} {np.mean([models[m][f'{h:g}']['f1_per_training_seed'] for h in heights]):.2f}"
+                for m in models
+            ]
+            got = a[key]["one_step_vs_copy"]
+            ratio = [f"{m.upper()} {np.median([g['theta'] for g in got[m]]):.2f}" for m in models]
             lead = a["lead_sync_free_max_mrad"]
             rows.append(
                 [
@@ -354,6 +358,7 @@ def answers_markdown(table: dict) -> str:
                     q2,
                     q3,
                     "; ".join(rates),
+                    "; ".join(f1),
                     "; ".join(ratio),
                 ]
             )

@@ -42,7 +42,7 @@ def test_the_answers_follow_the_claims_rules():
     assert t["noise 0.3"]["Q3"] == {"conv": None, "plt": 80.0} and t["noise 0"]["Q3"] == {"conv": None, "plt": None}
     q4 = t["Q4"]["plt"]
     assert q4["noise 0.3"] == pytest.approx(53 / 60, abs=1e-4) and q4["noise 0"] == 0.0  # 10-70 mm 10 of 10; 85 mm 3
-    assert q4["one_step_vs_copy"]["noise 0.3"] == [{"theta": 0.9, "dtheta": 0.9, "tau": 0.9}] * 2
+    assert t["noise 0.3"]["one_step_vs_copy"]["plt"] == [{"theta": 0.9, "dtheta": 0.9, "tau": 0.9}] * 2
     assert t["lead_sync_free_max_mrad"] == 5.0
     table = {
         "noises": [0.0, 0.3],
@@ -50,12 +50,12 @@ def test_the_answers_follow_the_claims_rules():
         "success": {"touch-today": {"0": plain.to_dict()["models"], "0.3": noisy.to_dict()["models"]}},
     }
     head, rule, zero, noisy_row = answers_markdown(table).splitlines()
-    assert head.startswith("| condition | noise |") and rule == "|" + "---|" * 8
+    assert head.startswith("| condition | noise |") and rule == "|" + "---|" * 9
     cells = [c.strip() for c in noisy_row.strip("|").split("|")]
     assert cells[:4] == ["touch-today", "0.3", "5", ""]  # Q1 on the plain row only
     assert cells[4] == "25: ✓✓ (0.33); 55: ✓✓ (0.33); 85: ✓✗ (0.33)" and cells[5] == "CONV -; PLT 80"
     assert cells[6] == "CONV 0% [0%, 4%] p 1.00; PLT 100% [96%, 100%] p 0.33"  # 100 letters: Wilson 96.3 %
-    assert cells[7] == "CONV 1.20; PLT 0.90"
+    assert cells[7] == "CONV 0.90; PLT 0.90" and cells[8] == "CONV 1.20; PLT 0.90"  # the fake letters' F1 0.9
     assert "CONV ✗✗✗; PLT ✗✗✗" in zero and "PLT 0% [0%, 4%] |" in zero
     with pytest.raises(ValueError, match="no answers"):
         answers_markdown({})
@@ -88,7 +88,7 @@ def test_a_condition_runs_through_and_resumes(tmp_path, capsys):
     assert (
         set(t) == {"Q1", "noise 0", "noise 0.3", "Q4", "lead_sync_free_max_mrad"} and t["lead_sync_free_max_mrad"] > 0
     )
-    assert set(t["Q4"]) == {"plt"} and len(t["Q4"]["plt"]["one_step_vs_copy"]["noise 0"]) == 1
+    assert set(t["Q4"]) == {"plt"} and len(t["noise 0"]["one_step_vs_copy"]["plt"]) == 1
     assert "Q2" not in t["noise 0.3"] and set(t["noise 0.3"]["Q3"]) == {"plt"}  # Q2 needs CONV beside PLT
     assert set(table["success"]["touch-today"]["0.3"]["plt"]) == {f"{h:g}" for h in HEIGHTS}
     stamp = (demos / "condition.json").stat().st_mtime_ns

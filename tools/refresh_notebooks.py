@@ -8,6 +8,7 @@ bars, widget views and other text are dropped, and so is the widget state. ``--n
 skips the full run (and stores no figures). ``--text-only`` runs FAST only and replaces just the
 checked cells' text, keeping every other cell's stored figures and the run-time line (for a change
 to what a checked cell prints, not to a figure; the cells must be the same ones as before).
+``--cells=ID,ID`` runs only the imports and those cells (new cells that read results files).
 
 Each notebook's first cell states its run time on a line starting ``**Run time**:``; the refresh
 rewrites that line with the two runs it just timed (kernel start included), so the figure a
@@ -93,6 +94,41 @@ def refresh_text(path: str) -> None:
     print(f"refreshed the checked text of {path}: FAST run {time.perf_counter() - t0:.0f} s")
 
 
+def refresh_cells(path: str, ids: list[str]) -> None:
+    """Run only the first code cell (the imports) and the cells ``ids``, and store their outputs.
+
+    For new cells that read shipped results files (notebook 06's conditions): their output is the
+    same in a FAST and a full run, so one run gives both the checked text and the figures; every
+    other cell keeps what it has. Execution counts are renumbered in order.
+    """
+    stored = nbformat.read(path, as_version=4)
+    code = [c for c in stored.cells if c.cell_type == "code"]
+    missing = [i for i in ids if i not in {c.get("id") for c in code}]
+    if missing:
+        raise ValueError(f"{path}: no code cell with id {', '.join(missing)}")
+    sub = nbformat.v4.new_notebook(metadata=stored.metadata)
+    sub.cells = [code[0]] + [c for c in code if c.get("id") in ids and c is not code[0]]
+    tmp = path + ".cells.ipynb"
+    nbformat.write(sub, tmp)
+    try:
+        t0 = time.perf_counter()
+        run = _execute(tmp, fast=True)
+    finally:
+        os.remove(tmp)
+    outputs = {c.get("id"): c.outputs for c in run.cells}
+    for count, cell in enumerate(code, start=1):
+        cell.execution_count = count
+        if cell.get("id") in ids:
+            if "NBVAL_CHECK_OUTPUT" in cell.source:
+                cell.outputs = [o for o in outputs[cell.get("id")] if o.get("output_type") == "stream"]
+                for o in cell.outputs:
+                    o.pop("execution_count", None)
+            else:
+                cell.outputs = _figures(outputs[cell.get("id")])
+    nbformat.write(stored, path)
+    print(f"refreshed cells {', '.join(ids)} of {path}: {time.perf_counter() - t0:.0f} s")
+
+
 def refresh(path: str, figures: bool = True) -> None:
     t0 = time.perf_counter()
     nb = _execute(path, fast=True)
@@ -124,8 +160,11 @@ def refresh(path: str, figures: bool = True) -> None:
 if __name__ == "__main__":
     args = sys.argv[1:]
     with_figures = "--no-figures" not in args
+    cells = [a.split("=", 1)[1].split(",") for a in args if a.startswith("--cells=")]
     for p in (a for a in args if not a.startswith("--")):
-        if "--text-only" in args:
+        if cells:
+            refresh_cells(p, cells[0])
+        elif "--text-only" in args:
             refresh_text(p)
         else:
             refresh(p, figures=with_figures)

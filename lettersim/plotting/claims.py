@@ -88,6 +88,8 @@ def conditions_success(table: dict, axes=None):
             ax.set_title(f"{name}, input noise {noise}", fontsize=9)
             if (i, j) != (0, 0):
                 ax.get_legend().remove()
+            else:  # above the data, which lie low where a model fails
+                ax.legend(fontsize=7, ncol=2, loc="upper right")
             if i < len(noises) - 1:
                 ax.set_xlabel("")
             if j > 0:
