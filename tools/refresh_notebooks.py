@@ -51,6 +51,14 @@ def _figures(outputs) -> list:
     return kept
 
 
+def _checked_text(outputs) -> list:
+    """The printed text of a checked cell (what nbval compares), without execution counts."""
+    kept = [o for o in outputs if o.get("output_type") == "stream"]
+    for o in kept:
+        o.pop("execution_count", None)
+    return kept
+
+
 RUN_TIME = re.compile(r"^\*\*Run time\*\*:.*?(?=\n\n|\n\*\*|\Z)", re.S | re.M)
 
 
@@ -87,9 +95,7 @@ def refresh_text(path: str) -> None:
         raise ValueError(f"{path}: the cells changed since the run; refresh it whole")
     for cell, run in zip(stored.cells, nb.cells, strict=True):
         if cell.cell_type == "code" and "NBVAL_CHECK_OUTPUT" in cell.source:
-            cell.outputs = [o for o in run.outputs if o.get("output_type") == "stream"]
-            for o in cell.outputs:
-                o.pop("execution_count", None)
+            cell.outputs = _checked_text(run.outputs)
     nbformat.write(stored, path)
     print(f"refreshed the checked text of {path}: FAST run {time.perf_counter() - t0:.0f} s")
 
@@ -120,9 +126,7 @@ def refresh_cells(path: str, ids: list[str]) -> None:
         cell.execution_count = count
         if cell.get("id") in ids:
             if "NBVAL_CHECK_OUTPUT" in cell.source:
-                cell.outputs = [o for o in outputs[cell.get("id")] if o.get("output_type") == "stream"]
-                for o in cell.outputs:
-                    o.pop("execution_count", None)
+                cell.outputs = _checked_text(outputs[cell.get("id")])
             else:
                 cell.outputs = _figures(outputs[cell.get("id")])
     nbformat.write(stored, path)
@@ -144,9 +148,7 @@ def refresh(path: str, figures: bool = True) -> None:
         # outputs (the figures) of a cell without one: every code cell gets its count
         cell.execution_count = count
         if "NBVAL_CHECK_OUTPUT" in cell.source:
-            cell.outputs = [o for o in cell.outputs if o.get("output_type") == "stream"]
-            for o in cell.outputs:
-                o.pop("execution_count", None)
+            cell.outputs = _checked_text(cell.outputs)
         else:
             cell.outputs = _figures(full.cells[i].outputs) if full is not None else []
     nb.metadata.pop("widgets", None)  # no stored widget state: it goes stale and bloats the file
