@@ -82,6 +82,7 @@ NOISES = (0.0, 0.3)  # the paper's plain recipe, and the shipped one's input noi
 Q2_HEIGHTS_MM = (25.0, 55.0, 85.0)  # Sec. V-B's unlearned heights
 Q3_HEIGHTS_MM = tuple(float(h) for h in range(70, 101, 5))  # from the highest trained height to 100 mm
 RECORDS = "records"  # root/<condition>/noise<σ>/records/<model>_seed<k>.json: one training seed's record
+GOAL_HEIGHT_MM = 85.0  # the issue's goal figure: PLT's strict success there (the paper's extrapolation, Sec. V-B)
 TRIAL_S = 15.0  # one demonstration trial, as the shipped demonstrations' (Sec. V-A: three letters)
 
 
@@ -285,11 +286,25 @@ def run_conditions(
     return table
 
 
-def _pooled_text(models: dict, model: str, heights: Sequence[float]) -> str:
-    """``model``'s success pooled over ``heights`` with its Wilson 95 % interval, from conditions.json's success."""
+def _pooled(models: dict, model: str, heights: Sequence[float]):
+    """``model``'s success pooled over ``heights`` (a ``success_rate``), from conditions.json's success."""
     per = [models[model][f"{h:g}"]["per_training_seed"] for h in heights]
-    r = success_rate([(sum(p[k]["successes"] for p in per), sum(p[k]["n"] for p in per)) for k in range(len(per[0]))])
+    return success_rate(
+        [(sum(p[k]["successes"] for p in per), sum(p[k]["n"] for p in per)) for k in range(len(per[0]))]
+    )
+
+
+def _pooled_text(models: dict, model: str, heights: Sequence[float]) -> str:
+    r = _pooled(models, model, heights)
     return f"{r.rate:.0%} [{r.lo:.0%}, {r.hi:.0%}]"
+
+
+def _goal_text(models: dict) -> str:
+    """The issue's goal: PLT at 85 mm with its interval; ✓ where it writes (the claims: >= 80 %, lower >= 60 %)."""
+    if "plt" not in models:
+        return "(needs PLT)"
+    mark = "✓" if _writes(_pooled(models, "plt", (GOAL_HEIGHT_MM,))) else "✗"
+    return f"{_pooled_text(models, 'plt', (GOAL_HEIGHT_MM,))} {mark}"
 
 
 def answers_markdown(table: dict) -> str:
@@ -297,8 +312,9 @@ def answers_markdown(table: dict) -> str:
 
     ✓ writes / ✗ does not (the claims' rules); Q2's cell per height: CONV fails, PLT writes, and the
     permutation p of their per-seed rates; Q3: the highest of 70-100 mm up to which each model writes
-    (- none); Q4: each model's success pooled over 10-70 mm (trained and between) with its Wilson 95 %
-    interval and, on the noisy row, p against noise 0; mean F1: the letters' F1 over those heights and
+    (- none); goal: PLT's success at 85 mm with its interval, ✓ where it writes; Q4: each model's
+    success pooled over 10-70 mm (trained and between) with its Wilson 95 % interval and, on the noisy
+    row, p against noise 0; mean F1: the letters' F1 over those heights and
     training seeds (how much of the letter a model draws where it fails); one-step / copy: each model's
     held-out one-step error over copying the slave (angle, median over training seeds; < 1 beats it).
     """
@@ -313,6 +329,7 @@ def answers_markdown(table: dict) -> str:
         "Q1 plain writes 10/40/70",
         "Q2 25/55/85: CONV fails, PLT writes (p)",
         "Q3 writes up to [mm]",
+        "goal: PLT 85 mm",
         "Q4 10-70 mm success",
         "mean F1 10-70 mm",
         "one-step / copy (θ)",
@@ -357,6 +374,7 @@ def answers_markdown(table: dict) -> str:
                     q1 if noise == 0.0 else "",
                     q2,
                     q3,
+                    _goal_text(models),
                     "; ".join(rates),
                     "; ".join(f1),
                     "; ".join(ratio),

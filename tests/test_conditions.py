@@ -50,12 +50,13 @@ def test_the_answers_follow_the_claims_rules():
         "success": {"touch-today": {"0": plain.to_dict()["models"], "0.3": noisy.to_dict()["models"]}},
     }
     head, rule, zero, noisy_row = answers_markdown(table).splitlines()
-    assert head.startswith("| condition | noise |") and rule == "|" + "---|" * 9
+    assert head.startswith("| condition | noise |") and rule == "|" + "---|" * 10
     cells = [c.strip() for c in noisy_row.strip("|").split("|")]
     assert cells[:4] == ["touch-today", "0.3", "5", ""]  # Q1 on the plain row only
     assert cells[4] == "25: ✓✓ (0.33); 55: ✓✓ (0.33); 85: ✓✗ (0.33)" and cells[5] == "CONV -; PLT 80"
-    assert cells[6] == "CONV 0% [0%, 4%] p 1.00; PLT 100% [96%, 100%] p 0.33"  # 100 letters: Wilson 96.3 %
-    assert cells[7] == "CONV 0.90; PLT 0.90" and cells[8] == "CONV 1.20; PLT 0.90"  # the fake letters' F1 0.9
+    assert cells[6] == "30% [15%, 52%] ✗"  # the goal: 85 mm, 3 of 10 per seed (Wilson of 6/20: 14.5-51.9 %)
+    assert cells[7] == "CONV 0% [0%, 4%] p 1.00; PLT 100% [96%, 100%] p 0.33"  # 100 letters: Wilson 96.3 %
+    assert cells[8] == "CONV 0.90; PLT 0.90" and cells[9] == "CONV 1.20; PLT 0.90"  # the fake letters' F1 0.9
     assert "CONV ✗✗✗; PLT ✗✗✗" in zero and "PLT 0% [0%, 4%] |" in zero
     with pytest.raises(ValueError, match="no answers"):
         answers_markdown({})
