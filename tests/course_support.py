@@ -6,11 +6,13 @@ from __future__ import annotations
 import json
 import re
 from pathlib import Path
+from types import ModuleType
 
 import nbformat
+import pytest
 
 from lettersim.__main__ import main
-from lettersim.course import NOT_DONE, STUB, exercises, grade_notebook, student_version
+from lettersim.course import NOT_DONE, STUB, course_notebooks, exercises, grade_notebook, student_version
 
 
 def solution_regions(source: str) -> list[str]:
@@ -88,3 +90,42 @@ def text_before(nb, cell_index: int) -> str:
 def leaked(strings, text: str) -> list[str]:
     """The ``strings`` found in ``text`` (a list, not ``assert s not in text``: pytest would diff it all)."""
     return [s for s in strings if s in text]
+
+
+def graded_student_fixture(path: Path):
+    """A module-scoped fixture ``graded_student``: ``path``'s student version graded untouched, once
+    per test module (``grade_student_version``'s triple). Assign it to ``graded_student`` there."""
+
+    @pytest.fixture(scope="module")
+    def graded_student(tmp_path_factory):
+        return grade_student_version(path, tmp_path_factory.mktemp(f"student{path.name[:2]}"))
+
+    return graded_student
+
+
+class CourseNotebookBasics:
+    """The four tests every course notebook passes. A test module subclasses it as ``TestBasics``,
+    naming its notebook, its checks module and the counts it expects (typed there, so that a lost
+    region or exercise fails), beside ``graded_student = graded_student_fixture(notebook)``."""
+
+    notebook: Path
+    checks: ModuleType
+    n_regions: int  # solution regions the student version stubs
+    n_exercises: int
+    max_points: float
+
+    def test_student_version_stubs_every_solution(self):
+        check_student_version(self.notebook, n_regions=self.n_regions, n_exercises=self.n_exercises)
+
+    def test_notebook_points_are_the_checks_points(self):
+        nb = nbformat.read(self.notebook, as_version=4)
+        assert {e["id"]: e["max_points"] for e in exercises(nb)} == self.checks.POINTS
+        assert self.notebook in course_notebooks()
+
+    def test_untouched_student_notebook_runs_to_the_end_for_no_points(self, graded_student):
+        _, executed, result = graded_student
+        assert result["error"] is None
+        check_no_points(result, executed, list(self.checks.POINTS), self.max_points)
+
+    def test_solution_notebook_gets_full_points(self, capsys):
+        check_full_points(grade_by_cli(self.notebook, capsys), self.n_exercises, self.max_points)

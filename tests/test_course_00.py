@@ -4,11 +4,8 @@ import nbformat
 import numpy as np
 import pytest
 from course_support import (
-    check_full_points,
-    check_no_points,
-    check_student_version,
-    grade_by_cli,
-    grade_student_version,
+    CourseNotebookBasics,
+    graded_student_fixture,
     leaked,
     text_before,
 )
@@ -16,37 +13,18 @@ from scipy import signal
 
 from lettersim.control import PseudoDerivative
 from lettersim.control.filters import lowpass_coeffs
-from lettersim.course import NOT_DONE, course_notebooks, exercises
+from lettersim.course import NOT_DONE, exercises
 from lettersim.course import world_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 
 NB00 = NOTEBOOKS_DIR / "00_the_touch_pair.ipynb"
 
 
-def test_student_version_stubs_every_solution():
-    check_student_version(NB00, n_regions=5, n_exercises=3)
+graded_student = graded_student_fixture(NB00)
 
 
-def test_notebook_points_are_the_checks_points():
-    nb = nbformat.read(NB00, as_version=4)
-    assert {e["id"]: e["max_points"] for e in exercises(nb)} == checks.POINTS
-    assert NB00 in course_notebooks()
-
-
-@pytest.fixture(scope="module")
-def graded_student(tmp_path_factory):
-    """Notebook 00's student version, written and graded by the CLI (executed once)."""
-    return grade_student_version(NB00, tmp_path_factory.mktemp("student00"))
-
-
-def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
-    _, executed, result = graded_student
-    assert result["error"] is None
-    check_no_points(result, executed, list(checks.POINTS), 7.0)
-
-
-def test_solution_notebook_gets_full_points(capsys):
-    check_full_points(grade_by_cli(NB00, capsys), 3, 7.0)
+class TestBasics(CourseNotebookBasics):
+    notebook, checks, n_regions, n_exercises, max_points = NB00, checks, 5, 3, 7.0
 
 
 # -- exercise 1: build the pseudo-derivative ---------------------------------------------------------

@@ -1,51 +1,24 @@
 """The course machinery on notebook 01: student version, grading, each check, no leaked answers."""
 
-import json
-
 import nbformat
 import numpy as np
 import pytest
-from course_support import check_full_points, check_no_points, check_student_version, text_before
+from course_support import CourseNotebookBasics, graded_student_fixture, text_before
 
 import lettersim as ls
 from lettersim import sysid
-from lettersim.__main__ import main
-from lettersim.course import NOT_DONE, course_notebooks, exercises, grade_notebook
+from lettersim.course import NOT_DONE, exercises
 from lettersim.course import sysid_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 
 NB01 = NOTEBOOKS_DIR / "01_system_identification.ipynb"
 
 
-def test_student_version_stubs_every_solution_and_clears_outputs():
-    check_student_version(NB01, n_regions=5, n_exercises=3)
+graded_student = graded_student_fixture(NB01)
 
 
-def test_notebook_points_are_the_checks_points():
-    nb = nbformat.read(NB01, as_version=4)
-    assert {e["id"]: e["max_points"] for e in exercises(nb)} == checks.POINTS
-    assert NB01 in course_notebooks()
-
-
-@pytest.fixture(scope="module")
-def graded_student(tmp_path_factory):
-    """The student version of notebook 01, written by the CLI; graded by the test below."""
-    out = tmp_path_factory.mktemp("student01")
-    assert main(["course", "student", str(NB01), "--out", str(out)]) == 0
-    return out / NB01.name, out / "executed.ipynb"
-
-
-def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student, capsys):
-    path, executed = graded_student
-    capsys.readouterr()
-    assert main(["course", "grade", str(path), "--json", "--save-executed", str(executed)]) == 0
-    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    check_no_points(result, executed, list(checks.POINTS), 7.0)
-
-
-def test_solution_notebook_gets_full_points():
-    result = grade_notebook(NB01)
-    check_full_points(result, 3, 7.0)
+class TestBasics(CourseNotebookBasics):
+    notebook, checks, n_regions, n_exercises, max_points = NB01, checks, 5, 3, 7.0
 
 
 # -- the checks, each with its right answer and wrong ones ------------------------------------
@@ -151,9 +124,7 @@ def test_md_mid_noise_check(md_mid):
 
 
 def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_student, noisy, md_mid):
-    path, executed = graded_student
-    if not executed.exists():  # the grading test wrote it; run alone, grade here
-        grade_notebook(path, save_executed=executed)
+    path, executed, _ = graded_student
     pre = sysid.Preprocess(cutoff_rad_s=60.0, decimation=10)  # the solution's setting
     e_def = np.abs(checks.j1_errors(sysid.Preprocess(), noisy)).mean()
     e_sol = np.abs(checks.j1_errors(pre, noisy)).mean()

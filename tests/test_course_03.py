@@ -4,17 +4,14 @@ import nbformat
 import numpy as np
 import pytest
 from course_support import (
-    check_full_points,
-    check_no_points,
-    check_student_version,
-    grade_by_cli,
-    grade_student_version,
+    CourseNotebookBasics,
+    graded_student_fixture,
     leaked,
     text_before,
 )
 
 from lettersim.collect import collect
-from lettersim.course import NOT_DONE, course_notebooks, exercises, shipped
+from lettersim.course import NOT_DONE, exercises, shipped
 from lettersim.course import demo_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import MinMax
@@ -22,30 +19,11 @@ from lettersim.data import MinMax
 NB03 = NOTEBOOKS_DIR / "03_demonstrations.ipynb"
 
 
-def test_student_version_stubs_every_solution():
-    check_student_version(NB03, n_regions=9, n_exercises=4)
+graded_student = graded_student_fixture(NB03)
 
 
-def test_notebook_points_are_the_checks_points():
-    nb = nbformat.read(NB03, as_version=4)
-    assert {e["id"]: e["max_points"] for e in exercises(nb)} == checks.POINTS
-    assert NB03 in course_notebooks()
-
-
-@pytest.fixture(scope="module")
-def graded_student(tmp_path_factory):
-    """Notebook 03's student version, written and graded by the CLI (executed once)."""
-    return grade_student_version(NB03, tmp_path_factory.mktemp("student03"))
-
-
-def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
-    _, executed, result = graded_student
-    assert result["error"] is None
-    check_no_points(result, executed, list(checks.POINTS), 9.0)
-
-
-def test_solution_notebook_gets_full_points(capsys):
-    check_full_points(grade_by_cli(NB03, capsys), 4, 9.0)
+class TestBasics(CourseNotebookBasics):
+    notebook, checks, n_regions, n_exercises, max_points = NB03, checks, 9, 4, 9.0
 
 
 # -- exercise 1: build the min-max normalisation -------------------------------------------------------

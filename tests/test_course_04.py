@@ -6,18 +6,15 @@ import nbformat
 import numpy as np
 import pytest
 from course_support import (
-    check_full_points,
-    check_no_points,
-    check_student_version,
-    grade_by_cli,
-    grade_student_version,
+    CourseNotebookBasics,
+    graded_student_fixture,
     leaked,
     text_before,
 )
 from scipy import signal
 
 from lettersim.control.filters import lowpass_coeffs
-from lettersim.course import NOT_DONE, course_notebooks, exercises
+from lettersim.course import NOT_DONE, exercises
 from lettersim.course import spectrum_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import band_split, g_low_rad_s
@@ -25,30 +22,11 @@ from lettersim.data import band_split, g_low_rad_s
 NB04 = NOTEBOOKS_DIR / "04_spectrum_analysis.ipynb"
 
 
-def test_student_version_stubs_every_solution():
-    check_student_version(NB04, n_regions=5, n_exercises=3)
+graded_student = graded_student_fixture(NB04)
 
 
-def test_notebook_points_are_the_checks_points():
-    nb = nbformat.read(NB04, as_version=4)
-    assert {e["id"]: e["max_points"] for e in exercises(nb)} == checks.POINTS
-    assert NB04 in course_notebooks()
-
-
-@pytest.fixture(scope="module")
-def graded_student(tmp_path_factory):
-    """Notebook 04's student version, written and graded by the CLI (executed once, about 20 s)."""
-    return grade_student_version(NB04, tmp_path_factory.mktemp("student04"))
-
-
-def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
-    _, executed, result = graded_student
-    assert result["error"] is None
-    check_no_points(result, executed, list(checks.POINTS), 7.0)
-
-
-def test_solution_notebook_gets_full_points(capsys):
-    check_full_points(grade_by_cli(NB04, capsys), 3, 7.0)
+class TestBasics(CourseNotebookBasics):
+    notebook, checks, n_regions, n_exercises, max_points = NB04, checks, 5, 3, 7.0
 
 
 # -- exercise 1: g_LOW for st_d = 600 ms and the torque's share below it --------------------------

@@ -6,16 +6,13 @@ import pytest
 import torch
 import torch.nn.functional as F
 from course_support import (
-    check_full_points,
-    check_no_points,
-    check_student_version,
-    grade_by_cli,
-    grade_student_version,
+    CourseNotebookBasics,
+    graded_student_fixture,
     leaked,
     text_before,
 )
 
-from lettersim.course import NOT_DONE, course_notebooks, exercises
+from lettersim.course import NOT_DONE, exercises
 from lettersim.course import training_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import g_low_rad_s
@@ -24,30 +21,11 @@ from lettersim.models import MDConfig, MDModel, MultiRateConfig, MultiRateLSTM, 
 NB05 = NOTEBOOKS_DIR / "05_training_md_vs_plt.ipynb"
 
 
-def test_student_version_stubs_every_solution():
-    check_student_version(NB05, n_regions=5, n_exercises=3)
+graded_student = graded_student_fixture(NB05)
 
 
-def test_notebook_points_are_the_checks_points():
-    nb = nbformat.read(NB05, as_version=4)
-    assert {e["id"]: e["max_points"] for e in exercises(nb)} == checks.POINTS
-    assert NB05 in course_notebooks()
-
-
-@pytest.fixture(scope="module")
-def graded_student(tmp_path_factory):
-    """Notebook 05's student version, written and graded by the CLI (executed once)."""
-    return grade_student_version(NB05, tmp_path_factory.mktemp("student05"))
-
-
-def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
-    _, executed, result = graded_student
-    assert result["error"] is None
-    check_no_points(result, executed, list(checks.POINTS), 7.0)
-
-
-def test_solution_notebook_gets_full_points(capsys):
-    check_full_points(grade_by_cli(NB05, capsys), 3, 7.0)
+class TestBasics(CourseNotebookBasics):
+    notebook, checks, n_regions, n_exercises, max_points = NB05, checks, 5, 3, 7.0
 
 
 # -- exercise 1: hold periods of a multi-rate model -----------------------------------------------

@@ -6,15 +6,12 @@ import nbformat
 import numpy as np
 import pytest
 from course_support import (
-    check_full_points,
-    check_no_points,
-    check_student_version,
-    grade_by_cli,
-    grade_student_version,
+    CourseNotebookBasics,
+    graded_student_fixture,
     text_before,
 )
 
-from lettersim.course import NOT_DONE, course_notebooks, exercises
+from lettersim.course import NOT_DONE, exercises
 from lettersim.course import height_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.experiments import evaluate_model
@@ -25,30 +22,11 @@ NB06 = NOTEBOOKS_DIR / "06_height_experiments.ipynb"
 RUN = dict(seeds=2, duration_s=15.0, progress=False)  # the notebook's FAST size
 
 
-def test_student_version_stubs_every_solution():
-    check_student_version(NB06, n_regions=6, n_exercises=3)
+graded_student = graded_student_fixture(NB06)
 
 
-def test_notebook_points_are_the_checks_points():
-    nb = nbformat.read(NB06, as_version=4)
-    assert {e["id"]: e["max_points"] for e in exercises(nb)} == checks.POINTS
-    assert NB06 in course_notebooks()
-
-
-@pytest.fixture(scope="module")
-def graded_student(tmp_path_factory):
-    """Notebook 06's student version, written and graded by the CLI (the whole notebook runs once)."""
-    return grade_student_version(NB06, tmp_path_factory.mktemp("student06"))
-
-
-def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
-    _, executed, result = graded_student
-    assert result["error"] is None
-    check_no_points(result, executed, list(checks.POINTS), 6.0)
-
-
-def test_solution_notebook_gets_full_points(capsys):
-    check_full_points(grade_by_cli(NB06, capsys), 3, 6.0)
+class TestBasics(CourseNotebookBasics):
+    notebook, checks, n_regions, n_exercises, max_points = NB06, checks, 6, 3, 6.0
 
 
 # -- the runs the checks judge (the shipped PLT, as the notebook makes them under FAST) -------------

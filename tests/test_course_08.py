@@ -4,16 +4,13 @@ import nbformat
 import numpy as np
 import pytest
 from course_support import (
-    check_full_points,
-    check_no_points,
-    check_student_version,
-    grade_by_cli,
-    grade_student_version,
+    CourseNotebookBasics,
+    graded_student_fixture,
     leaked,
     text_before,
 )
 
-from lettersim.course import NOT_DONE, course_notebooks, exercises
+from lettersim.course import NOT_DONE, exercises
 from lettersim.course import successor_checks as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.course.verdict import compare_within_spread, standard_error
@@ -22,30 +19,11 @@ from lettersim.models.act import temporal_ensemble
 NB08 = NOTEBOOKS_DIR / "08_after_the_paper.ipynb"
 
 
-def test_student_version_stubs_every_solution():
-    check_student_version(NB08, n_regions=5, n_exercises=3)
+graded_student = graded_student_fixture(NB08)
 
 
-def test_notebook_points_are_the_checks_points():
-    nb = nbformat.read(NB08, as_version=4)
-    assert {e["id"]: e["max_points"] for e in exercises(nb)} == checks.POINTS
-    assert NB08 in course_notebooks()
-
-
-@pytest.fixture(scope="module")
-def graded_student(tmp_path_factory):
-    """Notebook 08's student version, written and graded by the CLI (executed once)."""
-    return grade_student_version(NB08, tmp_path_factory.mktemp("student08"))
-
-
-def test_untouched_student_notebook_runs_to_the_end_for_no_points(graded_student):
-    _, executed, result = graded_student
-    assert result["error"] is None
-    check_no_points(result, executed, list(checks.POINTS), 7.0)
-
-
-def test_solution_notebook_gets_full_points(capsys):
-    check_full_points(grade_by_cli(NB08, capsys), 3, 7.0)
+class TestBasics(CourseNotebookBasics):
+    notebook, checks, n_regions, n_exercises, max_points = NB08, checks, 5, 3, 7.0
 
 
 def test_no_answer_is_printed_before_its_check(graded_student):
