@@ -17,7 +17,7 @@ from lettersim.bench import BENCHES
 from lettersim.benchmark import BENCHMARK_MODELS, benchmark_table, measure_benchmark, verdicts
 from lettersim.claims import measure_claims
 from lettersim.collect import collect
-from lettersim.conditions import CONDITIONS, NOISES, answers_markdown, run_conditions
+from lettersim.conditions import CONDITIONS, NOISES, answers_markdown, records_status, run_conditions
 from lettersim.course import grade_notebook, write_student_versions
 from lettersim.data import Dataset
 from lettersim.data.export import export_lerobot
@@ -327,7 +327,36 @@ def _recipe_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _conditions_status(args: argparse.Namespace) -> int:
+    got = records_status(
+        args.conditions,
+        args.noises,
+        args.out,
+        args.models,
+        args.seeds,
+        _recipe(args),
+        args.epochs,
+        args.eval_seeds,
+        args.trials,
+        args.duration_s,
+    )
+    if args.json:
+        print(json.dumps(got))
+        return 0
+    n_seeds, missing = len(args.seeds), 0
+    print(f"records in {args.out} (training seeds {' '.join(map(str, args.seeds))}):")
+    for name, by_noise in got.items():
+        for noise, by_model in by_noise.items():
+            cells = [f"{m.upper()} {len(done)}/{n_seeds}" for m, done in by_model.items()]
+            missing += sum(n_seeds - len(done) for done in by_model.values())
+            print(f"  {name:13s} noise {noise:4s} " + "  ".join(cells))
+    print(f"{missing} training seeds to go (each a training and its evaluation; see docs/conditions.md for the cost)")
+    return 0
+
+
 def _conditions(args: argparse.Namespace) -> int:
+    if args.status:
+        return _conditions_status(args)
     table = run_conditions(
         args.conditions,
         args.noises,
@@ -570,6 +599,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-seeds", type=int, default=5)
     p.add_argument("--trials", type=int, default=15, help="demonstrations per trained height (default 15)")
     p.add_argument("--duration-s", type=float, default=45.0, help="each evaluation run [s] (default 45)")
+    p.add_argument("--status", action="store_true", help="only list the training seeds that have a record; no run")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_conditions)
     p = sub.add_parser(

@@ -69,6 +69,7 @@ __all__ = [
     "answer",
     "answers_markdown",
     "condition_demos",
+    "records_status",
     "run_conditions",
 ]
 
@@ -230,6 +231,38 @@ def answer(results: dict, summaries: dict, lead: dict, models: Sequence[str]) ->
     return out
 
 
+def _heights() -> tuple[float, ...]:
+    return tuple(sorted(set(TRAINED_HEIGHTS_MM) | set(Q2_HEIGHTS_MM) | set(Q3_HEIGHTS_MM)))
+
+
+def records_status(
+    names: Sequence[str] = tuple(CONDITIONS),
+    noises: Sequence[float] = NOISES,
+    root: str | Path = "results/conditions",
+    models: Sequence[str] = ("conv", "md", "plt"),
+    seeds: Sequence[int] = TRAINING_SEEDS,
+    recipe: dict | None = None,
+    epochs: int | None = None,
+    eval_seeds: int = 5,
+    trials: int = 15,
+    eval_duration_s: float = 45.0,
+) -> dict:
+    """Which training seeds of ``run_conditions``' jobs (same arguments) have a record of the asked-for
+    spec under ``root``: {condition: {noise: {model: [seed, ...]}}}; reads the records only, trains nothing."""
+    root = Path(root)
+    out: dict = {}
+    for name in names:
+        protocol = Protocol(_heights(), eval_seeds, eval_duration_s, CONDITIONS[name][0])
+        for noise in map(float, noises):
+            for m in models:
+                done = out.setdefault(name, {}).setdefault(f"{noise:g}", {}).setdefault(m, [])
+                for k in map(int, seeds):
+                    spec = _record_spec(_demos_spec(name, trials, TRIAL_S), noise, m, k, epochs, recipe, protocol)
+                    if _load_record(root / name / f"noise{noise:g}" / RECORDS / f"{m}_seed{k}.json", spec):
+                        done.append(k)
+    return out
+
+
 def run_conditions(
     names: Sequence[str] = tuple(CONDITIONS),
     noises: Sequence[float] = NOISES,
@@ -245,7 +278,7 @@ def run_conditions(
 ) -> dict:
     """Every stage for every condition and noise (resumable); writes ``root/conditions.json`` and returns it."""
     root = writable_dir(root)
-    heights = tuple(sorted(set(TRAINED_HEIGHTS_MM) | set(Q2_HEIGHTS_MM) | set(Q3_HEIGHTS_MM)))
+    heights = _heights()
     results, summaries, lead, records = {}, {}, {}, {}
     # model by model, both noises each: a run stopped part-way has whole models (the first named first)
     jobs = [(n, float(noise), m, int(k)) for n in names for m in models for noise in noises for k in seeds]

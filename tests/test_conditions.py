@@ -106,6 +106,13 @@ def test_a_condition_runs_through_and_resumes(tmp_path, capsys):
         (other / p.parent.relative_to(tmp_path)).mkdir(parents=True)
         (other / p.relative_to(tmp_path)).write_bytes(p.read_bytes())
     flags = "--models plt --seeds 0 --epochs 2 --eval-seeds 1 --trials 2 --duration-s 2 --json"
+    status = ["conditions", "--conditions", "touch-today", "--out", str(other), "--status", *flags.split()]
+    assert main(status) == 0  # which seeds have a record: read only, nothing run or written
+    assert json.loads(capsys.readouterr().out) == {"touch-today": {"0": {"plt": [0]}, "0.3": {"plt": [0]}}}
+    assert main([*status[:-1], "--eval-seeds", "2"]) == 0  # another protocol's records are not this one's
+    printed = capsys.readouterr().out
+    assert "touch-today   noise 0.3  PLT 0/1" in printed and "2 training seeds to go" in printed
+    assert len(list(other.rglob("*.json"))) == len(records)
     assert (
         main(["conditions", "--conditions", "touch-today", "--noises", "0", "0.3", "--out", str(other), *flags.split()])
         == 0
