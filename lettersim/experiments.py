@@ -17,6 +17,7 @@ human letters all do), and a height's success rate is the share of its letters t
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -25,11 +26,13 @@ import numpy as np
 
 from lettersim.autonomy import run_autonomous
 from lettersim.checks import check_range
+from lettersim.control import ControlDiverged
 from lettersim.metrics import Criteria, letter_score, n_strokes, registered_letter_score, score_run, writing_force
 from lettersim.models import fit, load_checkpoint
 from lettersim.operator.letters import LETTER_A
 from lettersim.operator.teleop import start_pose
 from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM, DeviceConfig, Gains, Timing
+from lettersim.sim import SimulationDiverged
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
 __all__ = [
@@ -67,6 +70,7 @@ class TrialScore:
     strokes: int
     theta_outside: float = 0.0  # share of ticks with a slave angle outside the training range (+-5 %)
     letters: tuple = ()  # per letter: success, f1, stroke_coverage, order, reasons
+    diverged_at_s: float | None = None  # the model drove the slave loop unstable then: the run stopped
 
     @property
     def success_rate(self) -> float:
@@ -141,7 +145,9 @@ def evaluate_model(
     gains, timing: the slave controller's (Table I's cut-offs, the 1 kHz control period) and the
     model's period (20 ms), as ``run_autonomous`` takes them; the defaults are the paper's.
     device: the simulated hardware (``DeviceConfig`` or a preset's name; ``run_autonomous``).
-    Returns the scores, or (scores, trials) with ``return_trials``.
+    Returns the scores, or (scores, trials) with ``return_trials``. Where the model drives the slave
+    loop unstable (``ControlDiverged``, ``SimulationDiverged``), that run stops: its letters fail,
+    its score says when (``diverged_at_s``), its trial is None, and a warning names it.
     """
     heights = [float(h) for h in np.atleast_1d(heights_mm)]
     for i, h in enumerate(heights):
@@ -153,25 +159,63 @@ def evaluate_model(
     grid_h = np.repeat(heights, seeds)
     grid_s = np.tile(np.arange(seeds), len(heights))
     jitter = np.stack([np.random.default_rng([int(s), 99]).uniform(-2.0, 2.0, 3) * [1, 1, 0] for s in grid_s])
-    trials = run_autonomous(
-        ckpt.model.stepper(),
-        grid_h,
-        duration_s,
-        theta0=start_pose(grid_h, jitter_mm=jitter),
-        reference_strokes_mm=LETTER_A.strokes_mm,
-        seed=0,
-        world_ids=world_ids(grid_h, grid_s),
-        gains=gains,
-        timing=timing,
-        progress=progress,
-        device=device,
-    )
+    theta0 = start_pose(grid_h, jitter_mm=jitter)
+    # A model can drive the slave loop unstable in a world: that run stops there, its letters fail,
+    # and the batch is run again without it (a world's run is the same in any batch).
+    alive, diverged, got = list(range(len(grid_h))), {}, []
+    while alive:
+        try:
+            got = run_autonomous(
+                ckpt.model.stepper(),
+                grid_h[alive],
+                duration_s,
+                theta0=theta0[alive],
+                reference_strokes_mm=LETTER_A.strokes_mm,
+                seed=0,
+                world_ids=world_ids(grid_h[alive], grid_s[alive]),
+                gains=gains,
+                timing=timing,
+                progress=progress,
+                device=device,
+            )
+            break
+        except (ControlDiverged, SimulationDiverged) as e:
+            if e.world is None:
+                raise
+            i = alive.pop(e.world)
+            diverged[i] = e.t_s
+            warnings.warn(
+                f"{name}: the slave loop diverged at {grid_h[i]:g} mm, evaluation seed {grid_s[i]}, t = {e.t_s:.2f} s"
+                " (the model's command drove it unstable); that run's letters count as failed",
+                stacklevel=2,
+            )
+    trials = dict(zip(alive, got, strict=True))
     lo, hi = theta_range(ckpt.model)
-    scores = [score_trial(tr, str(name), s, lo, hi) for tr, s in zip(trials, grid_s, strict=True)]
+    scores = [
+        _diverged_score(str(name), h, s, diverged[i], duration_s)
+        if i in diverged
+        else score_trial(trials[i], str(name), s, lo, hi)
+        for i, (h, s) in enumerate(zip(grid_h, grid_s, strict=True))
+    ]
     if save_trials is not None:
-        for tr, sc in zip(trials, scores, strict=True):
-            tr.save(Path(save_trials) / f"{name}_{sc.height_mm:g}mm_seed{sc.seed}")
-    return (scores, trials) if return_trials else scores
+        for i, tr in trials.items():
+            tr.save(Path(save_trials) / f"{name}_{scores[i].height_mm:g}mm_seed{scores[i].seed}")
+    if return_trials:
+        return scores, [trials.get(i) for i in range(len(grid_h))]  # None where the loop diverged
+    return scores
+
+
+def _diverged_score(model: str, height_mm: float, seed: int, t_s: float, duration_s: float) -> TrialScore:
+    """A run stopped at ``t_s`` because the slave loop diverged: every letter it was to write fails."""
+    run = score_run(np.empty((0, 2)), np.empty(0), LETTER_A.strokes_mm, duration_s)
+    why = f"the slave loop diverged at t = {t_s:.2f} s"
+    letters = tuple(
+        {k: d[k] for k in ("success", "f1", "stroke_coverage", "order")} | {"reasons": [why]}
+        for d in (v.to_dict() for v in run.letters)
+    )
+    return TrialScore(
+        model, float(height_mm), int(seed), 0.0, 0.0, 0.0, 0, run.n_letters, 0.0, 0.0, 0.0, 0, 0.0, letters, float(t_s)
+    )
 
 
 def world_ids(heights_mm, seeds) -> list[int]:

@@ -61,3 +61,31 @@ def test_evaluate_scores_a_height_the_same_whatever_shares_its_batch():
     beside = evaluate_model(MODELS / "plt.pt", [25.0, 40.0, 85.0], seeds=2, duration_s=DURATION_S, progress=False)
     assert [s for s in beside if s.height_mm == 40.0] == alone
     assert alone[0] != alone[1]  # the seeds are real repetitions
+
+
+def test_a_run_that_diverges_fails_its_letters_and_leaves_the_others_as_they_are(monkeypatch):
+    """evaluate_model: where the loop diverges (here made to, at 85 mm, 1 s in) that run stops and its
+    letters fail; the batch runs again without it, so every other run scores as it does alone."""
+    import lettersim.experiments as ex
+    from lettersim.control import ControlDiverged
+
+    real = ex.run_autonomous
+
+    def diverging_at_85(policy, heights, *args, **kwargs):
+        at = np.flatnonzero(np.asarray(heights) == 85.0)
+        if len(at):
+            raise ControlDiverged("slave loop diverged (made to)", int(at[0]), 1.0)
+        return real(policy, heights, *args, **kwargs)
+
+    alone = ex.evaluate_model(MODELS / "plt.pt", [40.0], seeds=2, duration_s=DURATION_S, progress=False)
+    monkeypatch.setattr(ex, "run_autonomous", diverging_at_85)
+    with pytest.warns(UserWarning, match="diverged at 85 mm, evaluation seed [01], t = 1.00 s") as caught:
+        scores, trials = ex.evaluate_model(
+            MODELS / "plt.pt", [40.0, 85.0], seeds=2, duration_s=DURATION_S, progress=False, return_trials=True
+        )
+    assert len(caught) == 2 and [s.height_mm for s in scores] == [40.0, 40.0, 85.0, 85.0]
+    assert scores[:2] == alone and all(s.diverged_at_s is None for s in alone)
+    for s in scores[2:]:
+        assert (s.letters_ok, s.f1, s.diverged_at_s) == (0, 0.0, 1.0) and s.n_letters == alone[0].n_letters
+        assert s.letters[0]["reasons"] == ["the slave loop diverged at t = 1.00 s"] and not s.letters[0]["success"]
+    assert trials[2] is None and trials[3] is None and trials[0] is not None

@@ -97,6 +97,24 @@ def test_a_diverging_loop_fails_alike():
     assert "slave loop diverged in world" in m0
 
 
+@needs_jit
+def test_a_diverging_loop_names_its_world_and_time():
+    """Both paths: the error carries the world and the time its message names (evaluate_model drops that world)."""
+    for jit in (False, True):
+        with pytest.raises(ControlDiverged) as err:
+            run_autonomous(
+                _Constant(2.0),
+                [30.0, 60.0],
+                1.0,
+                warmup_s=0.0,
+                progress=False,
+                jit=jit,
+                gains=Gains(kp=4000.0, kd=400.0),
+            )
+        e = err.value
+        assert e.world in (0, 1) and 0.0 < e.t_s < 1.0 and f"world {e.world} at t = {e.t_s:.3f} s" in str(e)
+
+
 def test_the_numpy_path_on_request(monkeypatch):
     monkeypatch.setenv("LETTERSIM_NO_JIT", "1")
     assert not jit_enabled(RESOLUTION)

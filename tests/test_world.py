@@ -147,9 +147,10 @@ def test_divergence_stops_with_the_world_and_time():
     zero = np.zeros((3, 3))
     kick = np.zeros((3, 3))
     kick[2] = [0.0, 0.0, 5000.0]  # an absurd hand force on world 2's master
-    with pytest.raises(SimulationDiverged, match=r"world 2 diverged at t = 0\.\d+ s"):
+    with pytest.raises(SimulationDiverged, match=r"world 2 diverged at t = 0\.\d+ s") as err:
         for _ in range(100):
             world.step(zero, zero, f_hand_m=kick)
+    assert err.value.world == 2 and f"t = {err.value.t_s:.3f} s" in str(err.value)  # evaluate_model reads them
 
 
 def test_batch_threads_stay_within_the_worlds_and_the_cpus(monkeypatch):

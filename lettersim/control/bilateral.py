@@ -41,7 +41,11 @@ MAX_DTHETA_RAD_S = 6.0  # writing stays below 1 rad/s, a quick flick below 5: be
 
 
 class ControlDiverged(RuntimeError):
-    """The estimated joint speed left the plausible range: the loop is unstable."""
+    """The estimated joint speed left the plausible range: the loop is unstable (in ``world``, at ``t_s``)."""
+
+    def __init__(self, message: str, world: int | None = None, t_s: float | None = None) -> None:
+        super().__init__(message)
+        self.world, self.t_s = world, t_s
 
 
 @dataclass(frozen=True)
@@ -105,7 +109,9 @@ def _check_speed(dtheta: np.ndarray, gains: Gains, t_s: float, who: str) -> None
         raise ControlDiverged(
             f"{who} loop diverged in world {world} at t = {t_s:.3f} s (|dtheta| > {MAX_DTHETA_RAD_S} rad/s) "
             f"with gains Kp = {gains.kp}, Kd = {gains.kd}, Kf = {gains.kf}, g_DOB = {gains.g_dob_rad_s}, "
-            f"g_RFOB = {gains.g_rfob_rad_s} rad/s: lower the gains (Table I: Kp 121, Kd 22, Kf 1)"
+            f"g_RFOB = {gains.g_rfob_rad_s} rad/s: lower the gains (Table I: Kp 121, Kd 22, Kf 1)",
+            world,
+            float(t_s),
         )
 
 

@@ -45,7 +45,11 @@ _LOG_CHUNK = 4096  # steps of (force, pen position) kept per allocation
 
 
 class SimulationDiverged(RuntimeError):
-    """The state became non-finite or implausibly fast; names the world and the time."""
+    """The state became non-finite or implausibly fast; names the world and the time (``world``, ``t_s``)."""
+
+    def __init__(self, message: str, world: int | None = None, t_s: float | None = None) -> None:
+        super().__init__(message)
+        self.world, self.t_s = world, t_s
 
 
 @dataclass(frozen=True)
@@ -384,7 +388,9 @@ class TouchPairWorld:
         world = int(np.argmax(speed))
         raise SimulationDiverged(
             f"world {world} diverged at t = {self.time_s:.3f} s: joint speed {speed[world]:.3g} rad/s "
-            f"exceeds {MAX_SPEED_RAD_S} rad/s (check the gains and the torque commands)"
+            f"exceeds {MAX_SPEED_RAD_S} rad/s (check the gains and the torque commands)",
+            world,
+            float(self.time_s),
         )
 
     # -------------------------------------------------------------------- ink
