@@ -10,9 +10,9 @@ every checkpoint writes alone *on the condition's device* at the trained heights
 Every stage resumes: a dataset whose ``condition.json`` shows the same condition and sizes is kept,
 checkpoints and evaluations by their own checks. Each training seed, once trained and evaluated,
 ends in a record, ``root/<condition>/noise<σ>/records/<model>_seed<k>.json`` (its spec: the condition,
-the seed's training configuration and the protocol; its letters, its summary, the master's lead),
-written last; a record whose spec is the one asked for is that seed done, without its checkpoint or
-the demonstrations. The records are small and shipped (``data/results/conditions``), so a run that
+the seed's training configuration and the protocol; its letters, the runs whose loop diverged, its
+summary, the master's lead), written last; a record whose spec is the one asked for is that seed
+done, without its checkpoint or the demonstrations. The records are small and shipped (``data/results/conditions``), so a run that
 takes more than one machine's session goes on where the last one stopped; the dataset's hash is
 kept in the record but not compared (another CPU's demonstrations differ in their last bits).
 
@@ -134,6 +134,7 @@ def _seed_record(name, root: Path, folder: Path, spec: dict, model: str, seed: i
         "summary": {k: v for k, v in got[0].items() if k != "kept"},
         "checkpoint": str(path.relative_to(root)),
         "letters": {f"{h:g}": rows[0] for h, rows in res.letters[model].items()},
+        "diverged": res.diverged[model][0],  # {height: [[eval seed, t_s]]}: runs whose loop diverged
     }
     atomic_write_text(folder / RECORDS / f"{model}_seed{seed}.json", json.dumps(record) + "\n")
     return record

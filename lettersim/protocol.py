@@ -171,21 +171,23 @@ class Protocol:
         check_range("duration_s", self.duration_s, 1.0, 600.0, "s")
 
 
-def _evaluate_one(path: Path, protocol: Protocol, cache: Path | None) -> dict:
-    """{height: [(letters_ok, n_letters, f1) per eval seed]} of one checkpoint, from the cache if it has them."""
+def _evaluate_one(path: Path, protocol: Protocol, cache: Path | None) -> tuple[dict, dict | None]:
+    """{height: [(letters_ok, n_letters, f1) per eval seed]} of one checkpoint, from the cache if it
+    has them, and the runs whose slave loop diverged, {height: [[eval seed, t_s], ...]} (None: a cache
+    made before they were kept holds some of the heights)."""
     sha = file_sha256(path)
     key = {"checkpoint_sha256": sha, "eval_seeds": protocol.eval_seeds, "duration_s": protocol.duration_s}
     if protocol.device != "ideal":  # the ideal device's key as before, so caches made before stay valid
         key["device"] = protocol.device
     file = cache / f"{path.stem}.json" if cache is not None else None
-    stored = {}
+    stored, diverged = {}, {}
     if file is not None and file.exists():
         try:
             got = json.loads(file.read_text())
             if got.get("key") == key:
-                stored = got["heights"]
+                stored, diverged = got["heights"], got.get("diverged")
         except (OSError, ValueError, KeyError):
-            stored = {}
+            stored, diverged = {}, {}
     todo = [h for h in protocol.heights_mm if f"{h:g}" not in stored]
     if todo:
         scores = evaluate_model(
@@ -194,9 +196,16 @@ def _evaluate_one(path: Path, protocol: Protocol, cache: Path | None) -> dict:
         for h in todo:
             rows = sorted((s for s in scores if s.height_mm == h), key=lambda s: s.seed)
             stored[f"{h:g}"] = [[s.letters_ok, s.n_letters, round(float(s.f1), 4)] for s in rows]
+            runs = [[s.seed, round(s.diverged_at_s, 3)] for s in rows if s.diverged_at_s is not None]
+            if runs and diverged is not None:
+                diverged[f"{h:g}"] = runs
         if file is not None:
-            atomic_write_text(file, json.dumps({"checkpoint": str(path), "key": key, "heights": stored}) + "\n")
-    return {h: stored[f"{h:g}"] for h in protocol.heights_mm}
+            got = {"checkpoint": str(path), "key": key, "heights": stored}
+            atomic_write_text(file, json.dumps(got | ({} if diverged is None else {"diverged": diverged})) + "\n")
+    heights = [f"{h:g}" for h in protocol.heights_mm]
+    return {h: stored[f"{h:g}"] for h in protocol.heights_mm}, (
+        None if diverged is None else {h: diverged[h] for h in heights if h in diverged}
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -207,6 +216,9 @@ class ProtocolResult:
     protocol: Protocol
     checkpoints: dict  # model -> [path per training seed]
     letters: dict = field(repr=False)
+    # model -> per training seed the runs whose slave loop diverged, {height "40": [[eval seed, t_s]]}
+    # (their letters fail; None where an older cache did not keep them)
+    diverged: dict = field(default_factory=dict, repr=False)
 
     def rate(self, model: str, height_mm: float) -> SuccessRate:
         """Letters that succeed at ``height_mm``, pooled over the training seeds and per seed."""
@@ -280,6 +292,7 @@ def evaluate_seeds(
     for m, p in tqdm(jobs, desc="evaluating training seeds", disable=not progress):
         done[(m, p)] = _evaluate_one(p, protocol, cache)
     letters = {
-        m: {h: [done[(m, Path(p))][h] for p in ps] for h in protocol.heights_mm} for m, ps in checkpoints.items()
+        m: {h: [done[(m, Path(p))][0][h] for p in ps] for h in protocol.heights_mm} for m, ps in checkpoints.items()
     }
-    return ProtocolResult(protocol, {m: [Path(p) for p in ps] for m, ps in checkpoints.items()}, letters)
+    diverged = {m: [done[(m, Path(p))][1] for p in ps] for m, ps in checkpoints.items()}
+    return ProtocolResult(protocol, {m: [Path(p) for p in ps] for m, ps in checkpoints.items()}, letters, diverged)

@@ -65,6 +65,32 @@ def test_evaluate_seeds_counts_letters_and_caches(seeds, tmp_path):
         r.rate("plt", 55)
 
 
+def test_the_runs_whose_loop_diverged_are_kept_beside_the_letters(seeds, tmp_path, monkeypatch):
+    """A run stopped by a diverging loop (made to here, at 55 mm, evaluation seed 1, 2.5 s in) is in
+    the cache and the result; a cache from before they were kept says None, not "none diverged"."""
+    import dataclasses
+
+    import lettersim.protocol as protocol
+
+    out, _ = seeds
+    ckpts = {"plt": seed_checkpoints(("plt",), (0,), out)["plt"]}
+
+    def diverging(path, heights, *args, **kwargs):
+        scores = evaluate_model(path, heights, *args, **kwargs)
+        return [dataclasses.replace(s, diverged_at_s=2.5) if (s.height_mm, s.seed) == (55.0, 1) else s for s in scores]
+
+    monkeypatch.setattr(protocol, "evaluate_model", diverging)
+    two = Protocol((40.0, 55.0), 2, 15.0)
+    r = evaluate_seeds(ckpts, two, cache=tmp_path, progress=False)
+    assert r.diverged == {"plt": [{"55": [[1, 2.5]]}]}
+    cached = json.loads((tmp_path / "plt_seed0.json").read_text())
+    assert cached["diverged"] == {"55": [[1, 2.5]]}
+    assert evaluate_seeds(ckpts, two, cache=tmp_path, progress=False).diverged == r.diverged  # from the cache
+    del cached["diverged"]
+    (tmp_path / "plt_seed0.json").write_text(json.dumps(cached))
+    assert evaluate_seeds(ckpts, two, cache=tmp_path, progress=False).diverged == {"plt": [None]}
+
+
 @pytest.mark.parametrize(
     ("kw", "match"),
     [
