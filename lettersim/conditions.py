@@ -12,9 +12,10 @@ checkpoints and evaluations by their own checks. Each training seed, once traine
 ends in a record, ``root/<condition>/noise<σ>/records/<model>_seed<k>.json`` (its spec: the condition,
 the seed's training configuration and the protocol; its letters, the runs whose loop diverged, its
 summary, the master's lead), written last; a record whose spec is the one asked for is that seed
-done, without its checkpoint or the demonstrations. The records are small and shipped (``data/results/conditions``), so a run that
-takes more than one machine's session goes on where the last one stopped; the dataset's hash is
-kept in the record but not compared (another CPU's demonstrations differ in their last bits).
+done, without its checkpoint or the demonstrations. The records are small and shipped
+(``data/results/conditions``), so a run that takes more than one machine's session goes on where
+the last one stopped; the dataset's hash is kept in the record but not compared (another CPU's
+demonstrations differ in their last bits).
 
 The answers, by the rules of ``lettersim.claims`` (fixed before any run):
 
