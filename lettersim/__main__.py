@@ -327,19 +327,14 @@ def _recipe_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _conditions_run(args: argparse.Namespace) -> tuple:
+    """The arguments ``run_conditions`` and ``records_status`` share, from the command line."""
+    a = args
+    return a.conditions, a.noises, a.out, a.models, a.seeds, _recipe(a), a.epochs, a.eval_seeds, a.trials, a.duration_s
+
+
 def _conditions_status(args: argparse.Namespace) -> int:
-    got = records_status(
-        args.conditions,
-        args.noises,
-        args.out,
-        args.models,
-        args.seeds,
-        _recipe(args),
-        args.epochs,
-        args.eval_seeds,
-        args.trials,
-        args.duration_s,
-    )
+    got = records_status(*_conditions_run(args))
     if args.json:
         print(json.dumps(got))
         return 0
@@ -357,19 +352,7 @@ def _conditions_status(args: argparse.Namespace) -> int:
 def _conditions(args: argparse.Namespace) -> int:
     if args.status:
         return _conditions_status(args)
-    table = run_conditions(
-        args.conditions,
-        args.noises,
-        args.out,
-        args.models,
-        args.seeds,
-        _recipe(args),
-        args.epochs,
-        args.eval_seeds,
-        args.trials,
-        args.duration_s,
-        progress=not args.json,
-    )
+    table = run_conditions(*_conditions_run(args), progress=not args.json)
     out = Path(args.out)
     atomic_write_text(out / "conditions.md", answers_markdown(table))
     _conditions_figure(table, out / "conditions.png")
