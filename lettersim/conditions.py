@@ -237,6 +237,15 @@ def _heights() -> tuple[float, ...]:
     return tuple(sorted(set(TRAINED_HEIGHTS_MM) | set(Q2_HEIGHTS_MM) | set(Q3_HEIGHTS_MM)))
 
 
+def _job(root: Path, name: str, noise: float, model: str, seed: int, recipe, epochs, eval_seeds, trials, duration_s):
+    """One training seed's job: its protocol, folder and record spec, and its record if one of that spec
+    is there (else None)."""
+    protocol = Protocol(_heights(), eval_seeds, duration_s, CONDITIONS[name][0])
+    folder = root / name / f"noise{noise:g}"
+    spec = _record_spec(_demos_spec(name, trials, TRIAL_S), noise, model, seed, epochs, recipe, protocol)
+    return protocol, folder, spec, _load_record(folder / RECORDS / f"{model}_seed{seed}.json", spec)
+
+
 def records_status(
     names: Sequence[str] = tuple(CONDITIONS),
     noises: Sequence[float] = NOISES,
@@ -251,17 +260,13 @@ def records_status(
 ) -> dict:
     """Which training seeds of ``run_conditions``' jobs (same arguments) have a record of the asked-for
     spec under ``root``: {condition: {noise: {model: [seed, ...]}}}; reads the records only, trains nothing."""
-    root = Path(root)
+    root, run = Path(root), (recipe, epochs, eval_seeds, trials, eval_duration_s)
     out: dict = {}
     for name in names:
-        protocol = Protocol(_heights(), eval_seeds, eval_duration_s, CONDITIONS[name][0])
         for noise in map(float, noises):
             for m in models:
                 done = out.setdefault(name, {}).setdefault(f"{noise:g}", {}).setdefault(m, [])
-                for k in map(int, seeds):
-                    spec = _record_spec(_demos_spec(name, trials, TRIAL_S), noise, m, k, epochs, recipe, protocol)
-                    if _load_record(root / name / f"noise{noise:g}" / RECORDS / f"{m}_seed{k}.json", spec):
-                        done.append(k)
+                done += [k for k in map(int, seeds) if _job(root, name, noise, m, k, *run)[3] is not None]
     return out
 
 
@@ -287,11 +292,10 @@ def run_conditions(
     bar = tqdm(jobs, desc="conditions (training seeds)", disable=not progress)
     for name, noise, m, k in bar:
         bar.set_postfix_str(f"{name}, noise {noise:g}, {m} seed {k}")
-        protocol = Protocol(heights, eval_seeds, eval_duration_s, CONDITIONS[name][0])
+        protocol, folder, spec, record = _job(
+            root, name, noise, m, k, recipe, epochs, eval_seeds, trials, eval_duration_s
+        )
         run = {"trials": trials, "epochs": epochs, "recipe": recipe, "protocol": protocol}
-        folder = root / name / f"noise{noise:g}"
-        spec = _record_spec(_demos_spec(name, trials, TRIAL_S), noise, m, k, epochs, recipe, protocol)
-        record = _load_record(folder / RECORDS / f"{m}_seed{k}.json", spec)
         if record is None:
             record = _seed_record(name, root, folder, spec, m, k, run, progress)
         records[(name, noise, m, k)] = record
@@ -329,17 +333,20 @@ def _pooled(models: dict, model: str, heights: Sequence[float]):
     )
 
 
-def _pooled_text(models: dict, model: str, heights: Sequence[float]) -> str:
-    r = _pooled(models, model, heights)
+def _rate_text(r) -> str:
     return f"{r.rate:.0%} [{r.lo:.0%}, {r.hi:.0%}]"
+
+
+def _pooled_text(models: dict, model: str, heights: Sequence[float]) -> str:
+    return _rate_text(_pooled(models, model, heights))
 
 
 def _goal_text(models: dict) -> str:
     """The issue's goal: PLT at 85 mm with its interval; ✓ where it writes (the claims: >= 80 %, lower >= 60 %)."""
     if "plt" not in models:
         return "(needs PLT)"
-    mark = "✓" if _writes(_pooled(models, "plt", (GOAL_HEIGHT_MM,))) else "✗"
-    return f"{_pooled_text(models, 'plt', (GOAL_HEIGHT_MM,))} {mark}"
+    r = _pooled(models, "plt", (GOAL_HEIGHT_MM,))
+    return f"{_rate_text(r)} {'✓' if _writes(r) else '✗'}"
 
 
 def answers_markdown(table: dict) -> str:
@@ -349,9 +356,9 @@ def answers_markdown(table: dict) -> str:
     permutation p of their per-seed rates; Q3: the highest of 70-100 mm up to which each model writes
     (- none); goal: PLT's success at 85 mm with its interval, ✓ where it writes; Q4: each model's
     success pooled over 10-70 mm (trained and between) with its Wilson 95 % interval and, on the noisy
-    row, p against noise 0; mean F1: the letters' F1 over those heights and
-    training seeds (how much of the letter a model draws where it fails); one-step / copy: each model's
-    held-out one-step error over copying the slave (angle, median over training seeds; < 1 beats it).
+    row, p against noise 0; mean F1: the letters' F1 over those heights and training seeds (how much
+    of the letter a model draws where it fails); one-step / copy: each model's held-out one-step
+    error over copying the slave (angle, median over training seeds; < 1 beats it).
     """
     answers, success = table.get("answers"), table.get("success")
     if not answers or not success:
