@@ -52,6 +52,9 @@ __all__ = [
 ]
 
 
+_LETTER_KEYS = ("success", "f1", "stroke_coverage", "order", "reasons")  # what TrialScore.letters keeps of each
+
+
 @dataclass(frozen=True)
 class TrialScore:
     """One run scored: the strict per-letter figures (means over its letters) and the older ones."""
@@ -209,10 +212,7 @@ def _diverged_score(model: str, height_mm: float, seed: int, t_s: float, duratio
     """A run stopped at ``t_s`` because the slave loop diverged: every letter it was to write fails."""
     run = score_run(np.empty((0, 2)), np.empty(0), LETTER_A.strokes_mm, duration_s)
     why = f"the slave loop diverged at t = {t_s:.2f} s"
-    letters = tuple(
-        {k: d[k] for k in ("success", "f1", "stroke_coverage", "order")} | {"reasons": [why]}
-        for d in (v.to_dict() for v in run.letters)
-    )
+    letters = tuple({k: d[k] for k in _LETTER_KEYS} | {"reasons": [why]} for d in (v.to_dict() for v in run.letters))
     return TrialScore(
         model, float(height_mm), int(seed), 0.0, 0.0, 0.0, 0, run.n_letters, 0.0, 0.0, 0.0, 0, 0.0, letters, float(t_s)
     )
@@ -243,10 +243,7 @@ def score_trial(
     raw = letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
     edge = min(0.1, 0.25 * len(trial.t_s) * dt)
     force = writing_force(trial.contact_force_n, dt, window_s=0.02, edge_s=edge)
-    letters = tuple(
-        {k: d[k] for k in ("success", "f1", "stroke_coverage", "order", "reasons")}
-        for d in (v.to_dict() for v in run.letters)
-    )
+    letters = tuple({k: d[k] for k in _LETTER_KEYS} for d in (v.to_dict() for v in run.letters))
     return TrialScore(
         model,
         float(trial.paper_height_mm),
