@@ -319,6 +319,11 @@ def run_conditions(
         "training_seeds": [int(k) for k in seeds],
         "n_eval_seeds": eval_seeds,
         "answers": answer(results, summaries, lead, models),
+        # the demonstrations are the same seed's everywhere, but their floats differ between CPUs: a run
+        # resumed on another machine re-collects them, and its records say so by their dataset's hash
+        "demonstration_sets": {
+            n: sorted({r["dataset_npz_sha256"] for j, r in records.items() if j[0] == n}) for n in names
+        },
         "success": {n: {f"{s:g}": results[n][s].to_dict()["models"] for s in noises} for n in names},
     }
     atomic_write_text(root / "conditions.json", json.dumps(table, indent=1) + "\n")
@@ -423,4 +428,12 @@ def answers_markdown(table: dict) -> str:
                 ]
             )
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows]) + "\n"
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    sets = {c: len(s) for c, s in table.get("demonstration_sets", {}).items() if len(s) > 1}
+    if sets:
+        lines += [
+            "",
+            "Trained on more than one collection of the same demonstrations (re-collected on another machine, "
+            "whose floats differ): " + ", ".join(f"{c} {k}" for c, k in sets.items()) + ".",
+        ]
+    return "\n".join(lines) + "\n"

@@ -124,10 +124,20 @@ def test_a_condition_runs_through_and_resumes(tmp_path, capsys):
         ["conditions.json", "conditions.md", "conditions.png", *(str(p.relative_to(tmp_path)) for p in records)]
     )
     assert (other / "conditions.md").read_text() == answers_markdown(table)
+    assert len(table["demonstration_sets"]["touch-today"]) == 1 and "more than one" not in answers_markdown(table)
+    # A seed trained on demonstrations re-collected on another CPU (other floats): the table says so.
+    moved = other / "touch-today" / "noise0" / "records" / "plt_seed0.json"
+    moved.write_text(json.dumps(json.loads(moved.read_text()) | {"dataset_npz_sha256": "0" * 64}))
+    mixed = run_conditions(**(kw | {"root": other}))
+    assert mixed["answers"] == table["answers"] and len(mixed["demonstration_sets"]["touch-today"]) == 2
+    assert "demonstrations (re-collected on another machine, whose floats differ): touch-today 2." in (
+        answers_markdown(mixed)
+    )
     # A record made under another protocol is not this run's: that seed is done again.
     more = run_conditions(**(kw | {"root": other, "noises": (0.3,), "eval_seeds": 2}))
     assert more["success"]["touch-today"]["0.3"]["plt"]["10"] != table["success"]["touch-today"]["0.3"]["plt"]["10"]
     assert (other / "touch-today" / "noise0.3" / "plt_seed0.pt").exists()
+    assert more["demonstration_sets"] == table["demonstration_sets"]  # collected again here: the same floats
     redone = json.loads((other / "touch-today" / "noise0.3" / "records" / "plt_seed0.json").read_text())
     assert redone["spec"]["protocol"]["eval_seeds"] == 2 and len(redone["letters"]["10"]) == 2
     with pytest.raises(ValueError, match="condition = 'moon' is not known; allowed: " + ", ".join(CONDITIONS)):

@@ -24,6 +24,18 @@ __all__ = ["DATASET_NAME", "train_and_save"]
 DATASET_NAME = "demos_20ms"  # the dataset file inside --data, at the model period
 
 
+def cpu_model() -> str:
+    """The CPU's model name (Linux: /proc/cpuinfo), else the platform's word for it: floats, and so the
+    collected demonstrations, can differ between CPUs, and a training's summary says which it ran on."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def train_and_save(
     model: str,
     data: str | Path,
@@ -72,6 +84,7 @@ def train_and_save(
         "torch_version": str(torch.__version__),
         "threads": torch.get_num_threads(),
         "machine": platform.processor() or platform.machine(),
+        "cpu": cpu_model(),
     }
     save_checkpoint(out, net, cfg, history, meta={"dataset": summary["dataset"], "command": summary["command"]})
     summary["lettersim_version"] = __version__
