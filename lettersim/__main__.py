@@ -22,6 +22,7 @@ from lettersim.course import grade_notebook, write_student_versions
 from lettersim.data import Dataset
 from lettersim.data.export import export_lerobot
 from lettersim.experiments import evaluate_model, score_files, summarise
+from lettersim.extrapolation import measure_extrapolation
 from lettersim.identified import default_path
 from lettersim.models import MODELS
 from lettersim.models.recipe import train_and_save
@@ -382,6 +383,33 @@ def _conditions_figure(table: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def _extrapolation(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from lettersim.plotting import extrapolation
+
+    out = Path(args.out)
+    got = measure_extrapolation(
+        args.conditions, out, args.heights_mm, args.trials, args.duration_s, args.demo_trials, not args.json
+    )
+    table = out / "conditions.json"
+    conditions = json.loads(table.read_text()) if table.exists() else None
+    fig = extrapolation(got, conditions)[0].figure
+    atomic_write(out / "extrapolation.png", lambda tmp: fig.savefig(tmp, dpi=90), suffix=".png")
+    plt.close(fig)
+    if args.json:
+        print(json.dumps(got))
+        return 0
+    for name, c in got["conditions"].items():
+        shares = ", ".join(f"{h} {r['outside']:.0%}" for h, r in c["heights"].items())
+        print(f"{name}: letter outside the trained poses at {shares}")
+    print(f"wrote {out / 'extrapolation.json'} and extrapolation.png (beside conditions.json's success)")
+    return 0
+
+
 def _claims(args: argparse.Namespace) -> int:
     out = Path(args.out)
     writable_dir(out.parent)
@@ -585,6 +613,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--status", action="store_true", help="only list the training seeds that have a record; no run")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_conditions)
+    p = sub.add_parser(
+        "extrapolation", help="Science §4's goal: how much of a letter at each height lies outside the trained poses"
+    )
+    p.add_argument("--conditions", nargs="+", choices=list(CONDITIONS), default=list(CONDITIONS))
+    p.add_argument("--out", default="results/conditions", help="the conditions' folder (their demos, conditions.json)")
+    p.add_argument("--heights-mm", type=float, nargs="+", default=None, help="default: the protocol's, 10-100 mm")
+    p.add_argument("--trials", type=int, default=3, help="letters of the operator's per height (default 3)")
+    p.add_argument("--duration-s", type=float, default=15.0, help="each trial [s] (default 15: three letters)")
+    p.add_argument("--demo-trials", type=int, default=15, help="the conditions' demonstrations per trained height")
+    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    p.set_defaults(func=_extrapolation)
     p = sub.add_parser(
         "recipe-check", help="Science §5: train a shorter recipe per seed, score it beside the shipped one"
     )

@@ -70,6 +70,7 @@ __all__ = [
     "answer",
     "answers_markdown",
     "condition_demos",
+    "protocol_heights",
     "records_status",
     "run_conditions",
 ]
@@ -233,14 +234,15 @@ def answer(results: dict, summaries: dict, lead: dict, models: Sequence[str]) ->
     return out
 
 
-def _heights() -> tuple[float, ...]:
+def protocol_heights() -> tuple[float, ...]:
+    """Where every training seed writes [mm]: the trained heights, Q2's and Q3's, in order."""
     return tuple(sorted(set(TRAINED_HEIGHTS_MM) | set(Q2_HEIGHTS_MM) | set(Q3_HEIGHTS_MM)))
 
 
 def _job(root: Path, name: str, noise: float, model: str, seed: int, recipe, epochs, eval_seeds, trials, duration_s):
     """One training seed's job: its protocol, folder and record spec, and its record if one of that spec
     is there (else None)."""
-    protocol = Protocol(_heights(), eval_seeds, duration_s, CONDITIONS[name][0])
+    protocol = Protocol(protocol_heights(), eval_seeds, duration_s, CONDITIONS[name][0])
     folder = root / name / f"noise{noise:g}"
     spec = _record_spec(_demos_spec(name, trials, TRIAL_S), noise, model, seed, epochs, recipe, protocol)
     return protocol, folder, spec, _load_record(folder / RECORDS / f"{model}_seed{seed}.json", spec)
@@ -285,7 +287,7 @@ def run_conditions(
 ) -> dict:
     """Every stage for every condition and noise (resumable); writes ``root/conditions.json`` and returns it."""
     root = writable_dir(root)
-    heights = _heights()
+    heights = protocol_heights()
     results, summaries, lead, records = {}, {}, {}, {}
     # model by model, both noises each: a run stopped part-way has whole models (the first named first)
     jobs = [(n, float(noise), m, int(k)) for n in names for m in models for noise in noises for k in seeds]

@@ -27,7 +27,15 @@ import numpy as np
 from lettersim.autonomy import run_autonomous
 from lettersim.checks import check_range
 from lettersim.control import ControlDiverged
-from lettersim.metrics import Criteria, letter_score, n_strokes, registered_letter_score, score_run, writing_force
+from lettersim.metrics import (
+    Criteria,
+    letter_score,
+    n_strokes,
+    registered_letter_score,
+    score_run,
+    share_outside,
+    writing_force,
+)
 from lettersim.models import fit, load_checkpoint
 from lettersim.operator.letters import LETTER_A
 from lettersim.operator.teleop import start_pose
@@ -318,10 +326,7 @@ def _strokes(trial) -> int:
 
 
 def _outside(theta: np.ndarray, lo, hi) -> float:
-    if lo is None or hi is None:
-        return 0.0
-    margin = 0.05 * (np.asarray(hi) - np.asarray(lo))
-    return float(np.any((theta < lo - margin) | (theta > hi + margin), axis=1).mean())
+    return 0.0 if lo is None or hi is None else share_outside(theta, lo, hi)
 
 
 def summarise(scores: list[TrialScore]) -> dict:

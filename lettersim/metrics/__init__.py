@@ -4,6 +4,7 @@
 - ``letter``: the whole-ink scores (coverage, precision, F1; registered or not).
 - ``force``: the pen force while writing, pen-downs.
 - ``teleop``: one demonstration's sync, action-reaction and RFOB figures.
+- ``pose``: how much of a run's pose lies outside the training data's range.
 - ``stats``: success rates with Wilson intervals, pooled and per training seed; a permutation test.
 """
 
@@ -17,6 +18,7 @@ from lettersim.metrics.letter import (
     registered_letter_score,
     stroke_samples,
 )
+from lettersim.metrics.pose import excursion, outside_per_joint, pose_range, share_outside
 from lettersim.metrics.stats import SuccessRate, permutation_test, success_rate, t_interval, wilson_interval
 from lettersim.metrics.strict import (
     Criteria,
@@ -41,15 +43,19 @@ __all__ = [
     "WritingForce",
     "check_ink",
     "check_strokes",
+    "excursion",
     "ink_cells",
     "letter_score",
     "n_strokes",
+    "outside_per_joint",
     "permutation_test",
     "point_to_segments_mm",
+    "pose_range",
     "register_letter",
     "registered_letter_score",
     "score_letter",
     "score_run",
+    "share_outside",
     "stroke_samples",
     "success_rate",
     "t_interval",

@@ -6,7 +6,7 @@ Compute code never imports matplotlib: results offer ``.plot()`` or the notebook
 from __future__ import annotations
 
 from lettersim.plotting.autonomy import closed_loop_envelope, height_change, ink_grid, sweep_f1
-from lettersim.plotting.claims import claims_table, conditions_success, protocol_success
+from lettersim.plotting.claims import claims_table, conditions_success, extrapolation, protocol_success
 from lettersim.plotting.common import channel_label
 from lettersim.plotting.explorer import ink_against_letter, period_panel, sweep_heatmap
 from lettersim.plotting.spectra import band_split_view, energy_bars, spectra
@@ -41,6 +41,7 @@ __all__ = [
     "closed_loop_envelope",
     "conditions_success",
     "energy_bars",
+    "extrapolation",
     "height_change",
     "held_inputs",
     "horizon_error",

@@ -9,7 +9,7 @@ import numpy as np
 from lettersim.params import TRAINED_HEIGHTS_MM
 from lettersim.plotting.common import axes_or_new
 
-__all__ = ["claims_table", "conditions_success", "protocol_success"]
+__all__ = ["claims_table", "conditions_success", "extrapolation", "protocol_success"]
 
 VERDICT_COLOURS = {"reproduced": "#c7e9c0", "partly": "#fdd0a2", "not reproduced": "#fcbba1"}
 
@@ -94,4 +94,42 @@ def conditions_success(table: dict, axes=None):
                 ax.set_xlabel("")
             if j > 0:
                 ax.set_ylabel("")
+    return axes
+
+
+def extrapolation(extrap: dict, conditions: dict | None = None, axes=None, writes: float = 0.8):
+    """Science §4's goal: left, per condition the share of the operator's letter whose slave angles lie
+    outside the training demonstrations' range against paper height (``extrapolation.json``); right,
+    with ``conditions.json``, each model's success at every height, condition and noise against that
+    share (a dot each). Returns the axes (2,)."""
+    import matplotlib.pyplot as plt
+
+    per = extrap.get("conditions") if isinstance(extrap, dict) else None
+    if not per:
+        raise ValueError("extrap has no conditions: expected extrapolation.json (measure_extrapolation's result)")
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
+    left, right = axes
+    for i, h in enumerate(TRAINED_HEIGHTS_MM):
+        left.axvspan(h - 2.5, h + 2.5, color="0.9", zorder=0, label="trained heights" if i == 0 else None)
+    for name, c in per.items():
+        hs = sorted(float(h) for h in c["heights"])
+        left.plot(hs, [c["heights"][f"{h:g}"]["outside"] for h in hs], "o-", ms=3, label=name)
+    left.set(xlabel="paper height [mm]", ylabel="letter outside the trained poses", ylim=(-0.03, 1.03))
+    left.legend(fontsize=7)
+    success = (conditions or {}).get("success", {})
+    for j, model in enumerate(conditions["models"] if success else ()):
+        xs, ys = [], []
+        for name in per:
+            for by_model in success.get(name, {}).values():
+                for h, row in by_model[model].items():
+                    if h in per[name]["heights"]:
+                        xs.append(per[name]["heights"][h]["outside"])
+                        ys.append(row["rate"])
+        right.scatter(xs, ys, s=12, alpha=0.6, color=f"C{j}", label=model.upper())
+    right.axhline(writes, color="0.4", ls="--", lw=1, label=f"writes ({writes:.0%})")
+    right.set(xlabel="letter outside the trained poses", ylabel="letters that succeed", ylim=(-0.03, 1.03))
+    right.legend(fontsize=7)
+    if not success:
+        right.set_title("no conditions.json: success not shown", fontsize=9)
     return axes

@@ -1,0 +1,61 @@
+"""Science §4's goal, measured: how much of a letter lies outside the trained poses, per condition and height."""
+
+import json
+
+import numpy as np
+import pytest
+
+from lettersim.__main__ import main
+from lettersim.conditions import CONDITIONS, GOAL_HEIGHT_MM, protocol_heights
+from lettersim.extrapolation import measure_extrapolation
+from lettersim.metrics import excursion, outside_per_joint, pose_range, share_outside
+from lettersim.paths import data_path
+
+SHIPPED = data_path("results") / "conditions"
+
+
+def test_a_pose_counts_as_outside_beyond_the_margin_only():
+    lo, hi = np.zeros(2), np.array([1.0, 2.0])
+    theta = np.array([[0.5, 1.0], [1.04, 1.0], [1.06, 1.0], [0.5, -0.2], [-0.1, 2.5]])
+    assert outside_per_joint(theta, lo, hi).tolist() == [0.4, 0.4]  # 1.04 is within 5 % of a span of 1
+    assert share_outside(theta, lo, hi) == 0.6
+    assert excursion(theta, lo, hi) == pytest.approx([0.1, 0.25])
+    assert excursion(theta[:1], lo, hi) == pytest.approx([-0.5, -0.5])  # inside: how far from the edge
+    got_lo, got_hi = pose_range(theta[None])
+    assert got_lo.tolist() == [-0.1, -0.2] and got_hi.tolist() == [1.06, 2.5]
+    with pytest.raises(ValueError, match=r"hi > lo"):
+        share_outside(theta, hi, lo)
+    with pytest.raises(ValueError, match=r"\(T, J\)"):
+        share_outside(theta[0], lo, hi)
+
+
+def test_a_higher_paper_needs_poses_the_training_never_saw(tmp_path, capsys):
+    """ideal-today, one short demonstration per trained height, one letter at 70 and at 100 mm."""
+    kw = dict(heights_mm=(70.0, 100.0), trials=1, duration_s=5.0, demo_trials=1, progress=False)
+    got = measure_extrapolation(["ideal-today"], tmp_path, **kw)
+    assert json.loads((tmp_path / "extrapolation.json").read_text()) == got
+    c = got["conditions"]["ideal-today"]
+    assert c["device"] == "ideal" and all(a < b for a, b in zip(c["theta_lo_rad"], c["theta_hi_rad"], strict=True))
+    at70, at100 = c["heights"]["70"], c["heights"]["100"]
+    assert at70["outside"] < 0.05 and at100["outside"] > 0.5 and max(at100["excursion"]) > 0.2
+    assert at100["outside"] >= max(at100["per_joint"])  # any joint: at least the worst one alone
+    flags = ["--conditions", "ideal-today", "--heights-mm", "70", "100", "--trials", "1", "--duration-s", "5"]
+    assert main(["extrapolation", *flags, "--demo-trials", "1", "--out", str(tmp_path)]) == 0
+    assert "ideal-today: letter outside the trained poses at 70 0%, 100 " in capsys.readouterr().out
+    assert (tmp_path / "extrapolation.png").stat().st_size > 0
+    assert main(["extrapolation", *flags[:2], "--heights-mm", "150", "--out", str(tmp_path)]) == 2
+    assert "heights_mm[0] = 150" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="trials = 0"):
+        measure_extrapolation(["ideal-today"], tmp_path, **(kw | {"trials": 0}))
+
+
+def test_the_shipped_measure_covers_every_condition_and_height():
+    """data/results/conditions/extrapolation.json: made by `python -m lettersim extrapolation --out
+    data/results/conditions`; every condition of the table, the protocol's heights, three letters each."""
+    got = json.loads((SHIPPED / "extrapolation.json").read_text())
+    table = json.loads((SHIPPED / "conditions.json").read_text())
+    assert set(got["conditions"]) == set(CONDITIONS) >= set(table["conditions"])
+    assert got["heights_mm"] == list(protocol_heights()) and got["trials"] == 3 and got["duration_s"] == 15.0
+    for c in got["conditions"].values():
+        trained = [c["heights"][f"{h:g}"]["outside"] for h in (10, 40, 70)]
+        assert max(trained) < 0.05 and c["heights"][f"{GOAL_HEIGHT_MM:g}"]["outside"] > 0.1
