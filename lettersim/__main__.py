@@ -22,7 +22,7 @@ from lettersim.course import grade_notebook, write_student_versions
 from lettersim.data import Dataset
 from lettersim.data.export import export_lerobot
 from lettersim.experiments import evaluate_model, score_files, summarise
-from lettersim.extrapolation import measure_extrapolation
+from lettersim.extrapolation import measure_extrapolation, wider_range_check
 from lettersim.identified import default_path
 from lettersim.models import MODELS
 from lettersim.models.recipe import train_and_save
@@ -392,6 +392,8 @@ def _extrapolation(args: argparse.Namespace) -> int:
     from lettersim.plotting import extrapolation
 
     out = Path(args.out)
+    if args.wider:
+        return _wider(args, out)
     got = measure_extrapolation(
         args.conditions, out, args.heights_mm, args.trials, args.duration_s, args.demo_trials, not args.json
     )
@@ -407,6 +409,23 @@ def _extrapolation(args: argparse.Namespace) -> int:
         shares = ", ".join(f"{h} {r['outside']:.0%}" for h, r in c["heights"].items())
         print(f"{name}: letter outside the trained poses at {shares}")
     print(f"wrote {out / 'extrapolation.json'} and extrapolation.png (beside conditions.json's success)")
+    return 0
+
+
+def _wider(args: argparse.Namespace, out: Path) -> int:
+    name = args.conditions[0]
+    got = wider_range_check(out, name, args.models, args.seeds, progress=not args.json)
+    if args.json:
+        print(json.dumps(got))
+        return 0
+    trained = "/".join(f"{h:g}" for h in got["trained_mm"])
+    for m, rows in got["result"]["models"].items():
+        rates = ", ".join(
+            f"{h} mm {r['rate']:.0%} [{r['wilson95'][0]:.0%}, {r['wilson95'][1]:.0%}]" for h, r in rows.items()
+        )
+        print(f"{name}, {m.upper()} trained at {trained} mm: {rates}")
+    print(f"an 85 mm letter outside the new range: {got['outside_at_goal']['outside']:.0%}")
+    print(f"wrote {out / name / 'wider' / 'wider.json'}")
     return 0
 
 
@@ -623,6 +642,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration-s", type=float, default=15.0, help="each trial [s] (default 15: three letters)")
     p.add_argument("--demo-trials", type=int, default=15, help="the conditions' demonstrations per trained height")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    p.add_argument(
+        "--wider",
+        action="store_true",
+        help="test the reason instead: train on 10/40/100 mm (the first condition) and write at 85 mm",
+    )
+    p.add_argument("--models", nargs="+", choices=["conv", "md", "plt"], default=["plt"], help="with --wider")
+    p.add_argument("--seeds", type=int, nargs="+", default=list(TRAINING_SEEDS), help="with --wider: training seeds")
     p.set_defaults(func=_extrapolation)
     p = sub.add_parser(
         "recipe-check", help="Science §5: train a shorter recipe per seed, score it beside the shipped one"

@@ -9,6 +9,12 @@ whose slave angle lies outside the range of the condition's 45 training demonstr
 (``metrics.share_outside``: by more than 5 % of a joint's span, the margin of
 ``TrialScore.theta_outside``), per joint and any joint, and the furthest excursion [share of the
 span]. ``plotting.extrapolation`` puts the models' success at those heights beside it.
+
+``wider_range_check`` tests the reason rather than measuring a correlate: the same condition's
+operator demonstrates at 10, 40 and 100 mm instead (85 mm's poses now inside the training range,
+between trained heights), the model is trained on that once per training seed with the shipped
+recipe, and it writes at 85 mm beside the heights that stay the same kind (55 mm between, 10 mm
+trained, 70 mm now between).
 """
 
 from __future__ import annotations
@@ -23,17 +29,20 @@ from tqdm.auto import tqdm
 from lettersim._io import atomic_write_text, writable_dir
 from lettersim.checks import check_range
 from lettersim.collect import collect
-from lettersim.conditions import CONDITIONS, TRIAL_S, condition_demos, protocol_heights
+from lettersim.conditions import CONDITIONS, GOAL_HEIGHT_MM, TRIAL_S, condition_demos, protocol_heights
 from lettersim.data import Dataset
 from lettersim.metrics import excursion, outside_per_joint, pose_range, share_outside
 from lettersim.metrics.pose import MARGIN
 from lettersim.models.recipe import DATASET_NAME
 from lettersim.operator.human import human_config
+from lettersim.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
-__all__ = ["EXTRAPOLATION_SEED", "measure_extrapolation"]
+__all__ = ["EXTRAPOLATION_SEED", "WIDER_TRAINED_MM", "measure_extrapolation", "wider_range_check"]
 
 EXTRAPOLATION_SEED = 1  # the letters measured are not the training demonstrations (seed 0)
+WIDER_TRAINED_MM = (10.0, 40.0, 100.0)  # trained heights whose range holds 85 mm's poses (the reason's test)
+WIDER_EVAL_MM = (10.0, 55.0, 70.0, GOAL_HEIGHT_MM, 100.0)  # trained, between, between (was trained), goal, trained
 
 
 def measure_extrapolation(
@@ -110,3 +119,52 @@ def _pooled(rows: list[dict]) -> dict:
         "per_joint": [round(sum(r["per_joint"][j] * r["n"] for r in rows) / n, 4) for j in joints],
         "excursion": [round(max(float(r["excursion"][j]) for r in rows), 4) for j in joints],
     }
+
+
+def wider_range_check(
+    root: str | Path = "results/conditions",
+    name: str = "ideal-today",
+    models: Sequence[str] = ("plt",),
+    seeds: Sequence[int] = TRAINING_SEEDS,
+    input_noise: float = 0.3,
+    trained_mm: Sequence[float] = WIDER_TRAINED_MM,
+    heights_mm: Sequence[float] = WIDER_EVAL_MM,
+    trials: int = 15,
+    eval_seeds: int = 5,
+    duration_s: float = 45.0,
+    epochs: int | None = None,
+    progress: bool = True,
+) -> dict:
+    """Train on ``trained_mm`` instead of 10/40/70 mm and write at ``heights_mm``: does 85 mm write once
+    its poses are inside the training range? Demonstrations (``trials`` per height, seed 0, the
+    condition's operator and device) in ``root/<name>/wider/demos``, checkpoints beside them; every
+    stage resumes. Writes ``root/<name>/wider/wider.json`` (the evaluation, ``ProtocolResult.to_dict``,
+    and the share of an 85 mm letter outside the new range) and returns it."""
+    if name not in CONDITIONS:
+        raise ValueError(f"condition = {name!r} is not known; allowed: {', '.join(CONDITIONS)}")
+    for i, h in enumerate(trained_mm):
+        check_range(f"trained_mm[{i}]", h, *PAPER_HEIGHT_RANGE_MM, "mm")
+    folder = writable_dir(Path(root) / name / "wider")
+    device, operator = CONDITIONS[name]
+    human = replace(human_config(operator), contact_by="sight")
+    demos = folder / "demos"
+    spec = {"condition": name, "trained_mm": [float(h) for h in trained_mm], "trials": trials, "duration_s": TRIAL_S}
+    done = demos / "wider.json"
+    if not (done.exists() and json.loads(done.read_text()) == spec):
+        ds = collect(trained_mm, trials, TRIAL_S, seed=0, progress=progress, operator=human, device=device)
+        Dataset(tuple(d.resample(0.02) for d in ds), ds.meta).save(writable_dir(demos) / DATASET_NAME)
+        atomic_write_text(done, json.dumps(spec) + "\n")  # last: the demonstrations are whole once it is there
+    train_seeds(models, seeds, folder, demos, epochs, input_noise, progress=progress)
+    protocol = Protocol(tuple(heights_mm), eval_seeds, duration_s, device)
+    res = evaluate_seeds(seed_checkpoints(models, seeds, folder), protocol, folder / "_cache", progress=progress)
+    lo, hi = pose_range(Dataset.load(demos / DATASET_NAME).stack("theta_s"))
+    goal = collect([GOAL_HEIGHT_MM], 3, TRIAL_S, EXTRAPOLATION_SEED, progress=False, operator=human, device=device)
+    out = {
+        "condition": name,
+        "trained_mm": spec["trained_mm"],
+        "input_noise": input_noise,
+        "outside_at_goal": _pooled([_measure(d.resample(0.02).theta_s, lo, hi) for d in goal]),
+        "result": res.to_dict(),
+    }
+    atomic_write_text(folder / "wider.json", json.dumps(out, indent=1) + "\n")
+    return out
