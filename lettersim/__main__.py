@@ -395,7 +395,13 @@ def _extrapolation(args: argparse.Namespace) -> int:
     if args.wider:
         return _wider(args, out)
     got = measure_extrapolation(
-        args.conditions, out, args.heights_mm, args.trials, args.duration_s, args.demo_trials, not args.json
+        args.conditions,
+        out,
+        args.heights_mm,
+        args.trials,
+        15.0 if args.duration_s is None else args.duration_s,
+        args.demo_trials,
+        not args.json,
     )
     table = out / "conditions.json"
     conditions = json.loads(table.read_text()) if table.exists() else None
@@ -414,7 +420,17 @@ def _extrapolation(args: argparse.Namespace) -> int:
 
 def _wider(args: argparse.Namespace, out: Path) -> int:
     name = args.conditions[0]
-    got = wider_range_check(out, name, args.models, args.seeds, progress=not args.json)
+    got = wider_range_check(
+        out,
+        name,
+        args.models,
+        args.seeds,
+        trials=args.demo_trials,
+        eval_seeds=args.eval_seeds,
+        duration_s=45.0 if args.duration_s is None else args.duration_s,
+        epochs=args.epochs,
+        progress=not args.json,
+    )
     if args.json:
         print(json.dumps(got))
         return 0
@@ -639,7 +655,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/conditions", help="the conditions' folder (their demos, conditions.json)")
     p.add_argument("--heights-mm", type=float, nargs="+", default=None, help="default: the protocol's, 10-100 mm")
     p.add_argument("--trials", type=int, default=3, help="letters of the operator's per height (default 3)")
-    p.add_argument("--duration-s", type=float, default=15.0, help="each trial [s] (default 15: three letters)")
+    p.add_argument(
+        "--duration-s", type=float, default=None, help="each letter trial [s] (default 15), with --wider each run (45)"
+    )
     p.add_argument("--demo-trials", type=int, default=15, help="the conditions' demonstrations per trained height")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.add_argument(
@@ -649,6 +667,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--models", nargs="+", choices=["conv", "md", "plt"], default=["plt"], help="with --wider")
     p.add_argument("--seeds", type=int, nargs="+", default=list(TRAINING_SEEDS), help="with --wider: training seeds")
+    p.add_argument("--epochs", type=int, default=None, help="with --wider: mini-batch updates (the recipe's 2000)")
+    p.add_argument("--eval-seeds", type=int, default=5, help="with --wider: evaluation seeds (default 5)")
     p.set_defaults(func=_extrapolation)
     p = sub.add_parser(
         "recipe-check", help="Science §5: train a shorter recipe per seed, score it beside the shipped one"

@@ -7,7 +7,7 @@ import pytest
 
 from lettersim.__main__ import main
 from lettersim.conditions import CONDITIONS, GOAL_HEIGHT_MM, protocol_heights
-from lettersim.extrapolation import measure_extrapolation
+from lettersim.extrapolation import WIDER_EVAL_MM, WIDER_TRAINED_MM, measure_extrapolation, wider_range_check
 from lettersim.metrics import excursion, outside_per_joint, pose_range, share_outside
 from lettersim.paths import data_path
 
@@ -59,3 +59,24 @@ def test_the_shipped_measure_covers_every_condition_and_height():
     for c in got["conditions"].values():
         trained = [c["heights"][f"{h:g}"]["outside"] for h in (10, 40, 70)]
         assert max(trained) < 0.05 and c["heights"][f"{GOAL_HEIGHT_MM:g}"]["outside"] > 0.1
+
+
+def test_the_reason_is_tested_by_training_on_a_wider_range(tmp_path, capsys):
+    """--wider: two short demonstrations at 10/40/100 mm, one PLT seed of 2 updates, 2 s runs. 85 mm's
+    letter lies inside that range; the evaluation covers the check's heights; a rerun trains nothing."""
+    flags = "--wider --conditions ideal-today --seeds 0 --epochs 2 --eval-seeds 1 --demo-trials 2 --duration-s 2"
+    assert main(["extrapolation", *flags.split(), "--out", str(tmp_path), "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    folder = tmp_path / "ideal-today" / "wider"
+    assert json.loads((folder / "wider.json").read_text()) == got and got["trained_mm"] == list(WIDER_TRAINED_MM)
+    assert got["outside_at_goal"]["outside"] < 0.05  # the same operator's 85 mm letter: inside 10-100 mm's poses
+    assert set(got["result"]["models"]["plt"]) == {f"{h:g}" for h in WIDER_EVAL_MM}
+    assert got["result"]["n_training_seeds"] == {"plt": 1} and got["result"]["protocol"]["device"] == "ideal"
+    stamp = (folder / "plt_seed0.pt").stat().st_mtime_ns
+    assert main(["extrapolation", *flags.split(), "--out", str(tmp_path)]) == 0
+    assert "ideal-today, PLT trained at 10/40/100 mm: 10 mm " in capsys.readouterr().out
+    assert (folder / "plt_seed0.pt").stat().st_mtime_ns == stamp
+    with pytest.raises(ValueError, match=r"trained_mm\[2\] = 150"):
+        wider_range_check(tmp_path, trained_mm=(10.0, 40.0, 150.0))
+    with pytest.raises(ValueError, match="condition = 'moon' is not known"):
+        wider_range_check(tmp_path, "moon")
