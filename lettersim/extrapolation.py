@@ -144,7 +144,8 @@ def wider_range_check(
         raise ValueError(f"condition = {name!r} is not known; allowed: {', '.join(CONDITIONS)}")
     for i, h in enumerate(trained_mm):
         check_range(f"trained_mm[{i}]", h, *PAPER_HEIGHT_RANGE_MM, "mm")
-    folder = writable_dir(Path(root) / name / "wider")
+    root = Path(root)
+    folder = writable_dir(root / name / "wider")
     device, operator = CONDITIONS[name]
     human = replace(human_config(operator), contact_by="sight")
     demos = folder / "demos"
@@ -159,12 +160,14 @@ def wider_range_check(
     res = evaluate_seeds(seed_checkpoints(models, seeds, folder), protocol, folder / "_cache", progress=progress)
     lo, hi = pose_range(Dataset.load(demos / DATASET_NAME).stack("theta_s"))
     goal = collect([GOAL_HEIGHT_MM], 3, TRIAL_S, EXTRAPOLATION_SEED, progress=False, operator=human, device=device)
+    result = res.to_dict()
+    result["checkpoints"] = {m: [str(Path(c).relative_to(root)) for c in cs] for m, cs in result["checkpoints"].items()}
     out = {
         "condition": name,
         "trained_mm": spec["trained_mm"],
         "input_noise": input_noise,
         "outside_at_goal": _pooled([_measure(d.resample(0.02).theta_s, lo, hi) for d in goal]),
-        "result": res.to_dict(),
+        "result": result,  # checkpoints relative to root
     }
     atomic_write_text(folder / "wider.json", json.dumps(out, indent=1) + "\n")
     return out

@@ -72,6 +72,7 @@ def test_the_reason_is_tested_by_training_on_a_wider_range(tmp_path, capsys):
     assert got["outside_at_goal"]["outside"] < 0.05  # the same operator's 85 mm letter: inside 10-100 mm's poses
     assert set(got["result"]["models"]["plt"]) == {f"{h:g}" for h in WIDER_EVAL_MM}
     assert got["result"]["n_training_seeds"] == {"plt": 1} and got["result"]["protocol"]["device"] == "ideal"
+    assert got["result"]["checkpoints"] == {"plt": ["ideal-today/wider/plt_seed0.pt"]}  # relative to --out
     stamp = (folder / "plt_seed0.pt").stat().st_mtime_ns
     assert main(["extrapolation", *flags.split(), "--out", str(tmp_path)]) == 0
     assert "ideal-today, PLT trained at 10/40/100 mm: 10 mm " in capsys.readouterr().out
@@ -80,3 +81,14 @@ def test_the_reason_is_tested_by_training_on_a_wider_range(tmp_path, capsys):
         wider_range_check(tmp_path, trained_mm=(10.0, 40.0, 150.0))
     with pytest.raises(ValueError, match="condition = 'moon' is not known"):
         wider_range_check(tmp_path, "moon")
+
+
+def test_the_shipped_wider_check_is_the_full_protocol():
+    """data/results/conditions/ideal-today/wider/wider.json: `python -m lettersim extrapolation --wider --out
+    data/results/conditions` (notebook 06 prints it beside the 10/40/70 mm training)."""
+    got = json.loads((SHIPPED / "ideal-today" / "wider" / "wider.json").read_text())
+    protocol = got["result"]["protocol"]
+    assert got["trained_mm"] == list(WIDER_TRAINED_MM) and got["input_noise"] == 0.3
+    assert got["result"]["n_training_seeds"] == {"plt": 5} and protocol["eval_seeds"] == 5
+    assert protocol["heights_mm"] == list(WIDER_EVAL_MM) and protocol["duration_s"] == 45.0
+    assert got["outside_at_goal"]["outside"] < 0.05  # 85 mm inside the training range: the test's premise
