@@ -49,7 +49,7 @@ from lettersim.data.dataset import file_sha256
 from lettersim.metrics import permutation_test, success_rate, teleop_report
 from lettersim.models import config_key
 from lettersim.models.recipe import DATASET_NAME
-from lettersim.operator.human import human_config
+from lettersim.operator.human import HumanConfig, human_config
 from lettersim.params import TRAINED_HEIGHTS_MM, TRUE_SLAVE
 from lettersim.protocol import (
     TRAINING_SEEDS,
@@ -70,6 +70,7 @@ __all__ = [
     "answer",
     "answers_markdown",
     "condition_demos",
+    "condition_operator",
     "protocol_heights",
     "records_status",
     "run_conditions",
@@ -97,12 +98,22 @@ def _fails(r) -> bool:
     return verdict(r.rate, r.lo, r.hi) == "fails"
 
 
-def _demos_spec(name: str, trials: int, duration_s: float) -> dict:
+def condition_operator(name: str) -> HumanConfig:
+    """The condition's operator: its preset, finding the paper by the ink (the same person on both devices)."""
     if name not in CONDITIONS:
         raise ValueError(f"condition = {name!r} is not known; allowed: {', '.join(CONDITIONS)}")
-    device, operator = CONDITIONS[name]
-    human = replace(human_config(operator), contact_by="sight")
-    spec = {"condition": name, "device": device, "operator": asdict(human), "trials": trials, "duration_s": duration_s}
+    return replace(human_config(CONDITIONS[name][1]), contact_by="sight")
+
+
+def _demos_spec(name: str, trials: int, duration_s: float) -> dict:
+    human = condition_operator(name)
+    spec = {
+        "condition": name,
+        "device": CONDITIONS[name][0],
+        "operator": asdict(human),
+        "trials": trials,
+        "duration_s": duration_s,
+    }
     return json.loads(json.dumps(spec))  # as it reads back from a file
 
 
@@ -142,15 +153,24 @@ def _seed_record(name, root: Path, folder: Path, spec: dict, model: str, seed: i
     return record
 
 
-def condition_demos(name: str, root: str | Path, trials: int = 15, duration_s: float = TRIAL_S, progress=True) -> Path:
-    """The condition's demonstrations (``demos_20ms``) in ``root/<name>/demos``, collected unless already there.
+def condition_demos(
+    name: str,
+    root: str | Path,
+    trials: int = 15,
+    duration_s: float = TRIAL_S,
+    progress=True,
+    heights_mm: Sequence[float] = TRAINED_HEIGHTS_MM,
+    folder: str | Path | None = None,
+) -> Path:
+    """The condition's demonstrations (``demos_20ms``, ``trials`` per height of ``heights_mm``, seed 0) in
+    ``folder`` (default ``root/<name>/demos``), collected unless already there; returns the folder.
 
     Also writes ``lead.json`` beside them: per demonstration the master's free-motion lead over the
     slave (worst joint's sync RMS [rad], ``teleop_report`` on the 1 ms run, which is not kept).
     """
-    spec = _demos_spec(name, trials, duration_s)
-    human = replace(human_config(CONDITIONS[name][1]), contact_by="sight")
-    folder = writable_dir(Path(root) / name / "demos")
+    spec = _demos_spec(name, trials, duration_s) | {"heights_mm": [float(h) for h in heights_mm]}
+    human = condition_operator(name)
+    folder = writable_dir(Path(root) / name / "demos" if folder is None else folder)
     done = folder / "condition.json"
     if done.exists() and (folder / f"{DATASET_NAME}.npz").exists():
         try:
@@ -158,9 +178,7 @@ def condition_demos(name: str, root: str | Path, trials: int = 15, duration_s: f
                 return folder
         except ValueError:
             pass
-    ds = collect(
-        TRAINED_HEIGHTS_MM, trials, duration_s, seed=0, progress=progress, operator=human, device=spec["device"]
-    )
+    ds = collect(heights_mm, trials, duration_s, seed=0, progress=progress, operator=human, device=spec["device"])
     lead = [float(np.max(teleop_report(d, TRUE_SLAVE).sync_free_rms_rad)) for d in ds]
     short = Dataset(tuple(d.resample(0.02) for d in ds), ds.meta)
     short.save(folder / DATASET_NAME)

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from dataclasses import replace
 from pathlib import Path
 
 from tqdm.auto import tqdm
@@ -29,12 +28,18 @@ from tqdm.auto import tqdm
 from lettersim._io import atomic_write_text, writable_dir
 from lettersim.checks import check_range
 from lettersim.collect import collect
-from lettersim.conditions import CONDITIONS, GOAL_HEIGHT_MM, TRIAL_S, condition_demos, protocol_heights
+from lettersim.conditions import (
+    CONDITIONS,
+    GOAL_HEIGHT_MM,
+    TRIAL_S,
+    condition_demos,
+    condition_operator,
+    protocol_heights,
+)
 from lettersim.data import Dataset
 from lettersim.metrics import excursion, outside_per_joint, pose_range, share_outside
 from lettersim.metrics.pose import MARGIN
 from lettersim.models.recipe import DATASET_NAME
-from lettersim.operator.human import human_config
 from lettersim.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
@@ -82,7 +87,7 @@ def measure_extrapolation(
         demos = Dataset.load(condition_demos(name, root, demo_trials, progress=progress) / DATASET_NAME)
         lo, hi = pose_range(demos.stack("theta_s"))
         device, operator = CONDITIONS[name]
-        human = replace(human_config(operator), contact_by="sight")  # as the condition's demonstrations
+        human = condition_operator(name)
         letters = collect(
             heights, trials, duration_s, EXTRAPOLATION_SEED, progress=False, operator=human, device=device
         )
@@ -140,21 +145,13 @@ def wider_range_check(
     condition's operator and device) in ``root/<name>/wider/demos``, checkpoints beside them; every
     stage resumes. Writes ``root/<name>/wider/wider.json`` (the evaluation, ``ProtocolResult.to_dict``,
     and the share of an 85 mm letter outside the new range) and returns it."""
-    if name not in CONDITIONS:
-        raise ValueError(f"condition = {name!r} is not known; allowed: {', '.join(CONDITIONS)}")
+    human = condition_operator(name)
     for i, h in enumerate(trained_mm):
         check_range(f"trained_mm[{i}]", h, *PAPER_HEIGHT_RANGE_MM, "mm")
     root = Path(root)
     folder = writable_dir(root / name / "wider")
-    device, operator = CONDITIONS[name]
-    human = replace(human_config(operator), contact_by="sight")
-    demos = folder / "demos"
-    spec = {"condition": name, "trained_mm": [float(h) for h in trained_mm], "trials": trials, "duration_s": TRIAL_S}
-    done = demos / "wider.json"
-    if not (done.exists() and json.loads(done.read_text()) == spec):
-        ds = collect(trained_mm, trials, TRIAL_S, seed=0, progress=progress, operator=human, device=device)
-        Dataset(tuple(d.resample(0.02) for d in ds), ds.meta).save(writable_dir(demos) / DATASET_NAME)
-        atomic_write_text(done, json.dumps(spec) + "\n")  # last: the demonstrations are whole once it is there
+    device = CONDITIONS[name][0]
+    demos = condition_demos(name, root, trials, progress=progress, heights_mm=trained_mm, folder=folder / "demos")
     train_seeds(models, seeds, folder, demos, epochs, input_noise, progress=progress)
     protocol = Protocol(tuple(heights_mm), eval_seeds, duration_s, device)
     res = evaluate_seeds(seed_checkpoints(models, seeds, folder), protocol, folder / "_cache", progress=progress)
@@ -164,7 +161,7 @@ def wider_range_check(
     result["checkpoints"] = {m: [str(Path(c).relative_to(root)) for c in cs] for m, cs in result["checkpoints"].items()}
     out = {
         "condition": name,
-        "trained_mm": spec["trained_mm"],
+        "trained_mm": [float(h) for h in trained_mm],
         "input_noise": input_noise,
         "outside_at_goal": _pooled([_measure(d.resample(0.02).theta_s, lo, hi) for d in goal]),
         "result": result,  # checkpoints relative to root
