@@ -45,6 +45,7 @@ LAYERS = [
         "lettersim.benchmark",  # all five models under that protocol (Successors)
         "lettersim.recipe_check",  # a shorter training recipe under that protocol (Science §5)
         "lettersim.conditions",  # the protocol per device x operator x input noise (Science §4)
+        "lettersim.extrapolation",  # how far each height lies from the trained poses (Science §4's goal)
     ),
     # figures, images, videos, panels
     ("lettersim.plotting", "lettersim.render", "lettersim.animation", "lettersim.widgets"),
