@@ -87,23 +87,33 @@ def measure_extrapolation(
         demos = Dataset.load(condition_demos(name, root, demo_trials, progress=progress) / DATASET_NAME)
         lo, hi = pose_range(demos.stack("theta_s"))
         device, operator = CONDITIONS[name]
-        human = condition_operator(name)
-        letters = collect(
-            heights, trials, duration_s, EXTRAPOLATION_SEED, progress=False, operator=human, device=device
-        )
-        per_height = {}
-        for h in heights:
-            theta = [d.resample(demos[0].period_s).theta_s for d in letters if d.paper_height_mm == h]
-            per_height[f"{h:g}"] = [_measure(t, lo, hi) for t in theta]
         out["conditions"][name] = {
             "device": device,
             "operator": operator,
             "theta_lo_rad": [round(float(v), 5) for v in lo],
             "theta_hi_rad": [round(float(v), 5) for v in hi],
-            "heights": {h: _pooled(rows) for h, rows in per_height.items()},
+            "heights": _letters_outside(name, heights, trials, duration_s, lo, hi, demos[0].period_s),
         }
     atomic_write_text(root / "extrapolation.json", json.dumps(out, indent=1) + "\n")
     return out
+
+
+def _letters_outside(name: str, heights, trials: int, duration_s: float, lo, hi, period_s: float) -> dict:
+    """The condition's operator writes ``trials`` letters at each height (seed ``EXTRAPOLATION_SEED``);
+    per height ("85") their angles, every ``period_s`` [s], against the training range [lo, hi]."""
+    letters = collect(
+        heights,
+        trials,
+        duration_s,
+        EXTRAPOLATION_SEED,
+        progress=False,
+        operator=condition_operator(name),
+        device=CONDITIONS[name][0],
+    )
+    return {
+        f"{h:g}": _pooled([_measure(d.resample(period_s).theta_s, lo, hi) for d in letters if d.paper_height_mm == h])
+        for h in heights
+    }
 
 
 def _measure(theta, lo, hi) -> dict:
@@ -145,7 +155,7 @@ def wider_range_check(
     condition's operator and device) in ``root/<name>/wider/demos``, checkpoints beside them; every
     stage resumes. Writes ``root/<name>/wider/wider.json`` (the evaluation, ``ProtocolResult.to_dict``,
     and the share of an 85 mm letter outside the new range) and returns it."""
-    human = condition_operator(name)
+    condition_operator(name)  # an unknown condition fails here, before any folder is made
     for i, h in enumerate(trained_mm):
         check_range(f"trained_mm[{i}]", h, *PAPER_HEIGHT_RANGE_MM, "mm")
     root = Path(root)
@@ -155,15 +165,16 @@ def wider_range_check(
     train_seeds(models, seeds, folder, demos, epochs, input_noise, progress=progress)
     protocol = Protocol(tuple(heights_mm), eval_seeds, duration_s, device)
     res = evaluate_seeds(seed_checkpoints(models, seeds, folder), protocol, folder / "_cache", progress=progress)
-    lo, hi = pose_range(Dataset.load(demos / DATASET_NAME).stack("theta_s"))
-    goal = collect([GOAL_HEIGHT_MM], 3, TRIAL_S, EXTRAPOLATION_SEED, progress=False, operator=human, device=device)
+    trained = Dataset.load(demos / DATASET_NAME)
+    lo, hi = pose_range(trained.stack("theta_s"))
+    goal = _letters_outside(name, [GOAL_HEIGHT_MM], 3, TRIAL_S, lo, hi, trained[0].period_s)
     result = res.to_dict()
     result["checkpoints"] = {m: [str(Path(c).relative_to(root)) for c in cs] for m, cs in result["checkpoints"].items()}
     out = {
         "condition": name,
         "trained_mm": [float(h) for h in trained_mm],
         "input_noise": input_noise,
-        "outside_at_goal": _pooled([_measure(d.resample(0.02).theta_s, lo, hi) for d in goal]),
+        "outside_at_goal": goal[f"{GOAL_HEIGHT_MM:g}"],
         "result": result,  # checkpoints relative to root
     }
     atomic_write_text(folder / "wider.json", json.dumps(out, indent=1) + "\n")

@@ -28,20 +28,23 @@ def pose_range(theta) -> tuple[np.ndarray, np.ndarray]:
     return flat.min(axis=0), flat.max(axis=0)
 
 
+def _outside(theta, lo, hi, margin: float) -> np.ndarray:
+    """(T, J): where a joint of ``theta`` lies outside [lo, hi] by more than ``margin`` of its span."""
+    theta, lo, hi = _as_poses(theta, lo, hi)
+    pad = margin * (hi - lo)
+    return (theta < lo - pad) | (theta > hi + pad)
+
+
 def outside_per_joint(theta, lo, hi, margin: float = MARGIN) -> np.ndarray:
     """(J,) share of the samples of ``theta`` (T, J) [rad] whose joint lies outside [lo, hi] by more than
     ``margin`` of its span."""
-    theta, lo, hi = _as_poses(theta, lo, hi)
-    pad = margin * (hi - lo)
-    return ((theta < lo - pad) | (theta > hi + pad)).mean(axis=0)
+    return _outside(theta, lo, hi, margin).mean(axis=0)
 
 
 def share_outside(theta, lo, hi, margin: float = MARGIN) -> float:
     """Share of the samples of ``theta`` (T, J) [rad] with any joint outside [lo, hi] by more than
     ``margin`` of its span."""
-    theta, lo, hi = _as_poses(theta, lo, hi)
-    pad = margin * (hi - lo)
-    return float(np.any((theta < lo - pad) | (theta > hi + pad), axis=1).mean())
+    return float(np.any(_outside(theta, lo, hi, margin), axis=1).mean())
 
 
 def excursion(theta, lo, hi) -> np.ndarray:
