@@ -353,8 +353,12 @@ def _conditions_status(args: argparse.Namespace) -> int:
 def _conditions(args: argparse.Namespace) -> int:
     if args.status:
         return _conditions_status(args)
-    table = run_conditions(*_conditions_run(args), progress=not args.json)
+    table = run_conditions(*_conditions_run(args), progress=not args.json, write_table=not args.no_table)
     out = Path(args.out)
+    if args.no_table:
+        done = len(args.conditions) * len(args.noises) * len(args.models) * len(args.seeds)
+        print(json.dumps({"records": done}) if args.json else f"{done} training seeds have a record in {out}")
+        return 0
     atomic_write_text(out / "conditions.md", answers_markdown(table))
     _conditions_figure(table, out / "conditions.png")
     if args.json:
@@ -646,6 +650,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trials", type=int, default=15, help="demonstrations per trained height (default 15)")
     p.add_argument("--duration-s", type=float, default=45.0, help="each evaluation run [s] (default 45)")
     p.add_argument("--status", action="store_true", help="only list the training seeds that have a record; no run")
+    p.add_argument(
+        "--no-table", action="store_true", help="train and record only; leave conditions.json/.md/.png as they are"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_conditions)
     p = sub.add_parser(

@@ -302,8 +302,13 @@ def run_conditions(
     trials: int = 15,
     eval_duration_s: float = 45.0,
     progress: bool = True,
+    write_table: bool = True,
 ) -> dict:
-    """Every stage for every condition and noise (resumable); writes ``root/conditions.json`` and returns it."""
+    """Every stage for every condition and noise (resumable); writes ``root/conditions.json`` and returns it.
+
+    ``write_table=False`` leaves ``conditions.json`` as it is: a job that trains a few of the seeds (a
+    queue of single-seed runs) ends in their records, and the table is made once from all of them.
+    """
     root = writable_dir(root)
     heights = protocol_heights()
     results, summaries, lead, records = {}, {}, {}, {}
@@ -346,7 +351,8 @@ def run_conditions(
         },
         "success": {n: {f"{s:g}": results[n][s].to_dict()["models"] for s in noises} for n in names},
     }
-    atomic_write_text(root / "conditions.json", json.dumps(table, indent=1) + "\n")
+    if write_table:
+        atomic_write_text(root / "conditions.json", json.dumps(table, indent=1) + "\n")
     return table
 
 

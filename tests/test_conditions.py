@@ -113,6 +113,9 @@ def test_a_condition_runs_through_and_resumes(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "touch-today   noise 0.3  PLT 0/1" in printed and "2 training seeds to go" in printed
     assert len(list(other.rglob("*.json"))) == len(records)
+    run_other = ["conditions", "--conditions", "touch-today", "--noises", "0", "0.3", "--out", str(other)]
+    assert main([*run_other, *flags.split(), "--no-table"]) == 0  # a queue's job: records, no table
+    assert json.loads(capsys.readouterr().out) == {"records": 2} and not list(other.glob("conditions.*"))
     assert (
         main(["conditions", "--conditions", "touch-today", "--noises", "0", "0.3", "--out", str(other), *flags.split()])
         == 0
