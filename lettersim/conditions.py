@@ -42,6 +42,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from lettersim._io import atomic_write_text, writable_dir
+from lettersim.checks import check_size
 from lettersim.claims import verdict
 from lettersim.collect import collect
 from lettersim.data import Dataset
@@ -107,6 +108,7 @@ def condition_operator(name: str) -> HumanConfig:
 
 def _demos_spec(name: str, trials: int, duration_s: float) -> dict:
     human = condition_operator(name)
+    check_size("trials", trials, 1, 1000)  # demonstrations per trained height; before any folder is made
     spec = {
         "condition": name,
         "device": CONDITIONS[name][0],

@@ -5,7 +5,15 @@ import json
 import pytest
 
 from lettersim.__main__ import main
-from lettersim.conditions import CONDITIONS, Q3_HEIGHTS_MM, answer, answers_markdown, condition_demos, run_conditions
+from lettersim.conditions import (
+    CONDITIONS,
+    Q3_HEIGHTS_MM,
+    answer,
+    answers_markdown,
+    condition_demos,
+    records_status,
+    run_conditions,
+)
 from lettersim.data import Dataset
 from lettersim.paths import data_path
 from lettersim.protocol import Protocol, ProtocolResult
@@ -145,6 +153,11 @@ def test_a_condition_runs_through_and_resumes(tmp_path, capsys):
     assert redone["spec"]["protocol"]["eval_seeds"] == 2 and len(redone["letters"]["10"]) == 2
     with pytest.raises(ValueError, match="condition = 'moon' is not known; allowed: " + ", ".join(CONDITIONS)):
         condition_demos("moon", tmp_path)
+    with pytest.raises(ValueError, match=r"trials = 0 is out of range; allowed: whole numbers in \[1, 1000\]"):
+        records_status(root=tmp_path / "none", trials=0)  # --status says so too, not "120 to go"
+    with pytest.raises(ValueError, match="trials = 0 is out of range"):
+        run_conditions(("ideal-today",), root=tmp_path / "none", trials=0, progress=False)
+    assert not (tmp_path / "none" / "ideal-today").exists()  # refused before any folder is made
 
 
 def test_the_shipped_table_is_made_from_the_shipped_records(tmp_path):
