@@ -31,6 +31,7 @@ __all__ = [
     "MODEL_PERIOD_S",
     "MODEL_PERIOD_MS",
     "LONG_PERIOD_S",
+    "LETTER_S",
     "INK_THRESHOLD_N",
     "PEN_RADIUS_M",
     "SHOULDER_HEIGHT_M",
@@ -44,6 +45,7 @@ CONTROL_PERIOD_S = 1e-3  # Sec. II-B: "the control period was 1 msec"
 MODEL_PERIOD_S = 20e-3  # Sec. IV-A: the LSTM runs every 20 msec; hold periods are whole multiples of it
 MODEL_PERIOD_MS = 20  # the same, in whole milliseconds (the widgets' sliders)
 LONG_PERIOD_S = 400e-3  # Sec. IV-D: st_d of the low band / PLT's angle hold
+LETTER_S = 15.0  # one demonstration is one letter of 15 s; the closed loop starts a new letter as often
 INK_THRESHOLD_N = 0.05  # a ballpoint leaves a trace above about 5 gf
 SHOULDER_HEIGHT_M = 0.12  # the arms' shoulder axis above the table
 PEN_RADIUS_M = 1.5e-3  # the ball of the pen at the stylus tip

@@ -25,7 +25,7 @@ import numpy as np
 
 from lettersim._io import atomic_write_text, writable_dir
 from lettersim.metrics import SuccessRate, permutation_test, success_rate
-from lettersim.models import TrainConfig
+from lettersim.models import CLOCK_MODELS, TrainConfig
 from lettersim.paths import data_dir
 from lettersim.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
 
@@ -86,7 +86,10 @@ def check_recipe(
     permutation p, the candidate's mean training wall time [s], ``reaches`` and ``fast``.
     """
     TrainConfig(**(({"epochs": epochs} if epochs is not None else {}) | recipe))  # a bad recipe fails here, not later
-    folder = writable_dir(Path(out) / recipe_tag(epochs, recipe))
+    tag = recipe_tag(epochs, recipe)
+    if any(m in CLOCK_MODELS for m in models):  # the clock is the model's, not the TrainConfig's: say it in the tag
+        tag = "clock" if tag == "shipped" else f"clock_{tag}"
+    folder = writable_dir(Path(out) / tag)
     trained = train_seeds(models, seeds, folder, data, epochs, progress=progress, recipe=recipe)
     cand = evaluate_seeds(seed_checkpoints(models, seeds, folder), protocol, folder / "_cache", progress)
     claims_path = Path(claims) if claims is not None else data_dir() / "results" / "claims.json"
@@ -99,11 +102,13 @@ def check_recipe(
         "models": {},
     }
     for i, m in enumerate(models):
-        shipped = _from_claims(m, protocol, claims_path) if shipped_seeds is None else None
+        base = m.removesuffix("-t") if m in CLOCK_MODELS else m  # a clock model is set beside the paper's model
+        shipped = _from_claims(base, protocol, claims_path) if shipped_seeds is None else None
         source = f"{claims_path} (its protocol)"
         if shipped is None:
-            ship = evaluate_seeds(seed_checkpoints((m,), seeds, shipped_seeds), protocol, folder / "_shipped", progress)
-            shipped, source = ship.pooled(m, protocol.heights_mm), "the shipped seeds, evaluated"
+            checkpoints = seed_checkpoints((base,), seeds, shipped_seeds)
+            ship = evaluate_seeds(checkpoints, protocol, folder / "_shipped", progress)
+            shipped, source = ship.pooled(base, protocol.heights_mm), "the shipped seeds, evaluated"
         a, b = _summary(cand.pooled(m, protocol.heights_mm)), _summary(shipped)
         p = permutation_test(a["per_training_seed"], b["per_training_seed"])
         mean_s = float(np.mean([s["wall_s"] for s in trained[i * len(seeds) : (i + 1) * len(seeds)]]))

@@ -366,3 +366,50 @@ def test_noise_and_burn_in_bad_values_are_clear_errors():
         TrainConfig(input_noise=-0.1)
     with pytest.raises(ValueError, match="burn_in = 300"):
         TrainConfig(burn_in=300)
+
+
+@pytest.mark.parametrize("name", ["conv-t", "plt-t", "md-t"])
+def test_clock_models_take_the_time_since_the_letter_began(small, name):
+    from lettersim.models.train import Trainer
+
+    model = build_model(name, seed=0)
+    assert model.name == name.upper()
+    fit(model, small, TrainConfig(epochs=3, batch_windows=8, window_len=100, val_every=1), progress=False)
+    x, _ = slave_master_arrays(small)
+    streams = model.prepare(x, x)
+    clock = streams[model.main_stream][0, :, -1].numpy()
+    assert streams[model.main_stream].shape[-1] == 10
+    # row k is k model periods since the trial's start, in letters of 15 s
+    np.testing.assert_allclose(clock[:4], np.arange(4) * 0.02 / 15.0, atol=1e-7)
+    assert clock[-1] == pytest.approx((x.shape[1] - 2) * 0.02 / 15.0, rel=1e-6)
+    trainer = Trainer(model, streams, TrainConfig(epochs=1, input_noise=0.3))
+    try:
+        noisy = trainer.noisy_streams()[model.main_stream]
+    finally:
+        trainer.close()
+    assert torch.equal(noisy[..., -1], streams[model.main_stream][..., -1])  # the clock is never noised
+    assert float((noisy[..., :9] - streams[model.main_stream][..., :9]).std()) == pytest.approx(0.3, rel=0.05)
+    # online, the stepper's clock counts the steps since reset: the same outputs as the whole sequence
+    full = model.predict(x[:2])
+    step = model.stepper()
+    step.reset(2)
+    out = np.stack([step.cell_step(x[:2, k]) for k in range(x.shape[1])], axis=1)
+    assert np.max(np.abs(out - full) / np.ptp(full, axis=(0, 1))) < 1e-5
+    # and the clock matters: the same slave samples at another time give another output
+    later = model.stepper()
+    later.reset(2)
+    later.k = 300
+    assert np.abs(later.cell_step(x[:2, 0]) - out[:, 0]).max() > 1e-4
+
+
+def test_clock_model_checkpoint_round_trip(small, tmp_path):
+    from lettersim.models import load_checkpoint, save_checkpoint
+
+    model = build_model("plt-t", seed=1)
+    fit(model, small, TrainConfig(epochs=2, batch_windows=8, window_len=100, val_every=1), progress=False)
+    path = save_checkpoint(tmp_path / "plt-t.pt", model)
+    back = load_checkpoint(path, expect="plt-t").model
+    assert back.config.clock and back.name == "PLT-T"
+    x, _ = slave_master_arrays(small)
+    np.testing.assert_array_equal(back.predict(x[:1]), model.predict(x[:1]))
+    assert not load_checkpoint(path).model.config == build_model("plt").config

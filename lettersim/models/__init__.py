@@ -16,10 +16,12 @@ from lettersim.models.ar import ARConfig, ARModel, ARStepper
 from lettersim.models.checkpoint import Checkpoint, CheckpointError, load_checkpoint, save_checkpoint
 from lettersim.models.md import MDConfig, MDModel, MDStepper, combine_low
 from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM, MultiRateStepper
-from lettersim.models.net import CellNet, LSTMNet, SeqModel, slave_master_arrays
+from lettersim.models.net import CellNet, LSTMNet, SeqModel, slave_master_arrays, with_clock
 from lettersim.models.train import (
+    CLOCK_MODELS,
     LR_SCHEDULES,
     MODELS,
+    PAPER_MODELS,
     History,
     TrainConfig,
     build_model,
@@ -36,7 +38,9 @@ __all__ = [
     "ARConfig",
     "ARModel",
     "ARStepper",
+    "CLOCK_MODELS",
     "MODELS",
+    "PAPER_MODELS",
     "CellNet",
     "Checkpoint",
     "CheckpointError",
@@ -62,4 +66,5 @@ __all__ = [
     "slave_master_arrays",
     "split_trials",
     "temporal_ensemble",
+    "with_clock",
 ]

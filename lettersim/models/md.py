@@ -39,8 +39,8 @@ from lettersim.control.filters import LowPass
 from lettersim.data.preprocess import MinMax, band_split
 from lettersim.data.windows import gather
 from lettersim.models.multirate import check_step_input
-from lettersim.models.net import CellNet, LSTMNet, SeqModel, to_float32, to_tensor, with_seed
-from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
+from lettersim.models.net import N_FEATURES, CellNet, LSTMNet, SeqModel, to_float32, to_tensor, with_clock, with_seed
+from lettersim.params import LETTER_S, LONG_PERIOD_S, MODEL_PERIOD_S
 
 __all__ = ["COMBINE_MODES", "MDConfig", "MDModel", "MDStepper", "combine_low"]
 
@@ -57,8 +57,14 @@ class MDConfig:
     combine: str = "interp"  # not in the paper: RNN_LOW's output at 20 ms, see the module doc
     hidden_size: int = 50  # Table III, for both RNNs
     num_layers: int = 2  # Table III
+    clock: bool = False  # not in the paper: both RNNs take the time since the letter began (net.with_clock)
+    letter_s: float = LETTER_S  # the clock's scale [s]: one demonstration's letter
 
     def __post_init__(self) -> None:
+        if not isinstance(self.clock, bool):
+            raise ValueError(f"clock = {self.clock!r} must be True or False")
+        if not (isinstance(self.letter_s, int | float) and math.isfinite(self.letter_s) and self.letter_s > 0):
+            raise ValueError(f"letter_s = {self.letter_s!r} s is out of range; allowed: (0, inf) s")
         if not (math.isfinite(self.model_period_s) and 1e-3 <= self.model_period_s <= 1.0):
             raise ValueError(f"model_period_s = {self.model_period_s!r} s is out of range; allowed: [0.001, 1] s")
         period_steps("long_period_s", self.long_period_s, self.model_period_s)
@@ -116,14 +122,22 @@ class MDModel(SeqModel):
     def __init__(self, config: MDConfig = MDConfig(), seed: int = 0) -> None:
         super().__init__()
         self.config = config
+        n_in = N_FEATURES + int(config.clock)
         self.rnn_low, self.rnn_high = with_seed(
             seed,
-            lambda: (LSTMNet(config.hidden_size, config.num_layers), LSTMNet(config.hidden_size, config.num_layers)),
+            lambda: (
+                LSTMNet(config.hidden_size, config.num_layers, n_in),
+                LSTMNet(config.hidden_size, config.num_layers, n_in),
+            ),
         )
 
     @property
     def name(self) -> str:
-        return "MD"
+        return "MD-T" if self.config.clock else "MD"
+
+    def _clocked(self, x: np.ndarray, step_s: float) -> np.ndarray:
+        """A normalised stream from the trial's start, with the clock column if the config has one."""
+        return with_clock(x, step_s, self.config.letter_s) if self.config.clock else x
 
     def forward(self, x_high: torch.Tensor, x_low: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Normalised bands x_high (B, T, 9) at 20 ms, x_low (B, J, 9) at 400 ms -> the two outputs."""
@@ -152,10 +166,11 @@ class MDModel(SeqModel):
         norm = self.require_normaliser()
         (xl, xh), (yl, yh) = self.split(x), self.split(y)
         xl, yl = self.low_stream(xl), self.low_stream(yl)
+        cfg = self.config
         return {
-            "x_high": to_tensor(norm["x_high"](xh)[:, :-1]),
+            "x_high": to_tensor(self._clocked(norm["x_high"](xh), cfg.model_period_s)[:, :-1]),
             "y_high": to_tensor(norm["y_high"](yh)[:, 1:]),
-            "x_low": to_tensor(norm["x_low"](xl)[:, :-1]),
+            "x_low": to_tensor(self._clocked(norm["x_low"](xl), cfg.long_period_s)[:, :-1]),
             "y_low": to_tensor(norm["y_low"](yl)[:, 1:]),
         }
 
@@ -188,8 +203,9 @@ class MDModel(SeqModel):
         norm = self.require_normaliser()
         xl, xh = self.split(x)
         with torch.inference_mode():
-            yh = self.rnn_high(to_tensor(norm["x_high"](xh))).numpy()
-            p = self.rnn_low(to_tensor(norm["x_low"](self.low_stream(xl)))).numpy()
+            cfg = self.config
+            yh = self.rnn_high(to_tensor(self._clocked(norm["x_high"](xh), cfg.model_period_s))).numpy()
+            p = self.rnn_low(to_tensor(self._clocked(norm["x_low"](self.low_stream(xl)), cfg.long_period_s))).numpy()
         return norm["y_high"].inverse(yh), norm["y_low"].inverse(p)
 
     def predict(self, x: np.ndarray) -> np.ndarray:
@@ -224,6 +240,7 @@ class MDStepper:
         self.norm = model.require_normaliser()
         self.cfg = model.config
         self.high, self.low = CellNet(model.rnn_high), CellNet(model.rnn_low)
+        self.clock_step = self.cfg.model_period_s / self.cfg.letter_s if self.cfg.clock else None
         self.n = 0
         self.k = 0
 
@@ -240,10 +257,10 @@ class MDStepper:
         if self.k == 0:
             self.lpf.reset(x)
         low = self.lpf.step(x)
-        y_high = self.norm["y_high"].inverse(self.high.step(to_float32(self.norm["x_high"](x - low))))
+        y_high = self.norm["y_high"].inverse(self.high.step(self._input(self.norm["x_high"](x - low))))
         r, phase = self.cfg.ratio, self.k % self.cfg.ratio
         if phase == 0:
-            p = self.norm["y_low"].inverse(self.low.step(to_float32(self.norm["x_low"](low))))
+            p = self.norm["y_low"].inverse(self.low.step(self._input(self.norm["x_low"](low))))
             self.p_old, self.p_new = (p if self.k == 0 else self.p_new), p
         if self.cfg.combine == "hold":
             y_low = self.p_new
@@ -251,6 +268,12 @@ class MDStepper:
             y_low = self.p_old + (phase + 1) / r * (self.p_new - self.p_old)
         self.k += 1
         return y_high + y_low
+
+    def _input(self, xn: np.ndarray) -> np.ndarray:
+        """A normalised (n, 9) sample as the RNN's float32 input, with the clock of step k if any."""
+        if self.clock_step is not None:
+            xn = np.concatenate([xn, np.full((self.n, 1), self.k * self.clock_step)], axis=1)
+        return to_float32(xn)
 
     def step(self, theta_s: np.ndarray, dtheta_s: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
         return self.cell_step(np.concatenate([theta_s, dtheta_s, tau_s], axis=1))

@@ -39,9 +39,10 @@ from lettersim.models.net import (
     check_size,
     to_float32,
     to_tensor,
+    with_clock,
     with_seed,
 )
-from lettersim.params import MODEL_PERIOD_S
+from lettersim.params import LETTER_S, MODEL_PERIOD_S
 
 __all__ = ["MultiRateConfig", "MultiRateLSTM", "MultiRateStepper", "period_steps"]
 
@@ -56,8 +57,14 @@ class MultiRateConfig:
     model_period_s: float = MODEL_PERIOD_S  # Sec. IV-A: the outputs infer the states 20 msec after the inputs
     hidden_size: int = 50  # Table III: 50 units per LSTM layer
     num_layers: int = 2  # Table III: two LSTM layers
+    clock: bool = False  # not in the paper: a tenth input, the time since the letter began (net.with_clock)
+    letter_s: float = LETTER_S  # the clock's scale [s]: one demonstration's letter
 
     def __post_init__(self) -> None:
+        if not isinstance(self.clock, bool):
+            raise ValueError(f"clock = {self.clock!r} must be True or False")
+        if not (isinstance(self.letter_s, int | float) and math.isfinite(self.letter_s) and self.letter_s > 0):
+            raise ValueError(f"letter_s = {self.letter_s!r} s is out of range; allowed: (0, inf) s")
         if not (math.isfinite(self.model_period_s) and 1e-3 <= self.model_period_s <= 1.0):
             raise ValueError(f"model_period_s = {self.model_period_s!r} s is out of range; allowed: [0.001, 1] s")
         for name in ("theta_period_s", "dtheta_period_s", "tau_period_s"):
@@ -92,17 +99,26 @@ class MultiRateLSTM(SeqModel):
     def __init__(self, config: MultiRateConfig = MultiRateConfig(), seed: int = 0) -> None:
         super().__init__()
         self.config = config
-        self.net = with_seed(seed, lambda: LSTMNet(config.hidden_size, config.num_layers))
+        n_in = N_FEATURES + int(config.clock)
+        self.net = with_seed(seed, lambda: LSTMNet(config.hidden_size, config.num_layers, n_in))
 
     @property
     def name(self) -> str:
+        clock = "-T" if self.config.clock else ""
         steps = self.config.periods_steps
         if steps == (1, 1, 1):
-            return "CONV"
-        if self.config == MultiRateConfig():
-            return "PLT"
+            return "CONV" + clock
+        if self.config == MultiRateConfig(clock=self.config.clock, letter_s=self.config.letter_s):
+            return "PLT" + clock
         ms = [round(s * self.config.model_period_s * 1e3) for s in steps]
-        return f"multi-rate (theta {ms[0]} ms, dtheta {ms[1]} ms, tau {ms[2]} ms)"
+        return f"multi-rate (theta {ms[0]} ms, dtheta {ms[1]} ms, tau {ms[2]} ms{', clock' if clock else ''})"
+
+    def inputs(self, x_norm: np.ndarray) -> np.ndarray:
+        """The network's input from normalised trials (N, T, 9) from their start: held, and the clock if any."""
+        xn = self.hold(x_norm)
+        if self.config.clock:
+            xn = with_clock(xn, self.config.model_period_s, self.config.letter_s)
+        return xn
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """x (B, T, 9) held, normalised -> (B, T, 9) normalised."""
@@ -120,9 +136,9 @@ class MultiRateLSTM(SeqModel):
         return {"x": MinMax.fit(x), "y": MinMax.fit(y)}
 
     def prepare(self, x: np.ndarray, y: np.ndarray) -> dict[str, torch.Tensor]:
-        """Streams x (N, T-1, 9): held inputs at k; y (N, T-1, 9): master at k + 1 (normalised)."""
+        """Streams x (N, T-1, 9 or 10): held inputs at k; y (N, T-1, 9): master at k + 1 (normalised)."""
         norm = self.require_normaliser()
-        xn = self.hold(norm["x"](x))
+        xn = self.inputs(norm["x"](x))
         return {"x": to_tensor(xn[:, :-1]), "y": to_tensor(norm["y"](y)[:, 1:])}
 
     def window_loss(
@@ -135,7 +151,7 @@ class MultiRateLSTM(SeqModel):
 
     def predict(self, x: np.ndarray) -> np.ndarray:
         norm = self.require_normaliser()
-        xn = self.hold(norm["x"](np.asarray(x, dtype=float)))
+        xn = self.inputs(norm["x"](np.asarray(x, dtype=float)))
         with torch.inference_mode():
             out = self.net(to_tensor(xn)).numpy()  # (N, T, 9)
         return norm["y"].inverse(out)
@@ -158,6 +174,7 @@ class MultiRateStepper:
         norm = model.require_normaliser()
         self.x_mm, self.y_mm = norm["x"], norm["y"]
         self.periods = model.config.periods_steps
+        self.clock_step = model.config.model_period_s / model.config.letter_s if model.config.clock else None
         self.net = CellNet(model.net)
         self.n = 0
         self.k = 0
@@ -174,7 +191,10 @@ class MultiRateStepper:
         for cols, p in zip(GROUPS.values(), self.periods, strict=True):
             if self.k % p == 0:
                 self.held[:, cols] = x[:, cols]
-        y = self.net.step(to_float32(self.x_mm(self.held)))
+        xn = self.x_mm(self.held)
+        if self.clock_step is not None:
+            xn = np.concatenate([xn, np.full((self.n, 1), self.k * self.clock_step)], axis=1)
+        y = self.net.step(to_float32(xn))
         self.k += 1
         return self.y_mm.inverse(y)
 

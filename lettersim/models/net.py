@@ -16,7 +16,7 @@ from torch import nn
 from lettersim.checks import check_size
 from lettersim.data.preprocess import MinMax
 
-__all__ = ["CellNet", "LSTMNet", "N_FEATURES", "SeqModel", "check_size", "slave_master_arrays"]
+__all__ = ["CellNet", "LSTMNet", "N_FEATURES", "SeqModel", "check_size", "slave_master_arrays", "with_clock"]
 
 N_JOINTS = 3
 N_FEATURES = 3 * N_JOINTS  # theta, dtheta, tau for each joint
@@ -35,16 +35,29 @@ def slave_master_arrays(dataset) -> tuple[np.ndarray, np.ndarray]:
     return x, y
 
 
+def with_clock(x: np.ndarray, step_s: float, letter_s: float, k0: int = 0) -> np.ndarray:
+    """x (N, T, F) with one more column: the time since the letter began, row k at (k0 + k) * step_s,
+    in letters (t / letter_s: 0 at the start, 1 at its end), the models' tenth input where they take one.
+
+    Not in the paper: its models see the slave's nine signals only. A trial is one letter from its
+    start, and the closed loop starts every letter afresh (``run_autonomous``'s ``letter_s``), so
+    the clock is the same quantity in training and online.
+    """
+    x = np.asarray(x)
+    t = (k0 + np.arange(x.shape[1])) * step_s / letter_s
+    return np.concatenate([x, np.broadcast_to(t[None, :, None], (*x.shape[:2], 1)).astype(x.dtype)], axis=-1)
+
+
 class LSTMNet(nn.Module):
     """Table III: a two-layer LSTM (hidden 50, tanh) and a linear read-out, batch first."""
 
-    def __init__(self, hidden_size: int = 50, num_layers: int = 2) -> None:
+    def __init__(self, hidden_size: int = 50, num_layers: int = 2, n_inputs: int = N_FEATURES) -> None:
         super().__init__()
-        self.lstm = nn.LSTM(N_FEATURES, hidden_size, num_layers, batch_first=True)
+        self.lstm = nn.LSTM(n_inputs, hidden_size, num_layers, batch_first=True)
         self.head = nn.Linear(hidden_size, N_FEATURES)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """x (B, T, 9) normalised -> (B, T, 9) normalised; states start at zero."""
+        """x (B, T, n_inputs) normalised -> (B, T, 9) normalised; states start at zero."""
         h, _ = self.lstm(x)  # (B, T, H)
         return self.head(h)
 

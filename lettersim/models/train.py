@@ -40,11 +40,13 @@ from lettersim.models.act import ACTConfig, ACTModel
 from lettersim.models.ar import ARConfig, ARModel
 from lettersim.models.md import MDConfig, MDModel
 from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM
-from lettersim.models.net import GROUPS, UNITS, SeqModel, slave_master_arrays
+from lettersim.models.net import GROUPS, N_FEATURES, UNITS, SeqModel, slave_master_arrays
 
 __all__ = [
     "LR_SCHEDULES",
+    "CLOCK_MODELS",
     "MODELS",
+    "PAPER_MODELS",
     "History",
     "TrainConfig",
     "build_model",
@@ -58,18 +60,25 @@ LR_SCHEDULES = ("constant", "cosine")
 # Fields added to TrainConfig after results were shipped, with the value that gives the behaviour
 # from before them: config_key leaves them out while they hold it, so older records still match.
 LATER_FIELDS = {"lr_schedule": "constant", "warmup": 0}
-MODELS = ("conv", "md", "plt", "act", "ar")  # the paper's three, then its successors (models/act.py, ar.py)
+PAPER_MODELS = ("conv", "md", "plt", "act", "ar")  # the paper's three, then its successors (models/act.py, ar.py)
+# Not in the paper: its three with a tenth input, the time since the letter began (net.with_clock).
+CLOCK_MODELS = ("conv-t", "md-t", "plt-t")
+MODELS = PAPER_MODELS + CLOCK_MODELS
 
 
 def build_model(name: str, seed: int = 0) -> SeqModel:
-    """A fresh CONV, MD, PLT (the paper's settings), ACT or AR model; ``seed`` fixes the initial weights."""
+    """A fresh CONV, MD, PLT (the paper's settings), ACT or AR model, or CONV-T, MD-T, PLT-T (the paper's
+    three with the clock input); ``seed`` fixes the initial weights."""
     key = str(name).lower()
+    clock = key.endswith("-t")
+    if key in CLOCK_MODELS:
+        key = key[:-2]
     if key == "conv":
-        return MultiRateLSTM(MultiRateConfig.conv(), seed=seed)
+        return MultiRateLSTM(MultiRateConfig.conv(clock=clock), seed=seed)
     if key == "plt":
-        return MultiRateLSTM(MultiRateConfig(), seed=seed)
+        return MultiRateLSTM(MultiRateConfig(clock=clock), seed=seed)
     if key == "md":
-        return MDModel(MDConfig(), seed=seed)
+        return MDModel(MDConfig(clock=clock), seed=seed)
     if key == "act":
         return ACTModel(ACTConfig(), seed=seed)
     if key == "ar":
@@ -294,10 +303,14 @@ class Trainer:
         sigma = self.cfg.input_noise
         if sigma == 0:
             return self.streams
-        return {
-            k: v + sigma * torch.randn(v.shape, generator=self.noise_gen) if k.startswith("x") else v
-            for k, v in self.streams.items()
-        }
+        return {k: v + self._noise(v, sigma) if k.startswith("x") else v for k, v in self.streams.items()}
+
+    def _noise(self, v: torch.Tensor, sigma: float) -> torch.Tensor:
+        """Noise for an input stream: on the slave's nine signals only, never on a clock column
+        (``net.with_clock``: the time is known exactly online)."""
+        noise = sigma * torch.randn(v.shape, generator=self.noise_gen)
+        noise[..., N_FEATURES:] = 0
+        return noise
 
     def step(self, trial: torch.Tensor, start: torch.Tensor) -> float:
         """Loss (before the update) of the mini-batch of windows (trial (B,), start (B,)); one Adam step."""
