@@ -25,6 +25,8 @@ __all__ = [
     "TRUE_MASTER",
     "TRUE_SLAVE",
     "TRAINED_HEIGHTS_MM",
+    "INTERPOLATED_MM",
+    "ABOVE_MM",
     "TOUCH_DEVICE",
     "as_device",
     "CONTROL_PERIOD_S",
@@ -50,6 +52,8 @@ INK_THRESHOLD_N = 0.05  # a ballpoint leaves a trace above about 5 gf
 SHOULDER_HEIGHT_M = 0.12  # the arms' shoulder axis above the table
 PEN_RADIUS_M = 1.5e-3  # the ball of the pen at the stylus tip
 TRAINED_HEIGHTS_MM = (10.0, 40.0, 70.0)  # the demonstrations' paper heights (Sec. V-A)
+INTERPOLATED_MM = (25.0, 55.0, 85.0)  # Sec. V-B: the unlearned heights, between the trained ones and above them
+ABOVE_MM = 100.0  # Sec. V-B: "at a height of 100 mm, it was impossible to write the letter clearly"
 SUCCESS_F1 = 0.8  # a letter's F1 that counts as written (one of metrics.Criteria; the 45 human letters: >= 0.96)
 
 

@@ -22,7 +22,7 @@ MAKERS = {
     "identified_params.json": "python -m lettersim sysid",
     "demos": "python -m lettersim collect --out data/demos",
     "models": "python -m lettersim train --model {conv,md,plt} --data data/demos --out data/models/NAME.pt",
-    "sweep": "python -m lettersim sweep --out data/sweep  (the full command is in the README's Data table)",
+    "sweep": "python -m lettersim study sweep --out data/sweep  (the full command is in the README's Data table)",
 }
 _PLAIN = "python -m lettersim train --model NAME --data data/demos --out data/models/plain/NAME.pt --input-noise 0"
 
@@ -57,7 +57,7 @@ def _maker(parts: tuple[str, ...]) -> str:
     if parts[:2] == ("models", "plain"):
         return _PLAIN
     if parts[:2] == ("models", "seeds"):
-        return "python -m lettersim seeds  (every model x training seeds 0-4, resumable)"
+        return "python -m lettersim train --seeds 0 1 2 3 4  (every model x training seeds 0-4, resumable)"
     return MAKERS.get(parts[0], "see the Data table in the README") if parts else "see the README"
 
 

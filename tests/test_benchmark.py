@@ -5,8 +5,8 @@ import json
 import pytest
 
 from lettersim.__main__ import main
-from lettersim.benchmark import against_plt, benchmark_table, group_rates, measure_benchmark, verdict
-from lettersim.protocol import Protocol, ProtocolResult, train_seeds
+from lettersim.studies.benchmark import against_plt, benchmark_table, group_rates, measure_benchmark, verdict
+from lettersim.studies.protocol import Protocol, ProtocolResult, train_seeds
 
 
 def _result() -> ProtocolResult:
@@ -75,7 +75,7 @@ def test_measure_benchmark_end_to_end_on_tiny_seeds(tmp_path, monkeypatch):
     the letters go to the protocol's cache, one file per checkpoint."""
     train_seeds(("plt", "act"), range(5), tmp_path / "seeds", epochs=2, progress=False)
     tiny = {"heights_mm": (40.0,), "eval_seeds": 1, "duration_s": 5.0}
-    monkeypatch.setattr("lettersim.benchmark.FAST_PROTOCOL", tiny)
+    monkeypatch.setattr("lettersim.studies.benchmark.FAST_PROTOCOL", tiny)
     bench = measure_benchmark(True, tmp_path / "seeds", tmp_path / "cache", ("plt", "act"))
     assert set(bench["groups"]["act"]) == {"trained"} and bench["groups"]["act"]["trained"]["n"] > 0
     assert bench["protocol"]["n_training_seeds"] == {"plt": 5, "act": 5}
@@ -87,7 +87,7 @@ def test_measure_benchmark_end_to_end_on_tiny_seeds(tmp_path, monkeypatch):
 
 def test_cli_names_the_missing_seeds_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / "bench.json"
-    assert main(["benchmark", "--out", str(out), "--seeds-dir", str(tmp_path / "none"), "--fast", "--json"]) == 2
+    assert main(["study", "benchmark", "--out", str(out), "--seeds-dir", str(tmp_path / "none"), "--fast", "--json"]) == 2
     err = capsys.readouterr().err
-    assert "training seeds of conv are missing" in err and "python -m lettersim seeds --models conv" in err
+    assert "training seeds of conv are missing" in err and "python -m lettersim train --models conv --seeds 0 1 2 3 4" in err
     assert not out.exists()

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from lettersim.claims import Claim, claim_c1, claim_c2, claim_c3, claim_c4, claim_c5, claim_c6
 from lettersim.params import PAPER_MASTER, PAPER_SLAVE
-from lettersim.protocol import Protocol, ProtocolResult
+from lettersim.studies.claims import Claim, claim_c1, claim_c2, claim_c3, claim_c4, claim_c5, claim_c6
+from lettersim.studies.protocol import Protocol, ProtocolResult
 
 HEIGHTS = (25.0, 55.0, 85.0, 100.0)
 

@@ -6,9 +6,9 @@ from pathlib import Path
 import pytest
 
 from lettersim.__main__ import main
-from lettersim.benchmark import BENCHMARK_MODELS
 from lettersim.paths import data_dir
-from lettersim.protocol import TRAINING_SEEDS, seed_checkpoint
+from lettersim.studies.benchmark import BENCHMARK_MODELS
+from lettersim.studies.protocol import TRAINING_SEEDS, seed_checkpoint
 
 
 def test_bench_sim_prints_one_json_line(capsys):
@@ -68,8 +68,8 @@ def test_reproduce_writes_summary_and_figures(tmp_path):
 
 
 def test_reproduce_retrain_trains_all_three_into_out(tmp_path, monkeypatch):
-    from lettersim import reproduce as rep
     from lettersim.models import load_checkpoint
+    from lettersim.studies import reproduce as rep
 
     monkeypatch.setattr(rep, "RETRAIN_FAST_EPOCHS", 2)
     paths = rep.checkpoint_paths(tmp_path, fast=True, retrain=True)
@@ -86,16 +86,28 @@ def _must_not_run(*args, **kwargs):
 # (argv after the subcommand, with {out} for the impossible path; the long work that must not start,
 # patched where the command looks it up)
 WRITERS = {
-    "collect": (["--out", "{out}", "--trials", "1"], "lettersim.__main__.collect"),
-    "sweep": (["--out", "{out}", "--backend", "serial"], "lettersim.sweep.run_cell"),
-    "train": (["--model", "plt", "--out", "{out}/plt.pt"], "lettersim.__main__.train_and_save"),
-    "evaluate": (["--model", "data/models/plt.pt", "--save-trials", "{out}"], "lettersim.__main__.evaluate_model"),
-    "reproduce": (["--out", "{out}"], "lettersim.__main__.reproduce"),
-    "sysid": (["--out", "{out}/params.json"], "lettersim.__main__.run_sysid"),
-    "seeds": (["--out", "{out}", "--models", "plt"], "lettersim.protocol.train_and_save"),
-    "protocol": (["--out", "{out}/protocol.json"], "lettersim.__main__.evaluate_seeds"),
-    "claims": (["--out", "{out}/claims.json", "--fast"], "lettersim.__main__.measure_claims"),
-    "benchmark": (["--out", "{out}/benchmark.json", "--fast"], "lettersim.__main__.measure_benchmark"),
+    "collect": (["collect", "--out", "{out}", "--trials", "1"], "lettersim.cli.library.collect"),
+    "sweep": (["study", "sweep", "--out", "{out}", "--backend", "serial"], "lettersim.studies.sweep.run_cell"),
+    "train": (["train", "--model", "plt", "--out", "{out}/plt.pt"], "lettersim.cli.library.train_and_save"),
+    "evaluate": (
+        ["evaluate", "--model", "data/models/plt.pt", "--save-trials", "{out}"],
+        "lettersim.cli.library.evaluate_model",
+    ),
+    "reproduce": (["reproduce", "--out", "{out}"], "lettersim.cli.library.reproduce"),
+    "sysid": (["sysid", "--out", "{out}/params.json"], "lettersim.cli.library.run_sysid"),
+    "train --seeds": (
+        ["train", "--seeds", "0", "--out", "{out}", "--models", "plt"],
+        "lettersim.studies.protocol.train_and_save",
+    ),
+    "evaluate --protocol": (
+        ["evaluate", "--protocol", "--out", "{out}/protocol.json"],
+        "lettersim.cli.library.evaluate_seeds",
+    ),
+    "study claims": (["study", "claims", "--out", "{out}/claims.json", "--fast"], "lettersim.cli.study.measure_claims"),
+    "study benchmark": (
+        ["study", "benchmark", "--out", "{out}/benchmark.json", "--fast"],
+        "lettersim.cli.study.measure_benchmark",
+    ),
 }
 
 
@@ -106,7 +118,7 @@ def test_an_unwritable_output_is_one_line_before_any_work(command, tmp_path, mon
     out = tmp_path / "file.txt" / "out"
     args, work = WRITERS[command]
     monkeypatch.setattr(work, _must_not_run)
-    assert main([command, *(a.format(out=out) for a in args)]) == 2
+    assert main([a.format(out=out) for a in args]) == 2
     captured = capsys.readouterr()
     assert captured.err == f"error: cannot write {out}: Not a directory\n" and captured.out == ""
 
@@ -163,7 +175,7 @@ def test_a_file_that_cannot_be_read_is_one_line(monkeypatch, capsys):
     def missing(*args, **kwargs):
         raise FileNotFoundError(errno.ENOENT, os.strerror(errno.ENOENT), "/x/y.pt")
 
-    monkeypatch.setattr("lettersim.__main__.evaluate_model", missing)
+    monkeypatch.setattr("lettersim.cli.library.evaluate_model", missing)
     assert main(["evaluate", "--model", "/x/y.pt"]) == 2
     assert capsys.readouterr().err == "error: /x/y.pt: No such file or directory\n"
 
@@ -172,7 +184,7 @@ def test_ctrl_c_in_a_command_is_one_line_and_exit_130(monkeypatch, capsys):
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("lettersim.__main__.evaluate_model", interrupted)
+    monkeypatch.setattr("lettersim.cli.library.evaluate_model", interrupted)
     try:
         code = main(["evaluate", "--model", "data/models/plt.pt"])
     except KeyboardInterrupt:  # escaping, it would stop pytest itself
@@ -182,7 +194,7 @@ def test_ctrl_c_in_a_command_is_one_line_and_exit_130(monkeypatch, capsys):
 
 
 def test_seeds_trains_then_keeps_and_protocol_names_missing_seeds(tmp_path, capsys):
-    argv = ["seeds", "--models", "plt", "--seeds", "0", "--out", str(tmp_path), "--epochs", "2", "--json"]
+    argv = ["train", "--models", "plt", "--seeds", "0", "--out", str(tmp_path), "--epochs", "2", "--json"]
     assert main(argv) == 0
     first = json.loads(capsys.readouterr().out)
     assert [(r["model"], r["seed"], r["epochs"], r["kept"]) for r in first["checkpoints"]] == [("PLT", 0, 2, None)]
@@ -191,7 +203,8 @@ def test_seeds_trains_then_keeps_and_protocol_names_missing_seeds(tmp_path, caps
     assert (
         main(
             [
-                "protocol",
+                "evaluate",
+                "--protocol",
                 "--out",
                 str(tmp_path / "p.json"),
                 "--models",
@@ -206,7 +219,7 @@ def test_seeds_trains_then_keeps_and_protocol_names_missing_seeds(tmp_path, caps
         == 2
     )
     err = capsys.readouterr().err
-    assert err.startswith("error: 1 of 2 training seeds of plt are missing") and "lettersim seeds --models plt" in err
+    assert err.startswith("error: 1 of 2 training seeds of plt are missing") and "lettersim train --models plt --seeds 0 1" in err
 
 
 def test_collect_with_the_varied_operator_records_it_in_the_sidecar(tmp_path, capsys):
@@ -249,3 +262,49 @@ def test_collect_and_evaluate_take_the_device(tmp_path, capsys):
         main([*ev, "--device", "phantom"])
     err = capsys.readouterr().err
     assert bad.value.code == 2 and "invalid choice: 'phantom'" in err and "'touch'" in err
+
+
+def test_help_lists_ten_commands_without_importing_torch_or_the_studies():
+    code = (
+        "import sys, contextlib, io\n"
+        "from lettersim.__main__ import main\n"
+        "buf = io.StringIO()\n"
+        "with contextlib.redirect_stdout(buf):\n"
+        "    rc = main(['--help'])\n"
+        "print(rc, 'torch' in sys.modules, any(m.startswith('lettersim.studies') for m in sys.modules))\n"
+        "print(buf.getvalue())\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    first, _, text = out.partition("\n")
+    assert first == "0 False False"
+    from lettersim.__main__ import COMMANDS
+
+    assert len(COMMANDS) <= 10
+    listed = [line.split()[0] for line in text.splitlines() if line.startswith("    ") and not line.startswith("     ")]
+    assert listed == list(COMMANDS)
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ("seeds", "train --seeds"),
+        ("protocol", "evaluate --protocol"),
+        ("claims", "study claims"),
+        ("recipe-check", "study recipe"),
+        ("sweep", "study sweep"),
+    ],
+)
+def test_old_command_names_still_parse_and_say_what_replaces_them(old, new, tmp_path, capsys):
+    # an unwritable --out stops every one of them before any work, so the alias is seen end to end
+    (tmp_path / "f").write_text("")
+    assert main([old, "--out", str(tmp_path / "f" / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"note: `{old}` is now `{new}`; the old name works for this release\n")
+    assert "error: cannot write" in err
+
+
+def test_unknown_command_is_one_line(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["frobnicate"])
+    assert stop.value.code == 2
+    assert "unknown command 'frobnicate'; choose from sysid, collect, train" in capsys.readouterr().err

@@ -5,7 +5,9 @@ import json
 import pytest
 
 from lettersim.__main__ import main
-from lettersim.conditions import (
+from lettersim.data import Dataset
+from lettersim.paths import data_path
+from lettersim.studies.conditions import (
     CONDITIONS,
     Q3_HEIGHTS_MM,
     answer,
@@ -14,9 +16,7 @@ from lettersim.conditions import (
     records_status,
     run_conditions,
 )
-from lettersim.data import Dataset
-from lettersim.paths import data_path
-from lettersim.protocol import Protocol, ProtocolResult
+from lettersim.studies.protocol import Protocol, ProtocolResult
 
 HEIGHTS = (10.0, 25.0, 40.0, 55.0, 70.0, *Q3_HEIGHTS_MM[1:])
 
@@ -114,18 +114,18 @@ def test_a_condition_runs_through_and_resumes(tmp_path, capsys):
         (other / p.parent.relative_to(tmp_path)).mkdir(parents=True)
         (other / p.relative_to(tmp_path)).write_bytes(p.read_bytes())
     flags = "--models plt --seeds 0 --epochs 2 --eval-seeds 1 --trials 2 --duration-s 2 --json"
-    status = ["conditions", "--conditions", "touch-today", "--out", str(other), "--status", *flags.split()]
+    status = ["study", "conditions", "--conditions", "touch-today", "--out", str(other), "--status", *flags.split()]
     assert main(status) == 0  # which seeds have a record: read only, nothing run or written
     assert json.loads(capsys.readouterr().out) == {"touch-today": {"0": {"plt": [0]}, "0.3": {"plt": [0]}}}
     assert main([*status[:-1], "--eval-seeds", "2"]) == 0  # another protocol's records are not this one's
     printed = capsys.readouterr().out
     assert "touch-today   noise 0.3  PLT 0/1" in printed and "2 training seeds to go" in printed
     assert len(list(other.rglob("*.json"))) == len(records)
-    run_other = ["conditions", "--conditions", "touch-today", "--noises", "0", "0.3", "--out", str(other)]
+    run_other = ["study", "conditions", "--conditions", "touch-today", "--noises", "0", "0.3", "--out", str(other)]
     assert main([*run_other, *flags.split(), "--no-table"]) == 0  # a queue's job: records, no table
     assert json.loads(capsys.readouterr().out) == {"records": 2} and not list(other.glob("conditions.*"))
     assert (
-        main(["conditions", "--conditions", "touch-today", "--noises", "0", "0.3", "--out", str(other), *flags.split()])
+        main(["study", "conditions", "--conditions", "touch-today", "--noises", "0", "0.3", "--out", str(other), *flags.split()])
         == 0
     )
     shipped = json.loads(capsys.readouterr().out)

@@ -10,7 +10,7 @@ from course_support import check_full_points, check_no_points, check_student_ver
 import lettersim as ls
 from lettersim.__main__ import main
 from lettersim.course import NOT_DONE, STUB, course_notebooks, exercises, grade_notebook, score, student_version
-from lettersim.course import bilateral_checks as checks
+from lettersim.course import nb02_bilateral as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR, _restore_grade_cells
 from lettersim.operator import teleoperate
 

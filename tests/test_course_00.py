@@ -14,7 +14,7 @@ from scipy import signal
 from lettersim.control import PseudoDerivative
 from lettersim.control.filters import lowpass_coeffs
 from lettersim.course import NOT_DONE, exercises
-from lettersim.course import world_checks as checks
+from lettersim.course import nb00_touch_pair as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 
 NB00 = NOTEBOOKS_DIR / "00_the_touch_pair.ipynb"

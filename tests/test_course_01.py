@@ -8,7 +8,7 @@ from course_support import CourseNotebookBasics, graded_student_fixture, text_be
 import lettersim as ls
 from lettersim import sysid
 from lettersim.course import NOT_DONE, exercises
-from lettersim.course import sysid_checks as checks
+from lettersim.course import nb01_sysid as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 
 NB01 = NOTEBOOKS_DIR / "01_system_identification.ipynb"

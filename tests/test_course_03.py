@@ -12,7 +12,7 @@ from course_support import (
 
 from lettersim.collect import collect
 from lettersim.course import NOT_DONE, exercises, shipped
-from lettersim.course import demo_checks as checks
+from lettersim.course import nb03_demonstrations as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import MinMax
 

@@ -15,7 +15,7 @@ from scipy import signal
 
 from lettersim.control.filters import lowpass_coeffs
 from lettersim.course import NOT_DONE, exercises
-from lettersim.course import spectrum_checks as checks
+from lettersim.course import nb04_spectrum as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import band_split, g_low_rad_s
 

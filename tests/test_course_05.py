@@ -13,7 +13,7 @@ from course_support import (
 )
 
 from lettersim.course import NOT_DONE, exercises
-from lettersim.course import training_checks as checks
+from lettersim.course import nb05_training as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import g_low_rad_s
 from lettersim.models import MDConfig, MDModel, MultiRateConfig, MultiRateLSTM, build_model

@@ -12,7 +12,7 @@ from course_support import (
 )
 
 from lettersim.course import NOT_DONE, exercises
-from lettersim.course import height_checks as checks
+from lettersim.course import nb06_heights as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.experiments import evaluate_model
 from lettersim.params import Gains, Timing

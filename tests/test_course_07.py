@@ -18,10 +18,10 @@ from course_support import (
 )
 
 from lettersim.course import NOT_DONE, exercises
-from lettersim.course import explorer_checks as checks
+from lettersim.course import nb07_sampling_periods as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import g_low_rad_s
-from lettersim.sweep import SweepConfig, SweepGrid
+from lettersim.studies.sweep import SweepConfig, SweepGrid
 
 NB07 = NOTEBOOKS_DIR / "07_sampling_period_explorer.ipynb"
 

@@ -11,7 +11,7 @@ from course_support import (
 )
 
 from lettersim.course import NOT_DONE, exercises
-from lettersim.course import successor_checks as checks
+from lettersim.course import nb08_successors as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.course.verdict import compare_within_spread, standard_error
 from lettersim.models.act import temporal_ensemble

@@ -16,7 +16,7 @@ from lettersim.course import course_notebooks, exercises, student_version
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 
 ROOT = NOTEBOOKS_DIR.parent
-CHECK_MODULES = sorted(m.name for m in pkgutil.iter_modules(lettersim.course.__path__) if m.name.endswith("_checks"))
+CHECK_MODULES = sorted(m.name for m in pkgutil.iter_modules(lettersim.course.__path__) if m.name.startswith("nb"))
 
 
 def _printed(cell) -> str:

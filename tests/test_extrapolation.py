@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from lettersim.__main__ import main
-from lettersim.conditions import CONDITIONS, GOAL_HEIGHT_MM, protocol_heights
-from lettersim.extrapolation import WIDER_EVAL_MM, WIDER_TRAINED_MM, measure_extrapolation, wider_range_check
 from lettersim.metrics import excursion, outside_per_joint, pose_range, share_outside
 from lettersim.paths import data_path
+from lettersim.studies.conditions import CONDITIONS, GOAL_HEIGHT_MM, protocol_heights
+from lettersim.studies.extrapolation import WIDER_EVAL_MM, WIDER_TRAINED_MM, measure_extrapolation, wider_range_check
 
 SHIPPED = data_path("results") / "conditions"
 
@@ -40,17 +40,17 @@ def test_a_higher_paper_needs_poses_the_training_never_saw(tmp_path, capsys):
     assert at70["outside"] < 0.05 and at100["outside"] > 0.5 and max(at100["excursion"]) > 0.2
     assert at100["outside"] >= max(at100["per_joint"])  # any joint: at least the worst one alone
     flags = ["--conditions", "ideal-today", "--heights-mm", "70", "100", "--trials", "1", "--duration-s", "5"]
-    assert main(["extrapolation", *flags, "--demo-trials", "1", "--out", str(tmp_path)]) == 0
+    assert main(["study", "extrapolation", *flags, "--demo-trials", "1", "--out", str(tmp_path)]) == 0
     assert "ideal-today: letter outside the trained poses at 70 0%, 100 " in capsys.readouterr().out
     assert (tmp_path / "extrapolation.png").stat().st_size > 0
-    assert main(["extrapolation", *flags[:2], "--heights-mm", "150", "--out", str(tmp_path)]) == 2
+    assert main(["study", "extrapolation", *flags[:2], "--heights-mm", "150", "--out", str(tmp_path)]) == 2
     assert "heights_mm[0] = 150" in capsys.readouterr().err
     with pytest.raises(ValueError, match="trials = 0"):
         measure_extrapolation(["ideal-today"], tmp_path, **(kw | {"trials": 0}))
 
 
 def test_the_shipped_measure_covers_every_condition_and_height():
-    """data/results/conditions/extrapolation.json: made by `python -m lettersim extrapolation --out
+    """data/results/conditions/extrapolation.json: made by `python -m lettersim study extrapolation --out
     data/results/conditions`; every condition of the table, the protocol's heights, three letters each."""
     got = json.loads((SHIPPED / "extrapolation.json").read_text())
     table = json.loads((SHIPPED / "conditions.json").read_text())
@@ -65,7 +65,7 @@ def test_the_reason_is_tested_by_training_on_a_wider_range(tmp_path, capsys):
     """--wider: two short demonstrations at 10/40/100 mm, one PLT seed of 2 updates, 2 s runs. 85 mm's
     letter lies inside that range; the evaluation covers the check's heights; a rerun trains nothing."""
     flags = "--wider --conditions ideal-today --seeds 0 --epochs 2 --eval-seeds 1 --demo-trials 2 --duration-s 2"
-    assert main(["extrapolation", *flags.split(), "--out", str(tmp_path), "--json"]) == 0
+    assert main(["study", "extrapolation", *flags.split(), "--out", str(tmp_path), "--json"]) == 0
     got = json.loads(capsys.readouterr().out)
     folder = tmp_path / "ideal-today" / "wider"
     assert json.loads((folder / "wider.json").read_text()) == got and got["trained_mm"] == list(WIDER_TRAINED_MM)
@@ -74,7 +74,7 @@ def test_the_reason_is_tested_by_training_on_a_wider_range(tmp_path, capsys):
     assert got["result"]["n_training_seeds"] == {"plt": 1} and got["result"]["protocol"]["device"] == "ideal"
     assert got["result"]["checkpoints"] == {"plt": ["ideal-today/wider/plt_seed0.pt"]}  # relative to --out
     stamp = (folder / "plt_seed0.pt").stat().st_mtime_ns
-    assert main(["extrapolation", *flags.split(), "--out", str(tmp_path)]) == 0
+    assert main(["study", "extrapolation", *flags.split(), "--out", str(tmp_path)]) == 0
     assert "ideal-today, PLT trained at 10/40/100 mm: 10 mm " in capsys.readouterr().out
     assert (folder / "plt_seed0.pt").stat().st_mtime_ns == stamp
     with pytest.raises(ValueError, match=r"trained_mm\[2\] = 150"):
@@ -84,7 +84,7 @@ def test_the_reason_is_tested_by_training_on_a_wider_range(tmp_path, capsys):
 
 
 def test_the_shipped_wider_check_is_the_full_protocol():
-    """data/results/conditions/ideal-today/wider/wider.json: `python -m lettersim extrapolation --wider --out
+    """data/results/conditions/ideal-today/wider/wider.json: `python -m lettersim study extrapolation --wider --out
     data/results/conditions` (notebook 06 prints it beside the 10/40/70 mm training)."""
     got = json.loads((SHIPPED / "ideal-today" / "wider" / "wider.json").read_text())
     protocol = got["result"]["protocol"]

@@ -1,74 +1,52 @@
-"""The package's layers: no module imports from a layer above its own, nothing lazily imports sysid.
+"""The package's layers, read from docs/design.md: no module imports from a layer above its own.
 
 Imports of lettersim modules sit at the top of each module; only the figures and the renderer
-(optional matplotlib and OpenGL) may be imported inside a function.
-
-Data flows one way (DESIGN.md, "Data flows one way"): the true parameters and the checkers feed
-the simulation; the controllers run on it; identification and the operator drive the pair; the
-demonstrations they log become datasets; models learn from those; autonomy runs a model on the
-slave and the metrics score what it wrote; the experiments, the sweep and the reproduction
-drive all of that; figures and panels show it; the command line calls it. A module may import
-its own layer and the layers below, never one above. The identified parameters reach the
-layers above sysid through ``lettersim.identified`` (layer 0), never through ``lettersim.sysid``.
+(optional matplotlib and OpenGL) may be imported inside a function, and the command line imports
+each command's module inside the command (a fast ``--help``). The identified parameters reach the
+layers above sysid through ``lettersim.identified``, never lazily through ``lettersim.sysid``.
 """
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parent.parent / "lettersim"
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "lettersim"
+DESIGN = ROOT / "docs" / "design.md"
 
-# lowest first; a module's layer is that of its longest matching prefix
-LAYERS = [
-    # 0: configuration, checkers, files and names that everything may use
-    ("lettersim._version", "lettersim._io", "lettersim._gl", "lettersim.paths", "lettersim.checks"),
-    ("lettersim.params", "lettersim.identified"),
-    ("lettersim.sim",),  # MJCF world: master, slave, paper
-    ("lettersim.control",),  # filters, DOB, RFOB, the bilateral law
-    ("lettersim.sysid",),  # excitation and identification of the arms
-    ("lettersim.data", "lettersim.spectrum"),  # Demo, Dataset, resampling, band split, windows
-    ("lettersim.operator",),  # the hand that writes through the master; logs Demos
-    ("lettersim.models",),  # CONV / MD / PLT, training, checkpoints
-    ("lettersim.metrics", "lettersim.autonomy"),  # a policy on the slave; what it wrote, scored
-    # drivers: collect demonstrations, run experiments and sweeps, reproduce the paper
-    (
-        "lettersim.collect",
-        "lettersim.experiments",
-        "lettersim.sweep",
-        "lettersim.reproduce",
-        "lettersim.results",
-        "lettersim.bench",
-        "lettersim.course",  # the notebooks' exercises, graded
-        "lettersim.protocol",  # training seeds x evaluation seeds (Science)
-        "lettersim.claims",  # the paper's claims measured under that protocol
-        "lettersim.benchmark",  # all five models under that protocol (Successors)
-        "lettersim.recipe_check",  # a shorter training recipe under that protocol (Science §5)
-        "lettersim.conditions",  # the protocol per device x operator x input noise (Science §4)
-        "lettersim.extrapolation",  # how far each height lies from the trained poses (Science §4's goal)
-    ),
-    # figures, images, videos, panels
-    ("lettersim.plotting", "lettersim.render", "lettersim.animation", "lettersim.widgets"),
-    ("lettersim.__main__", "lettersim"),  # the command line and the package's re-exports
-]
 
+def read_layers(text: str) -> list[tuple[str, tuple[str, ...]]]:
+    """(layer name, module prefixes) per row of the table between the layer markers, lowest first."""
+    block = text.split("<!-- layers")[1].split("<!-- /layers -->")[0]
+    rows = [line for line in block.splitlines() if line.startswith("| ") and not line.startswith("| layer ")]
+    out = []
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        out.append((cells[0], tuple(re.findall(r"`([\w.]+)`", cells[1]))))
+    return out
+
+
+LAYERS = read_layers(DESIGN.read_text())
 # Results may offer a ``.plot()`` or an image that imports the figures or the renderer lazily
 # (matplotlib and an OpenGL context are optional).
 LAZY_FROM_ANY_LAYER = ("lettersim.plotting", "lettersim.render")
+LAZY_IMPORTERS = ("lettersim.__main__",)  # the CLI imports a command's module when it runs it
 # Old import paths kept for notebooks: they re-export a module that moved up.
 COMPAT_ALIASES = {"lettersim.data.collect": "lettersim.collect"}
 
 
 def layer_of(module: str) -> int:
     best, layer = -1, None
-    for i, names in enumerate(LAYERS):
+    for i, (_, names) in enumerate(LAYERS):
         for name in names:
             # the package's own name stands for its __init__ only: a new module must be placed in a layer
             inside = module.startswith(name + ".") and name != "lettersim"
             if (module == name or inside) and len(name) > best:
                 best, layer = len(name), i
     if layer is None:
-        raise AssertionError(f"{module} is in no layer: add it to LAYERS")
+        raise AssertionError(f"{module} is in no layer: add it to the table in docs/design.md")
     return layer
 
 
@@ -117,11 +95,13 @@ def violations(path: Path, package: Path = PACKAGE) -> list[str]:
         where = f"{path.relative_to(package.parent)}:{line}"
         allowed = (not at_top and target in LAZY_FROM_ANY_LAYER) or COMPAT_ALIASES.get(me) == target
         if theirs > mine and not allowed:
-            found.append(f"{where}: {me} (layer {mine}) imports {target} (layer {theirs}), a higher layer")
+            found.append(
+                f"{where}: {me} (layer {LAYERS[mine][0]}) imports {target} (layer {LAYERS[theirs][0]}), a higher layer"
+            )
         in_sysid = me == "lettersim.sysid" or me.startswith("lettersim.sysid.")
         if not at_top and not in_sysid and (target == "lettersim.sysid" or target.startswith("lettersim.sysid.")):
             found.append(f"{where}: {me} imports {target} inside a function; pass identified parameters in")
-        elif not at_top and target not in LAZY_FROM_ANY_LAYER:
+        elif not at_top and target not in LAZY_FROM_ANY_LAYER and me not in LAZY_IMPORTERS:
             found.append(f"{where}: {me} imports {target} inside a function; import it at the top of the module")
     return found
 
@@ -144,6 +124,24 @@ def test_the_checker_sees_a_bad_import(tmp_path):
     copy.parent.mkdir(parents=True)
     copy.write_text(text)
     found = violations(copy, tmp_path / "lettersim")
-    assert any("imports lettersim.models (layer 7), a higher layer" in f for f in found), found
+    assert any("(layer control) imports lettersim.models (layer models), a higher layer" in f for f in found), found
     assert any("imports lettersim.sysid inside a function" in f for f in found), found
     assert not violations(PACKAGE / "control" / "bilateral.py")
+
+
+def test_the_design_page_names_every_layer_once():
+    names = [name for name, _ in LAYERS]
+    prefixes = [p for _, ps in LAYERS for p in ps]
+    assert len(names) == len(set(names)) and len(prefixes) == len(set(prefixes))
+    assert names[0] == "base" and names[-1] == "command line"
+    # the library sits below the studies, the studies below the course
+    assert layer_of("lettersim.models") < layer_of("lettersim.studies.protocol") < layer_of("lettersim.course")
+
+
+def test_a_study_imported_by_the_library_is_reported(tmp_path):
+    text = (PACKAGE / "experiments.py").read_text() + "\n\nfrom lettersim.studies.protocol import Protocol\n"
+    copy = tmp_path / "lettersim" / "experiments.py"
+    copy.parent.mkdir(parents=True)
+    copy.write_text(text)
+    found = violations(copy, tmp_path / "lettersim")
+    assert any("(layer drivers) imports lettersim.studies.protocol (layer protocol)" in f for f in found), found

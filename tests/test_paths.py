@@ -47,7 +47,7 @@ def test_installed_copy_without_data_says_where_it_looked(monkeypatch, tmp_path)
         (("identified_params.json",), "python -m lettersim sysid"),
         (("models", "conv.pt"), "python -m lettersim train --model {conv,md,plt}"),
         (("models", "plain", "md.pt"), "--input-noise 0"),
-        (("sweep", "summary.json"), "python -m lettersim sweep --out data/sweep"),
+        (("sweep", "summary.json"), "python -m lettersim study sweep --out data/sweep"),
     ],
 )
 def test_missing_file_names_the_path_and_the_command(monkeypatch, tmp_path, parts, command):

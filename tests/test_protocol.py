@@ -5,7 +5,7 @@ import json
 import pytest
 
 from lettersim.experiments import evaluate_model
-from lettersim.protocol import Protocol, evaluate_seeds, seed_checkpoint, seed_checkpoints, train_seeds
+from lettersim.studies.protocol import Protocol, evaluate_seeds, seed_checkpoint, seed_checkpoints, train_seeds
 
 TINY = Protocol((40.0,), eval_seeds=2, duration_s=15.0)
 
@@ -36,7 +36,7 @@ def test_train_seeds_writes_each_seed_and_resumes(seeds):
 def test_missing_seeds_name_the_command(seeds):
     out, _ = seeds
     with pytest.raises(
-        FileNotFoundError, match=r"1 of 3 training seeds of plt .*python -m lettersim seeds --models plt --seeds 0 1 2"
+        FileNotFoundError, match=r"1 of 3 training seeds of plt .*python -m lettersim train --models plt --seeds 0 1 2"
     ):
         seed_checkpoints(("plt",), (0, 1, 2), out)
     with pytest.raises(ValueError, match="model = 'lstm' is not one of"):
@@ -70,7 +70,7 @@ def test_the_runs_whose_loop_diverged_are_kept_beside_the_letters(seeds, tmp_pat
     the cache and the result; a cache from before they were kept says None, not "none diverged"."""
     import dataclasses
 
-    import lettersim.protocol as protocol
+    import lettersim.studies.protocol as protocol
 
     out, _ = seeds
     ckpts = {"plt": seed_checkpoints(("plt",), (0,), out)["plt"]}
@@ -158,7 +158,7 @@ def test_the_protocol_writes_on_the_device_it_names(seeds, tmp_path):
 
 
 def test_pooled_sums_each_seeds_letters_over_the_heights():
-    from lettersim.protocol import ProtocolResult
+    from lettersim.studies.protocol import ProtocolResult
 
     # seed 0: 3/5 + 1/5 letters at 10 and 40 mm; seed 1: 0/5 + 5/5 (two evaluation seeds each)
     letters = {

@@ -5,8 +5,8 @@ import json
 import pytest
 
 from lettersim.__main__ import main
-from lettersim.protocol import Protocol
-from lettersim.recipe_check import check_recipe, recipe_tag
+from lettersim.studies.protocol import Protocol
+from lettersim.studies.recipes import check_recipe, recipe_tag
 
 TINY = Protocol((40.0,), eval_seeds=1, duration_s=15.0)
 
@@ -72,13 +72,13 @@ def test_a_claims_file_of_another_protocol_is_not_the_baseline(candidate, tmp_pa
 
 
 def test_the_command_names_a_bad_recipe(capsys, tmp_path):
-    assert main(["recipe-check", "--out", str(tmp_path), "--lr-schedule", "step"]) == 2
+    assert main(["study", "recipe", "--out", str(tmp_path), "--lr-schedule", "step"]) == 2
     assert "lr_schedule = 'step' is not known" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []  # refused before any folder or training
 
 
 def test_the_shipped_checks_are_what_the_command_writes_and_load_by_cost():
-    from lettersim.recipe_check import load_checks, recipe_samples
+    from lettersim.studies.recipes import load_checks, recipe_samples
 
     checks = load_checks()
     assert len(checks) >= 5
@@ -99,9 +99,9 @@ def test_the_shipped_checks_are_what_the_command_writes_and_load_by_cost():
 
 
 def test_load_checks_names_the_command_when_there_are_none(tmp_path):
-    from lettersim.recipe_check import load_checks
+    from lettersim.studies.recipes import load_checks
 
-    with pytest.raises(FileNotFoundError, match="python -m lettersim recipe-check"):
+    with pytest.raises(FileNotFoundError, match="python -m lettersim study recipe"):
         load_checks(tmp_path)
 
 
@@ -110,7 +110,7 @@ def test_the_tradeoff_figure_draws_every_check_and_the_shipped_point():
 
     matplotlib.use("Agg")
     from lettersim import plotting
-    from lettersim.recipe_check import load_checks, recipe_samples
+    from lettersim.studies.recipes import load_checks, recipe_samples
 
     checks = load_checks()
     ax = plotting.recipe_tradeoff(checks, [recipe_samples(c["recipe"]) for c in checks], shipped_samples=6e7)

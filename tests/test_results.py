@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from lettersim.paths import data_path
-from lettersim.results import BEGIN, END, headline, readme_mismatch, readme_section, update_readme
+from lettersim.studies.results import BEGIN, END, headline, readme_mismatch, readme_section, update_readme
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = data_path("results", "headline.json")
@@ -116,7 +116,7 @@ def test_a_changed_claim_is_noticed(tmp_path):
 
 
 def test_the_sweep_line_names_its_score_and_gives_shares_when_strict():
-    from lettersim.results import _sweep_lines
+    from lettersim.studies.results import _sweep_lines
 
     sw = {"tau_periods_s": [0.02, 0.2], "theta_periods_s": [0.02, 0.4], "seeds": [0, 1], "heights_mm": [25.0, 55.0]}
     sw |= {"f1_mean": [[0.71, 0.5], [0.78, 0.6]], "f1_std": [[0.1, 0.1], [0.2, 0.1]]}

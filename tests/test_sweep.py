@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lettersim import sweep
 from lettersim.__main__ import main
 from lettersim.experiments import SUCCESS_F1
 from lettersim.paths import data_path
-from lettersim.sweep import SweepConfig, cell_path, load_sweep, run_sweep
+from lettersim.studies import sweep
+from lettersim.studies.sweep import SweepConfig, cell_path, load_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]  # the checkout: the CLI runs from it
 
@@ -183,7 +183,7 @@ def test_bad_run_arguments_are_clear_errors(tmp_path):
 
 def test_cli_prints_one_json_line(serial, tmp_path, capsys):
     out = _copy(serial, tmp_path)  # the CLI's millisecond periods give the very same config: nothing to redo
-    argv = ["sweep", "--out", str(out), "--data", str(DATA), "--theta-periods-ms", "20", "400"]
+    argv = ["study", "sweep", "--out", str(out), "--data", str(DATA), "--theta-periods-ms", "20", "400"]
     argv += ["--tau-periods-ms", "20", "--epochs", "2", "--heights-mm", "55", "--duration-s", "1", "--json"]
     assert main(argv) == 0
     lines = capsys.readouterr().out.strip().splitlines()
@@ -194,9 +194,9 @@ def test_cli_prints_one_json_line(serial, tmp_path, capsys):
 
 
 def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
-    assert main(["sweep", "--out", str(tmp_path), "--theta-periods-ms", "30"]) == 2
+    assert main(["study", "sweep", "--out", str(tmp_path), "--theta-periods-ms", "30"]) == 2
     assert "theta_periods_s[0] = 0.03 s" in capsys.readouterr().err
-    assert main(["sweep", "--out", str(tmp_path), "--backend", "joblib", "--scheduler", "tcp://h:8786"]) == 2
+    assert main(["study", "sweep", "--out", str(tmp_path), "--backend", "joblib", "--scheduler", "tcp://h:8786"]) == 2
     assert "--scheduler applies to --backend dask only" in capsys.readouterr().err
 
 
@@ -237,7 +237,7 @@ def test_the_shipped_sweep_matches_this_codes_configuration_and_its_cells():
     import tempfile
 
     from lettersim.data.dataset import file_sha256
-    from lettersim.sweep import SCORE
+    from lettersim.studies.sweep import SCORE
 
     shipped = data_path("sweep")
     summary = json.loads((shipped / "summary.json").read_text())
@@ -274,7 +274,7 @@ def test_ctrl_c_stops_the_pool_and_says_how_far_it_got(tmp_path):
     import time
 
     out = tmp_path / "sweep"
-    argv = [sys.executable, "-m", "lettersim", "sweep", "--out", str(out), "--data", str(DATA), "--jobs", "2"]
+    argv = [sys.executable, "-m", "lettersim", "study", "sweep", "--out", str(out), "--data", str(DATA), "--jobs", "2"]
     argv += ["--theta-periods-ms", "20", "400", "--tau-periods-ms", "20", "--seeds", "0", "1", "--epochs", "30"]
     argv += ["--heights-mm", "55", "--duration-s", "1", "--json"]
     # SIGINT as a terminal's process has it: an ignored SIGINT is inherited across exec, and Python

@@ -216,7 +216,7 @@ def test_sweep_heatmap_shows_the_spread_over_seeds():
 def test_sweep_heatmap_shows_a_load_sweep_result(tmp_path):
     import json
 
-    from lettersim.sweep import cell_path, load_sweep
+    from lettersim.studies.sweep import cell_path, load_sweep
 
     for th, tau, f1 in ((0.02, 0.02, 0.5), (0.4, 0.02, 0.7), (0.4, 0.1, 0.2)):
         cfg = {"heights_mm": [25.0], "epochs": 2, "model_config": {}, "train_config": {"seed": 0}}

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from lettersim._io import atomic_write_text  # noqa: E402
-from lettersim.results import readme_mismatch, update_readme  # noqa: E402
+from lettersim.studies.results import readme_mismatch, update_readme  # noqa: E402
 
 SHIPPED = ROOT / "data" / "results" / "headline.json"
 SWEEP = ROOT / "data" / "sweep" / "summary.json"

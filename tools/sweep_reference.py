@@ -58,7 +58,7 @@ def platform_key() -> str:
 
 
 def config():
-    from lettersim.sweep import SweepConfig
+    from lettersim.studies.sweep import SweepConfig
 
     return SweepConfig(
         theta_periods_s=(0.4,), tau_periods_s=(0.02,), heights_mm=(55.0,), epochs=3, duration_s=1.5, seeds=(0,)
@@ -72,7 +72,7 @@ def _sha256(a: np.ndarray) -> str:
 def fingerprint(data: str | Path = ROOT / "data" / "demos") -> dict:
     """Run the reference cell through ``run_sweep`` and return what it computed, as JSON gives it back."""
     import lettersim.experiments as experiments
-    from lettersim.sweep import cell_path, run_sweep
+    from lettersim.studies.sweep import cell_path, run_sweep
 
     cfg = config()
     trials = []

@@ -2,7 +2,7 @@
 
 ``python -m lettersim course student --out DIR`` writes the student versions,
 ``python -m lettersim course grade NOTEBOOK.ipynb --json`` grades one (see ``notebooks/README.md``).
-Checks live beside the machinery, one module per notebook (``bilateral_checks``: notebook 02).
+Checks live beside the machinery, one module per notebook, named by it (``nb02_bilateral``: notebook 02).
 """
 
 from lettersim.course.notebooks import (

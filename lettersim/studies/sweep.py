@@ -26,14 +26,14 @@ the cells already done with the same configuration (periods, heights, epochs, du
 model and training configs, dataset hash, control parameters), so an interrupted sweep resumes
 and a grown grid only trains its new cells; a corrupted cell file is redone with a warning.
 Ctrl-C stops the pool or cluster (the running cells are lost, the finished ones stay on disk) and
-raises ``SweepInterrupted``; ``python -m lettersim sweep`` then prints one line and exits 130.
+raises ``SweepInterrupted``; ``python -m lettersim study sweep`` then prints one line and exits 130.
 ``out_dir/summary.json`` holds the grid; ``load_sweep`` returns it as arrays for a heat map.
 
 A real cluster::
 
     dask scheduler                                   # on host, listens on tcp://host:8786
     PYTHONPATH=/path/to/repo dask worker tcp://host:8786 --nworkers 8 --nthreads 1   # per node
-    python -m lettersim sweep --backend dask --scheduler tcp://host:8786 --out results/sweep
+    python -m lettersim study sweep --backend dask --scheduler tcp://host:8786 --out results/sweep
 
 Workers need only the same lettersim, torch and dask versions importable: the dataset and the
 identified control parameters are loaded once here and sent to them. Give each worker process

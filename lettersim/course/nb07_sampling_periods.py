@@ -14,13 +14,13 @@ import math
 
 import numpy as np
 
+from lettersim.course.nb04_spectrum import FLOOR, N_SE, STEP_S, kept_share, per_trial_share
 from lettersim.course.shipped import demos, stack
-from lettersim.course.spectrum_checks import FLOOR, N_SE, STEP_S, kept_share, per_trial_share
 from lettersim.course.verdict import Verdict, compare_within_spread, not_done, standard_error
 from lettersim.data.preprocess import g_low_rad_s
 from lettersim.paths import data_path
 from lettersim.spectrum import suggest_period
-from lettersim.sweep import SweepConfig, SweepGrid, load_sweep
+from lettersim.studies.sweep import SweepConfig, SweepGrid, load_sweep
 
 __all__ = [
     "CHANNELS",
@@ -258,7 +258,7 @@ def live_outcome(grid: SweepGrid) -> tuple[float, set[str], np.ndarray, np.ndarr
 
 def _config_problem(cfg) -> str | None:
     if not isinstance(cfg, SweepConfig):
-        return f"small must be a lettersim.sweep.SweepConfig, got {type(cfg).__name__}"
+        return f"small must be a lettersim.studies.sweep.SweepConfig, got {type(cfg).__name__}"
     if sorted(np.round(cfg.theta_periods_s, 6)) != [0.02, LIVE_HOLD_S]:
         return f"theta_periods_s = {cfg.theta_periods_s}: give CONV's 20 ms and the hold the exercise asks for, in s"
     if tuple(np.round(cfg.tau_periods_s, 6)) != (0.02,):

@@ -17,7 +17,7 @@ done, without its checkpoint or the demonstrations. The records are small and sh
 the last one stopped; the dataset's hash is kept in the record but not compared (another CPU's
 demonstrations differ in their last bits).
 
-The answers, by the rules of ``lettersim.claims`` (fixed before any run):
+The answers, by the rules of ``lettersim.studies.claims`` (fixed before any run):
 
 - Q1: does the plain recipe (input noise 0) write at the trained heights? per model, "writes"
   (pooled success >= 80 %, Wilson lower bound >= 60 %) at each of 10, 40 and 70 mm.
@@ -43,7 +43,6 @@ from tqdm.auto import tqdm
 
 from lettersim._io import atomic_write_text, writable_dir
 from lettersim.checks import check_size
-from lettersim.claims import verdict
 from lettersim.collect import collect
 from lettersim.data import Dataset
 from lettersim.data.dataset import file_sha256
@@ -52,7 +51,7 @@ from lettersim.models import config_key
 from lettersim.models.recipe import DATASET_NAME
 from lettersim.operator.human import HumanConfig, human_config
 from lettersim.params import TRAINED_HEIGHTS_MM, TRUE_SLAVE
-from lettersim.protocol import (
+from lettersim.studies.protocol import (
     TRAINING_SEEDS,
     Protocol,
     ProtocolResult,
@@ -61,6 +60,7 @@ from lettersim.protocol import (
     seed_config,
     train_seeds,
 )
+from lettersim.studies.verdicts import verdict
 
 __all__ = [
     "CONDITIONS",

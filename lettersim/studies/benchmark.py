@@ -10,9 +10,9 @@ seed, the verdict by the claims' rules (``claims.WRITES_RATE`` ...: "writes", "f
 many seeds write on through it, the move of theta2 and the change of tau_res2 relative to the
 writing torque, with t intervals over the training seeds, as claim C5 reads PLT's.
 
-``python -m lettersim benchmark --out results/benchmark.json`` writes it (``reproduce`` too, sharing
+``python -m lettersim study benchmark --out results/benchmark.json`` writes it (``reproduce`` too, sharing
 the claims' cache, so CONV, MD and PLT are evaluated once); the README's five-model table comes
-from the shipped ``data/results/benchmark.json`` (``lettersim.results``).
+from the shipped ``data/results/benchmark.json`` (``lettersim.studies.results``).
 """
 
 from __future__ import annotations
@@ -21,11 +21,18 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from lettersim.claims import FAILS_HI, FAST_PROTOCOL, P_SIGNIFICANT, WRITES_LO, WRITES_RATE, verdict
 from lettersim.experiments import height_change
 from lettersim.metrics import permutation_test, t_interval
 from lettersim.params import TRAINED_HEIGHTS_MM
-from lettersim.protocol import TRAINING_SEEDS, Protocol, ProtocolResult, evaluate_seeds, seed_checkpoints
+from lettersim.studies.protocol import (
+    FAST_PROTOCOL,
+    TRAINING_SEEDS,
+    Protocol,
+    ProtocolResult,
+    evaluate_seeds,
+    seed_checkpoints,
+)
+from lettersim.studies.verdicts import FAILS_HI, P_SIGNIFICANT, WRITES_LO, WRITES_RATE, verdict
 
 __all__ = [
     "BENCHMARK_MODELS",

@@ -7,7 +7,7 @@ Figs. 8/10 as ``ink_grid.png``, the F1 sweep, and the sudden height change of Fi
 README's headline figures into ``results/headline.json`` (``tools/readme_results.py`` ships them
 to ``data/results/`` and writes the README's results section from them), and the paper's claims
 C1-C6 under Science's protocol into ``results/claims.json`` (``claims.measure_claims``; C1-C3 and
-C5 need the training seeds of ``python -m lettersim seeds``).
+C5 need the training seeds of ``python -m lettersim train --seeds 0 1 2 3 4``).
 ``--retrain`` trains CONV, MD and PLT afresh into ``results/models/`` first (about 8 min; with
 ``--fast`` a few hundred updates, enough to run the pipeline, not to write well). The paper's
 successors ACT and AR write beside them from their shipped checkpoints, when present
@@ -24,8 +24,6 @@ import numpy as np
 
 from lettersim import spectrum
 from lettersim._io import atomic_write, atomic_write_text
-from lettersim.benchmark import measure_benchmark, verdicts
-from lettersim.claims import measure_claims
 from lettersim.data import Dataset, g_low_rad_s
 from lettersim.experiments import height_change, height_sweep, table_markdown
 from lettersim.identified import identified_or_nominal
@@ -34,8 +32,10 @@ from lettersim.models.recipe import train_and_save
 from lettersim.operator import teleoperate
 from lettersim.params import PAPER_MASTER, PAPER_SLAVE, TRAINED_HEIGHTS_MM
 from lettersim.paths import data_path
-from lettersim.results import headline
 from lettersim.sim import TouchPairWorld, effective_params, workspace
+from lettersim.studies.benchmark import measure_benchmark, verdicts
+from lettersim.studies.claims import measure_claims
+from lettersim.studies.results import headline
 from lettersim.sysid import run_sysid
 
 __all__ = ["reproduce"]

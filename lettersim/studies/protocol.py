@@ -31,11 +31,12 @@ from lettersim.experiments import evaluate_model
 from lettersim.metrics import SuccessRate, permutation_test, success_rate
 from lettersim.models import MODELS, TrainConfig, build_model, config_key
 from lettersim.models.recipe import DATASET_NAME, train_and_save
-from lettersim.params import DEVICE_PRESETS
+from lettersim.params import ABOVE_MM, DEVICE_PRESETS, INTERPOLATED_MM
 from lettersim.paths import data_dir, data_path
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
 __all__ = [
+    "FAST_PROTOCOL",
     "PROTOCOL_HEIGHTS_MM",
     "TRAINING_SEEDS",
     "Protocol",
@@ -50,6 +51,8 @@ __all__ = [
 TRAINING_SEEDS = (0, 1, 2, 3, 4)  # Science §1: at least five training seeds per model
 PROTOCOL_HEIGHTS_MM = (10.0, 25.0, 40.0, 55.0, 70.0, 85.0, 100.0)  # Figs. 8 and 10: trained, between, above
 SEEDS_FOLDER = ("models", "seeds")
+# CI's sizes: the unlearned heights and 100 mm, one evaluation seed, one letter
+FAST_PROTOCOL = {"heights_mm": (*INTERPOLATED_MM, ABOVE_MM), "eval_seeds": 1, "duration_s": 15.0}
 
 
 def seed_checkpoint(model: str, seed: int, folder: str | Path | None = None) -> Path:
@@ -70,7 +73,7 @@ def seed_checkpoints(models: Sequence[str] = ("conv", "md", "plt"), seeds=TRAINI
         if missing:
             raise FileNotFoundError(
                 f"{len(missing)} of {len(paths)} training seeds of {m} are missing (first: {missing[0]}); make them "
-                f"with `python -m lettersim seeds --models {m} --seeds {' '.join(map(str, seeds))}`"
+                f"with `python -m lettersim train --models {m} --seeds {' '.join(map(str, seeds))}`"
             )
         out[m] = paths
     return out

@@ -28,7 +28,12 @@ from tqdm.auto import tqdm
 from lettersim._io import atomic_write_text, writable_dir
 from lettersim.checks import check_range
 from lettersim.collect import collect
-from lettersim.conditions import (
+from lettersim.data import Dataset
+from lettersim.metrics import excursion, outside_per_joint, pose_range, share_outside
+from lettersim.metrics.pose import MARGIN
+from lettersim.models.recipe import DATASET_NAME
+from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
+from lettersim.studies.conditions import (
     CONDITIONS,
     GOAL_HEIGHT_MM,
     TRIAL_S,
@@ -36,12 +41,7 @@ from lettersim.conditions import (
     condition_operator,
     protocol_heights,
 )
-from lettersim.data import Dataset
-from lettersim.metrics import excursion, outside_per_joint, pose_range, share_outside
-from lettersim.metrics.pose import MARGIN
-from lettersim.models.recipe import DATASET_NAME
-from lettersim.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
-from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
+from lettersim.studies.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
 
 __all__ = ["EXTRAPOLATION_SEED", "WIDER_TRAINED_MM", "measure_extrapolation", "wider_range_check"]
 

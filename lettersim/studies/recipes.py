@@ -27,7 +27,7 @@ from lettersim._io import atomic_write_text, writable_dir
 from lettersim.metrics import SuccessRate, permutation_test, success_rate
 from lettersim.models import CLOCK_MODELS, TrainConfig
 from lettersim.paths import data_dir
-from lettersim.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
+from lettersim.studies.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
 
 __all__ = ["CHECK_HEIGHTS_MM", "MARGIN", "TARGET_S", "check_recipe", "load_checks", "recipe_samples", "recipe_tag"]
 
@@ -140,7 +140,7 @@ def load_checks(folder: str | Path | None = None) -> list[dict]:
     files = sorted(folder.glob("*.json"))
     if not files:
         raise FileNotFoundError(
-            f"no recipe checks in {folder}: make them with `python -m lettersim recipe-check --models plt ...`"
+            f"no recipe checks in {folder}: make them with `python -m lettersim study recipe --models plt ...`"
         )
     checks = [json.loads(f.read_text()) for f in files]
     return sorted(checks, key=lambda c: (recipe_samples(c["recipe"]), c["tag"]))

@@ -3,12 +3,11 @@
 ``reproduce`` writes ``results/claims.json``: one record per claim with the claim in words, the
 measured figure, its interval, how many training and evaluation seeds it rests on, a verdict
 (``reproduced`` / ``partly`` / ``not reproduced``) and a one-line reason. The verdict rules are
-fixed here, before any run, and stated in each reason:
+fixed before any run and stated in each reason:
 
-- "writes" at a height: pooled success rate >= 0.8 with a Wilson lower bound >= 0.6 (Science's
-  goal figure); "fails": the Wilson upper bound below 0.2; anything between is neither.
-- a difference between two models: a permutation test on their per-training-seed figures,
-  p < 0.05 (with five seeds against five the smallest p is 0.008).
+- "writes", "fails" or neither at a height, and a difference between two models: the rules of
+  ``studies.verdicts`` (80 % with a Wilson lower bound of 60 %; upper bound below 20 %; a
+  permutation test on per-training-seed figures at p < 0.05).
 
 C1-C3 rest on ``protocol.ProtocolResult``; C4 on the demonstrations' spectra; C5 on the sudden
 height change of every PLT training seed; C6 on the identification.
@@ -24,32 +23,22 @@ from lettersim import spectrum
 from lettersim.data import Dataset, g_low_rad_s
 from lettersim.experiments import height_change
 from lettersim.metrics import permutation_test, t_interval
-from lettersim.params import LONG_PERIOD_S, PAPER_MASTER, PAPER_SLAVE
+from lettersim.params import ABOVE_MM, INTERPOLATED_MM, LONG_PERIOD_S, PAPER_MASTER, PAPER_SLAVE
 from lettersim.paths import data_path
-from lettersim.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints
+from lettersim.studies.protocol import FAST_PROTOCOL, TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints
+from lettersim.studies.verdicts import FAILS_HI, P_SIGNIFICANT, WRITES_LO, WRITES_RATE, fails, writes
 from lettersim.sysid import run_sysid
 
 __all__ = [
     "Claim",
-    "FAILS_HI",
-    "INTERPOLATED_MM",
-    "WRITES_LO",
-    "WRITES_RATE",
     "claim_c1",
     "claim_c2",
     "claim_c3",
     "claim_c4",
     "claim_c5",
     "claim_c6",
-    "verdict",
 ]
 
-WRITES_RATE = 0.8  # Science's goal figure: a model writes where >= 80 % of its letters succeed ...
-WRITES_LO = 0.6  # ... and the pooled Wilson lower bound is >= 60 %
-FAILS_HI = 0.2  # a model fails where the Wilson upper bound of its success rate is below 20 %
-P_SIGNIFICANT = 0.05
-INTERPOLATED_MM = (25.0, 55.0, 85.0)  # Sec. V-B: between the trained heights, and above them
-ABOVE_MM = 100.0  # Sec. V-B: "at a height of 100 mm, it was impossible to write the letter clearly"
 SCARCELY = 0.1  # C5: a torque change under 10 % of the writing torque is "scarcely"
 TABLE_II_LIKE = 0.25  # C6: identified values within +-25 % of Table II
 
@@ -74,20 +63,12 @@ class Claim:
         return asdict(self)
 
 
-def verdict(rate: float, lo: float, hi: float) -> str:
-    """The rules above for one success rate and its Wilson interval: "writes" (rate >= 80 %, lower bound
-    >= 60 %), "fails" (upper bound < 20 %), else "neither"."""
-    if rate >= WRITES_RATE and lo >= WRITES_LO:
-        return "writes"
-    return "fails" if hi < FAILS_HI else "neither"
-
-
 def _writes(r) -> bool:
-    return verdict(r.rate, r.lo, r.hi) == "writes"
+    return writes(r)
 
 
 def _fails(r) -> bool:
-    return verdict(r.rate, r.lo, r.hi) == "fails"
+    return fails(r)
 
 
 def _fmt(r) -> str:
@@ -257,13 +238,10 @@ def claim_c6(identified: list[dict]) -> Claim:
     )
 
 
-FAST_PROTOCOL = {"heights_mm": (*INTERPOLATED_MM, ABOVE_MM), "eval_seeds": 1, "duration_s": 15.0}
-
-
 def measure_claims(fast: bool = False, seeds_dir=None, cache=None, progress: bool = False) -> dict:
     """Measure C1-C6 as ``reproduce`` does; returns {"claims": [...], "missing": [...], "protocol": ...}.
 
-    C1-C3 and C5 need the shipped training seeds (``python -m lettersim seeds``); where they are
+    C1-C3 and C5 need the shipped training seeds (``python -m lettersim train --seeds 0 1 2 3 4``); where they are
     missing those claims are left out and ``missing`` says why and how to make them. ``fast``:
     the protocol at 25/55/85/100 mm, one evaluation seed, one 15 s letter; one identification
     seed (else five).

@@ -13,8 +13,8 @@ import json
 from pathlib import Path
 
 from lettersim._io import atomic_write_text
-from lettersim.benchmark import against_plt, benchmark_table
 from lettersim.params import TRAINED_HEIGHTS_MM
+from lettersim.studies.benchmark import against_plt, benchmark_table
 
 __all__ = ["BEGIN", "END", "headline", "readme_mismatch", "readme_section", "update_readme"]
 
@@ -107,7 +107,7 @@ def _bench_lines(bench: dict) -> list[str]:
     c = next(iter(bench["height_change"].values()))
     return [
         "",
-        f"The paper's models and their successors (`python -m lettersim benchmark`; {seeds} training seeds × "
+        f"The paper's models and their successors (`python -m lettersim study benchmark`; {seeds} training seeds × "
         f"{per} letters per height, strict score, success pooled with Wilson 95 % intervals and judged by the "
         "claims' rules; p: a permutation test against PLT on the per-seed shares; the sudden height change "
         f"{c['from_mm']:g} → {c['to_mm']:g} mm of every training seed: how many write on through it, and τ2's change "
@@ -126,8 +126,8 @@ def _claim_lines(claims: dict) -> list[str]:
     rows = claims["claims"]
     seeds = max((c["n_training_seeds"] for c in rows), default=0)
     lines = [
-        f"The paper's claims (`python -m lettersim claims`; up to {seeds} training seeds per model, success pooled "
-        "with Wilson 95 % intervals; the verdict rules are fixed in `lettersim/claims.py`):",
+        f"The paper's claims (`python -m lettersim study claims`; up to {seeds} training seeds per model, success pooled "
+        "with Wilson 95 % intervals; the verdict rules are fixed in `lettersim/studies/claims.py`):",
         "",
         "| claim | measured | verdict |",
         "|---|---|---|",

@@ -1,0 +1,55 @@
+"""What every command shares: the recipe flags, the exit codes, one line for a file error."""
+
+from __future__ import annotations
+
+import argparse
+
+from lettersim._io import NotWritableError
+
+__all__ = ["HELP", "INTERRUPTED", "RECIPE_FLAGS", "add_recipe_flags", "os_error", "recipe_of"]
+
+INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for a command stopped by Ctrl-C
+HELP = {  # each command's one line, for --help (read without importing the command)
+    "bench": "run a benchmark and print its figures (sim, teleop, train, score, rollout)",
+    "collect": "teleoperate the training letters and write a dataset",
+    "course": "write the student notebooks, or grade one (see notebooks/README.md)",
+    "evaluate": "let a model write alone and score it; --protocol: every training seed x evaluation seed",
+    "export": "write the shipped demonstrations in another format (LeRobot v3.0)",
+    "reproduce": "run every stage of the paper and the claims, write results/",
+    "score": "the strict letter score of saved trials (one .npz or a folder)",
+    "sysid": "identify both arms (Sec. III) and write data/identified_params.json",
+    "train": "train a model into one checkpoint; --seeds: each model once per training seed (resumable)",
+    "claims": "the paper's claims C1-C6 under the protocol (reproduce's claims stage)",
+    "benchmark": "all five models' training seeds under the protocol",
+    "conditions": "Q1-Q4 under {ideal, touch} x {today, varied} x input noise (docs/conditions.md)",
+    "extrapolation": "how much of a letter at each height lies outside the trained poses",
+    "recipe": "train a candidate recipe per seed and score it beside the shipped one (docs/training.md)",
+    "sweep": "train and score a multi-rate LSTM per (theta, tau) sampling period",
+    "study": "a question asked under the protocol: claims, benchmark, conditions, extrapolation, recipe, sweep",
+}
+RECIPE_FLAGS = {  # TrainConfig fields that train and the studies can change (docs/training.md)
+    "lr": (float, "Adam's step size (default 1e-3)"),
+    "lr_schedule": (str, "constant (default) or cosine: warm-up, then half a cosine to 0"),
+    "warmup": (int, "cosine only: updates of linear warm-up (default 0)"),
+    "batch_windows": (int, "windows per mini-batch (default 100, as in the paper)"),
+    "window_len": (int, "samples per window (default 300, as in the paper)"),
+}
+
+
+def add_recipe_flags(p: argparse.ArgumentParser) -> None:
+    """``--lr``, ``--lr-schedule``, ``--warmup``, ``--batch-windows``, ``--window-len`` (default: the recipe's)."""
+    for name, (kind, text) in RECIPE_FLAGS.items():
+        p.add_argument(f"--{name.replace('_', '-')}", type=kind, default=None, help=text)
+
+
+def recipe_of(args: argparse.Namespace) -> dict:
+    """The ``TrainConfig`` changes given on the command line."""
+    return {k: getattr(args, k) for k in RECIPE_FLAGS if getattr(args, k) is not None}
+
+
+def os_error(err: OSError) -> str:
+    """One line naming the path: ``cannot write /x/y: Permission denied``, ``/x/y: No such file or directory``."""
+    if err.filename is None:
+        return str(err)
+    what = "cannot write " if isinstance(err, NotWritableError) else ""
+    return f"{what}{err.filename}: {err.strerror or err}"

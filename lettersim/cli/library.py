@@ -1,0 +1,422 @@
+"""The library's commands: sysid, collect, train, evaluate, score, bench, export, course, reproduce."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from lettersim._io import atomic_write_text, writable_dir
+from lettersim.bench import BENCHES
+from lettersim.cli.common import HELP, add_recipe_flags, recipe_of
+from lettersim.collect import collect
+from lettersim.course import grade_notebook, write_student_versions
+from lettersim.data import Dataset
+from lettersim.data.export import export_lerobot
+from lettersim.experiments import evaluate_model, score_files, summarise
+from lettersim.identified import default_path
+from lettersim.models import MODELS
+from lettersim.models.recipe import train_and_save
+from lettersim.operator import HUMAN_PRESETS
+from lettersim.operator.human import CONTACT_BY, human_config
+from lettersim.params import DEVICE_PRESETS, INTERPOLATED_MM, TRAINED_HEIGHTS_MM
+from lettersim.paths import data_dir, data_path
+from lettersim.studies.protocol import (
+    PROTOCOL_HEIGHTS_MM,
+    TRAINING_SEEDS,
+    Protocol,
+    evaluate_seeds,
+    seed_checkpoints,
+    train_seeds,
+)
+from lettersim.studies.reproduce import reproduce
+from lettersim.sysid import format_table_ii, peer_identify, peer_json, run_sysid, save_identified, table_ii
+
+__all__ = ["COMMANDS"]
+
+PAPER_THREE = ["conv", "md", "plt"]
+
+
+def _bench(args: argparse.Namespace) -> int:
+    kwargs = {}
+    if args.worlds is not None:
+        kwargs["n_worlds"] = args.worlds
+    if args.steps is not None:
+        kwargs["steps"] = args.steps
+    if args.model is not None:
+        if args.name != "rollout":
+            raise ValueError(f"--model applies to the rollout bench only, not to {args.name!r}")
+        kwargs["model_path"] = args.model
+    result = BENCHES[args.name](**kwargs)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for key, value in result.items():
+            print(f"{key:>20}: {value}")
+    return 0
+
+
+def _collect(args: argparse.Namespace) -> int:
+    out = writable_dir(args.out if args.out is not None else data_dir() / "demos")  # before the simulation
+    t0 = time.perf_counter()
+    ds = collect(
+        args.heights_mm,
+        args.trials,
+        args.duration_s,
+        seed=args.seed,
+        progress=not args.json,
+        operator=replace(human_config(args.operator), contact_by=args.contact_by),
+        device=args.device,
+    )
+    elapsed = time.perf_counter() - t0
+    written = [str(p) for p in ds.save(out / "demos_1ms")]
+    if args.period_ms:
+        short = ds.__class__(tuple(d.resample(args.period_ms * 1e-3) for d in ds), ds.meta)
+        written += [str(p) for p in short.save(out / f"demos_{args.period_ms:g}ms")]
+    result = {"demos": len(ds), "collect_s": round(elapsed, 2), "files": written}
+    print(json.dumps(result) if args.json else "\n".join(f"{k}: {v}" for k, v in result.items()))
+    return 0
+
+
+def _course(args: argparse.Namespace) -> int:
+    if args.action == "student":
+        if args.out is None:
+            raise ValueError("course student needs --out DIR")
+        written = write_student_versions(args.out, args.notebooks or None)
+        print(json.dumps({"student_notebooks": [str(p) for p in written]}))
+        return 0
+    if len(args.notebooks) != 1 or args.out is not None:
+        raise ValueError("course grade takes one NOTEBOOK.ipynb and no --out")
+    result = grade_notebook(args.notebooks[0], source=args.source, save_executed=args.save_executed)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for r in result["records"]:
+            print(f"{r['id']:>16}: {r['points']:g}/{r['max_points']:g}  {r['verdict']}")
+        total = f"{result['points']:g}/{result['max_points']:g} points"
+        print(f"{result['passed']} of {result['exercises']} exercises passed, {total}")
+        if result["error"]:
+            print(f"the notebook stopped: {result['error']}")
+    return 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    if args.protocol:
+        if args.model is not None or args.save_trials is not None:
+            raise ValueError(
+                "evaluate --protocol takes --models and --seeds (training seeds), not --model/--save-trials"
+            )
+        return _protocol(args)
+    if args.model is None:
+        raise ValueError("evaluate needs --model CHECKPOINT.pt (or --protocol: every training seed of --models)")
+    if args.models is not None or args.seeds_dir is not None:
+        raise ValueError("--models and --seeds-dir go with evaluate --protocol")
+    if args.seeds is not None:  # one number: the evaluation seeds, as --eval-seeds
+        if len(args.seeds) != 1:
+            raise ValueError(
+                f"--seeds {' '.join(map(str, args.seeds))}: without --protocol give one number of "
+                "evaluation seeds (or --eval-seeds N)"
+            )
+        args.eval_seeds = args.seeds[0]
+    args.seeds = args.eval_seeds
+    args.heights_mm = list(INTERPOLATED_MM) if args.heights_mm is None else args.heights_mm
+    if args.save_trials is not None:
+        writable_dir(args.save_trials)
+    scores = evaluate_model(
+        args.model,
+        args.heights_mm,
+        args.seeds,
+        args.duration_s,
+        save_trials=args.save_trials,
+        progress=not args.json,
+        device=args.device,
+    )
+    result = {"model": args.model, "heights_mm": args.heights_mm, "seeds": args.seeds, "per_height": summarise(scores)}
+    if args.device != "ideal":
+        result["device"] = args.device
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for h, row in result["per_height"].items():
+            print(
+                f"{h:>5} mm: F1 {row['f1_mean']:.2f} +- {row['f1_std']:.2f}, success {row['success_rate']:.0%}, "
+                f"force {row['force_mean_n']:.2f} N"
+            )
+    return 0
+
+
+def _protocol(args: argparse.Namespace) -> int:
+    args.models = PAPER_THREE if args.models is None else args.models
+    args.seeds = list(TRAINING_SEEDS) if args.seeds is None else args.seeds
+    args.heights_mm = list(PROTOCOL_HEIGHTS_MM) if args.heights_mm is None else args.heights_mm
+    out = Path(args.out if args.out is not None else "results/protocol.json")
+    writable_dir(out.parent)
+    protocol = Protocol(tuple(args.heights_mm), args.eval_seeds, args.duration_s, args.device)
+    ckpts = seed_checkpoints(args.models, args.seeds, args.seeds_dir)
+    result = evaluate_seeds(ckpts, protocol, cache=out.parent / f"{out.stem}_cache", progress=not args.json)
+    atomic_write_text(out, json.dumps(result.to_dict(), indent=1) + "\n")
+    if args.json:
+        print(json.dumps({"out": str(out)} | result.to_dict()))
+    else:
+        for m in args.models:
+            cells = [f"{h:g} mm {result.rate(m, h).rate:.0%}" for h in protocol.heights_mm]
+            print(f"{m}: " + ", ".join(cells))
+        print(f"wrote {out}")
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    writable_dir(args.out)
+    summary = reproduce(args.out, fast=args.fast, retrain=args.retrain)
+    print(json.dumps(summary, indent=1))
+    return 0
+
+
+def _score(args: argparse.Namespace) -> int:
+    result = score_files(args.path)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for rec in result["files"]:
+            verdicts = " | ".join("ok" if v["success"] else "; ".join(v["reasons"]) for v in rec["letters"])
+            print(f"{rec['file']}: {rec['success_rate']:.0%} of {rec['n_letters']} letters ({verdicts})")
+        print(f"all: {result['success_rate']:.0%} of {result['n_letters']} letters succeed")
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    source = args.data if args.data is not None else data_path("demos", "demos_20ms")
+    out = export_lerobot(Dataset.load(source), args.out)
+    print(json.dumps({"format": args.format, "source": str(source), "out": str(out)}))
+    return 0
+
+
+def _sysid(args: argparse.Namespace) -> int:
+    writable_dir(Path(args.out if args.out is not None else default_path()).parent)
+    report = run_sysid(seed=args.seed, fast=args.fast)
+    result = report.to_json()
+    extra = None
+    if args.peer:
+        peer = peer_identify(report.recordings)
+        extra = {"peer": {"master": peer.master, "slave": peer.slave}}
+        result["peer"] = peer_json(peer, report.true)
+    path = save_identified(
+        report.identification.master,
+        report.identification.slave,
+        args.out,
+        command="python -m lettersim sysid" + (" --fast" if args.fast else ""),
+        seed=args.seed,
+        encoder_noise_std_rad=report.encoder.noise_std_rad,
+        rel_error=result["rel_error"],
+    )
+    result["params_file"] = str(path)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(format_table_ii(table_ii(report.identified, report.true, extra)))
+        md = result["md_vs_ls"]
+        print(
+            f"joint 1, encoder noise {md['noise_std_rad']} rad: D error single-decimation LS "
+            f"{md['ls']['rel_error']['D']:.3%}, MD {md['md']['rel_error']['D']:.3%}; "
+            f"J1 error {md['ls']['rel_error']['J']:.3%} (both: MD takes J from the same band)"
+        )
+        print(f"wrote {path}")
+    return 0
+
+
+def _train(args: argparse.Namespace) -> int:
+    if args.seeds is not None:
+        return _seeds(args)
+    if args.model is None or args.out is None:
+        raise ValueError("train needs --model NAME and --out FILE.pt (or --seeds K ...: each of --models per seed)")
+    if args.models is not None:
+        raise ValueError("--models goes with --seeds (one training per model and seed); for one model give --model")
+    writable_dir(Path(args.out).parent)
+    summary = train_and_save(
+        args.model,
+        args.data if args.data is not None else data_path("demos"),
+        args.out,
+        epochs=args.epochs,
+        seed=args.seed,
+        input_noise=args.input_noise,
+        progress=not args.json,
+        recipe=recipe_of(args),
+    )
+    print(json.dumps(summary) if args.json else "\n".join(f"{k}: {v}" for k, v in summary.items()))
+    return 0
+
+
+def _seeds(args: argparse.Namespace) -> int:
+    if args.model is not None and args.models is not None:
+        raise ValueError("give --model or --models, not both")
+    args.models = [args.model] if args.model is not None else (args.models or PAPER_THREE)
+    summaries = train_seeds(
+        args.models,
+        args.seeds,
+        args.out,
+        args.data,
+        args.epochs,
+        args.input_noise,
+        progress=not args.json,
+        recipe=recipe_of(args),
+    )
+    rows = [{k: s.get(k) for k in ("model", "seed", "epochs", "input_noise", "wall_s", "kept")} for s in summaries]
+    if args.json:
+        print(json.dumps({"out": str(args.out or data_dir() / "models" / "seeds"), "checkpoints": rows}))
+    else:
+        for r in rows:
+            what = "kept (same recipe and dataset)" if r["kept"] else f"trained in {r['wall_s']} s"
+            print(f"{r['model']} seed {r['seed']}: {what}")
+    return 0
+
+
+def add_bench(sub) -> None:
+    p = sub.add_parser("bench", help=HELP["bench"])
+    p.add_argument("name", choices=sorted(BENCHES))
+    p.add_argument("--json", action="store_true", help="print one JSON line")
+    p.add_argument("--worlds", type=int, default=None, help="number of worlds in lockstep")
+    p.add_argument(
+        "--steps",
+        type=int,
+        default=None,
+        help="steps per measured block (sim, teleop, rollout: 1 ms steps; train: updates)",
+    )
+    p.add_argument("--model", default=None, help="rollout: the checkpoint (default: the shipped models/plt.pt)")
+    p.set_defaults(func=_bench)
+
+
+def add_collect(sub) -> None:
+    p = sub.add_parser("collect", help=HELP["collect"])
+    p.add_argument("--out", default=None, help="output folder (default: demos/ in lettersim.data_dir())")
+    p.add_argument("--heights-mm", type=float, nargs="+", default=list(TRAINED_HEIGHTS_MM))
+    p.add_argument("--trials", type=int, default=15, help="trials per height (default 15)")
+    p.add_argument("--duration-s", type=float, default=15.0)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--period-ms", type=float, default=20.0, help="also write a copy resampled to this period")
+    p.add_argument(
+        "--operator",
+        choices=sorted(HUMAN_PRESETS),
+        default="today",
+        help="who writes: today (the shipped demonstrations) or varied (docs/operator.md)",
+    )
+    p.add_argument(
+        "--contact-by",
+        choices=list(CONTACT_BY),
+        default="feel",
+        help="how the operator finds the paper: feel (the shipped demonstrations) or sight (the ink, 0.2 s late)",
+    )
+    p.add_argument(
+        "--device", choices=sorted(DEVICE_PRESETS), default="ideal", help="the simulated hardware (default: ideal)"
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    p.set_defaults(func=_collect)
+
+
+def add_course(sub) -> None:
+    p = sub.add_parser("course", help=HELP["course"])
+    p.add_argument("action", choices=["student", "grade"])
+    p.add_argument("notebooks", nargs="*", help="student: solution notebooks (default: all with exercises); grade: one")
+    p.add_argument("--out", default=None, help="student: the folder for the student notebooks")
+    p.add_argument("--source", default=None, help="grade: the solution notebook (default: notebooks/ of the same name)")
+    p.add_argument("--save-executed", default=None, help="grade: also write the executed notebook here")
+    p.add_argument("--json", action="store_true", help="grade: print one JSON line")
+    p.set_defaults(func=_course)
+
+
+def add_evaluate(sub) -> None:
+    p = sub.add_parser("evaluate", help=HELP["evaluate"])
+    p.add_argument("--model", default=None, help="a checkpoint, e.g. data/models/plt.pt")
+    p.add_argument("--protocol", action="store_true", help="every training seed of --models, pooled with intervals")
+    p.add_argument("--models", nargs="+", choices=list(MODELS), default=None, help="--protocol: default conv md plt")
+    p.add_argument(
+        "--seeds",
+        type=int,
+        nargs="+",
+        default=None,
+        help="--protocol: training seeds (default 0-4); else: as --eval-seeds",
+    )
+    p.add_argument("--seeds-dir", default=None, help="--protocol: default models/seeds/ in lettersim.data_dir()")
+    p.add_argument("--eval-seeds", type=int, default=5, help="evaluation seeds per height (default 5)")
+    p.add_argument(
+        "--heights-mm", type=float, nargs="+", default=None, help="default 25 55 85; --protocol: 10 25 ... 100"
+    )
+    p.add_argument("--duration-s", type=float, default=45.0, help="three letters (default 45 s)")
+    p.add_argument("--save-trials", default=None, help="folder for one .npz per trial")
+    p.add_argument("--out", default=None, help="--protocol: JSON file (default results/protocol.json; a _cache beside)")
+    p.add_argument(
+        "--device", choices=sorted(DEVICE_PRESETS), default="ideal", help="the simulated hardware (default: ideal)"
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    p.set_defaults(func=_evaluate)
+
+
+def add_export(sub) -> None:
+    p = sub.add_parser("export", help=HELP["export"])
+    p.add_argument("--format", required=True, choices=["lerobot"])
+    p.add_argument("--out", required=True, help="a new, empty folder")
+    p.add_argument("--data", default=None, help="a dataset to export (default: the shipped demos/demos_20ms)")
+    p.set_defaults(func=_export)
+
+
+def add_reproduce(sub) -> None:
+    p = sub.add_parser("reproduce", help=HELP["reproduce"])
+    p.add_argument("--out", default="results", help="output folder (default: results/)")
+    p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+    p.add_argument("--retrain", action="store_true", help="train CONV, MD and PLT afresh instead of the shipped ones")
+    p.set_defaults(func=_reproduce)
+
+
+def add_score(sub) -> None:
+    p = sub.add_parser("score", help=HELP["score"])
+    p.add_argument("path", help="a .npz with ink_xy_mm, ink_t_s, reference_strokes_mm, or a folder of them")
+    p.add_argument("--json", action="store_true", help="print one JSON line")
+    p.set_defaults(func=_score)
+
+
+def add_sysid(sub) -> None:
+    p = sub.add_parser("sysid", help=HELP["sysid"])
+    p.add_argument("--json", action="store_true", help="print one JSON line")
+    p.add_argument("--out", default=None, help="params file (default: identified_params.json in lettersim.data_dir())")
+    p.add_argument("--seed", type=int, default=0, help="encoder noise and excitation seed")
+    p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+    p.add_argument("--peer", action="store_true", help="also fit with mujoco.sysid (about 10 s more)")
+    p.set_defaults(func=_sysid)
+
+
+def add_train(sub) -> None:
+    p = sub.add_parser("train", help=HELP["train"])
+    p.add_argument("--model", default=None, choices=list(MODELS), help="one model")
+    p.add_argument("--models", nargs="+", choices=list(MODELS), default=None, help="with --seeds (default conv md plt)")
+    p.add_argument(
+        "--seeds", type=int, nargs="+", default=None, help="training seeds: one checkpoint per model and seed in --out"
+    )
+    p.add_argument("--data", default=None, help="dataset folder holding demos_20ms (default: the shipped demos/)")
+    p.add_argument(
+        "--out", default=None, help="checkpoint file (a .json beside it); with --seeds a folder (default models/seeds/)"
+    )
+    p.add_argument("--epochs", type=int, default=None, help="mini-batch updates (default 2000, as in the paper)")
+    p.add_argument("--seed", type=int, default=0, help="one model: initial weights, validation split and mini-batches")
+    p.add_argument(
+        "--input-noise",
+        type=float,
+        default=None,
+        help="std of the Gaussian noise on the normalised inputs (default 0.3; 0: the paper's plain recipe)",
+    )
+    add_recipe_flags(p)
+    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    p.set_defaults(func=_train)
+
+
+COMMANDS = {
+    "sysid": add_sysid,
+    "collect": add_collect,
+    "train": add_train,
+    "evaluate": add_evaluate,
+    "score": add_score,
+    "bench": add_bench,
+    "export": add_export,
+    "course": add_course,
+    "reproduce": add_reproduce,
+}
