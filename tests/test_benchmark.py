@@ -87,7 +87,12 @@ def test_measure_benchmark_end_to_end_on_tiny_seeds(tmp_path, monkeypatch):
 
 def test_cli_names_the_missing_seeds_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / "bench.json"
-    assert main(["study", "benchmark", "--out", str(out), "--seeds-dir", str(tmp_path / "none"), "--fast", "--json"]) == 2
+    assert (
+        main(["study", "benchmark", "--out", str(out), "--seeds-dir", str(tmp_path / "none"), "--fast", "--json"]) == 2
+    )
     err = capsys.readouterr().err
-    assert "training seeds of conv are missing" in err and "python -m lettersim train --models conv --seeds 0 1 2 3 4" in err
+    assert (
+        "training seeds of conv are missing" in err
+        and "python -m lettersim train --models conv --seeds 0 1 2 3 4" in err
+    )
     assert not out.exists()

@@ -219,7 +219,10 @@ def test_seeds_trains_then_keeps_and_protocol_names_missing_seeds(tmp_path, caps
         == 2
     )
     err = capsys.readouterr().err
-    assert err.startswith("error: 1 of 2 training seeds of plt are missing") and "lettersim train --models plt --seeds 0 1" in err
+    assert (
+        err.startswith("error: 1 of 2 training seeds of plt are missing")
+        and "lettersim train --models plt --seeds 0 1" in err
+    )
 
 
 def test_collect_with_the_varied_operator_records_it_in_the_sidecar(tmp_path, capsys):
@@ -308,3 +311,28 @@ def test_unknown_command_is_one_line(capsys):
         main(["frobnicate"])
     assert stop.value.code == 2
     assert "unknown command 'frobnicate'; choose from sysid, collect, train" in capsys.readouterr().err
+
+
+def test_the_command_reference_is_made_from_the_parser_and_current():
+    from lettersim.__main__ import build_parser
+    from lettersim.cli.common import HELP
+    from lettersim.cli.reference import cli_reference
+
+    made = cli_reference(build_parser(), HELP)
+    page = Path(__file__).resolve().parent.parent / "docs" / "cli.md"
+    assert page.read_text() == made, "docs/cli.md is stale: run python tools/cli_reference.py"
+    for name in ("## `study`", "### `study recipe`", "`--protocol`", "`--seeds`"):
+        assert name in made
+
+
+def test_the_readme_is_short_and_has_one_line_per_command():
+    from lettersim.__main__ import COMMANDS
+
+    text = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    assert len(text.split()) <= 1500
+    table = text.split("## Commands")[1]
+    rows = [line.split("`")[1] for line in table.splitlines() if line.startswith("| `")]
+    assert rows == list(COMMANDS)
+    for line in ("pip install -r requirements.txt", "python -m lettersim reproduce", "jupyter lab notebooks/"):
+        assert line in text
+    assert "```bash\npython -m pytest\n```" in text

@@ -125,7 +125,20 @@ def test_a_condition_runs_through_and_resumes(tmp_path, capsys):
     assert main([*run_other, *flags.split(), "--no-table"]) == 0  # a queue's job: records, no table
     assert json.loads(capsys.readouterr().out) == {"records": 2} and not list(other.glob("conditions.*"))
     assert (
-        main(["study", "conditions", "--conditions", "touch-today", "--noises", "0", "0.3", "--out", str(other), *flags.split()])
+        main(
+            [
+                "study",
+                "conditions",
+                "--conditions",
+                "touch-today",
+                "--noises",
+                "0",
+                "0.3",
+                "--out",
+                str(other),
+                *flags.split(),
+            ]
+        )
         == 0
     )
     shipped = json.loads(capsys.readouterr().out)

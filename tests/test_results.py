@@ -33,13 +33,12 @@ def test_the_shipped_results_come_from_a_full_run():
 def test_a_changed_figure_is_noticed(tmp_path):
     readme = tmp_path / "README.md"
     shutil.copy(ROOT / "README.md", readme)
-    head = json.loads(SHIPPED.read_text())
-    head["models"]["PLT"]["85"]["success_rate"] = 0.123
     changed = tmp_path / "headline.json"
-    changed.write_text(json.dumps(head))
-    for name in ("claims.json", "benchmark.json"):  # the README shows those shipped beside the headline
-        if SHIPPED.with_name(name).exists():
-            shutil.copy(SHIPPED.with_name(name), tmp_path / name)
+    shutil.copy(SHIPPED, changed)
+    shutil.copy(SHIPPED.with_name("claims.json"), tmp_path / "claims.json")
+    bench = json.loads(SHIPPED.with_name("benchmark.json").read_text())
+    bench["groups"]["plt"]["trained"]["rate"] = 0.123  # the README shows the benchmark beside the claims
+    (tmp_path / "benchmark.json").write_text(json.dumps(bench))
     problem = readme_mismatch(readme, changed, SWEEP)
     assert problem is not None and "12%" in problem
     assert update_readme(readme, changed, SWEEP) is True

@@ -65,6 +65,12 @@ def _model_table(models: dict) -> list[str]:
     return lines
 
 
+ONE_SEED = (
+    "The shipped checkpoints alone (training seed 0, one draw of the weights) are tabled per height in "
+    "`results/table.md` by `python -m lettersim reproduce`; read the intervals above, not that table."
+)
+
+
 def readme_section(
     head: dict, sweep_summary: dict | None = None, claims: dict | None = None, bench: dict | None = None
 ) -> str:
@@ -95,8 +101,9 @@ def readme_section(
     if sweep_summary is not None:
         lines += ["", *_sweep_lines(sweep_summary)]
     first = [*(_claim_lines(claims) if claims is not None else []), *(_bench_lines(bench) if bench is not None else [])]
-    if first:
-        lines = [*first, "", "One training seed (the shipped checkpoints):", "", *lines]
+    if first:  # over training seeds: one seed's tables are one draw, so they stay in reproduce's table.md
+        sweep = ["", *_sweep_lines(sweep_summary)] if sweep_summary is not None else []
+        lines = [*first, *sweep, "", ONE_SEED]
     return "\n".join(lines)
 
 
@@ -126,8 +133,8 @@ def _claim_lines(claims: dict) -> list[str]:
     rows = claims["claims"]
     seeds = max((c["n_training_seeds"] for c in rows), default=0)
     lines = [
-        f"The paper's claims (`python -m lettersim study claims`; up to {seeds} training seeds per model, success pooled "
-        "with Wilson 95 % intervals; the verdict rules are fixed in `lettersim/studies/claims.py`):",
+        f"The paper's claims (`python -m lettersim study claims`; up to {seeds} training seeds per model, success "
+        "pooled with Wilson 95 % intervals; the verdict rules are fixed in `lettersim/studies/verdicts.py`):",
         "",
         "| claim | measured | verdict |",
         "|---|---|---|",
