@@ -9,7 +9,7 @@ block with the measured code, so that a noisy shared machine slows both alike.
 - ``train``: one training step of CONV, MD, PLT, ACT and AR against a plain ``nn.LSTM``, and
   each one's whole default training (``training_s``: its epochs x its step).
 - ``score``: the letter registration's nearest-ink search (a KD-tree) against the full distance
-  matrix it replaced, on the shipped letters, with a check that every distance is the same.
+  matrix (the brute-force baseline), on the shipped letters, with a check that every distance is the same.
 """
 
 from __future__ import annotations
@@ -431,7 +431,7 @@ def bench_score(steps: int = 45, repeats: int = 5, n_worlds: int | None = None, 
     """The nearest-ink distances of ``register_letter``'s chamfer cost, from the strokes' 1 mm samples
     under ``transforms`` random shifts, scales and rotations to each of the first ``steps`` shipped
     letters' ink: a ``cKDTree`` built per letter (as the registration does) against the full
-    (samples x ink) distance matrix it replaced. ``identical``: every distance equal to the bit (the
+    (samples x ink) distance matrix (the brute-force baseline). ``identical``: every distance equal to the bit (the
     scores cannot move). ``registered_letter_score_ms``: the whole registration and score per letter.
     ``n_worlds`` is ignored."""
     from scipy.spatial import cKDTree

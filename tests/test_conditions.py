@@ -1,4 +1,4 @@
-"""Science §4's conditions: demonstrations per device and operator, seeds per input noise, Q1-Q4 by fixed rules."""
+"""The conditions: demonstrations per device and operator, seeds per input noise, Q1-Q4 by fixed rules."""
 
 import json
 
@@ -191,4 +191,4 @@ def test_the_shipped_table_is_made_from_the_shipped_records(tmp_path):
     )
     assert again == table and (shipped / "conditions.md").read_text() == answers_markdown(table)
     assert len(list(tmp_path.rglob("*.json"))) == n + 1 and not list(tmp_path.rglob("*.pt"))  # + conditions.json
-    assert table["n_training_seeds"] == 5 and table["n_eval_seeds"] == 5  # Science §1's protocol
+    assert table["n_training_seeds"] == 5 and table["n_eval_seeds"] == 5  # the protocol: five training x five evaluation seeds

@@ -1,4 +1,4 @@
-"""Science §4's goal, measured: how much of a letter lies outside the trained poses, per condition and height."""
+"""How much of a letter lies outside the trained poses, per condition and height."""
 
 import json
 

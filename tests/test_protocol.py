@@ -117,7 +117,7 @@ def test_an_act_seed_resumes_with_its_own_recipe(tmp_path):
 
 
 def test_a_seed_resumes_only_with_the_same_schedule_and_window(tmp_path):
-    """Science §5's shorter recipes: another schedule, warm-up or window is another checkpoint;
+    """Candidate recipes: another schedule, warm-up or window is another checkpoint;
     a summary from before the whole train_config was recorded (the shipped seeds) still resumes
     the default recipe, and only it."""
     cosine = {"lr_schedule": "cosine", "warmup": 1}
@@ -141,7 +141,7 @@ def test_a_seed_resumes_only_with_the_same_schedule_and_window(tmp_path):
 
 
 def test_the_protocol_writes_on_the_device_it_names(seeds, tmp_path):
-    """Science §4's conditions: the touch device's letters are its own (another cache entry, the
+    """The conditions: the touch device's letters are its own (another cache entry, the
     same numbers as evaluate_model on that device); the ideal device keeps the key it had."""
     out, _ = seeds
     ckpts = seed_checkpoints(("plt",), (0,), out)

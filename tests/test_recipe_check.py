@@ -1,4 +1,4 @@
-"""Science §5's check of a shorter recipe: trained per seed, scored beside the shipped recipe by a fixed rule."""
+"""The check of a candidate recipe: trained per seed, scored beside the shipped recipe by a fixed rule."""
 
 import json
 

@@ -1,4 +1,4 @@
-"""TrainConfig's step-size schedule (Science §5): its values, that fit applies them, its errors."""
+"""TrainConfig's step-size schedule: its values, that fit applies them, its errors."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Success rates with intervals, and whether two of them differ (Science's protocol).
+"""Success rates with intervals, and whether two of them differ (the protocol).
 
 A model's success rate at a height pools the letters of several training seeds, each written
 with several evaluation seeds. Letters of one training seed share its weights, so they are not

@@ -1,4 +1,4 @@
-"""Science's protocol on the page (notebook 06): success with Wilson intervals, the claims' verdicts."""
+"""the protocol on the page (notebook 06): success with Wilson intervals, the claims' verdicts."""
 
 from __future__ import annotations
 
@@ -69,7 +69,7 @@ def claims_table(claims: list[dict], ax=None, width: int = 70):
 
 
 def conditions_success(table: dict, axes=None):
-    """Science §4 on one page: a panel per condition (columns) and input noise (rows), each model's
+    """The conditions on one page: a panel per condition (columns) and input noise (rows), each model's
     success against height with Wilson 95 % bars and dots per training seed (``protocol_success``),
     from ``conditions.json``. Returns the axes, (n_noises, n_conditions)."""
     import matplotlib.pyplot as plt
@@ -98,7 +98,7 @@ def conditions_success(table: dict, axes=None):
 
 
 def extrapolation(extrap: dict, conditions: dict | None = None, axes=None, writes: float = 0.8):
-    """Science §4's goal: left, per condition the share of the operator's letter whose slave angles lie
+    """The extrapolation goal: left, per condition the share of the operator's letter whose slave angles lie
     outside the training demonstrations' range against paper height (``extrapolation.json``); right,
     with ``conditions.json``, each model's success at every height, condition and noise against that
     share (a dot each). Returns the axes (2,)."""

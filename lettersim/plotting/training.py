@@ -129,7 +129,7 @@ def _short(recipe: dict) -> str:
 def recipe_tradeoff(
     checks: list[dict], samples: list[int], model: str = "plt", shipped_samples: int | None = None, ax=None
 ):
-    """Science §5: each candidate recipe's pooled success (Wilson 95 % bars, a dot per training seed)
+    """Each candidate recipe's pooled success (Wilson 95 % bars, a dot per training seed)
     against what one training costs (``samples`` per check, millions of samples processed), beside
     the shipped recipe's (grey: its interval as a band, and its point at ``shipped_samples``); the
     labels give each change and the measured seconds per training."""

@@ -1,4 +1,4 @@
-"""The successors' benchmark: all five models under Science's protocol, and the sudden height change.
+"""The successors' benchmark: all five models under the protocol, and the sudden height change.
 
 Every model's training seeds (``data/models/seeds/{model}_seed{k}.pt``, ``python -m lettersim
 seeds``) write alone at 10-100 mm x the evaluation seeds (``protocol.Protocol``, the strict score),

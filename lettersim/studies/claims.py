@@ -1,4 +1,4 @@
-"""The paper's claims, each measured under Science's protocol and given a verdict.
+"""The paper's claims, each measured under the protocol and given a verdict.
 
 ``reproduce`` writes ``results/claims.json``: one record per claim with the claim in words, the
 measured figure, its interval, how many training and evaluation seeds it rests on, a verdict

@@ -1,10 +1,10 @@
-"""Science §4: the paper's questions under {ideal, touch} x {today's operator, the varied one} x input noise.
+"""The paper's questions under {ideal, touch} x {today's operator, the varied one} x input noise.
 
 A *condition* is a device preset and an operator preset, the operator finding the paper by the ink
 (``contact_by="sight"``: the same person on both devices; with "feel" the touch device's friction
 reads as paper in the air, docs/device.md). Per condition: ``collect`` the 45 demonstrations (15 per
 trained height, seed 0) into ``root/<condition>/demos``; per input noise, the training seeds of each
-model (``protocol.train_seeds``, with any recipe of Science §5) into ``root/<condition>/noise<σ>``;
+model (``protocol.train_seeds``, with any candidate recipe) into ``root/<condition>/noise<σ>``;
 every checkpoint writes alone *on the condition's device* at the trained heights, 25/55/85 mm and
 70-100 mm in 5 mm steps x the evaluation seeds (``protocol.evaluate_seeds``, the strict score).
 Every stage resumes: a dataset whose ``condition.json`` shows the same condition and sizes is kept,
@@ -87,7 +87,7 @@ NOISES = (0.0, 0.3)  # the paper's plain recipe, and the shipped one's input noi
 Q2_HEIGHTS_MM = (25.0, 55.0, 85.0)  # Sec. V-B's unlearned heights
 Q3_HEIGHTS_MM = tuple(float(h) for h in range(70, 101, 5))  # from the highest trained height to 100 mm
 RECORDS = "records"  # root/<condition>/noise<σ>/records/<model>_seed<k>.json: one training seed's record
-GOAL_HEIGHT_MM = 85.0  # the issue's goal figure: PLT's strict success there (the paper's extrapolation, Sec. V-B)
+GOAL_HEIGHT_MM = 85.0  # the extrapolation goal: PLT's strict success there (the paper's extrapolation, Sec. V-B)
 TRIAL_S = 15.0  # one demonstration trial, as the shipped demonstrations' (Sec. V-A: three letters)
 
 
@@ -375,7 +375,7 @@ def _pooled_text(models: dict, model: str, heights: Sequence[float]) -> str:
 
 
 def _goal_text(models: dict) -> str:
-    """The issue's goal: PLT at 85 mm with its interval; ✓ where it writes (the claims: >= 80 %, lower >= 60 %)."""
+    """The extrapolation goal: PLT at 85 mm with its interval; ✓ where it writes (the claims: >= 80 %, lower >= 60 %)."""
     if "plt" not in models:
         return "(needs PLT)"
     r = _pooled(models, "plt", (GOAL_HEIGHT_MM,))

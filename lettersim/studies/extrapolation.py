@@ -1,4 +1,4 @@
-"""Science §4's goal, measured: how much of a letter at each paper height lies outside the trained poses.
+"""How much of a letter at each paper height lies outside the trained poses.
 
 No model writes at 85 mm (``conditions.json``). The models see the slave's angles scaled by their
 training data's range (min-max); a letter that needs angles outside it asks the network to

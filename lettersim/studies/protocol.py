@@ -1,4 +1,4 @@
-"""Science's protocol: every comparison of models over training seeds x evaluation seeds.
+"""the protocol: every comparison of models over training seeds x evaluation seeds.
 
 One training run is one draw of the weights; a model's success at a height is a claim about
 the recipe only when it holds over several of them. So:
@@ -48,7 +48,7 @@ __all__ = [
     "train_seeds",
 ]
 
-TRAINING_SEEDS = (0, 1, 2, 3, 4)  # Science §1: at least five training seeds per model
+TRAINING_SEEDS = (0, 1, 2, 3, 4)  # at least five training seeds per model: one training is one draw of the weights
 PROTOCOL_HEIGHTS_MM = (10.0, 25.0, 40.0, 55.0, 70.0, 85.0, 100.0)  # Figs. 8 and 10: trained, between, above
 SEEDS_FOLDER = ("models", "seeds")
 # CI's sizes: the unlearned heights and 100 mm, one evaluation seed, one letter
@@ -128,7 +128,7 @@ def train_seeds(
 ) -> list[dict]:
     """Train every model once per seed into ``out`` (default ``data/models/seeds/``); return the summaries.
 
-    recipe: other ``TrainConfig`` fields to change (Science §5's shorter trainings). A checkpoint
+    recipe: other ``TrainConfig`` fields to change (a candidate recipe). A checkpoint
     already there whose summary shows the same training configuration and dataset is kept (its
     summary returned with ``"kept": True``): an interrupted run resumes.
     """
@@ -158,9 +158,9 @@ class Protocol:
     """How each checkpoint is evaluated: heights x evaluation seeds, runs of ``duration_s``."""
 
     heights_mm: tuple = PROTOCOL_HEIGHTS_MM
-    eval_seeds: int = 5  # Science §1: at least five evaluation seeds (encoder noise, start offset)
+    eval_seeds: int = 5  # at least five evaluation seeds (encoder noise, start offset)
     duration_s: float = 45.0  # three 15 s letters, as long as a demonstration trial
-    device: str = "ideal"  # the simulated hardware that writes: a name of params.DEVICE_PRESETS (Science §2)
+    device: str = "ideal"  # the simulated hardware that writes: a name of params.DEVICE_PRESETS
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "heights_mm", tuple(float(h) for h in self.heights_mm))

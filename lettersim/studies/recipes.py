@@ -1,4 +1,4 @@
-"""Science §5: does a shorter training write as well as the shipped recipe? ``check_recipe``.
+"""Does a candidate training recipe write as well as the shipped one? ``check_recipe``.
 
 A candidate recipe (``TrainConfig`` changes: fewer updates, a cosine schedule, another batch or
 window) is trained once per training seed (``protocol.train_seeds`` into ``out/<tag>/``, resumable),
@@ -33,7 +33,7 @@ __all__ = ["CHECK_HEIGHTS_MM", "MARGIN", "TARGET_S", "check_recipe", "load_check
 
 CHECK_HEIGHTS_MM = (10.0, 25.0, 40.0, 55.0, 70.0)  # the trained heights and the two between them
 MARGIN = 0.05  # a candidate may succeed this much less often (pooled share) and still reach the recipe
-TARGET_S = 60.0  # Science §5: a writing model in a minute on 2 cores
+TARGET_S = 60.0  # a writing model in a minute on 2 cores
 ALPHA = 0.05
 
 

@@ -6,7 +6,7 @@ the trained models, and the models writing alone (the height sweep as ``results/
 Figs. 8/10 as ``ink_grid.png``, the F1 sweep, and the sudden height change of Fig. 11), and the
 README's headline figures into ``results/headline.json`` (``tools/readme_results.py`` ships them
 to ``data/results/`` and writes the README's results section from them), and the paper's claims
-C1-C6 under Science's protocol into ``results/claims.json`` (``claims.measure_claims``; C1-C3 and
+C1-C6 under the protocol into ``results/claims.json`` (``claims.measure_claims``; C1-C3 and
 C5 need the training seeds of ``python -m lettersim train --seeds 0 1 2 3 4``).
 ``--retrain`` trains CONV, MD and PLT afresh into ``results/models/`` first (about 8 min; with
 ``--fast`` a few hundred updates, enough to run the pipeline, not to write well). The paper's

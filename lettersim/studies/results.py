@@ -75,7 +75,7 @@ def readme_section(
     head: dict, sweep_summary: dict | None = None, claims: dict | None = None, bench: dict | None = None
 ) -> str:
     """The README's results section (Markdown, between the markers); with ``claims`` (``claims.json``),
-    the paper's claims under Science's protocol first, then with ``bench`` (``benchmark.json``) the
+    the paper's claims under the protocol first, then with ``bench`` (``benchmark.json``) the
     five models' benchmark."""
     s = head["sweep"]
     lines = [
