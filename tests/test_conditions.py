@@ -191,4 +191,4 @@ def test_the_shipped_table_is_made_from_the_shipped_records(tmp_path):
     )
     assert again == table and (shipped / "conditions.md").read_text() == answers_markdown(table)
     assert len(list(tmp_path.rglob("*.json"))) == n + 1 and not list(tmp_path.rglob("*.pt"))  # + conditions.json
-    assert table["n_training_seeds"] == 5 and table["n_eval_seeds"] == 5  # the protocol: five training x five evaluation seeds
+    assert table["n_training_seeds"] == 5 and table["n_eval_seeds"] == 5  # the protocol: 5 x 5 seeds

@@ -375,7 +375,7 @@ def _pooled_text(models: dict, model: str, heights: Sequence[float]) -> str:
 
 
 def _goal_text(models: dict) -> str:
-    """The extrapolation goal: PLT at 85 mm with its interval; ✓ where it writes (the claims: >= 80 %, lower >= 60 %)."""
+    """The extrapolation goal: PLT at 85 mm with its interval; ✓ where it writes (>= 80 %, lower bound >= 60 %)."""
     if "plt" not in models:
         return "(needs PLT)"
     r = _pooled(models, "plt", (GOAL_HEIGHT_MM,))
