@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from lettersim.autonomy import run_autonomous
-from lettersim.checks import check_range
+from lettersim.checks import check_range, check_size
 from lettersim.control import ControlDiverged
 from lettersim.metrics import (
     Criteria,
@@ -36,7 +36,7 @@ from lettersim.metrics import (
     share_outside,
     writing_force,
 )
-from lettersim.models import fit, load_checkpoint
+from lettersim.models import SeqModel, fit, load_checkpoint
 from lettersim.operator.letters import LETTER_A
 from lettersim.operator.teleop import start_pose
 from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM, DeviceConfig, Gains, Timing
@@ -139,7 +139,7 @@ def train_and_write(
 
 
 def evaluate_model(
-    model_path: str | Path,
+    model_path,
     heights_mm,
     seeds: int = 5,
     duration_s: float = 45.0,
@@ -150,8 +150,12 @@ def evaluate_model(
     gains: Gains = Gains(),
     timing: Timing = Timing(),
     device: DeviceConfig | str = DeviceConfig(),
+    first_seed: int = 0,
 ):
-    """Let a checkpoint write alone at every height x seed (one batch); score each letter.
+    """Let a checkpoint (a path, or a trained model) write alone at every height x seed (one batch); score each letter.
+
+    The evaluation seeds are ``first_seed`` .. ``first_seed + seeds - 1`` (each sets the encoder noise
+    and the start pose's offset); a choice made on some seeds is checked on others by another range.
 
     gains, timing: the slave controller's (Table I's cut-offs, the 1 kHz control period) and the
     model's period (20 ms), as ``run_autonomous`` takes them; the defaults are the paper's.
@@ -165,10 +169,11 @@ def evaluate_model(
         check_range(f"heights_mm[{i}]", h, *PAPER_HEIGHT_RANGE_MM, "mm")
     if not isinstance(seeds, (int, np.integer)) or seeds < 1:
         raise ValueError(f"seeds = {seeds!r} must be an integer >= 1")
-    ckpt = load_checkpoint(model_path)
-    name = ckpt.model.name if hasattr(ckpt.model, "name") else Path(model_path).stem
+    check_size("first_seed", first_seed, 0, 2**31 - 1)
+    model = model_path if isinstance(model_path, SeqModel) else load_checkpoint(model_path).model
+    name = model.name if hasattr(model, "name") else Path(model_path).stem
     grid_h = np.repeat(heights, seeds)
-    grid_s = np.tile(np.arange(seeds), len(heights))
+    grid_s = np.tile(first_seed + np.arange(seeds), len(heights))
     jitter = np.stack([np.random.default_rng([int(s), 99]).uniform(-2.0, 2.0, 3) * [1, 1, 0] for s in grid_s])
     theta0 = start_pose(grid_h, jitter_mm=jitter)
     # A model can drive the slave loop unstable in a world: that run stops there, its letters fail,
@@ -177,7 +182,7 @@ def evaluate_model(
     while alive:
         try:
             got = run_autonomous(
-                ckpt.model.stepper(),
+                model.stepper(),
                 grid_h[alive],
                 duration_s,
                 theta0=theta0[alive],
@@ -201,7 +206,7 @@ def evaluate_model(
                 stacklevel=2,
             )
     trials = dict(zip(alive, got, strict=True))
-    lo, hi = theta_range(ckpt.model)
+    lo, hi = theta_range(model)
     scores = [
         _diverged_score(str(name), h, s, diverged[i], duration_s)
         if i in diverged

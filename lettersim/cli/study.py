@@ -22,6 +22,7 @@ from lettersim.studies.conditions import CONDITIONS, NOISES, answers_markdown, r
 from lettersim.studies.extrapolation import measure_extrapolation, wider_range_check
 from lettersim.studies.protocol import TRAINING_SEEDS, Protocol
 from lettersim.studies.recipes import CHECK_HEIGHTS_MM, check_recipe
+from lettersim.studies.selection import Selection
 from lettersim.studies.sweep import BACKENDS, SweepConfig, SweepInterrupted, run_sweep
 
 __all__ = ["STUDIES", "add_study"]
@@ -72,6 +73,7 @@ def _recipe_check(args: argparse.Namespace) -> int:
         protocol,
         args.data,
         progress=not args.json,
+        select=Selection(every=args.select_every) if args.select_every else None,
     )
     if args.json:
         print(json.dumps(result))
@@ -324,6 +326,12 @@ def add_study(top) -> None:
     p.add_argument("--eval-seeds", type=int, default=5)
     p.add_argument("--duration-s", type=float, default=45.0)
     p.add_argument("--device", choices=sorted(DEVICE_PRESETS), default="ideal", help="the hardware that writes")
+    p.add_argument(
+        "--select-every",
+        type=int,
+        default=0,
+        help="keep the weights every N updates and choose by rollouts at 10/40/70 mm (seeds from 1000); 0: the last",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_recipe_check)
     p = sub.add_parser("sweep", help=HELP["sweep"])

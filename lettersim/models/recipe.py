@@ -45,10 +45,14 @@ def train_and_save(
     input_noise: float | None = None,
     progress: bool = True,
     recipe: dict | None = None,
+    select=None,
 ) -> dict:
     """Train ``model`` (a name of ``MODELS``) on ``data``/demos_20ms, save ``out`` (+ ``.json``); return the summary.
 
     recipe: other ``TrainConfig`` fields to change (e.g. ``{"lr": 3e-3, "lr_schedule": "cosine"}``).
+    select: a ``Selection`` (``every``: updates between kept weights; ``choose(snapshots) -> (index, info)``
+    picks one of the kept ``(updates, model)`` pairs): the checkpoint holds the chosen weights and its
+    summary says which (``selected``); None keeps the last weights, as the paper does.
     """
     data, out = Path(data), Path(out)
     dataset_path = data / DATASET_NAME
@@ -62,7 +66,24 @@ def train_and_save(
     changes |= recipe or {}
     cfg = TrainConfig(**changes)
     extra = "".join(f" --{k.replace('_', '-')} {v}" for k, v in (recipe or {}).items())
-    history = fit(net, dataset, cfg, progress=progress)
+    snapshots: list[tuple[int, dict]] = []
+
+    def keep(updates: int, m) -> None:
+        snapshots.append((updates, {k: v.detach().clone() for k, v in m.state_dict().items()}))
+
+    every = select.every if select is not None else 0
+    history = fit(net, dataset, cfg, progress=progress, snapshot_every=every, on_snapshot=keep)
+    chosen = None
+    if select is not None:
+        candidates = []
+        for updates, state in snapshots:
+            m = build_model(model, seed=seed)
+            m.load_state_dict(state)
+            m.normaliser = net.normaliser
+            candidates.append((updates, m.eval()))
+        index, info = select.choose(candidates)
+        net.load_state_dict(snapshots[index][1])
+        chosen = {"rule": select.rule, "every": every, "updates": snapshots[index][0]} | info
     errors = evaluate(net, dataset, history.val_trials)
     summary = {
         "model": net.name,
@@ -86,6 +107,8 @@ def train_and_save(
         "machine": platform.processor() or platform.machine(),
         "cpu": cpu_model(),
     }
+    if chosen is not None:
+        summary["selected"] = chosen
     save_checkpoint(out, net, cfg, history, meta={"dataset": summary["dataset"], "command": summary["command"]})
     summary["lettersim_version"] = __version__
     atomic_write_text(out.with_suffix(".json"), json.dumps(summary, indent=1) + "\n")

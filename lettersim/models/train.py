@@ -343,13 +343,23 @@ class Trainer:
             self.pool.shutdown()
 
 
-def fit(model: SeqModel, dataset, cfg: TrainConfig = TrainConfig(), progress: bool = True) -> History:
+def fit(
+    model: SeqModel,
+    dataset,
+    cfg: TrainConfig = TrainConfig(),
+    progress: bool = True,
+    snapshot_every: int = 0,
+    on_snapshot=None,
+) -> History:
     """Train ``model`` on ``dataset`` (a ``lettersim.data.Dataset`` at the model period) in place.
 
     Fits the normaliser (eq. 8) on the training trials and sets ``model.normaliser``; holds out
     ``cfg.val_per_height`` trials per height; runs ``cfg.epochs`` mini-batch updates (one update
-    = one epoch, as in the paper). Returns the History of losses.
+    = one epoch, as in the paper). Returns the History of losses. With ``snapshot_every`` > 0,
+    ``on_snapshot(updates, model)`` is called after every that many updates (the last included),
+    e.g. to keep the weights for a choice by closed-loop rollouts; it does not change the training.
     """
+    check_size("snapshot_every", snapshot_every, 0, cfg.epochs)
     period = model.config.model_period_s
     if abs(dataset.period_s - period) > 1e-9:
         raise ValueError(f"the dataset is sampled every {dataset.period_s} s; {model.name} runs every {period} s")
@@ -378,6 +388,8 @@ def fit(model: SeqModel, dataset, cfg: TrainConfig = TrainConfig(), progress: bo
                     bar.set_postfix(val=f"{val_loss[-1]:.2e}", refresh=False)
                 trial, start = sample_windows(gen, len(train_idx), n_steps, cfg.batch_windows, cfg.window_len)
                 train_loss[e] = trainer.step(trial, start)
+                if snapshot_every and (e + 1) % snapshot_every == 0 and on_snapshot is not None:
+                    on_snapshot(e + 1, model)
             if len(val_idx):
                 val_epochs.append(cfg.epochs)
                 val_loss.append(trainer.loss(val_streams, *val_windows))

@@ -79,8 +79,9 @@ def seed_checkpoints(models: Sequence[str] = ("conv", "md", "plt"), seeds=TRAINI
     return out
 
 
-def _same_recipe(summary_path: Path, cfg: TrainConfig, dataset_sha: str, base: TrainConfig) -> bool:
-    """Whether the summary there shows a training with ``cfg`` on the dataset ``dataset_sha``.
+def _same_recipe(summary_path: Path, cfg: TrainConfig, dataset_sha: str, base: TrainConfig, select=None) -> bool:
+    """Whether the summary there shows a training with ``cfg`` on the dataset ``dataset_sha`` (and,
+    with ``select``, its weights chosen by that ``Selection``; without, the last weights kept).
 
     Summaries written before they recorded the whole ``train_config`` show epochs, seed and input
     noise only; they were trained with the model's recipe (``base``) otherwise.
@@ -90,6 +91,11 @@ def _same_recipe(summary_path: Path, cfg: TrainConfig, dataset_sha: str, base: T
     except (OSError, ValueError):
         return False
     if info.get("dataset", {}).get("npz_sha256") != dataset_sha:
+        return False
+    chosen = info.get("selected")
+    if (select is None) != (chosen is None):
+        return False
+    if select is not None and {k: chosen.get(k) for k in select.key()} != select.key():
         return False
     if "train_config" in info:
         return info["train_config"] == config_key(cfg)
@@ -125,8 +131,11 @@ def train_seeds(
     input_noise: float | None = None,
     progress: bool = True,
     recipe: dict | None = None,
+    select=None,
 ) -> list[dict]:
     """Train every model once per seed into ``out`` (default ``data/models/seeds/``); return the summaries.
+
+    select: a ``studies.selection.Selection`` to choose each training's weights by rollouts (None: the last).
 
     recipe: other ``TrainConfig`` fields to change (a candidate recipe). A checkpoint
     already there whose summary shows the same training configuration and dataset is kept (its
@@ -146,10 +155,12 @@ def train_seeds(
         path = seed_checkpoint(m, s, out)
         base = _base_config(m, s, epochs, input_noise)
         cfg = replace(base, **(recipe or {}))
-        if path.exists() and _same_recipe(path.with_suffix(".json"), cfg, sha, base):
+        if path.exists() and _same_recipe(path.with_suffix(".json"), cfg, sha, base, select):
             summaries.append(json.loads(path.with_suffix(".json").read_text()) | {"kept": True})
             continue
-        summaries.append(train_and_save(m, data, path, epochs, s, input_noise, progress=False, recipe=recipe))
+        summaries.append(
+            train_and_save(m, data, path, epochs, s, input_noise, progress=False, recipe=recipe, select=select)
+        )
     return summaries
 
 

@@ -28,6 +28,7 @@ from lettersim.metrics import SuccessRate, permutation_test, success_rate
 from lettersim.models import CLOCK_MODELS, TrainConfig
 from lettersim.paths import data_dir
 from lettersim.studies.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
+from lettersim.studies.selection import Selection
 
 __all__ = ["CHECK_HEIGHTS_MM", "MARGIN", "TARGET_S", "check_recipe", "load_checks", "recipe_samples", "recipe_tag"]
 
@@ -78,6 +79,7 @@ def check_recipe(
     shipped_seeds: str | Path | None = None,
     claims: str | Path | None = None,
     progress: bool = True,
+    select: Selection | None = None,
 ) -> dict:
     """Train ``recipe`` (TrainConfig changes; ``epochs`` updates) per seed, score it beside the shipped recipe.
 
@@ -87,10 +89,12 @@ def check_recipe(
     """
     TrainConfig(**(({"epochs": epochs} if epochs is not None else {}) | recipe))  # a bad recipe fails here, not later
     tag = recipe_tag(epochs, recipe)
+    if select is not None:  # the weights chosen by rollouts: not a TrainConfig change, so said in the tag
+        tag = f"select{select.every}" if tag == "shipped" else f"select{select.every}_{tag}"
     if any(m in CLOCK_MODELS for m in models):  # the clock is the model's, not the TrainConfig's: say it in the tag
         tag = "clock" if tag == "shipped" else f"clock_{tag}"
     folder = writable_dir(Path(out) / tag)
-    trained = train_seeds(models, seeds, folder, data, epochs, progress=progress, recipe=recipe)
+    trained = train_seeds(models, seeds, folder, data, epochs, progress=progress, recipe=recipe, select=select)
     cand = evaluate_seeds(seed_checkpoints(models, seeds, folder), protocol, folder / "_cache", progress)
     claims_path = Path(claims) if claims is not None else data_dir() / "results" / "claims.json"
     result = {
@@ -99,6 +103,8 @@ def check_recipe(
         "protocol": {"heights_mm": list(protocol.heights_mm), "eval_seeds": protocol.eval_seeds},
         "rule": f"reaches: pooled share >= shipped - {MARGIN:g} and, if lower, permutation p >= {ALPHA:g}; "
         f"fast: mean training <= {TARGET_S:g} s",
+        "selection": None if select is None else select.key() | {"rule": select.rule},
+        "per_seed_training_s": [s["wall_s"] for s in trained],
         "models": {},
     }
     for i, m in enumerate(models):
