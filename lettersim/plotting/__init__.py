@@ -9,6 +9,7 @@ from lettersim.plotting.autonomy import closed_loop_envelope, height_change, ink
 from lettersim.plotting.claims import claims_table, conditions_success, extrapolation, protocol_success
 from lettersim.plotting.common import channel_label
 from lettersim.plotting.explorer import ink_against_letter, period_panel, sweep_heatmap
+from lettersim.plotting.seeds import ink_in_time, loss_vs_success
 from lettersim.plotting.spectra import band_split_view, energy_bars, spectra
 from lettersim.plotting.successors import chunk_vs_truth, horizon_error
 from lettersim.plotting.sysid import md_bands, md_sweep, sysid_errors, sysid_fit, sysid_recording, sysid_residuals
@@ -34,6 +35,8 @@ from lettersim.plotting.world import (
 )
 
 __all__ = [
+    "ink_in_time",
+    "loss_vs_success",
     "band_split_view",
     "channel_label",
     "chunk_vs_truth",
