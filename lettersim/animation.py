@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 
 from lettersim._io import atomic_write
-from lettersim.params import INK_THRESHOLD_N
+from lettersim.params import INK_THRESHOLD_N, MODEL_PERIOD_S
 from lettersim.render import RenderError, _camera, _renderer
 from lettersim.sim import TouchPairWorld, device_to_joint
 
@@ -153,7 +153,7 @@ def render_run(run, *, duration_s: float | None = None, **kw) -> np.ndarray:
     Other keywords go to ``render_angles`` (fps, view, height, width)."""
     if hasattr(run, "slave") and hasattr(run, "ink_t_s"):  # autonomy.Trial: 20 ms logs, 1 kHz ink
         t = np.asarray(run.t_s)
-        period = float(t[1] - t[0]) if len(t) > 1 else 0.02
+        period = float(t[1] - t[0]) if len(t) > 1 else MODEL_PERIOD_S
         theta_s, theta_m, ink_t, ink_xy = np.asarray(run.slave)[:, :3], None, run.ink_t_s, run.ink_xy_mm
     elif hasattr(run, "theta_s") and hasattr(run, "pen_xy_mm"):  # data.Demo
         period, theta_s, theta_m = float(run.period_s), run.theta_s, run.theta_m

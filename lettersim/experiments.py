@@ -39,7 +39,7 @@ from lettersim.metrics import (
 from lettersim.models import SeqModel, fit, load_checkpoint
 from lettersim.operator.letters import LETTER_A
 from lettersim.operator.teleop import start_pose
-from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM, DeviceConfig, Gains, Timing
+from lettersim.params import MODEL_PERIOD_S, SUCCESS_F1, TRAINED_HEIGHTS_MM, DeviceConfig, Gains, Timing
 from lettersim.sim import SimulationDiverged
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
@@ -250,12 +250,12 @@ def score_trial(
     """The strict per-letter score, the older whole-run scores, writing force and strokes of one
     autonomous run; with the training range of the angles, the share of ticks outside it by more
     than 5 %."""
-    dt = float(trial.t_s[1] - trial.t_s[0]) if len(trial.t_s) > 1 else 0.02
+    dt = float(trial.t_s[1] - trial.t_s[0]) if len(trial.t_s) > 1 else MODEL_PERIOD_S
     run = score_run(trial.ink_xy_mm, trial.ink_t_s, trial.reference_strokes_mm, len(trial.t_s) * dt, criteria)
     whole, _ = registered_letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
     raw = letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
     edge = min(0.1, 0.25 * len(trial.t_s) * dt)
-    force = writing_force(trial.contact_force_n, dt, window_s=0.02, edge_s=edge)
+    force = writing_force(trial.contact_force_n, dt, window_s=MODEL_PERIOD_S, edge_s=edge)
     letters = tuple({k: d[k] for k in _LETTER_KEYS} for d in (v.to_dict() for v in run.letters))
     return TrialScore(
         model,
@@ -327,7 +327,7 @@ def _strokes(trial) -> int:
     ms = np.round(np.asarray(trial.ink_t_s) * 1e3).astype(int)
     f = np.zeros(int(round(trial.t_s[-1] * 1e3)) + 21 if len(trial.t_s) else 1)
     f[ms[ms < len(f)]] = np.asarray(trial.ink_force_n)[ms < len(f)]
-    return n_strokes(f, 1e-3, window_s=0.02)
+    return n_strokes(f, 1e-3, window_s=MODEL_PERIOD_S)
 
 
 def _outside(theta: np.ndarray, lo, hi) -> float:

@@ -25,7 +25,7 @@ from lettersim.data.windows import hold_index
 from lettersim.experiments import train_and_write
 from lettersim.models import MultiRateConfig, MultiRateLSTM, TrainConfig
 from lettersim.operator import LETTER_A
-from lettersim.params import MODEL_PERIOD_MS
+from lettersim.params import INTERPOLATED_MM, LONG_PERIOD_S, MODEL_PERIOD_MS
 from lettersim.sim import SimulationDiverged
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
@@ -34,7 +34,7 @@ __all__ = ["TryResult", "band_split_explorer", "period_settings_text", "sampling
 PERIOD_RANGE_MS = (20, 1000)  # the sliders' range [ms], in 20 ms steps
 PLT_PERIODS_MS = (400, 400, 20)  # Sec. IV-D-2: position (theta, dtheta) every 400 ms, force every 20 ms
 CONV_PERIODS_MS = (20, 20, 20)  # Sec. V-B: every input every 20 ms
-MD_CUTOFF_RAD_S = g_low_rad_s(0.4)  # eq. 10: pi / st_d with st_d = 400 ms: 7.85 rad/s
+MD_CUTOFF_RAD_S = g_low_rad_s(LONG_PERIOD_S)  # eq. 10: pi / st_d with st_d = 400 ms: 7.85 rad/s
 
 
 def band_split_explorer(demo, channel: str = "theta_s", joint: int = 0):
@@ -49,7 +49,9 @@ def band_split_explorer(demo, channel: str = "theta_s", joint: int = 0):
 
     x = np.asarray(getattr(demo, channel))[:, joint]
     t = demo.t_s
-    cutoff = w.FloatLogSlider(value=g_low_rad_s(0.4), base=10, min=-0.5, max=1.8, step=0.02, description="cut-off")
+    cutoff = w.FloatLogSlider(
+        value=g_low_rad_s(LONG_PERIOD_S), base=10, min=-0.5, max=1.8, step=0.02, description="cut-off"
+    )
     period = w.IntSlider(value=400, min=20, max=1000, step=20, description="period ms")
     label = w.Label()
     out = w.Output()
@@ -257,7 +259,7 @@ class TryResult:
     height_mm: float
 
 
-def train_and_try(dataset, heights_mm=(25.0, 55.0, 85.0), *, duration_s: float = 15.0, seed: int = 0):
+def train_and_try(dataset, heights_mm=INTERPOLATED_MM, *, duration_s: float = 15.0, seed: int = 0):
     """A panel: choose hold periods [ms], a paper height [mm] and epochs; train, then write alone.
 
     "Train and try" (or ``panel.run()``) trains a ``MultiRateLSTM`` with the chosen periods on

@@ -20,6 +20,7 @@ from lettersim.data import Dataset, MinMax
 from lettersim.data.windows import hold_index
 from lettersim.metrics import score_run
 from lettersim.operator.letters import LETTER_A
+from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
 
 __all__ = [
     "BANDS",
@@ -49,8 +50,8 @@ FEATURES = ("theta_s", "dtheta_s", "tau_res_s")  # the models' inputs: the slave
 HOLD_PERIOD_S = 0.1  # exercise 2: the period the notebook does not show (it shows 40 ms)
 TOL_MM = 2.0  # exercise 2: the strict letter score's distance to a stroke that still counts
 BANDS = ("below 1 mm", "1 to 2 mm", "above 2 mm")  # exercise 2's prediction
-STEP_S = 0.02  # exercise 3: candidate hold periods are multiples of the data's 20 ms
-MAX_HOLD_S = 0.4  # exercise 3: the longest period scanned (PLT's long period)
+STEP_S = MODEL_PERIOD_S  # exercise 3: candidate hold periods are multiples of the data's 20 ms
+MAX_HOLD_S = LONG_PERIOD_S  # exercise 3: the longest period scanned (PLT's long period)
 GUESS_MS = 40.0  # exercise 3: a prediction within this of the answer is right (two steps of 20 ms)
 UNSEEN_HEIGHT_MM = 25.0  # exercise 3: a height the models never see in training
 CHOICES_25 = ("all", "some", "none")  # exercise 3: how many of the trials pass the strict score
@@ -181,7 +182,7 @@ def check_hold_pen(prediction, pen_error_mm, period_s: float = HOLD_PERIOD_S) ->
     se = standard_error(ref)
     if not abs(mine.mean() - ref.mean()) <= N_SE * se + 1e-6:
         hint = "the RMS over the inked samples of |pen_xy_mm[hold_index(len(d), k)] - pen_xy_mm|, per trial"
-        for other in (0.04, 0.02 * round(period_s / 0.02 - 1), 0.02 * round(period_s / 0.02 + 1)):
+        for other in (0.04, STEP_S * round(period_s / STEP_S - 1), STEP_S * round(period_s / STEP_S + 1)):
             if other > 0 and abs(mine.mean() - held_pen_error_mm(other).mean()) <= N_SE * se:
                 hint = f"that is the error at {other * 1e3:g} ms; the question is {period_s * 1e3:g} ms"
                 break

@@ -18,6 +18,7 @@ from lettersim.control.filters import lowpass_coeffs
 from lettersim.course.shipped import demos, stack
 from lettersim.course.verdict import Verdict, not_done, prediction_verdict, standard_error
 from lettersim.data.preprocess import band_split, g_low_rad_s
+from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
 from lettersim.spectrum import psd
 
 __all__ = [
@@ -40,7 +41,7 @@ CHOICES = ("theta", "tau", "same")
 ST_D_S = 0.6  # exercise 1: the long period st_d [s] (notebook 04 uses 400 ms elsewhere)
 HOLD_CHANNEL, HOLD_JOINT = "tau_res_s", 1  # exercise 2: the slave's torque, joint 2
 ENERGY = 0.99  # exercise 2: the share of energy to keep below the Nyquist frequency
-STEP_S = 0.02  # exercise 2: candidate periods are multiples of the data's 20 ms
+STEP_S = MODEL_PERIOD_S  # exercise 2: candidate periods are multiples of the data's 20 ms
 N_SE = 2.0  # a tie: within this many standard errors over trials
 FLOOR = 1e-3  # a share within 0.1 percentage point of the library's is right whatever the spread
 
@@ -102,7 +103,7 @@ def check_glow_share(prediction, g_low, tau_share_below, st_d_s: float = ST_D_S)
             hint = "2 pi / st_d is the sampling frequency; the band split cuts at the Nyquist frequency, half of it"
         elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
             hint = "that is in Hz; the library's cut-offs are in rad/s"
-        elif abs(g - g_low_rad_s(0.4)) <= 1e-6:
+        elif abs(g - g_low_rad_s(LONG_PERIOD_S)) <= 1e-6:
             hint = "that is the cut-off for 400 ms; this exercise's st_d is another one"
         return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
     share = _as_array(tau_share_below)
@@ -220,7 +221,11 @@ def _band_inputs(period_s: float, duration_s: float = 4.0, seed: int = 0) -> np.
     return slow + fast + step + 0.01 * rng.standard_normal((len(t), 2))
 
 
-BAND_CASES = ((5.0, 0.02), (20.0, 0.02), (40.0, 0.001))  # (cut-off [rad/s], period [s]) the split is checked at
+BAND_CASES = (
+    (5.0, MODEL_PERIOD_S),
+    (20.0, MODEL_PERIOD_S),
+    (40.0, 0.001),
+)  # (cut-off [rad/s], period [s]) the split is checked at
 
 
 def reference_band_split(cutoff_rad_s: float, period_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -228,7 +233,7 @@ def reference_band_split(cutoff_rad_s: float, period_s: float) -> tuple[np.ndarr
     return band_split(_band_inputs(period_s), period_s, cutoff_rad_s, zero_phase=False)
 
 
-def band_split_beside(my_band_split, cutoff_rad_s: float = 5.0, period_s: float = 0.02):
+def band_split_beside(my_band_split, cutoff_rad_s: float = 5.0, period_s: float = MODEL_PERIOD_S):
     """Channel 1 of the check's signal, for the notebook's figure: (t_s (T,), the signal, the
     library's low band, the student's low band or None while it is not written or fails)."""
     x = _band_inputs(period_s)

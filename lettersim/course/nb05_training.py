@@ -23,6 +23,7 @@ from lettersim.models.md import MDConfig, MDModel
 from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM
 from lettersim.models.net import GROUPS, slave_master_arrays
 from lettersim.models.train import TrainConfig, Trainer, build_model, fit, split_trials, training_threads
+from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
 
 __all__ = [
     "HOLD_PERIODS_S",
@@ -60,7 +61,7 @@ def _arrays() -> tuple[np.ndarray, np.ndarray]:
 
 
 def _steps_of(periods_s: dict) -> tuple[int, ...]:
-    return tuple(int(round(periods_s[g] / 0.02)) for g in GROUPS)
+    return tuple(int(round(periods_s[g] / MODEL_PERIOD_S)) for g in GROUPS)
 
 
 def input_changes(model: MultiRateLSTM, trial: int = 0) -> dict[str, int]:
@@ -171,7 +172,7 @@ def low_theta_rms(long_period_s: float, mode: str) -> tuple[float, float]:
 
 def _growth(st_d_s: float) -> str:
     """Which error grows by the larger factor from 400 ms to ``st_d_s``: 'hold', 'interp' or 'same'."""
-    ratio = {m: _ideal_low_per_trial(st_d_s, m) / _ideal_low_per_trial(0.4, m) for m in ("hold", "interp")}
+    ratio = {m: _ideal_low_per_trial(st_d_s, m) / _ideal_low_per_trial(LONG_PERIOD_S, m) for m in ("hold", "interp")}
     diff = ratio["interp"] - ratio["hold"]
     if abs(diff.mean()) <= N_SE * standard_error(diff):
         return "same"
@@ -229,13 +230,13 @@ def check_md_period(model, g_low, n_low, theta_rms, grows_more, st_d_s: float = 
         ref, se = low_theta_rms(st_d_s, mode)
         if not abs(mine[mode] - ref) <= max(N_SE * se, 1e-3 * ref):
             hint = f"md.ideal_low(y, {mode!r}) at st_d = {st_d_s * 1e3:g} ms; RMS over trials, time and theta's columns"
-            if abs(mine[mode] - low_theta_rms(0.4, mode)[0]) <= 1e-3 * ref:
+            if abs(mine[mode] - low_theta_rms(LONG_PERIOD_S, mode)[0]) <= 1e-3 * ref:
                 hint = "that is the error at 400 ms; use your own MD"
             elif abs(mine[mode] - 1e3 * ref) <= 1e-3 * 1e3 * ref:
                 hint = "give it in rad, not mrad"
             return Verdict(False, f"not quite: your {mode} error is {mine[mode]:.4g} rad. Hint: {hint}", pts)
     outcome = _growth(st_d_s)
-    table = {m: (low_theta_rms(0.4, m)[0], low_theta_rms(st_d_s, m)[0]) for m in ("hold", "interp")}
+    table = {m: (low_theta_rms(LONG_PERIOD_S, m)[0], low_theta_rms(st_d_s, m)[0]) for m in ("hold", "interp")}
     lines = "; ".join(f"{m}: {1e3 * a:.1f} -> {1e3 * b:.1f} mrad (x {b / a:.2f})" for m, (a, b) in table.items())
     lines = (
         f"g_LOW = {right_g:.2f} rad/s, {right_n} RNN_LOW inputs per trial; from 400 ms to {st_d_s * 1e3:g} ms, {lines}"

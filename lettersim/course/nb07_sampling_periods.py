@@ -18,6 +18,7 @@ from lettersim.course.nb04_spectrum import FLOOR, N_SE, STEP_S, kept_share, per_
 from lettersim.course.shipped import demos, stack
 from lettersim.course.verdict import Verdict, compare_within_spread, not_done, standard_error
 from lettersim.data.preprocess import g_low_rad_s
+from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
 from lettersim.paths import data_path
 from lettersim.spectrum import suggest_period
 from lettersim.studies.sweep import SweepConfig, SweepGrid, load_sweep
@@ -49,7 +50,7 @@ CHANNELS = ("theta_s", "dtheta_s", "tau_res_s")  # the slave's angle, velocity, 
 ST_D_S = 0.3  # exercise 1: a long period st_d [s] the course shows nowhere else (the paper: 400 ms)
 ENERGY = 0.98  # exercise 2: the share of energy a hold must keep (the notebook shows 99 %)
 GROUPS = ("theta_s", "tau_res_s")  # exercise 2: the angle group and the torque group, one period each
-PLT_THETA_S = 0.4  # PLT's angle hold (Sec. IV-D-2), exercise 2's yardstick
+PLT_THETA_S = LONG_PERIOD_S  # PLT's angle hold (Sec. IV-D-2), exercise 2's yardstick
 MAX_HOLD_S = 1.0  # exercise 2: candidate holds are multiples of 20 ms up to 1 s (as spectrum.suggest_period)
 LIVE_HOLD_S = 1.0  # exercise 3: the theta hold set against CONV's 20 ms (the shipped sweep has 0.8 and 1.2 s)
 LIVE_MAX_EPOCHS = 300  # exercise 3: more updates would make grading slow
@@ -120,7 +121,7 @@ def check_glow_cutoff(least, g_low, shares, st_d_s: float = ST_D_S) -> Verdict:
             hint = "2 pi / st_d is the sampling frequency; the band split cuts at the Nyquist frequency, half of it"
         elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
             hint = "that is in Hz; the library's cut-offs are in rad/s"
-        elif any(abs(g - g_low_rad_s(t)) <= 1e-6 * g for t in (0.4, 0.6)):
+        elif any(abs(g - g_low_rad_s(t)) <= 1e-6 * g for t in (LONG_PERIOD_S, 0.6)):
             hint = "that is the cut-off of a period the course showed before; this exercise's st_d is another one"
         return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
     if not isinstance(shares, dict) or set(shares) != set(CHANNELS):
@@ -246,7 +247,7 @@ def live_outcome(grid: SweepGrid) -> tuple[float, set[str], np.ndarray, np.ndarr
     F1) from a small sweep's grid: "better"/"worse" beyond two standard errors, else "same";
     both readings near the line (within 5 % of it)."""
     thetas = np.round(np.asarray(grid.theta_periods_s, dtype=float), 6)
-    i_ref, i_new = int(np.argmin(np.abs(thetas - 0.02))), int(np.argmin(np.abs(thetas - LIVE_HOLD_S)))
+    i_ref, i_new = int(np.argmin(np.abs(thetas - MODEL_PERIOD_S))), int(np.argmin(np.abs(thetas - LIVE_HOLD_S)))
     ref, new = np.asarray(grid.f1_seeds, float)[i_ref, 0], np.asarray(grid.f1_seeds, float)[i_new, 0]
     diff = float(new.mean() - ref.mean())
     word = {"larger": "better", "smaller": "worse", "same": "same"}
@@ -259,9 +260,9 @@ def live_outcome(grid: SweepGrid) -> tuple[float, set[str], np.ndarray, np.ndarr
 def _config_problem(cfg) -> str | None:
     if not isinstance(cfg, SweepConfig):
         return f"small must be a lettersim.studies.sweep.SweepConfig, got {type(cfg).__name__}"
-    if sorted(np.round(cfg.theta_periods_s, 6)) != [0.02, LIVE_HOLD_S]:
+    if sorted(np.round(cfg.theta_periods_s, 6)) != [MODEL_PERIOD_S, LIVE_HOLD_S]:
         return f"theta_periods_s = {cfg.theta_periods_s}: give CONV's 20 ms and the hold the exercise asks for, in s"
-    if tuple(np.round(cfg.tau_periods_s, 6)) != (0.02,):
+    if tuple(np.round(cfg.tau_periods_s, 6)) != (MODEL_PERIOD_S,):
         return f"tau_periods_s = {cfg.tau_periods_s}: hold the torque 20 ms only, as CONV and PLT"
     if len(cfg.seeds) < 2:
         return f"seeds = {cfg.seeds}: the spread over seeds needs at least two"
@@ -297,7 +298,7 @@ def check_live_sweep(prediction, small, live_dir, f1_diff, longer_hold) -> Verdi
     except (FileNotFoundError, TypeError, ValueError):
         return not_done(f"run your sweep into live_dir ({live_dir!r} holds none)", pts)
     axes = (tuple(np.round(grid.theta_periods_s, 6)), tuple(np.round(grid.tau_periods_s, 6)))
-    if axes != (tuple(sorted(np.round(small.theta_periods_s, 6))), (0.02,)) or grid.f1_seeds.shape[2] != len(
+    if axes != (tuple(sorted(np.round(small.theta_periods_s, 6))), (MODEL_PERIOD_S,)) or grid.f1_seeds.shape[2] != len(
         small.seeds
     ):
         return Verdict(
@@ -357,7 +358,7 @@ def tied_with_best(grid: SweepGrid, n_se: float = N_SE) -> set[tuple[float, floa
     return out
 
 
-def breaking_period_ms(grid: SweepGrid, tau_period_s: float = 0.02, n_se: float = N_SE) -> float | None:
+def breaking_period_ms(grid: SweepGrid, tau_period_s: float = MODEL_PERIOD_S, n_se: float = N_SE) -> float | None:
     """The shortest theta period [ms] whose mean F1 over the seeds lies more than ``n_se`` standard
     errors below the 20 ms cell's (CONV), at ``tau_period_s``; None if none does (or a cell is missing)."""
     taus = np.asarray(grid.tau_periods_s, float)

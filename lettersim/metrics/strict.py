@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from lettersim.metrics.letter import Registration, point_to_segments_mm, register_letter, stroke_samples
-from lettersim.params import SUCCESS_F1
+from lettersim.params import LETTER_S, SUCCESS_F1
 
 __all__ = [
     "Criteria",
@@ -62,7 +62,7 @@ class Criteria:
     # 20 ms (wobble, hooks at the ends); a letter written twice 3 mm apart inks about 1.7x (the
     # crossbars overlap). 1.4 lies between, with a margin of about 20 % on either side.
     ink_ratio_max: float = 1.4
-    letter_s: float = 15.0  # one letter: one demonstration's length (Sec. V-A, 750 samples of 20 ms)
+    letter_s: float = LETTER_S  # one letter: one demonstration's length (Sec. V-A, 750 samples of 20 ms)
     bounds: Registration = field(default_factory=Registration)
 
     def __post_init__(self) -> None:

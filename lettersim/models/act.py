@@ -42,7 +42,7 @@ from lettersim.data.preprocess import MinMax
 from lettersim.data.windows import gather
 from lettersim.models.act_numpy import TransformerNumpy
 from lettersim.models.net import N_FEATURES, SeqModel, to_tensor, with_seed
-from lettersim.params import MODEL_PERIOD_S
+from lettersim.params import LETTER_S, MODEL_PERIOD_S
 
 __all__ = ["ACTConfig", "ACTModel", "ACTStepper", "ensemble_weights", "temporal_ensemble"]
 
@@ -67,7 +67,7 @@ class ACTConfig:
     # and validation must see the network the closed loop runs
     temporal_ensemble_coeff: float = 0.01  # ACT: m = 0.01 in w_i = exp(-m i) (LeRobot's note on ACT's value)
     clock_token: bool = True  # not in ACT: one more token, the time since the letter began (module doc, the sweep)
-    letter_s: float = 15.0  # the clock's scale: a demonstration is one 15 s letter (run_autonomous's letter_s)
+    letter_s: float = LETTER_S  # the clock's scale: a demonstration is one 15 s letter (run_autonomous's letter_s)
     from_last_sample: bool = True  # not in ACT: the chunk as a change from the slave's last sample (a linear
     # skip from it, identity at the start, plus the decoder's output), as relative actions in later ACT variants;
     # with input noise 0.1 (train_config_changes) five training seeds write 93 % at 10/40/70 mm (docs/act.md)

@@ -42,7 +42,7 @@ from lettersim.models.net import (
     with_clock,
     with_seed,
 )
-from lettersim.params import LETTER_S, MODEL_PERIOD_S
+from lettersim.params import LETTER_S, LONG_PERIOD_S, MODEL_PERIOD_S
 
 __all__ = ["MultiRateConfig", "MultiRateLSTM", "MultiRateStepper", "period_steps"]
 
@@ -51,9 +51,9 @@ __all__ = ["MultiRateConfig", "MultiRateLSTM", "MultiRateStepper", "period_steps
 class MultiRateConfig:
     """Hold periods of the three input groups and the network size. Defaults: the PLT model."""
 
-    theta_period_s: float = 0.4  # Sec. IV-D-2: "position information was updated every 400 msec"
-    dtheta_period_s: float = 0.4  # Sec. IV-D-2: velocity counted as position information (module doc)
-    tau_period_s: float = 0.02  # Sec. IV-D-2: "force information was updated every 20 msec"
+    theta_period_s: float = LONG_PERIOD_S  # Sec. IV-D-2: "position information was updated every 400 msec"
+    dtheta_period_s: float = LONG_PERIOD_S  # Sec. IV-D-2: velocity counted as position information (module doc)
+    tau_period_s: float = MODEL_PERIOD_S  # Sec. IV-D-2: "force information was updated every 20 msec"
     model_period_s: float = MODEL_PERIOD_S  # Sec. IV-A: the outputs infer the states 20 msec after the inputs
     hidden_size: int = 50  # Table III: 50 units per LSTM layer
     num_layers: int = 2  # Table III: two LSTM layers
@@ -75,7 +75,7 @@ class MultiRateConfig:
     @classmethod
     def conv(cls, **changes) -> MultiRateConfig:
         """The CONV model: every input group every model period (20 ms)."""
-        p = changes.pop("model_period_s", 0.02)
+        p = changes.pop("model_period_s", MODEL_PERIOD_S)
         return cls(theta_period_s=p, dtheta_period_s=p, tau_period_s=p, model_period_s=p, **changes)
 
     @property

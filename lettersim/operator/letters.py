@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lettersim.params import LETTER_S
+
 __all__ = ["LETTER_A", "Letter", "PHASES", "letter_a"]
 
 # phase kinds, in the order a letter uses them
@@ -25,7 +27,7 @@ class Letter:
     strokes_mm: np.ndarray
     write_s: tuple[float, ...]  # duration of each stroke [s]
     move_s: tuple[float, ...]  # pen-up move after each stroke (the last one returns home) [s]
-    duration_s: float = 15.0  # one letter, as in Sec. V-A (750 samples of 20 ms)
+    duration_s: float = LETTER_S  # one letter, as in Sec. V-A (750 samples of 20 ms)
     lift_s: float = 0.12  # a quick lift: a slow one lets the lagging slave drag a hook
     settle_s: float = 0.5
 

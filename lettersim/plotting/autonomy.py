@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from lettersim.params import SUCCESS_F1, TRAINED_HEIGHTS_MM
+from lettersim.params import MODEL_PERIOD_S, SUCCESS_F1, TRAINED_HEIGHTS_MM
 from lettersim.plotting.common import axes_or_new, check_joint, height_title, pen_shading, two_axes
 from lettersim.plotting.world import ink
 
@@ -169,7 +169,7 @@ def closed_loop_envelope(trial, demos, joint: int = 1, axes=None):
     if not demos:
         raise ValueError("demos is empty; expected at least one demonstration")
     t_trial = np.asarray(trial.t_s)
-    dt = float(t_trial[1] - t_trial[0]) if len(t_trial) > 1 else 0.02
+    dt = float(t_trial[1] - t_trial[0]) if len(t_trial) > 1 else MODEL_PERIOD_S
     for i, d in enumerate(demos):
         period = getattr(d, "period_s", None)
         if period is not None and abs(period - dt) > 1e-9:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from lettersim.params import LETTER_S
 from lettersim.plotting.common import axes_or_new
 from lettersim.plotting.world import ink
 
@@ -13,7 +14,7 @@ __all__ = ["ink_in_time", "loss_vs_success"]
 STROKES = ("1 left leg", "2 right leg", "3 crossbar")
 
 
-def ink_in_time(trial, score, letter: int = 0, letter_s: float = 15.0, ax=None, title: str | None = None):
+def ink_in_time(trial, score, letter: int = 0, letter_s: float = LETTER_S, ax=None, title: str | None = None):
     """One letter's ink coloured by when it was laid (dark: early), with its strokes' coverage.
 
     trial: a ``Trial`` (``ink_xy_mm``, ``ink_t_s``); score: its ``TrialScore`` (per-letter

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from lettersim.params import MODEL_PERIOD_S
 from lettersim.plotting.common import axes_or_new
 
 __all__ = ["chunk_vs_truth", "horizon_error"]
 
 
 def chunk_vs_truth(
-    t_s, truth, chunks_at: dict, period_s: float = 0.02, ylabel: str = "", ax=None, title: str | None = None
+    t_s, truth, chunks_at: dict, period_s: float = MODEL_PERIOD_S, ylabel: str = "", ax=None, title: str | None = None
 ):
     """The master's trace (t_s (T,), truth (T,)) and chunks drawn where they were made.
 

@@ -50,7 +50,7 @@ from lettersim.metrics import permutation_test, success_rate, teleop_report
 from lettersim.models import config_key
 from lettersim.models.recipe import DATASET_NAME
 from lettersim.operator.human import HumanConfig, human_config
-from lettersim.params import TRAINED_HEIGHTS_MM, TRUE_SLAVE
+from lettersim.params import INTERPOLATED_MM, MODEL_PERIOD_S, TRAINED_HEIGHTS_MM, TRUE_SLAVE
 from lettersim.studies.protocol import (
     TRAINING_SEEDS,
     Protocol,
@@ -84,7 +84,7 @@ CONDITIONS = {  # name: (device preset, operator preset); the operator watches t
     "touch-varied": ("touch", "varied"),
 }
 NOISES = (0.0, 0.3)  # the paper's plain recipe, and the shipped one's input noise (TrainConfig.input_noise)
-Q2_HEIGHTS_MM = (25.0, 55.0, 85.0)  # Sec. V-B's unlearned heights
+Q2_HEIGHTS_MM = INTERPOLATED_MM  # Sec. V-B's unlearned heights
 Q3_HEIGHTS_MM = tuple(float(h) for h in range(70, 101, 5))  # from the highest trained height to 100 mm
 RECORDS = "records"  # root/<condition>/noise<σ>/records/<model>_seed<k>.json: one training seed's record
 GOAL_HEIGHT_MM = 85.0  # the extrapolation goal: PLT's strict success there (the paper's extrapolation, Sec. V-B)
@@ -182,7 +182,7 @@ def condition_demos(
             pass
     ds = collect(heights_mm, trials, duration_s, seed=0, progress=progress, operator=human, device=spec["device"])
     lead = [float(np.max(teleop_report(d, TRUE_SLAVE).sync_free_rms_rad)) for d in ds]
-    short = Dataset(tuple(d.resample(0.02) for d in ds), ds.meta)
+    short = Dataset(tuple(d.resample(MODEL_PERIOD_S) for d in ds), ds.meta)
     short.save(folder / DATASET_NAME)
     atomic_write_text(folder / "lead.json", json.dumps({"sync_free_max_rad": lead}) + "\n")
     atomic_write_text(done, json.dumps(spec, indent=1) + "\n")  # last: the folder is whole once it is there

@@ -30,7 +30,7 @@ from lettersim.identified import identified_or_nominal
 from lettersim.metrics import teleop_report
 from lettersim.models.recipe import train_and_save
 from lettersim.operator import teleoperate
-from lettersim.params import PAPER_MASTER, PAPER_SLAVE, TRAINED_HEIGHTS_MM
+from lettersim.params import LONG_PERIOD_S, PAPER_MASTER, PAPER_SLAVE, TRAINED_HEIGHTS_MM
 from lettersim.paths import data_path
 from lettersim.sim import TouchPairWorld, effective_params, workspace
 from lettersim.studies.benchmark import measure_benchmark, verdicts
@@ -120,7 +120,7 @@ def _demonstrations(out: Path) -> dict:
     plotting.letters_overlay(ds, axes=axes)
     _save_figure(fig, out / "demonstrations.png")
     plt.close(fig)
-    g = g_low_rad_s(0.4)
+    g = g_low_rad_s(LONG_PERIOD_S)
     energy = {
         name: np.round(spectrum.energy_below(ds.stack(name), ds.period_s, g), 4).tolist()
         for name in ("theta_s", "dtheta_s", "tau_res_s")

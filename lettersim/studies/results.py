@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 
 from lettersim._io import atomic_write_text
-from lettersim.params import TRAINED_HEIGHTS_MM
+from lettersim.params import MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
 from lettersim.studies.benchmark import against_plt, benchmark_table
 
 __all__ = ["BEGIN", "END", "headline", "readme_mismatch", "readme_section", "update_readme"]
@@ -146,7 +146,7 @@ def _claim_lines(claims: dict) -> list[str]:
 
 def _sweep_lines(sw: dict) -> list[str]:
     taus = sw["tau_periods_s"]
-    j = taus.index(0.02) if 0.02 in taus else 0
+    j = taus.index(MODEL_PERIOD_S) if MODEL_PERIOD_S in taus else 0
     strict = sw.get("score") == "strict"
     means = " / ".join(
         f"{row[j]:.2f}" + (f" ({share[j]:.0%})" if strict else "")

@@ -16,7 +16,7 @@ import numpy as np
 
 from lettersim.checks import check_range, check_size
 from lettersim.experiments import evaluate_model
-from lettersim.params import TRAINED_HEIGHTS_MM
+from lettersim.params import LETTER_S, TRAINED_HEIGHTS_MM
 
 __all__ = ["FIRST_SELECTION_SEED", "Selection"]
 
@@ -29,7 +29,7 @@ class Selection:
 
     every: int = 200  # updates between kept weights: 10 candidates over the paper's 2000
     selection_seeds: int = 2  # evaluation seeds per trained height for the choice
-    duration_s: float = 15.0  # one letter per run
+    duration_s: float = LETTER_S  # one letter per run
     heights_mm: tuple = TRAINED_HEIGHTS_MM
     progress: bool = False
 

@@ -66,7 +66,7 @@ from lettersim.experiments import train_and_write
 from lettersim.identified import identified_or_nominal
 from lettersim.models import MultiRateConfig, MultiRateLSTM, TrainConfig, config_key
 from lettersim.models.recipe import DATASET_NAME
-from lettersim.params import MODEL_PERIOD_S, SUCCESS_F1
+from lettersim.params import INTERPOLATED_MM, LONG_PERIOD_S, MODEL_PERIOD_S, SUCCESS_F1
 from lettersim.paths import data_path
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
@@ -125,9 +125,13 @@ def _seeds(name: str, values) -> tuple[int, ...]:
 class SweepConfig:
     """The grid of hold periods, where each cell's model writes, and how long it trains."""
 
-    theta_periods_s: tuple[float, ...] = (0.02, 0.2, 0.4)  # theta (and dtheta) hold [s]: CONV's 20 ms .. PLT's 400 ms
-    tau_periods_s: tuple[float, ...] = (0.02, 0.1)  # tau_res hold [s]: Sec. IV-D-2 keeps force at 20 ms
-    heights_mm: tuple[float, ...] = (25.0, 55.0, 85.0)  # unlearned heights (trained: 10, 40, 70 mm)
+    theta_periods_s: tuple[float, ...] = (
+        MODEL_PERIOD_S,
+        0.2,
+        LONG_PERIOD_S,
+    )  # theta (and dtheta) hold [s]: CONV's 20 ms .. PLT's 400 ms
+    tau_periods_s: tuple[float, ...] = (MODEL_PERIOD_S, 0.1)  # tau_res hold [s]: Sec. IV-D-2 keeps force at 20 ms
+    heights_mm: tuple[float, ...] = INTERPOLATED_MM  # the unlearned heights
     epochs: int = 2000  # Sec. IV-C: 2000 mini-batch updates
     duration_s: float = 45.0  # three 15 s letters, as in experiments.evaluate_model
     seeds: tuple[int, ...] = (0,)  # one training run per seed: weights, validation split, batches, noise
