@@ -162,3 +162,16 @@ def test_batch_threads_stay_within_the_worlds_and_the_cpus(monkeypatch):
         assert 1 <= batch_threads(n) <= n
     monkeypatch.setattr(os, "getloadavg", lambda: (50.0, 50.0, 50.0))
     assert batch_threads(21) == 1  # every CPU busy with other work: one thread
+
+
+def test_mujoco_batch_still_has_the_private_step_the_world_uses():
+    """TouchPairWorld steps through mujoco.batch.Batch's C object (``_b.step``) and reports failures with
+    ``_check``: no public name skips the per-call checks. A MuJoCo release without them fails here."""
+    import mujoco
+
+    from lettersim.sim import TouchPairWorld
+
+    world = TouchPairWorld(n_worlds=1)
+    batch = mujoco.batch.Batch(world.model, 1, nthread=1, persistent=True)
+    assert callable(batch._b.step) and callable(batch._check)
+    assert batch._b.step(None, 1, 0) == 0  # a healthy step: no world failed

@@ -66,7 +66,7 @@ class ArmEstimator:
             check_cutoff(name, getattr(gains, name), dt)
         arms = _stack(params)
         self.params = arms
-        self._coeffs = _coefficients(arms)
+        self.coeffs = _coefficients(arms)  # friction and gravity per arm, eqs. 5-7 (read by control.fused)
         width = 3 * len(arms)
         self.tau_max = np.concatenate([p.tau_max_nm for p in arms])
         self.pd = PseudoDerivative(gains.g_pd_rad_s, dt, (n, width))
@@ -91,7 +91,7 @@ class ArmEstimator:
         tau_dis = self.dob.step(self.tau_cmd, dtheta)
         if self.rfob is not None:
             tau_dis = self.rfob.step(self.tau_cmd, dtheta)
-        tau_res = tau_dis - friction_gravity(theta, dtheta, self._coeffs)
+        tau_res = tau_dis - friction_gravity(theta, dtheta, self.coeffs)
         return ArmState(theta, dtheta, tau_res)
 
     def actuate(self, tau_ref: np.ndarray) -> np.ndarray:
@@ -194,7 +194,7 @@ class SlaveController:
         self.gains, self.timing, self.n = gains, timing, n
         self.j_nominal = slave.j if j_nominal is None else np.asarray(j_nominal, dtype=float)
         self.s = ArmEstimator(slave, gains, timing, n, self.j_nominal)
-        self._js2 = self.j_nominal / 2
+        self.js2 = self.j_nominal / 2  # J_n / 2, eq. 3's position gain factor (read by control.fused)
         self.steps = 0
 
     def reset(self, theta_s: np.ndarray, tau_s0: np.ndarray) -> None:
@@ -212,7 +212,7 @@ class SlaveController:
         """Eq. 3 with the master replaced by ``reference`` (N, 9) = (theta, dtheta, tau_res)."""
         g = self.gains
         pos = g.kp * (reference[:, :3] - ss.theta) + g.kd * (reference[:, 3:6] - ss.dtheta)
-        return self.s.actuate(self._js2 * pos - 0.5 * g.kf * (reference[:, 6:] + ss.tau_res))
+        return self.s.actuate(self.js2 * pos - 0.5 * g.kf * (reference[:, 6:] + ss.tau_res))
 
     def step(
         self, theta_s: np.ndarray, theta_ref: np.ndarray, dtheta_ref: np.ndarray, tau_ref: np.ndarray

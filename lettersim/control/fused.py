@@ -25,7 +25,7 @@ from functools import lru_cache
 import numpy as np
 
 from lettersim.control.bilateral import MAX_DTHETA_RAD_S, ArmState, SlaveController, _check_speed
-from lettersim.sim.world import MAX_SPEED_RAD_S, TouchPairWorld
+from lettersim.sim.world import MAX_SPEED_RAD_S, KernelView, TouchPairWorld
 
 try:
     import numba
@@ -217,63 +217,62 @@ class FusedSlaveLoop:
 
     def __init__(self, world: TouchPairWorld, ctl: SlaveController, theta_s: np.ndarray, tau_master: np.ndarray):
         est = ctl.s
-        if world._device_on:
+        kv = KernelView(world)
+        if not kv.device_ideal:
             raise ValueError(
                 "FusedSlaveLoop models the ideal device only; this world's device is not (see jit_enabled)"
             )
         if len(est.params) != 1:
             raise ValueError(f"FusedSlaveLoop runs one slave arm per world, the controller has {len(est.params)}")
         self.world, self.ctl = world, ctl
-        if world._hand_on:  # as step6 without a hand force: zero it once
-            world._ctrl[:, 6:] = 0.0
-            world._hand_on = False
+        kv.clear_hand()  # as step6 without a hand force
         s = np.zeros((world.n, N_STATE))
         s[:, TH : TH + 3] = theta_s
         s[:, PD_U : PD_U + 3], s[:, PD_Y : PD_Y + 3] = est.pd.u, est.pd.y
-        lpf = est.dob._lpf
+        lpf = est.dob.lpf
         s[:, DOB_U : DOB_U + 3], s[:, DOB_Y : DOB_Y + 3] = lpf.u, lpf.y
         s[:, TAU_DIS : TAU_DIS + 3] = est.dob.tau_dis
         rf = est.dob if est.rfob is None else est.rfob
-        s[:, RF_U : RF_U + 3], s[:, RF_Y : RF_Y + 3] = rf._lpf.u, rf._lpf.y
+        s[:, RF_U : RF_U + 3], s[:, RF_Y : RF_Y + 3] = rf.lpf.u, rf.lpf.y
         s[:, TAU_CMD : TAU_CMD + 3] = est.tau_cmd
         s[:, TAU_M : TAU_M + 3] = tau_master
         self.s, self.ref = s, s[:, REF:]
         p = np.zeros(N_PARAMS)
-        for k, f in ((P_PD, est.pd), (P_DOB, lpf), (P_RF, rf._lpf)):
+        for k, f in ((P_PD, est.pd), (P_DOB, lpf), (P_RF, rf.lpf)):
             p[k : k + 3] = f.b0, f.b1, f.a1
         g = ctl.gains
         p[P_KP], p[P_KD], p[P_HALF_KF] = g.kp, g.kd, 0.5 * g.kf
-        p[P_INV_RES], p[P_RES] = world._inv_res, world.encoder.resolution_rad
+        p[P_INV_RES], p[P_RES] = kv.inv_resolution, world.encoder.resolution_rad
         p[P_MAX_QVEL], p[P_MAX_DTHETA] = MAX_SPEED_RAD_S, MAX_DTHETA_RAD_S
         p[P_SHARED] = 1.0 if est.rfob is None else 0.0
-        p[P_JG_DOB : P_JG_DOB + 3], p[P_JG_RF : P_JG_RF + 3] = est.dob._jg, rf._jg
-        p[P_JS2 : P_JS2 + 3], p[P_FG : P_FG + 4] = ctl._js2, est._coeffs[0]
+        p[P_JG_DOB : P_JG_DOB + 3], p[P_JG_RF : P_JG_RF + 3] = est.dob.jg, rf.jg
+        p[P_JS2 : P_JS2 + 3], p[P_FG : P_FG + 4] = ctl.js2, est.coeffs[0]
         p[P_TAU_MAX : P_TAU_MAX + 3] = est.tau_max
-        p[P_HI : P_HI + 6], p[P_LO : P_LO + 6] = world._tau_hi, world._tau_lo
+        p[P_HI : P_HI + 6], p[P_LO : P_LO + 6] = kv.tau_hi, kv.tau_lo
         self.p = p
-        self.qs = np.asarray(world._qs, dtype=np.int64)
-        self._log = LOG if world._record_ink else 0
+        self.qs = np.asarray(kv.slave_qpos, dtype=np.int64)
+        self._log = LOG if kv.records_ink else 0
         self._dt = ctl.timing.control_period_s
         self._stepped = False  # a MuJoCo step waits for its speed check, log and encoder read
         self._post = POST | self._log
-        w = world
-        self._args = [w._qpos, w._qvel, w._ctrl, w._sensor, w._noise, 0, w._log_chunks[-1], 0, s, self.p, self.qs, 0]
+        self.kv = kv
+        self._args = [kv.qpos, kv.qvel, kv.ctrl, kv.sensordata, kv.noise, 0, kv.log_chunk, 0, s, self.p, self.qs, 0]
 
     def _run(self, flags: int) -> None:
-        w, args = self.world, self._args
+        kv, args = self.kv, self._args
         if self._stepped:
             flags |= self._post
             if self._log:
-                args[7] = w._log_slot()
-                args[6] = w._log_chunks[-1]
-            if w._noise_k >= w._noise.shape[1]:
-                w._draw_noise()
-                args[4] = w._noise
-            args[5] = w._noise_k
+                args[7] = kv.log_slot()
+                args[6] = kv.log_chunk
+            if kv.noise_k >= kv.noise.shape[1]:
+                kv.draw_noise()
+                args[4] = kv.noise
+            args[5] = kv.noise_k
         args[11] = flags
         code = _kernel(*args)
         if self._stepped:
-            w._noise_k += 1
+            kv.noise_k += 1
             self._stepped = False
         if flags & SENSE:
             self.ctl.steps += 1
@@ -283,11 +282,11 @@ class FusedSlaveLoop:
     def _raise(self, code: int) -> None:
         """The NumPy path's exception for what the kernel found."""
         if code == SIM_DIVERGED:
-            self.world._diverged()
+            self.kv.diverged()
         if code == CONTROL_DIVERGED:
             _check_speed(self.s[:, DTH : DTH + 3], self.ctl.gains, self.ctl.steps * self._dt, "slave")
         if code == BAD_COMMAND:
-            self.world._bad_command()
+            self.kv.bad_command()
 
     def sense(self, act: bool) -> None:
         """Finish the last step (speed check, pen log, encoders), then the slave's state; ``act``: and its command."""
@@ -305,10 +304,7 @@ class FusedSlaveLoop:
 
     def step(self) -> None:
         """MuJoCo's step of every world (``TouchPairWorld.step6`` after its checks)."""
-        w = self.world
-        if w._step_raw(None, 1, 0):  # the C call returns how many worlds failed
-            w._batch._check(None, 1)
-        w.steps += 1
+        self.kv.mj_step()
         self._stepped = True
 
     def finish(self) -> None:
@@ -317,8 +313,8 @@ class FusedSlaveLoop:
             self._run(0)
         est, s = self.ctl.s, self.s
         est.pd.u, est.pd.y = s[:, PD_U : PD_U + 3].copy(), s[:, PD_Y : PD_Y + 3].copy()
-        est.dob._lpf.u, est.dob._lpf.y = s[:, DOB_U : DOB_U + 3].copy(), s[:, DOB_Y : DOB_Y + 3].copy()
+        est.dob.lpf.u, est.dob.lpf.y = s[:, DOB_U : DOB_U + 3].copy(), s[:, DOB_Y : DOB_Y + 3].copy()
         est.dob.tau_dis = s[:, TAU_DIS : TAU_DIS + 3].copy()
         if est.rfob is not None:
-            est.rfob._lpf.u, est.rfob._lpf.y = s[:, RF_U : RF_U + 3].copy(), s[:, RF_Y : RF_Y + 3].copy()
+            est.rfob.lpf.u, est.rfob.lpf.y = s[:, RF_U : RF_U + 3].copy(), s[:, RF_Y : RF_Y + 3].copy()
         est.tau_cmd = s[:, TAU_CMD : TAU_CMD + 3].copy()

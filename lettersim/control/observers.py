@@ -70,20 +70,20 @@ class DisturbanceObserver:
         self.j_nominal = own if j_nominal is None else np.asarray(j_nominal, dtype=float)
         if self.j_nominal.shape != own.shape:
             raise ValueError(f"j_nominal must have shape {own.shape} in kg m^2, got {self.j_nominal.shape}")
-        self._jg = self.j_nominal * cutoff_rad_s  # J_n g, shape (3k,)
-        self._lpf = LowPass(cutoff_rad_s, period_s, (n, 3 * len(arms)))
+        self.jg = self.j_nominal * cutoff_rad_s  # J_n g, shape (3k,): the observer's gain (read by control.fused)
+        self.lpf = LowPass(cutoff_rad_s, period_s, (n, 3 * len(arms)))  # its low-pass state u, y (control.fused)
         self.tau_dis = np.zeros((n, 3 * len(arms)))
 
     def reset(self, tau_cmd0: np.ndarray, dtheta0: np.ndarray) -> None:
         """Start in steady state with the arm held by ``tau_cmd0`` at velocity ``dtheta0``."""
-        u0 = tau_cmd0 + self._jg * dtheta0
-        self._lpf.reset(u0)
-        self.tau_dis = u0 - self._jg * dtheta0
+        u0 = tau_cmd0 + self.jg * dtheta0
+        self.lpf.reset(u0)
+        self.tau_dis = u0 - self.jg * dtheta0
 
     def step(self, tau_cmd: np.ndarray, dtheta: np.ndarray) -> np.ndarray:
         """Feed the torque applied in the last period and the current velocity; return tau_dis_hat."""
-        jgd = self._jg * dtheta
-        self.tau_dis = self._lpf.step(tau_cmd + jgd) - jgd
+        jgd = self.jg * dtheta
+        self.tau_dis = self.lpf.step(tau_cmd + jgd) - jgd
         return self.tau_dis
 
 

@@ -37,7 +37,7 @@ from lettersim.sim.touch import (
     joint_to_device,
 )
 
-__all__ = ["Ink", "SimulationDiverged", "TouchPairWorld", "batch_threads"]
+__all__ = ["Ink", "KernelView", "SimulationDiverged", "TouchPairWorld", "batch_threads"]
 
 MAX_SPEED_RAD_S = 50.0  # far above anything a hand does with a Touch: beyond it, the sim diverged
 _NOISE_BLOCK = 1000  # encoder-noise samples drawn per world at a time
@@ -132,7 +132,10 @@ class TouchPairWorld:
         self._qpos, self._qvel, self._ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
         self._qfrc, self._mocap, self._time = b.bind("qfrc_applied"), b.bind("mocap_pos"), b.bind("time")
         self._sensor = b.bind("sensordata")
-        self._step_raw = b._b.step  # skip the Python wrapper's argument handling in the hot loop
+        # mujoco.batch.Batch.step(...) checks and converts its arguments on every call, which costs more than a
+        # 1 ms step of two small arms; its C method (``_b.step``, the same call without them) has no public
+        # name. tests/test_world.py fails if a MuJoCo release drops it.
+        self._step_raw = b._b.step
         self._qm = np.array([self.model.joint(f"master_j{j + 1}").qposadr[0] for j in range(3)])
         self._qs = np.array([self.model.joint(f"slave_j{j + 1}").qposadr[0] for j in range(3)])
         self._q6 = np.concatenate([self._qm, self._qs])
@@ -416,3 +419,69 @@ class TouchPairWorld:
         cx, cy = self.layout.paper_center
         tip = np.asarray(tip_world_m)
         return np.stack([-(tip[..., 1] - cy), tip[..., 0] - cx], axis=-1) * 1e3
+
+
+class KernelView:
+    """A ``TouchPairWorld``'s buffers and step hooks, for a compiled loop that steps it in place
+    (``control.fused``), as ``mujoco.rollout`` takes explicit state arrays.
+
+    Arrays are the world's own (writes go to MuJoCo): ``qpos``, ``qvel``, ``ctrl``, ``sensordata``
+    (N, ...) bound to the batch; ``noise`` (N, K, 6) the encoder noise block and ``noise_k`` the next
+    row of it; ``log_chunk`` the pen log's current chunk. Constants: ``slave_qpos`` (3,) the slave's
+    qpos addresses, ``inv_resolution`` (1 / encoder step, 0: none), ``tau_lo``, ``tau_hi`` (6,)
+    [N m], ``device_ideal``, ``records_ink``. Hooks do what ``step6`` does around MuJoCo's step.
+    """
+
+    def __init__(self, world: TouchPairWorld) -> None:
+        self._w = world
+        self.qpos, self.qvel, self.ctrl, self.sensordata = world._qpos, world._qvel, world._ctrl, world._sensor
+        self.slave_qpos = world._qs
+        self.inv_resolution = world._inv_res
+        self.tau_lo, self.tau_hi = world._tau_lo, world._tau_hi
+        self.device_ideal = not world._device_on
+        self.records_ink = world._record_ink
+
+    @property
+    def noise(self) -> np.ndarray:
+        return self._w._noise
+
+    @property
+    def noise_k(self) -> int:
+        return self._w._noise_k
+
+    @noise_k.setter
+    def noise_k(self, k: int) -> None:
+        self._w._noise_k = k
+
+    @property
+    def log_chunk(self) -> np.ndarray:
+        return self._w._log_chunks[-1]
+
+    def draw_noise(self) -> None:
+        """The next block of encoder noise (``noise`` replaced, ``noise_k`` = 0)."""
+        self._w._draw_noise()
+
+    def log_slot(self) -> int:
+        """This step's row of the pen log (a new ``log_chunk`` when the last is full)."""
+        return self._w._log_slot()
+
+    def clear_hand(self) -> None:
+        """Zero the hand force once, as ``step6`` does for a step without one."""
+        if self._w._hand_on:
+            self._w._ctrl[:, 6:] = 0.0
+            self._w._hand_on = False
+
+    def mj_step(self) -> None:
+        """MuJoCo's step of every world; ``mujoco.batch.SimulationError`` naming the worlds that failed."""
+        w = self._w
+        if w._step_raw(None, 1, 0):
+            w._batch._check(None, 1)
+        w.steps += 1
+
+    def diverged(self) -> None:
+        """Raise ``SimulationDiverged`` for the fastest world, as ``step6``'s speed check does."""
+        self._w._diverged()
+
+    def bad_command(self) -> None:
+        """Raise the ``ValueError`` of ``step6`` for a non-finite command."""
+        self._w._bad_command()
