@@ -39,7 +39,17 @@ from lettersim.control.filters import LowPass
 from lettersim.data.preprocess import MinMax, band_split
 from lettersim.data.windows import gather
 from lettersim.models.multirate import check_step_input
-from lettersim.models.net import N_FEATURES, CellNet, LSTMNet, SeqModel, to_float32, to_tensor, with_clock, with_seed
+from lettersim.models.net import (
+    N_FEATURES,
+    CellNet,
+    LSTMNet,
+    SeqModel,
+    check_net_config,
+    to_float32,
+    to_tensor,
+    with_clock,
+    with_seed,
+)
 from lettersim.params import LETTER_S, LONG_PERIOD_S, MODEL_PERIOD_S
 
 __all__ = ["COMBINE_MODES", "MDConfig", "MDModel", "MDStepper", "combine_low"]
@@ -61,12 +71,7 @@ class MDConfig:
     letter_s: float = LETTER_S  # the clock's scale [s]: one demonstration's letter
 
     def __post_init__(self) -> None:
-        if not isinstance(self.clock, bool):
-            raise ValueError(f"clock = {self.clock!r} must be True or False")
-        if not (isinstance(self.letter_s, int | float) and math.isfinite(self.letter_s) and self.letter_s > 0):
-            raise ValueError(f"letter_s = {self.letter_s!r} s is out of range; allowed: (0, inf) s")
-        if not (math.isfinite(self.model_period_s) and 1e-3 <= self.model_period_s <= 1.0):
-            raise ValueError(f"model_period_s = {self.model_period_s!r} s is out of range; allowed: [0.001, 1] s")
+        check_net_config(self.clock, self.letter_s, self.model_period_s)
         period_steps("long_period_s", self.long_period_s, self.model_period_s)
         g, nyquist = self.g_low_rad_s, math.pi / self.long_period_s
         if not (isinstance(g, int | float) and math.isfinite(g) and 0 < g <= nyquist * (1 + 1e-12)):

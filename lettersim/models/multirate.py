@@ -20,7 +20,6 @@ flows through them and they cost nothing per training step.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +35,7 @@ from lettersim.models.net import (
     CellNet,
     LSTMNet,
     SeqModel,
+    check_net_config,
     check_size,
     to_float32,
     to_tensor,
@@ -61,12 +61,7 @@ class MultiRateConfig:
     letter_s: float = LETTER_S  # the clock's scale [s]: one demonstration's letter
 
     def __post_init__(self) -> None:
-        if not isinstance(self.clock, bool):
-            raise ValueError(f"clock = {self.clock!r} must be True or False")
-        if not (isinstance(self.letter_s, int | float) and math.isfinite(self.letter_s) and self.letter_s > 0):
-            raise ValueError(f"letter_s = {self.letter_s!r} s is out of range; allowed: (0, inf) s")
-        if not (math.isfinite(self.model_period_s) and 1e-3 <= self.model_period_s <= 1.0):
-            raise ValueError(f"model_period_s = {self.model_period_s!r} s is out of range; allowed: [0.001, 1] s")
+        check_net_config(self.clock, self.letter_s, self.model_period_s)
         for name in ("theta_period_s", "dtheta_period_s", "tau_period_s"):
             period_steps(name, getattr(self, name), self.model_period_s)
         check_size("hidden_size", self.hidden_size, 1, 1024)

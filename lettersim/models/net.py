@@ -9,6 +9,8 @@ closed loop.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 from torch import nn
@@ -16,7 +18,16 @@ from torch import nn
 from lettersim.checks import check_size
 from lettersim.data.preprocess import MinMax
 
-__all__ = ["CellNet", "LSTMNet", "N_FEATURES", "SeqModel", "check_size", "slave_master_arrays", "with_clock"]
+__all__ = [
+    "CellNet",
+    "LSTMNet",
+    "N_FEATURES",
+    "SeqModel",
+    "check_net_config",
+    "check_size",
+    "slave_master_arrays",
+    "with_clock",
+]
 
 N_JOINTS = 3
 N_FEATURES = 3 * N_JOINTS  # theta, dtheta, tau for each joint
@@ -33,6 +44,16 @@ def slave_master_arrays(dataset) -> tuple[np.ndarray, np.ndarray]:
     x = np.concatenate([dataset.stack(n) for n in ("theta_s", "dtheta_s", "tau_res_s")], axis=-1)
     y = np.concatenate([dataset.stack(n) for n in ("theta_m", "dtheta_m", "tau_res_m")], axis=-1)
     return x, y
+
+
+def check_net_config(clock, letter_s, model_period_s) -> None:
+    """The fields every network config shares: ``ValueError`` naming the field and its allowed range."""
+    if not isinstance(clock, bool):
+        raise ValueError(f"clock = {clock!r} must be True or False")
+    if not (isinstance(letter_s, int | float) and math.isfinite(letter_s) and letter_s > 0):
+        raise ValueError(f"letter_s = {letter_s!r} s is out of range; allowed: (0, inf) s")
+    if not (isinstance(model_period_s, int | float) and math.isfinite(model_period_s) and 1e-3 <= model_period_s <= 1):
+        raise ValueError(f"model_period_s = {model_period_s!r} s is out of range; allowed: [0.001, 1] s")
 
 
 def with_clock(x: np.ndarray, step_s: float, letter_s: float, k0: int = 0) -> np.ndarray:
