@@ -92,3 +92,22 @@ def test_c6_verdicts():
 def test_a_claim_rejects_an_unknown_verdict():
     with pytest.raises(ValueError, match="verdict = 'maybe'; allowed"):
         Claim("C9", "x", "y", None, None, 0, 0, "maybe", "z")
+
+
+def test_claims_asked_of_other_models_put_them_in_conv_md_plt_s_places(monkeypatch):
+    from lettersim.studies import claims as claims_module
+
+    fake = result(
+        {"conv-t": {25.0: ALL}, "md-t": {}, "plt-t": {25.0: ALL, 55.0: ALL, 85.0: ALL}},
+        f1={"md-t": {h: [0.9] * 5 for h in HEIGHTS}, "conv-t": {h: [0.4] * 5 for h in HEIGHTS}},
+    )
+    monkeypatch.setattr(claims_module, "seed_checkpoints", lambda models, seeds, folder: {m: ["x"] * 5 for m in models})
+    monkeypatch.setattr(claims_module, "evaluate_seeds", lambda ckpts, protocol, cache, progress: fake)
+    got = claims_module.measure_model_claims(("conv-t", "md-t", "plt-t"))
+    assert got["models"] == {"conv": "conv-t", "md": "md-t", "plt": "plt-t"}
+    by_id = {c["id"]: c for c in got["claims"]}
+    assert by_id["C1"]["verdict"] == "not reproduced" and "25 mm" in by_id["C1"]["reason"]  # CONV-T writes at 25 mm
+    assert by_id["C2"]["value"] == pytest.approx(0.9)  # MD-T's F1, not MD's
+    assert by_id["C3"]["verdict"] == "reproduced"  # PLT-T writes at 25, 55, 85 mm and not at 100 mm
+    with pytest.raises(ValueError, match="give three"):
+        claims_module.measure_model_claims(("plt-t",))

@@ -17,7 +17,7 @@ from lettersim.cli.common import HELP, INTERRUPTED, add_recipe_flags, recipe_of
 from lettersim.models import MODELS
 from lettersim.params import DEVICE_PRESETS
 from lettersim.studies.benchmark import BENCHMARK_MODELS, benchmark_table, measure_benchmark, verdicts
-from lettersim.studies.claims import measure_claims
+from lettersim.studies.claims import measure_claims, measure_model_claims
 from lettersim.studies.conditions import CONDITIONS, NOISES, answers_markdown, records_status, run_conditions
 from lettersim.studies.extrapolation import measure_extrapolation, wider_range_check
 from lettersim.studies.protocol import TRAINING_SEEDS, Protocol
@@ -225,14 +225,18 @@ def _wider(args: argparse.Namespace, out: Path) -> int:
 def _claims(args: argparse.Namespace) -> int:
     out = Path(args.out)
     writable_dir(out.parent)
-    claims = measure_claims(args.fast, args.seeds_dir, cache=out.parent / f"{out.stem}_cache", progress=not args.json)
+    cache = out.parent / f"{out.stem}_cache"
+    if args.models is not None:
+        claims = measure_model_claims(args.models, args.seeds_dir, cache, args.fast, progress=not args.json)
+    else:
+        claims = measure_claims(args.fast, args.seeds_dir, cache=cache, progress=not args.json)
     atomic_write_text(out, json.dumps(claims, indent=1) + "\n")
     if args.json:
         print(json.dumps({"out": str(out), "verdicts": {c["id"]: c["verdict"] for c in claims["claims"]}}))
     else:
         for c in claims["claims"]:
             print(f"{c['id']} {c['verdict']}: {c['measured']}")
-        for line in claims["missing"]:
+        for line in claims.get("missing", []):
             print(line)
         print(f"wrote {out}")
     return 0
@@ -268,6 +272,13 @@ def add_study(top) -> None:
     p.add_argument("--out", default="results/claims.json", help="JSON file (a _cache folder goes beside it)")
     p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
     p.add_argument("--seeds-dir", default=None, help="training seeds (default: models/seeds/ in lettersim.data_dir())")
+    p.add_argument(
+        "--models",
+        nargs=3,
+        choices=list(MODELS),
+        default=None,
+        help="C1-C3 only, of three models in CONV's, MD's and PLT's places (e.g. conv-t md-t plt-t)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_claims)
     p = sub.add_parser("benchmark", help=HELP["benchmark"])

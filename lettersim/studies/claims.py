@@ -15,6 +15,7 @@ height change of every PLT training seed; C6 on the identification.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -25,7 +26,14 @@ from lettersim.experiments import height_change
 from lettersim.metrics import permutation_test, t_interval
 from lettersim.params import ABOVE_MM, INTERPOLATED_MM, LONG_PERIOD_S, PAPER_MASTER, PAPER_SLAVE
 from lettersim.paths import data_path
-from lettersim.studies.protocol import FAST_PROTOCOL, TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints
+from lettersim.studies.protocol import (
+    FAST_PROTOCOL,
+    TRAINING_SEEDS,
+    Protocol,
+    ProtocolResult,
+    evaluate_seeds,
+    seed_checkpoints,
+)
 from lettersim.studies.verdicts import FAILS_HI, P_SIGNIFICANT, WRITES_LO, WRITES_RATE, fails, writes
 from lettersim.sysid import run_sysid
 
@@ -37,6 +45,8 @@ __all__ = [
     "claim_c4",
     "claim_c5",
     "claim_c6",
+    "measure_claims",
+    "measure_model_claims",
 ]
 
 SCARCELY = 0.1  # C5: a torque change under 10 % of the writing torque is "scarcely"
@@ -236,6 +246,33 @@ def claim_c6(identified: list[dict]) -> Claim:
         f"every value within {TABLE_II_LIKE:.0%} of Table II: {'yes' if ok else 'no'}; the simulated arms are built "
         "with Table II's values, so this checks the identification, not the device (interval: min-max over seeds)",
     )
+
+
+def measure_model_claims(
+    models: Sequence[str], seeds_dir=None, cache=None, fast: bool = False, progress: bool = False
+) -> dict:
+    """C1-C3 asked of other models in CONV's, MD's and PLT's places (``models``: three names of
+    ``MODELS`` in that order, e.g. the clock variants ``conv-t md-t plt-t``), by the same rules under
+    the same protocol; returns {"models": {paper name: model}, "claims": [...], "protocol": ...}."""
+    if len(models) != 3:
+        raise ValueError(f"models = {list(models)}: give three, in the places of CONV, MD and PLT")
+    places = dict(zip(("conv", "md", "plt"), models, strict=True))
+    ckpts = seed_checkpoints(tuple(models), TRAINING_SEEDS, seeds_dir)
+    protocol = Protocol(**FAST_PROTOCOL) if fast else Protocol()
+    got = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress)
+    asked = ProtocolResult(
+        protocol,
+        {p: got.checkpoints[m] for p, m in places.items()},
+        {p: got.letters[m] for p, m in places.items()},
+        {p: got.diverged.get(m) for p, m in places.items()},
+    )
+    claims = [claim_c1(asked), claim_c2(asked), claim_c3(asked)]
+    return {
+        "fast": bool(fast),
+        "models": places,
+        "claims": [c.to_dict() for c in claims],
+        "protocol": got.to_dict(),
+    }
 
 
 def measure_claims(fast: bool = False, seeds_dir=None, cache=None, progress: bool = False) -> dict:
