@@ -1,0 +1,44 @@
+"""The goal's figures per candidate: pooled from per-seed counts, the goal's thresholds, the table."""
+
+import json
+
+import pytest
+
+from lettersim.studies.every_seed import goal_rows, goal_table
+
+
+def _protocol(tmp_path, per_height):
+    """per_height[h]: successes per training seed, of 15 letters each."""
+    models = {
+        "plt": {
+            f"{h:g}": {"per_training_seed": [{"successes": s, "n": 15} for s in succ]} for h, succ in per_height.items()
+        }
+    }
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps({"protocol": {}, "models": models}))
+    return path
+
+
+def test_every_seed_at_the_trained_heights_and_between_meets_the_goal(tmp_path):
+    good = {10: [15] * 5, 40: [15] * 5, 70: [14] * 5, 25: [13] * 5, 55: [13] * 5, 85: [0] * 5}
+    (row,) = goal_rows(_protocol(tmp_path, good), "x")
+    assert row["trained"].successes == 220 and row["trained"].n == 225
+    assert row["seeds"] == pytest.approx([44 / 45] * 5)
+    assert row["met"] and row["at"][25.0].rate == pytest.approx(65 / 75)
+    assert "| x | PLT | 98% [" in goal_table([row]) and "**met**" in goal_table([row])
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {25: [12] * 5},  # 80 % at 25 mm: below 85 %
+        {10: [15, 15, 15, 15, 0], 40: [15, 15, 15, 15, 15]},  # one seed at 10 mm fails: that seed 67 % ... pooled 93 %
+        {10: [8] * 5, 40: [15] * 5},  # 84 % pooled at the trained heights
+    ],
+)
+def test_each_threshold_can_fail_the_goal(tmp_path, change):
+    per = {10: [15] * 5, 40: [15] * 5, 70: [15] * 5, 25: [14] * 5, 55: [14] * 5} | change
+    if change.get(10) == [15, 15, 15, 15, 0]:
+        per[40] = [15, 15, 15, 15, 3]  # seed 4: 18/45 = 40 % < 60 %, pooled 93 % with lower bound 89 %
+    (row,) = goal_rows(_protocol(tmp_path, per), "x")
+    assert not row["met"]
