@@ -42,3 +42,30 @@ def test_each_threshold_can_fail_the_goal(tmp_path, change):
         per[40] = [15, 15, 15, 15, 3]  # seed 4: 18/45 = 40 % < 60 %, pooled 93 % with lower bound 89 %
     (row,) = goal_rows(_protocol(tmp_path, per), "x")
     assert not row["met"]
+
+
+def test_the_page_s_tables_are_the_shipped_results():
+    from pathlib import Path
+
+    from lettersim.paths import data_dir
+    from lettersim.studies.every_seed import update_page
+
+    page = Path(__file__).resolve().parent.parent / "docs" / "every_seed.md"
+    assert update_page(page, data_dir(), write=False) is None, "run python tools/every_seed_tables.py"
+
+
+def test_a_changed_result_shows_on_the_page(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    from lettersim.paths import data_dir
+    from lettersim.studies.every_seed import update_page
+
+    root = tmp_path / "data"
+    shutil.copytree(data_dir() / "results", root / "results", ignore=shutil.ignore_patterns("conditions"))
+    claims = json.loads((root / "results" / "claims.json").read_text())
+    claims["protocol"]["models"]["plt"]["10"]["per_training_seed"][1]["successes"] = 15  # the failing seed 1 writes
+    (root / "results" / "claims.json").write_text(json.dumps(claims))
+    page = tmp_path / "page.md"
+    shutil.copy(Path(__file__).resolve().parent.parent / "docs" / "every_seed.md", page)
+    assert update_page(page, root) is not None and "100% / 33% / 7%" in page.read_text()

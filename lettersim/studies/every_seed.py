@@ -12,10 +12,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from lettersim._io import atomic_write_text
 from lettersim.metrics import success_rate
 from lettersim.params import TRAINED_HEIGHTS_MM
+from lettersim.studies.recipes import load_checks
 
-__all__ = ["BETWEEN_MM", "GOAL", "goal_rows", "goal_table"]
+__all__ = ["BETWEEN_MM", "GOAL", "checks_table", "goal_rows", "goal_table", "page_tables", "update_page"]
 
 BETWEEN_MM = (25.0, 55.0)
 GOAL = {"trained": 0.90, "trained_lo": 0.85, "every_seed": 0.60, "between": 0.85, "at_85": 0.80}
@@ -68,3 +70,69 @@ def goal_table(rows: list[dict]) -> str:
             + f" | {met} |"
         )
     return "\n".join(lines)
+
+
+def checks_table(checks: list[dict]) -> str:
+    """Every recipe check (``recipes.load_checks``) as Markdown rows: its tag, each model's pooled
+    share at 10-70 mm with its interval and per seed, the permutation p against the shipped recipe's
+    seeds, the mean training time and the verdict of the recipe check's rule."""
+    lines = [
+        "| candidate (tag) | model | 10-70 mm pooled | per training seed | p | training [s] | recipe rule |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for c in checks:
+        for model, r in c["models"].items():
+            a = r["candidate"]
+            seeds = " / ".join(f"{s:.0%}" for s in a["per_training_seed"])
+            verdict = "reaches" if r["reaches"] else "does not reach"
+            lines.append(
+                f"| `{c['tag']}` | {model.upper()} | {a['rate']:.0%} [{a['wilson95'][0]:.0%}, {a['wilson95'][1]:.0%}] "
+                f"of {a['n']} | {seeds} | {r['p']:.2f} | {r['mean_training_s']:.0f} | {verdict} |"
+            )
+    return "\n".join(lines)
+
+
+# the candidates measured under the whole protocol, and where their results live (under data_dir())
+PROTOCOL_FILES = (
+    ("shipped (the paper's nine inputs)", ("results", "claims.json")),
+    ("clock (tenth input: the time in the letter)", ("results", "every_seed", "clock_protocol.json")),
+)
+CHECK_FOLDERS = (("results", "recipes"), ("results", "every_seed", "checks"))
+MARKERS = {
+    "goal": ("<!-- goal:begin -->", "<!-- goal:end -->"),
+    "checks": ("<!-- checks:begin -->", "<!-- checks:end -->"),
+}
+
+
+def page_tables(root: Path) -> dict[str, str]:
+    """The two generated tables of docs/every_seed.md from the results under ``root`` (a data folder)."""
+    rows = [
+        r
+        for label, parts in PROTOCOL_FILES
+        if root.joinpath(*parts).exists()
+        for r in goal_rows(root.joinpath(*parts), label)
+    ]
+    checks = []
+    for parts in CHECK_FOLDERS:
+        folder = root.joinpath(*parts)
+        if folder.is_dir() and any(folder.glob("*.json")):
+            checks += load_checks(folder)
+    return {"goal": goal_table(rows), "checks": checks_table(checks)}
+
+
+def update_page(page: Path, root: Path, write: bool = True) -> str | None:
+    """Put the tables between their markers in ``page``; None if it was current, else what differed."""
+    text = page.read_text()
+    new = text
+    for name, table in page_tables(root).items():
+        begin, end = MARKERS[name]
+        if new.count(begin) != 1 or new.count(end) != 1:
+            raise ValueError(f"{page} needs one {begin} ... {end} pair")
+        before, rest = new.split(begin)
+        _, after = rest.split(end)
+        new = before + begin + "\n" + table + "\n" + end + after
+    if new == text:
+        return None
+    if write:
+        atomic_write_text(page, new)
+    return f"{page}: its tables differ from the results under {root}"
