@@ -13,7 +13,7 @@ from lettersim.data.demo import Demo
 from lettersim.identified import identified_or_nominal
 from lettersim.metrics import letter_score, writing_force
 from lettersim.operator.human import HUMAN_PRESETS, HumanConfig, human_config
-from lettersim.operator.teleop import teleoperate
+from lettersim.operator.teleop import Disturbance, teleoperate
 from lettersim.params import TRAINED_HEIGHTS_MM, DeviceConfig, Gains, Timing, as_device
 
 __all__ = ["collect", "PAPER_HEIGHTS_MM"]
@@ -46,6 +46,7 @@ def collect(
     progress: bool = True,
     operator: str | HumanConfig = "today",
     device: DeviceConfig | str = DeviceConfig(),
+    disturbance: Disturbance | None = None,
 ) -> Dataset:
     """All trials at once, batched (trial k of height h is world k of one batch); 1 kHz.
 
@@ -55,6 +56,8 @@ def collect(
     ``HumanConfig``; the sidecar records its name and every field.
     ``device``: the simulated hardware (``DeviceConfig`` or a preset's name); a non-ideal one
     is recorded in the metadata (the ideal leaves it as before, so shipped data stay as they are).
+    ``disturbance``: torques pushed onto the slave while the person writes (DART; ``operator.Disturbance``),
+    recorded in the metadata; None, the paper's clean demonstrations.
     """
     human = human_config(operator)
     device = as_device(device)
@@ -76,6 +79,7 @@ def collect(
         progress=progress,
         human=human,
         device=device,
+        disturbance=disturbance,
     )
     demos = [_with_scores(d) for d in demos]
     meta = {
@@ -89,6 +93,8 @@ def collect(
         "control_params": {"master": master.as_dict(), "slave": slave.as_dict()},
         "operator": {"preset": _preset_name(human), "config": asdict(human)},
     }
+    if disturbance is not None:
+        meta["disturbance"] = asdict(disturbance)
     if not device.ideal:
         meta["device"] = {k: list(v) if isinstance(v, tuple) else v for k, v in device.__dict__.items()}
     return Dataset(tuple(demos), meta)

@@ -202,3 +202,31 @@ def test_a_pause_longer_than_its_clip_and_an_unknown_preset_are_clear_errors():
         HumanConfig(pause_mean_s=0.4, pause_max_s=0.3)
     with pytest.raises(ValueError, match=r"'sloppy'.*\['today', 'varied'\]"):
         human_config("sloppy")
+
+
+def test_a_disturbance_pushes_the_slave_and_the_person_corrects_by_the_same_model():
+    from lettersim.operator import Disturbance, teleoperate
+
+    kw = {"seed": 3, "progress": False}
+    clean = teleoperate([40.0], 2.0, trial_ids=[5], **kw)[0]
+    zero = teleoperate([40.0], 2.0, trial_ids=[5], disturbance=Disturbance((0.0, 0.0, 0.0)), **kw)[0]
+    np.testing.assert_array_equal(zero.theta_s, clean.theta_s)  # a push of 0 N m is no push
+    pushed = teleoperate([40.0], 2.0, trial_ids=[5], disturbance=Disturbance((0.03, 0.03, 0.03)), **kw)[0]
+    moved = np.abs(pushed.theta_s - clean.theta_s).max()
+    assert 1e-3 < moved < 0.2  # rad: the slave is pushed off the clean path, and the loop holds it
+    # the master moves too (the push is reflected and the operator answers it), not only the slave
+    assert np.abs(pushed.theta_m - clean.theta_m).max() > 1e-4
+    # a trial's push is its own: the same alone as beside another trial
+    pair = teleoperate([40.0, 70.0], 2.0, trial_ids=[5, 6], disturbance=Disturbance((0.03, 0.03, 0.03)), **kw)
+    np.testing.assert_array_equal(pair[0].theta_s, pushed.theta_s)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"std_nm": (0.1, 0.1)}, "three torques"), ({"std_nm": (0.1, -1, 0)}, "three torques"), ({"hold_s": 0}, "hold_s")],
+)
+def test_a_bad_disturbance_is_a_clear_error(kwargs, match):
+    from lettersim.operator import Disturbance
+
+    with pytest.raises(ValueError, match=match):
+        Disturbance(**kwargs)

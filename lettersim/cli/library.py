@@ -19,7 +19,7 @@ from lettersim.experiments import evaluate_model, score_files, summarise
 from lettersim.identified import default_path
 from lettersim.models import MODELS
 from lettersim.models.recipe import train_and_save
-from lettersim.operator import HUMAN_PRESETS
+from lettersim.operator import HUMAN_PRESETS, Disturbance
 from lettersim.operator.human import CONTACT_BY, human_config
 from lettersim.params import DEVICE_PRESETS, INTERPOLATED_MM, TRAINED_HEIGHTS_MM
 from lettersim.paths import data_dir, data_path
@@ -59,6 +59,11 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _collect(args: argparse.Namespace) -> int:
+    disturbance = None
+    if args.push_nm is not None:
+        disturbance = Disturbance((args.push_nm,) * 3, args.push_hold_s, args.seed)
+    elif args.push_hold_s != Disturbance().hold_s:
+        raise ValueError("--push-hold-s goes with --push-nm")
     out = writable_dir(args.out if args.out is not None else data_dir() / "demos")  # before the simulation
     t0 = time.perf_counter()
     ds = collect(
@@ -69,6 +74,7 @@ def _collect(args: argparse.Namespace) -> int:
         progress=not args.json,
         operator=replace(human_config(args.operator), contact_by=args.contact_by),
         device=args.device,
+        disturbance=disturbance,
     )
     elapsed = time.perf_counter() - t0
     written = [str(p) for p in ds.save(out / "demos_1ms")]
@@ -309,6 +315,15 @@ def add_collect(sub) -> None:
     )
     p.add_argument(
         "--device", choices=sorted(DEVICE_PRESETS), default="ideal", help="the simulated hardware (default: ideal)"
+    )
+    p.add_argument(
+        "--push-nm",
+        type=float,
+        default=None,
+        help="DART: push the slave's joints with Gaussian torques of this std [N m] while the person writes",
+    )
+    p.add_argument(
+        "--push-hold-s", type=float, default=Disturbance().hold_s, help="DART: each push lasts this long [s]"
     )
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
     p.set_defaults(func=_collect)

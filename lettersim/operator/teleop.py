@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 from tqdm.auto import tqdm
 
@@ -26,7 +29,7 @@ from lettersim.sim.kinematics import inverse_kinematics
 from lettersim.sim.touch import PairLayout
 from lettersim.sim.world import TouchPairWorld
 
-__all__ = ["START_ABOVE_MM", "Teleop", "start_pose", "teleoperate"]
+__all__ = ["START_ABOVE_MM", "Disturbance", "Teleop", "start_pose", "teleoperate"]
 
 START_ABOVE_MM = 15.0  # the stylus starts this far above the paper, over the first stroke
 
@@ -42,6 +45,48 @@ def start_pose(heights_mm, letter: Letter = LETTER_A, above_mm: float = START_AB
     if jitter_mm is not None:
         tip += np.asarray(jitter_mm, dtype=float) * 1e-3
     return inverse_kinematics(tip, TRUE_SLAVE)
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """A torque pushed onto the slave's joints while the person writes (DART, Laskey et al., CoRL 2017).
+
+    The demonstrations then hold the person's corrections from states off the clean path: the
+    bilateral law reflects the push to the master, the operator feels it there and sees the pen
+    wander, and corrects as it always does (its model is not changed). Piecewise constant: a fresh
+    Gaussian torque per joint every ``hold_s``, one stream per trial (``seed`` and the trial's id),
+    so a trial's push is the same in any batch. Not in the paper: its demonstrations are clean.
+    """
+
+    std_nm: tuple = (0.015, 0.015, 0.015)  # per slave joint [N m]: about a tenth of the writing torque
+    hold_s: float = 0.2  # each push lasts this long [s]
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        std = tuple(float(v) for v in self.std_nm) if isinstance(self.std_nm, tuple | list) else ()
+        if len(std) != 3 or not all(math.isfinite(v) and 0 <= v <= 1 for v in std):
+            raise ValueError(f"std_nm = {self.std_nm!r}: give three torques in [0, 1] N m, one per slave joint")
+        check_range("hold_s", self.hold_s, 1e-3, 15.0, "s")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed = {self.seed!r} must be a whole number >= 0")
+        object.__setattr__(self, "std_nm", std)
+
+
+class _Pushes:
+    """The disturbance's torques (N, 3) [N m] step by step: one generator per trial."""
+
+    def __init__(self, d: Disturbance, trial_ids, dt_s: float) -> None:
+        self.std = np.asarray(d.std_nm)
+        self.every = max(1, int(round(d.hold_s / dt_s)))
+        self.rngs = [np.random.default_rng([d.seed, int(t), 7]) for t in trial_ids]
+        self.k = 0
+        self.now = np.zeros((len(self.rngs), 3))
+
+    def next(self) -> np.ndarray:
+        if self.k % self.every == 0:
+            self.now = np.stack([r.normal(0.0, 1.0, 3) for r in self.rngs]) * self.std
+        self.k += 1
+        return self.now
 
 
 class Teleop:
@@ -63,8 +108,10 @@ class Teleop:
         human: HumanConfig | str = HumanConfig(),
         letter: Letter = LETTER_A,
         device: DeviceConfig | str = DeviceConfig(),
+        disturbance: Disturbance | None = None,
     ) -> None:
-        """``human``: the operator, a ``HumanConfig`` or a preset's name (``HUMAN_PRESETS``)."""
+        """``human``: the operator, a ``HumanConfig`` or a preset's name (``HUMAN_PRESETS``);
+        ``disturbance``: torques pushed onto the slave while it writes (None: the paper's clean demonstrations)."""
         human = human_config(human)
         heights = np.atleast_1d(np.asarray(heights_mm, dtype=float))
         n = len(heights)
@@ -102,6 +149,7 @@ class Teleop:
         self._base_s = np.asarray(w.layout.slave_base)
         self.heights, self.seed, self.trial_ids, self.gains = heights, seed, trial_ids, gains
         self.dt = timing.control_period_s
+        self.pushes = None if disturbance is None else _Pushes(disturbance, trial_ids, self.dt)
 
     def step(self):
         """One control period for all worlds; returns (tau_cmd (N, 6), both arms' state, hand force)."""
@@ -112,7 +160,12 @@ class Teleop:
         f = self.operator.force(
             w.time_s, sensor[:, 4:7] - self._base_m, sensor[:, 7:10], sensor[:, 1:4] - self._base_s, ink
         )
-        w.step6(tau, f)
+        if self.pushes is None:
+            w.step6(tau, f)
+        else:  # the recorded command stays the controller's: the push comes from outside
+            pushed = tau.copy()
+            pushed[:, 3:] += self.pushes.next()
+            w.step6(pushed, f)
         self._theta = w.encoders()
         return tau, st, f
 
