@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from lettersim.paths import data_path
-from lettersim.studies.results import BEGIN, END, headline, readme_mismatch, readme_section, update_readme
+from lettersim.studies.results import BEGIN, END, headline, load_results, readme_mismatch, readme_section, update_readme
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = data_path("results", "headline.json")
@@ -138,3 +138,18 @@ def test_the_shipped_benchmark_is_a_full_run_of_five_models_and_a_changed_figure
     (tmp_path / "benchmark.json").write_text(json.dumps(bench))
     problem = readme_mismatch(ROOT / "README.md", tmp_path / "headline.json", SWEEP)
     assert problem is not None and "| ACT | 12% [" in problem
+
+
+def test_the_every_seed_line_comes_from_the_clock_s_protocol_file(tmp_path):
+    for name in ("headline.json", "claims.json", "benchmark.json"):
+        shutil.copy(SHIPPED.with_name(name), tmp_path / name)
+    per = {"10": [15] * 5, "40": [15] * 5, "70": [12] * 5, "25": [6] * 5, "55": [15, 15, 15, 15, 0], "85": [3] * 5}
+    models = {"plt-t": {h: {"per_training_seed": [{"successes": k, "n": 15} for k in v]} for h, v in per.items()}}
+    (tmp_path / "every_seed").mkdir()
+    (tmp_path / "every_seed" / "clock_protocol.json").write_text(json.dumps({"protocol": {}, "models": models}))
+    text = readme_section(*load_results(tmp_path / "headline.json", SWEEP))
+    line = next(x for x in text.splitlines() if x.startswith("Every training seed"))
+    # trained: (15 + 15 + 12) x 5 = 210 of 225; the worst seed 42/45; between: 30/75 and 60/75; 85 mm: 15/75
+    assert "the trained heights give 93% [" in line and "(every seed >= 93%)" in line
+    assert "between them 40% / 80% at 25 / 55 mm" in line and "20% at 85 mm" in line
+    assert "against PLT's 34% [28%, 40%] (seeds 0%-100%)" in line  # the shipped claims' PLT

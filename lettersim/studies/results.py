@@ -15,8 +15,9 @@ from pathlib import Path
 from lettersim._io import atomic_write_text
 from lettersim.params import MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
 from lettersim.studies.benchmark import against_plt, benchmark_table
+from lettersim.studies.every_seed import BETWEEN_MM, goal_rows
 
-__all__ = ["BEGIN", "END", "headline", "readme_mismatch", "readme_section", "update_readme"]
+__all__ = ["BEGIN", "END", "headline", "load_results", "readme_mismatch", "readme_section", "update_readme"]
 
 BEGIN = "<!-- results:begin (made by tools/readme_results.py from data/results/headline.json; do not edit) -->"
 END = "<!-- results:end -->"
@@ -71,8 +72,31 @@ ONE_SEED = (
 )
 
 
+def _every_seed_line(rows: list[dict]) -> str:
+    """One sentence from ``every_seed.goal_rows`` of the shipped PLT and the clock's PLT-T."""
+    by = {r["model"]: r for r in rows}
+    plt, clock = by["plt"], by["plt-t"]
+    between = " / ".join(f"{clock['at'][h].rate:.0%}" for h in BETWEEN_MM)
+    return (
+        "Every training seed (`docs/every_seed.md`): with the time since the letter began as a tenth input "
+        f"(PLT-T, a departure from the paper's nine inputs) the trained heights give {_pct(clock['trained'])} "
+        f"(every seed >= {min(clock['seeds']):.0%}) against PLT's {_pct(plt['trained'])} (seeds "
+        f"{min(plt['seeds']):.0%}-{max(plt['seeds']):.0%}); between them {between} at "
+        f"{' / '.join(f'{h:g}' for h in BETWEEN_MM)} mm, short of the goal's 85 %; "
+        f"{clock['at'][85.0].rate:.0%} at 85 mm."
+    )
+
+
+def _pct(r) -> str:
+    return f"{r.rate:.0%} [{r.lo:.0%}, {r.hi:.0%}]"
+
+
 def readme_section(
-    head: dict, sweep_summary: dict | None = None, claims: dict | None = None, bench: dict | None = None
+    head: dict,
+    sweep_summary: dict | None = None,
+    claims: dict | None = None,
+    bench: dict | None = None,
+    every_seed: list[dict] | None = None,
 ) -> str:
     """The README's results section (Markdown, between the markers); with ``claims`` (``claims.json``),
     the paper's claims under the protocol first, then with ``bench`` (``benchmark.json``) the
@@ -103,7 +127,8 @@ def readme_section(
     first = [*(_claim_lines(claims) if claims is not None else []), *(_bench_lines(bench) if bench is not None else [])]
     if first:  # over training seeds: one seed's tables are one draw, so they stay in reproduce's table.md
         sweep = ["", *_sweep_lines(sweep_summary)] if sweep_summary is not None else []
-        lines = [*first, *sweep, "", ONE_SEED]
+        seeds = ["", _every_seed_line(every_seed)] if every_seed else []
+        lines = [*first, *seeds, *sweep, "", ONE_SEED]
     return "\n".join(lines)
 
 
@@ -172,16 +197,21 @@ def _split(text: str) -> tuple[str, str, str]:
     return before, middle, after
 
 
-def _load(headline_path: Path, sweep_summary_path: Path | None) -> tuple[dict, dict | None, dict | None, dict | None]:
+def load_results(headline_path: Path, sweep_summary_path: Path | None) -> tuple:
     """The headline, the sweep's summary, the claims and the benchmark (``claims.json``, ``benchmark.json``
-    beside the headline), those that are there."""
+    beside the headline) and the every-seed rows (``every_seed/clock_protocol.json`` beside it, with the
+    claims), those that are there."""
     head = json.loads(Path(headline_path).read_text())
     sweep = None
     if sweep_summary_path is not None and Path(sweep_summary_path).exists():
         sweep = json.loads(Path(sweep_summary_path).read_text())
     beside = [Path(headline_path).with_name(n) for n in ("claims.json", "benchmark.json")]
     claims, bench = (json.loads(p.read_text()) if p.exists() else None for p in beside)
-    return head, sweep, claims, bench
+    clock = Path(headline_path).with_name("every_seed") / "clock_protocol.json"
+    rows = None
+    if claims is not None and clock.exists():
+        rows = goal_rows(beside[0], "shipped") + goal_rows(clock, "clock")
+    return head, sweep, claims, bench, rows
 
 
 def update_readme(readme: str | Path, headline_path: str | Path, sweep_summary_path: str | Path | None = None) -> bool:
@@ -189,7 +219,7 @@ def update_readme(readme: str | Path, headline_path: str | Path, sweep_summary_p
     readme = Path(readme)
     text = readme.read_text()
     before, middle, after = _split(text)
-    new = "\n" + readme_section(*_load(Path(headline_path), sweep_summary_path)) + "\n"
+    new = "\n" + readme_section(*load_results(Path(headline_path), sweep_summary_path)) + "\n"
     if new == middle:
         return False
     atomic_write_text(readme, before + BEGIN + new + END + after)
@@ -201,7 +231,7 @@ def readme_mismatch(
 ) -> str | None:
     """None if the README's results section is what the files give; else the first differing line."""
     _, middle, _ = _split(Path(readme).read_text())
-    want = readme_section(*_load(Path(headline_path), sweep_summary_path)).splitlines()
+    want = readme_section(*load_results(Path(headline_path), sweep_summary_path)).splitlines()
     have = middle.strip("\n").splitlines()
     for i, (a, b) in enumerate(zip(have, want, strict=False)):
         if a != b:
