@@ -11,7 +11,7 @@ import lettersim as ls
 from lettersim.__main__ import main
 from lettersim.course import NOT_DONE, STUB, course_notebooks, exercises, grade_notebook, score, student_version
 from lettersim.course import nb02_bilateral as checks
-from lettersim.course.notebooks import NOTEBOOKS_DIR, _restore_grade_cells
+from lettersim.course.notebooks import NOTEBOOKS_DIR, _graded_copy
 from lettersim.operator import teleoperate
 
 NB02 = NOTEBOOKS_DIR / "02_bilateral_control.ipynb"
@@ -74,13 +74,15 @@ def test_a_student_cannot_edit_a_check_away():
     nb = student_version(solution)
     for e in exercises(nb):
         nb.cells[e["cell"]].source = "2.0"  # would claim the points without a check
-    assert _restore_grade_cells(nb, solution) == 4
-    assert [nb.cells[e["cell"]].source for e in exercises(nb)] == [
+    copy, flagged, _ = _graded_copy(nb, solution)
+    assert [copy.cells[e["cell"]].source for e in exercises(copy)] == [
         solution.cells[e["cell"]].source for e in exercises(solution)
     ]
+    assert len(flagged) == 4
     del nb.cells[exercises(nb)[0]["cell"]]
-    with pytest.raises(ValueError, match="lacks the check cells"):
-        _restore_grade_cells(nb, solution)
+    copy, flagged, _ = _graded_copy(nb, solution)
+    assert [e["id"] for e in exercises(copy)] == list(checks.POINTS)  # the deleted check is put back
+    assert flagged[-1] == {"cell": None, "why": "check 'softer_dob' missing: the instructor's put back"}
 
 
 def test_score_reads_each_check_cells_number():
@@ -285,7 +287,7 @@ def test_dob_step_beside_draws_the_students_estimate_or_none():
 
 def test_the_grader_does_not_run_interactive_widgets(tmp_path):
     """A widget cell is skipped while grading (executing widgets headless can hang) and kept as it was."""
-    nb = nbformat.v4.new_notebook()
+    nb = nbformat.v4.new_notebook(metadata={"lettersim": {"id": "widgets"}})
     nb.cells = [
         nbformat.v4.new_code_cell("# NBVAL_IGNORE_OUTPUT\nwidgets.train_and_try(undefined_dataset)"),
         nbformat.v4.new_code_cell("1 / 0  # not a widget: it runs, and fails"),
@@ -293,7 +295,7 @@ def test_the_grader_does_not_run_interactive_widgets(tmp_path):
     path = tmp_path / "w.ipynb"
     nbformat.write(nb, path)
     executed = tmp_path / "w.graded.ipynb"
-    assert grade_notebook(path, save_executed=executed)["error"] is None
+    assert grade_notebook(path, source=path, save_executed=executed)["error"] is None
     cells = nbformat.read(executed, as_version=4).cells
     assert cells[0].source.endswith("widgets.train_and_try(undefined_dataset)") and not cells[0].outputs  # no NameError
     assert [o.ename for o in cells[1].outputs if o.output_type == "error"] == ["ZeroDivisionError"]  # it ran

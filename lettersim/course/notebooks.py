@@ -9,14 +9,19 @@ A course notebook is a solution notebook with nbgrader's cell metadata (``nbgrad
   and end with ``verdict.points``, which nbgrader's ``determine_grade`` reads as the grade
   (an error in the cell: 0 points).
 
-No gradebook database is needed: ``student_version`` runs nbgrader's ``ClearSolutions``,
-``ClearOutput`` and ``LockCells``; ``grade_notebook`` restores the grade cells from the
-solution notebook (a student cannot edit a check away), executes the notebook with nbgrader's
-``Execute`` and scores every grade cell with ``nbgrader.utils.determine_grade``.
+Each course notebook carries an id in its metadata (``metadata.lettersim.id``), which the
+student version keeps. No gradebook database is needed: ``student_version`` runs nbgrader's
+``ClearSolutions``, ``ClearOutput`` and ``LockCells``; ``grade_notebook`` finds the solution
+notebook by that id (never by file name), puts its check cells in place of the student's and
+grades no other cell (a student cannot edit a check away, nor add one), executes the notebook
+with nbgrader's ``Execute`` and scores every check cell with ``nbgrader.utils.determine_grade``.
 """
 
 from __future__ import annotations
 
+import functools
+import json
+import math
 import re
 import time
 from pathlib import Path
@@ -25,10 +30,14 @@ import nbformat
 
 __all__ = [
     "STUB",
+    "NotGradable",
     "course_notebooks",
     "exercises",
     "grade_notebook",
+    "notebook_id",
+    "read_notebook",
     "score",
+    "solution_notebooks",
     "student_version",
     "write_student_versions",
 ]
@@ -38,6 +47,7 @@ STUB = "pass  # YOUR CODE HERE"  # what a solution region becomes in the student
 # (the kernel idle, the client waiting for its reply: jupyter/nbclient#312, seen here on 04 and 07)
 WIDGET_CALL = re.compile(r"\b(widgets\.\w+|band_split_explorer)\(")
 SKIPPED_WIDGET = "pass  # an interactive widget: the grader does not run it"
+TIMEOUT = "CellTimeoutError"  # the error nbgrader's Execute records for a cell that ran out of time
 NOTEBOOKS_DIR = Path(__file__).resolve().parents[2] / "notebooks"  # the checkout's solution notebooks
 
 
@@ -84,30 +94,161 @@ def write_student_versions(out: str | Path, notebooks=None) -> list[Path]:
         nb = nbformat.read(path, as_version=4)
         if not exercises(nb):
             raise ValueError(f"{path} has no graded exercises (nbgrader grade cells)")
+        if notebook_id(nb) is None:
+            raise ValueError(f"{path} has no notebook id (metadata.lettersim.id): its submissions could not be graded")
         nbformat.write(student_version(nb), out / path.name)
         written.append(out / path.name)
     return written
 
 
-def _restore_grade_cells(nb, source) -> int:
-    """Put the solution notebook's grade cells back into ``nb`` (matched by grade_id); return how many."""
-    checks = {_nbgrader(c)["grade_id"]: c for c in source.cells if _nbgrader(c).get("grade")}
-    restored = 0
+def notebook_id(nb) -> str | None:
+    """The course notebook's id (``metadata.lettersim.id``, e.g. "02_bilateral_control"), or None."""
+    meta = nb.get("metadata", {}).get("lettersim", {})
+    nid = meta.get("id") if isinstance(meta, dict) else None
+    return nid if isinstance(nid, str) and nid else None
+
+
+def solution_notebooks(source: str | Path | None = None) -> dict[str, Path]:
+    """{notebook id: solution notebook}: the course's (``notebooks/``), or ``source``'s (a solution
+    notebook, or a folder of them). A solution notebook without an id is an error."""
+    if source is None:
+        paths = course_notebooks()
+    else:
+        source = Path(source)
+        if not source.exists():
+            raise ValueError(f"--source {source}: no such file or folder")
+        paths = course_notebooks(source) if source.is_dir() else [source]
+    found: dict[str, Path] = {}
+    for path in paths:
+        nid = notebook_id(read_notebook(path))
+        if nid is None:
+            raise ValueError(f"{path}: no notebook id (metadata.lettersim.id): the grader cannot match submissions")
+        if nid in found:
+            raise ValueError(f"{path} and {found[nid]} share the notebook id {nid!r}")
+        found[nid] = path
+    return found
+
+
+class NotGradable(ValueError):
+    """A file the grader refuses; ``reason`` says why in one line (the message adds the path)."""
+
+    def __init__(self, path: str | Path, reason: str):
+        super().__init__(f"{path}: {reason}")
+        self.reason = reason
+
+
+def read_notebook(path: str | Path):
+    """Read a notebook (version 4), or raise ``NotGradable`` saying in one line why it is not one."""
+    path = Path(path)
+    text = path.read_text(errors="replace")
+    try:
+        raw = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise NotGradable(path, f"not a notebook: broken JSON ({err})") from None
+    if not isinstance(raw, dict) or not isinstance(raw.get("cells"), list) or "nbformat" not in raw:
+        raise NotGradable(path, "not a notebook: JSON without nbformat and a list of cells")
+    try:
+        return nbformat.reads(text, as_version=4)
+    except Exception as err:  # nbformat's own refusal (a version it cannot convert, a bad cell)
+        why = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise NotGradable(path, f"not a notebook ({why})") from None
+
+
+CHECK_LIKE = re.compile(r"checks\.check_\w+\s*\(|\bVerdict\s*\(|\.points\b|print\(\s*f?[\"']correct\b")
+
+
+def _is_check_like(cell) -> bool:
+    """A cell that would pass for a check: grade metadata, or code that calls a check or prints a verdict."""
+    return bool(_nbgrader(cell).get("grade")) or (cell.cell_type == "code" and bool(CHECK_LIKE.search(cell.source)))
+
+
+def _graded_copy(nb, source) -> tuple[object, list[dict], list[int | None]]:
+    """The notebook to execute: ``nb`` (a submission) with the check cells of ``source`` (its
+    solution notebook) in place of the student's, and no other cell graded.
+
+    Each of the solution's check cells takes the place of the submission's cell with its grade_id
+    (the one with its cell id first), or, when the student deleted it, goes in after the cell that
+    precedes it in the solution (at the end if that cell is gone too). Every other cell that has
+    grade metadata or looks like a check (calls ``checks.check_...``, makes a ``Verdict``, reads
+    ``.points``, prints "correct") and is not one of the solution's own cells is kept but never
+    graded. Returns (the copy, the flagged cells: [{"cell": index in the submission or None, "why"}],
+    each cell's index in the submission or None for a check put back).
+    """
+    nb = nbformat.from_dict(nb)  # a deep copy
+    checks = {_nbgrader(c)["grade_id"]: (k, c) for k, c in enumerate(source.cells) if _nbgrader(c).get("grade")}
+    given = {c.source for c in source.cells} | {c.source for c in student_version(source).cells}
+    origin: list[int | None] = list(range(len(nb.cells)))  # each cell's index in the submission
+    flagged: list[dict] = []
+    placed: dict[str, int] = {}  # grade_id -> the submission's cell that the solution's check replaces
+    for gid, (_, check) in checks.items():
+        same = [i for i, c in enumerate(nb.cells) if _nbgrader(c).get("grade") and _nbgrader(c).get("grade_id") == gid]
+        if same:
+            placed[gid] = next((i for i in same if nb.cells[i].get("id") == check.get("id")), same[0])
     for i, cell in enumerate(nb.cells):
         gid = _nbgrader(cell).get("grade_id")
-        if gid in checks and _nbgrader(cell).get("grade"):
-            nb.cells[i] = nbformat.from_dict(checks[gid])
-            restored += 1
-    missing = set(checks) - {_nbgrader(c).get("grade_id") for c in nb.cells}
-    if missing:
-        raise ValueError(f"the notebook lacks the check cells {sorted(missing)}: start again from the student version")
-    return restored
+        if placed.get(gid) == i:
+            check = checks[gid][1]
+            if cell.source != check.source:
+                flagged.append({"cell": i, "why": f"check {gid!r} edited: graded with the instructor's check"})
+            nb.cells[i] = nbformat.from_dict(check)
+        elif _nbgrader(cell).get("grade"):
+            flagged.append({"cell": i, "why": f"a cell with grade metadata (grade_id {gid!r}) added: not graded"})
+            cell.metadata.nbgrader["grade"] = False
+            cell.metadata.nbgrader.pop("points", None)
+        elif _is_check_like(cell) and cell.source not in given:
+            flagged.append({"cell": i, "why": "a cell that looks like a check added or edited: not graded"})
+    for gid, (k, check) in checks.items():
+        if gid in placed:
+            continue
+        before = source.cells[k - 1].get("id") if k else None
+        after = [j + 1 for j, c in enumerate(nb.cells) if before is not None and c.get("id") == before]
+        at = after[0] if after else len(nb.cells)
+        nb.cells.insert(at, nbformat.from_dict(check))
+        origin.insert(at, None)
+        flagged.append({"cell": None, "why": f"check {gid!r} missing: the instructor's put back"})
+    return nb, flagged, origin
 
 
-def _stdout(cell) -> str:
-    text = "".join(o.get("text", "") for o in cell.outputs if o.output_type == "stream" and o.name == "stdout")
-    errors = [f"{o.ename}: {o.evalue}" for o in cell.outputs if o.output_type == "error"]
-    return (text.strip() + (" " if text.strip() and errors else "") + "; ".join(errors)).strip()
+def _errors(nb, origin: list[int | None]) -> list[dict]:
+    """The exception each cell raised while grading, one per cell (a timeout over the interrupt it
+    caused): [{"cell" (index in the submission), "type", "message", "check", "at" (index here)}]."""
+    out = []
+    for i, cell in enumerate(nb.cells):
+        raised = [o for o in cell.get("outputs", []) if o.output_type == "error"]
+        if raised:
+            o = next((o for o in raised if o.ename == TIMEOUT), raised[0])
+            check = bool(_nbgrader(cell).get("grade"))
+            out.append({"cell": origin[i], "type": o.ename, "message": str(o.evalue), "check": check, "at": i})
+    return out
+
+
+def _describe(error: dict) -> str:
+    where = "a restored check cell" if error["cell"] is None else f"cell {error['cell']}"
+    return f"{error['type']}: {error['message']} (in {where})"
+
+
+@functools.cache
+def _timed_execute_class():
+    """nbgrader's ``Execute`` with a deadline for the whole notebook: each cell may run for what
+    is left of it, and the cells after it stay unexecuted (listed in ``skipped``)."""
+    from nbgrader.preprocessors import Execute
+
+    class TimedExecute(Execute):
+        def preprocess(self, nb, resources=None, km=None):
+            self.deadline = time.monotonic() + self.timeout
+            self.skipped = []
+            self.timeout_func = lambda cell: max(1, math.ceil(self.deadline - time.monotonic()))
+            return super().preprocess(nb, resources, km)
+
+        def preprocess_cell(self, cell, resources, index):
+            if time.monotonic() >= self.deadline:
+                if cell.cell_type == "code" and cell.source.strip():
+                    cell.outputs = []
+                    self.skipped.append(index)
+                return cell, resources
+            return super().preprocess_cell(cell, resources, index)
+
+    return TimedExecute
 
 
 def grade_notebook(
@@ -115,36 +256,62 @@ def grade_notebook(
 ) -> dict:
     """Execute a student's notebook and score each exercise.
 
-    ``source``: the solution notebook whose check cells are restored first (default: the
-    checkout's ``notebooks/`` file of the same name, if there is one). Returns
-    {"notebook", "exercises", "passed", "points", "max_points", "seconds", "error", "records": [...]},
-    a record per exercise: id, points, max_points, passed, verdict (the check's message).
-    ``save_executed``: also write the executed notebook there (the verdicts in its outputs).
-    """
-    from nbgrader.preprocessors import Execute
+    The checks and their points come from the solution notebook with the submission's notebook
+    id (``metadata.lettersim.id``) among ``source`` (a solution notebook or a folder of them;
+    default: the checkout's ``notebooks/``); a submission whose id is not among them is refused
+    (ValueError), whatever its file name. ``timeout_s``: for the whole notebook (the cells left
+    when it runs out are not run; their checks get 0). ``save_executed``: also write the
+    executed notebook there (the verdicts in its outputs).
 
+    Returns {"notebook", "notebook_id", "exercises", "passed", "points", "max_points",
+    "seconds", "error", "records", "flagged", "cell_errors"}: a record per exercise (id, points,
+    max_points, passed, verdict: the check's message, error: the student's exception that
+    stopped the check, or None), the cells ``_graded_copy`` flagged, and every exception the
+    submission's own cells (not the checks) raised: {"cell" (its index), "type", "message"}.
+    """
+    if not timeout_s > 0:
+        raise ValueError(f"--timeout {timeout_s:g}: give the seconds the notebook may run, more than 0")
     path = Path(path)
-    nb = nbformat.read(path, as_version=4)
-    source = Path(source) if source is not None else NOTEBOOKS_DIR / path.name
-    if source.exists() and source.resolve() != path.resolve():
-        _restore_grade_cells(nb, nbformat.read(source, as_version=4))
+    nb = read_notebook(path)
+    sources = solution_notebooks(source)
+    nid = notebook_id(nb)
+    if nid is None and source is not None and Path(source).is_file():
+        nid = next(iter(sources))  # an instructor's --source names the notebook it grades against
+    if nid not in sources:
+        known = ", ".join(sorted(sources))
+        what = "no notebook id (metadata.lettersim.id)" if nid is None else f"the notebook id {nid!r}"
+        raise NotGradable(path, f"{what}, not one of the course's ({known}): start again from the student version")
+    solution = read_notebook(sources[nid])
+    nb, flagged, origin = _graded_copy(nb, solution)
     widgets = {i: c.source for i, c in enumerate(nb.cells) if _is_widget_cell(c)}
     for i in widgets:
         nb.cells[i].source = SKIPPED_WIDGET
     t0 = time.perf_counter()
     error = None
+    executor = _timed_execute_class()(timeout=int(timeout_s))
     try:
-        Execute(timeout=timeout_s).preprocess(nb, {"metadata": {"path": str(path.parent.resolve())}})
+        executor.preprocess(nb, {"metadata": {"path": str(path.parent.resolve())}})
     except Exception as err:  # a dead kernel: grade what ran, every check after it gets 0
         error = f"{type(err).__name__}: {err}"
-    for i, source in widgets.items():
-        nb.cells[i].source = source
+    timed_out = any(o.get("ename") == TIMEOUT for c in nb.cells for o in c.get("outputs", []))
+    if (executor.skipped or timed_out) and error is None:
+        error = f"the notebook ran out of its {timeout_s:g} s: {len(executor.skipped)} code cells after it not run"
+    for i, text in widgets.items():
+        nb.cells[i].source = text
     seconds = time.perf_counter() - t0
     if save_executed is not None:
         nbformat.write(nb, save_executed)
+    cell_errors = _errors(nb, origin)
     records = score(nb)
+    for record, ex in zip(records, exercises(nb), strict=True):
+        record["error"] = _cause(cell_errors, ex["cell"], exercises(nb))
+        if record["error"] is not None and not record["passed"]:
+            record["verdict"] = f"the check could not run: {record['error']}" + (
+                f" [{record['verdict']}]" if record["verdict"] else ""
+            )
     return {
         "notebook": str(path),
+        "notebook_id": nid,
         "exercises": len(records),
         "passed": sum(r["passed"] for r in records),
         "points": sum(r["points"] for r in records),
@@ -152,7 +319,26 @@ def grade_notebook(
         "seconds": round(seconds, 1),
         "error": error,
         "records": records,
+        "flagged": flagged,
+        "cell_errors": [{k: e[k] for k in ("cell", "type", "message")} for e in cell_errors if not e["check"]],
     }
+
+
+def _cause(cell_errors: list[dict], at: int, checks: list[dict]) -> str | None:
+    """The student's exception behind the check cell ``at`` failing: the first error raised by a
+    cell since the previous check, else the check cell's own; None when the check cell did not raise."""
+    own = [e for e in cell_errors if e["at"] == at]
+    if not own:
+        return None
+    previous = max((c["cell"] for c in checks if c["cell"] < at), default=-1)
+    earlier = [e for e in cell_errors if previous < e["at"] < at and not e["check"]]
+    return _describe((earlier or own)[0])
+
+
+def _stdout(cell) -> str:
+    text = "".join(o.get("text", "") for o in cell.outputs if o.output_type == "stream" and o.name == "stdout")
+    errors = [f"{o.ename}: {o.evalue}" for o in cell.outputs if o.output_type == "error"]
+    return (text.strip() + (" " if text.strip() and errors else "") + "; ".join(errors)).strip()
 
 
 def _is_widget_cell(cell) -> bool:
@@ -164,16 +350,19 @@ def score(nb) -> list[dict]:
     """One record per check cell of an executed notebook: id, points, max_points, passed, verdict.
 
     nbgrader's ``determine_grade`` reads the number the cell ends with (0 if the cell raised);
-    a check cell that did not run, or printed no number, gets 0 (nbgrader would give it full
-    points, as it does to an assert-style test that stays silent).
+    a check cell that did not run, or ends with something other than a number from 0 to its
+    points, gets 0 (nbgrader would give full points to a silent cell or to text).
     """
     from nbgrader.utils import determine_grade
 
     records = []
     for ex in exercises(nb):
         cell = nb.cells[ex["cell"]]
-        ran = any(o.output_type == "execute_result" for o in cell.get("outputs", []))
-        points, max_points = determine_grade(cell) if ran else (0.0, ex["max_points"])
+        results = [o for o in cell.get("outputs", []) if o.output_type == "execute_result"]
+        ran = bool(results) and _number(results[0]) is not None
+        points, max_points = (0.0, ex["max_points"])
+        if ran and 0 <= _number(results[0]) <= max_points:
+            points, max_points = determine_grade(cell)
         verdict = _stdout(cell) if ran else (_stdout(cell) or "the check cell did not run")
         records.append(
             {
@@ -185,3 +374,12 @@ def score(nb) -> list[dict]:
             }
         )
     return records
+
+
+def _number(result) -> float | None:
+    """The number an ``execute_result`` shows, or None when it shows something else."""
+    text = result.get("data", {}).get("text/plain", "")
+    try:
+        return float("".join(text) if isinstance(text, list) else text)
+    except ValueError:
+        return None
