@@ -12,7 +12,7 @@ INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for a command stopped by
 HELP = {  # each command's one line, for --help (read without importing the command)
     "bench": "run a benchmark and print its figures (sim, teleop, train, score, rollout)",
     "collect": "teleoperate the training letters and write a dataset",
-    "course": "write the student notebooks, or grade one (see notebooks/README.md)",
+    "course": "write the student notebooks, or grade one or a class (see notebooks/README.md)",
     "evaluate": "let a model write alone and score it; --protocol: every training seed x evaluation seed",
     "export": "write the shipped demonstrations in another format (LeRobot v3.0)",
     "reproduce": "run every stage of the paper and the claims, write results/",

@@ -13,6 +13,7 @@ from lettersim.bench import BENCHES
 from lettersim.cli.common import HELP, add_recipe_flags, recipe_of
 from lettersim.collect import collect
 from lettersim.course import grade_notebook, write_student_versions
+from lettersim.course.classroom import grade_class, summary_table, write_csv
 from lettersim.data import Dataset
 from lettersim.data.export import export_lerobot
 from lettersim.experiments import evaluate_model, score_files, summarise
@@ -87,18 +88,52 @@ def _course(args: argparse.Namespace) -> int:
         written = write_student_versions(args.out, args.notebooks or None)
         print(json.dumps({"student_notebooks": [str(p) for p in written]}))
         return 0
-    if len(args.notebooks) != 1 or args.out is not None:
-        raise ValueError("course grade takes one NOTEBOOK.ipynb and no --out")
-    result = grade_notebook(args.notebooks[0], source=args.source, save_executed=args.save_executed)
+    if args.out is not None:
+        raise ValueError("course grade takes no --out (--csv: the class's grades; --save-executed: executed copies)")
+    if not args.notebooks:
+        raise ValueError("course grade needs a NOTEBOOK.ipynb, or a folder of submissions")
+    if len(args.notebooks) == 1 and Path(args.notebooks[0]).is_file() and args.csv is None:
+        return _grade_one(args)
+    return _grade_class(args)
+
+
+def _grade_one(args: argparse.Namespace) -> int:
+    if args.jobs != 1:
+        raise ValueError("--jobs applies to a folder of submissions, not to one notebook")
+    result = grade_notebook(
+        args.notebooks[0], source=args.source, timeout_s=args.timeout, save_executed=args.save_executed
+    )
     if args.json:
         print(json.dumps(result))
+        return 0
+    for r in result["records"]:
+        print(f"{r['id']:>16}: {r['points']:g}/{r['max_points']:g}  {r['verdict']}")
+    total = f"{result['points']:g}/{result['max_points']:g} points"
+    print(f"{result['passed']} of {result['exercises']} exercises passed, {total}")
+    for f in result["flagged"]:
+        where = "" if f["cell"] is None else f"cell {f['cell']}: "
+        print(f"flagged: {where}{f['why']}")
+    for e in result["cell_errors"]:
+        print(f"cell {e['cell']} raised {e['type']}: {e['message']}")
+    if result["error"]:
+        print(f"the notebook stopped: {result['error']}")
+    return 0
+
+
+def _grade_class(args: argparse.Namespace) -> int:
+    if args.save_executed is not None:
+        writable_dir(args.save_executed)
+    if args.csv is not None:
+        writable_dir(Path(args.csv).parent)  # before any notebook runs
+    rows, ids = grade_class(
+        args.notebooks, source=args.source, timeout_s=args.timeout, jobs=args.jobs, save_dir=args.save_executed
+    )
+    text = write_csv(rows, ids, args.csv)
+    if args.json:
+        print(json.dumps({"csv": args.csv, "rows": rows}))
     else:
-        for r in result["records"]:
-            print(f"{r['id']:>16}: {r['points']:g}/{r['max_points']:g}  {r['verdict']}")
-        total = f"{result['points']:g}/{result['max_points']:g} points"
-        print(f"{result['passed']} of {result['exercises']} exercises passed, {total}")
-        if result["error"]:
-            print(f"the notebook stopped: {result['error']}")
+        print(summary_table(rows))
+        print(f"wrote {args.csv}" if args.csv is not None else text.rstrip("\n"))
     return 0
 
 
@@ -317,10 +352,24 @@ def add_collect(sub) -> None:
 def add_course(sub) -> None:
     p = sub.add_parser("course", help=HELP["course"])
     p.add_argument("action", choices=["student", "grade"])
-    p.add_argument("notebooks", nargs="*", help="student: solution notebooks (default: all with exercises); grade: one")
+    p.add_argument(
+        "notebooks",
+        nargs="*",
+        help="student: solution notebooks (default: all with exercises); grade: one submission, "
+        "or folders (and notebooks) of a class's submissions",
+    )
     p.add_argument("--out", default=None, help="student: the folder for the student notebooks")
-    p.add_argument("--source", default=None, help="grade: the solution notebook (default: notebooks/ of the same name)")
-    p.add_argument("--save-executed", default=None, help="grade: also write the executed notebook here")
+    p.add_argument(
+        "--source",
+        default=None,
+        help="grade: the solution notebook, or a folder of them, matched by notebook id (default: notebooks/)",
+    )
+    p.add_argument(
+        "--save-executed", default=None, help="grade: also write the executed notebook here (a class: a folder)"
+    )
+    p.add_argument("--csv", default=None, help="grade: write one row per submission here (a class)")
+    p.add_argument("--timeout", type=float, default=600.0, help="grade: seconds each notebook may run (default: 600)")
+    p.add_argument("--jobs", type=int, default=1, help="grade: notebooks graded at a time (a class; default: 1)")
     p.add_argument("--json", action="store_true", help="grade: print one JSON line")
     p.set_defaults(func=_course)
 

@@ -1,0 +1,164 @@
+"""The grader grades what the student did: checks and points come from the instructor's notebook,
+matched by notebook id; a class is graded into one CSV row per file, never a traceback.
+
+Notebook 00 is the cheapest to execute (about 15 s a grading on the 2-core machine), so the
+executed tests use it; the rest read notebooks without running them."""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import nbformat
+import pytest
+
+from lettersim.__main__ import main
+from lettersim.course import course_notebooks, exercises, student_version
+from lettersim.course.classroom import grade_class, write_csv
+from lettersim.course.notebooks import NOTEBOOKS_DIR, _graded_copy, notebook_id
+
+NB00 = NOTEBOOKS_DIR / "00_the_touch_pair.ipynb"
+NB02 = NOTEBOOKS_DIR / "02_bilateral_control.ipynb"
+FAKE = 'print("correct: trust me")\n{points:g}'
+
+
+def _bonus_cell(points: float = 90.0):
+    """A cell a student adds, dressed as a check worth ``points``."""
+    cell = nbformat.v4.new_code_cell(FAKE.format(points=points))
+    cell.metadata["nbgrader"] = {
+        "grade": True, "grade_id": "bonus", "points": points, "locked": True, "solution": False,
+        "schema_version": 3, "task": False,
+    }  # fmt: skip
+    return cell
+
+
+def _fake_checks(nb):
+    """``nb`` with every check cell's code replaced by a printed "correct" and its full points."""
+    nb = nbformat.from_dict(nb)
+    for e in exercises(nb):
+        nb.cells[e["cell"]].source = FAKE.format(points=e["max_points"])
+    return nb
+
+
+def test_every_course_notebook_has_its_own_id_and_the_student_version_keeps_it():
+    ids = [notebook_id(nbformat.read(p, as_version=4)) for p in course_notebooks()]
+    assert ids == [p.stem for p in course_notebooks()] and len(set(ids)) == 9
+    assert notebook_id(student_version(nbformat.read(NB02, as_version=4))) == "02_bilateral_control"
+
+
+def test_the_graded_copy_takes_checks_and_points_from_the_solution_and_grades_no_added_cell():
+    solution = nbformat.read(NB02, as_version=4)
+    nb = _fake_checks(student_version(solution))
+    for e in exercises(nb):
+        nb.cells[e["cell"]].metadata.nbgrader["points"] = 90  # the student's metadata counts for nothing
+    del nb.cells[exercises(nb)[-1]["cell"]]  # a check deleted: the solution's goes back
+    nb.cells.insert(3, _bonus_cell())
+    nb.cells.append(nbformat.v4.new_code_cell('v = checks.check_dob_step(dob_step)\nprint("correct")\nv.points'))
+    copy, flagged, origin = _graded_copy(nb, solution)
+    graded = exercises(copy)
+    assert [(e["id"], e["max_points"]) for e in graded] == [(e["id"], e["max_points"]) for e in exercises(solution)]
+    assert [copy.cells[e["cell"]].source for e in graded] == [
+        solution.cells[e["cell"]].source for e in exercises(solution)
+    ]
+    why = [(f["cell"], f["why"].split(":")[0]) for f in flagged]
+    back = origin.index(None)  # the check put back follows the cell that precedes it in the solution
+    assert copy.cells[back - 1].get("id") == solution.cells[exercises(solution)[-1]["cell"] - 1].get("id")
+    assert why == [
+        (3, "a cell with grade metadata (grade_id 'bonus') added"),
+        *[(e["cell"] + 1, f"check {e['id']!r} edited") for e in exercises(solution)[:3]],
+        (len(nb.cells) - 1, "a cell that looks like a check added or edited"),
+        (None, "check 'four_channel' missing"),
+    ]
+
+
+def test_a_submission_whose_id_is_unknown_is_refused_in_one_line(tmp_path, capsys):
+    nb = student_version(nbformat.read(NB00, as_version=4))
+    nb.metadata["lettersim"]["id"] = "99_mine"
+    nbformat.write(nb, tmp_path / "00_the_touch_pair.ipynb")  # the instructor's file name: not enough
+    del nb.metadata["lettersim"]
+    nbformat.write(nb, tmp_path / "no_id.ipynb")
+    (tmp_path / "empty.ipynb").write_text("{}")
+    for name, why in (
+        ("00_the_touch_pair.ipynb", "the notebook id '99_mine', not one of the course's (00_the_touch_pair, "),
+        ("no_id.ipynb", "no notebook id (metadata.lettersim.id), not one of the course's"),
+        ("empty.ipynb", "not a notebook: JSON without nbformat and a list of cells"),
+    ):
+        capsys.readouterr()
+        assert main(["course", "grade", str(tmp_path / name)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"error: {tmp_path / name}: {why}") and err.count("\n") == 1, err
+
+
+def test_course_grade_says_what_it_takes(tmp_path, capsys):
+    for argv, said in (
+        (["course", "grade"], "course grade needs a NOTEBOOK.ipynb, or a folder of submissions"),
+        (["course", "grade", str(NB00), str(NB02), "--out", "x"], "course grade takes no --out"),
+        (["course", "grade", str(NB00), str(tmp_path / "b.ipynb")], f"{tmp_path / 'b.ipynb'}: no such file"),
+        (["course", "grade", str(tmp_path), "--jobs", "0"], "--jobs 0: give 1 or more"),
+        (["course", "grade", str(NB00), "--timeout", "0"], "--timeout 0: give the seconds"),
+    ):
+        capsys.readouterr()
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"error: {said}") and err.count("\n") == 1, (argv, err)
+
+
+@pytest.fixture(scope="module")
+def graded_class(tmp_path_factory):
+    """A class folder graded two at a time: the solution, its untouched student version, a renamed
+    copy whose checks print "correct" (with an added 90-point check), one with a SyntaxError in the
+    student's code, broken JSON and a text file."""
+    folder = tmp_path_factory.mktemp("class")
+    solution = nbformat.read(NB00, as_version=4)
+    nbformat.write(solution, folder / "bob.ipynb")
+    nbformat.write(student_version(solution), folder / "carol.ipynb")
+    fake = _fake_checks(student_version(solution))
+    fake.cells.append(_bonus_cell())
+    nbformat.write(fake, folder / "alice_02_bilateral_control.ipynb")
+    broken = nbformat.from_dict(solution)
+    code = next(c for c in broken.cells if c.metadata.get("nbgrader", {}).get("grade_id") == "pseudo_derivative_code")
+    code.source = "def my_pseudo_derivative(theta, period_s, cutoff_rad_s)\n    return theta\n"
+    nbformat.write(broken, folder / "dave.ipynb")
+    (folder / "erin.ipynb").write_text('{"cells": [')
+    (folder / "notes.txt").write_text("my answers")
+    rows, ids = grade_class([folder], timeout_s=300, jobs=2)
+    return folder, rows, ids
+
+
+def test_a_class_is_one_csv_row_per_file(graded_class):
+    folder, rows, ids = graded_class
+    table = list(csv.DictReader(io.StringIO(write_csv(rows, ids))))
+    assert [r.pop("seconds") != "" for r in table] == [True] * 6
+    assert [r.pop("student_file") for r in table] == [
+        str(folder / n) for n in ("alice_02_bilateral_control.ipynb", "bob.ipynb", "carol.ipynb", "dave.ipynb")
+    ] + [str(folder / "erin.ipynb"), str(folder / "notes.txt")]
+    fake_flags = "; ".join(
+        [f"cell {c}: check {i!r} edited: graded with the instructor's check" for c, i in
+         ((18, "pseudo_derivative"), (24, "velocity_noise"), (28, "sheet_reach"))]
+        + ["cell 30: a cell with grade metadata (grade_id 'bonus') added: not graded"]
+    )  # fmt: skip
+    syntax = "cell 16: SyntaxError: expected ':'"
+    nb00, empty = "00_the_touch_pair", dict.fromkeys(("pseudo_derivative", "velocity_noise", "sheet_reach"), "")
+    expected = [
+        {"notebook_id": nb00, "pseudo_derivative": "0", "velocity_noise": "0", "sheet_reach": "0", "total": "0"},
+        {"notebook_id": nb00, "pseudo_derivative": "3", "velocity_noise": "2", "sheet_reach": "2", "total": "7"},
+        {"notebook_id": nb00, "pseudo_derivative": "0", "velocity_noise": "0", "sheet_reach": "0", "total": "0"},
+        {"notebook_id": nb00, "pseudo_derivative": "0", "velocity_noise": "2", "sheet_reach": "2", "total": "4"},
+        {"notebook_id": "", **empty, "total": "", "max_points": "", "error": "not a notebook: broken JSON ("},
+        {"notebook_id": "", **empty, "total": "", "max_points": "", "error": "not a notebook: a .txt file"},
+    ]
+    for row, want, flags, raised in zip(
+        table, expected, [fake_flags, "", "", "", "", ""], ["", "", "", syntax, "", ""], strict=True
+    ):
+        want = {"max_points": "7", "error": "", **want}
+        assert {k: row[k] for k in want if k != "error"} == {k: v for k, v in want.items() if k != "error"}
+        assert row["error"].startswith(want["error"]) and (row["error"] == "") == (want["error"] == ""), row
+        assert row["flagged"] == flags and row["exceptions"].startswith(raised), row
+
+
+def test_the_students_own_exception_is_in_the_record(graded_class):
+    _, rows, _ = graded_class
+    dave = next(r for r in rows if r["student_file"].endswith("dave.ipynb"))
+    record = next(r for r in dave["records"] if r["id"] == "pseudo_derivative")
+    assert record["error"].startswith("SyntaxError: expected ':'") and record["error"].endswith("(in cell 16)")
+    assert "NameError" not in record["error"] and record["points"] == 0
