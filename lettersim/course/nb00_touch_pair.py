@@ -264,7 +264,7 @@ def check_sheet_reach(binds_first, highest_mm) -> Verdict:
     answer, binds, share = reach_table()
     if abs(h - answer) > 0.5:
         if h < 0.5:
-            hint = "give the height in mm (0.163 m is 163 mm), not in m"
+            hint = "give the height in mm (0.1 m is 100 mm), not in m"
         elif h <= 110.0:
             hint = "110 mm is only the paper stand's range; the workspace analysis goes higher: scan heights above it"
         elif h < answer and round(h) % 5 == 0:
