@@ -3,6 +3,7 @@
 import nbformat
 import numpy as np
 import pytest
+from course_answers import answer_strings
 from course_support import (
     CourseNotebookBasics,
     graded_student_fixture,
@@ -175,7 +176,7 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
 
 
 def test_answer_strings_name_the_checked_answers(still):
-    strings = checks.answer_strings()
+    strings = list(answer_strings(checks.__name__))
     assert "163 mm" in strings and 'binds_first = "theta2"' in strings
     assert f"{still[1][0] * 1e3:.2f} mrad/s" in strings
     assert all(len(s) >= 5 for s in strings)  # no bare short numbers

@@ -3,6 +3,7 @@
 import nbformat
 import numpy as np
 import pytest
+from course_answers import answer_strings
 from course_support import (
     CourseNotebookBasics,
     graded_student_fixture,
@@ -219,6 +220,6 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
 
 
 def test_answer_strings_name_the_checked_answers(held):
-    strings = checks.answer_strings()
+    strings = list(answer_strings(checks.__name__))
     assert f"{held.mean():.2f} mm" in strings and '= "1 to 2 mm"' in strings and "140 ms" in strings
     assert all(len(s) >= 5 for s in strings)

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
+from course_answers import answer_strings
 from course_support import (
     CourseNotebookBasics,
     graded_student_fixture,
@@ -217,6 +218,6 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
 
 
 def test_answer_strings_are_the_checked_answers():
-    strings = checks.answer_strings()
+    strings = list(answer_strings(checks.__name__))
     assert f"{g_low_rad_s(0.8):.2f} rad/s" in strings and "24 changes" in strings
     assert all(len(s) >= 4 for s in strings)

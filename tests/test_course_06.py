@@ -5,6 +5,7 @@ import dataclasses
 import nbformat
 import numpy as np
 import pytest
+from course_answers import answer_strings
 from course_support import (
     CourseNotebookBasics,
     graded_student_fixture,
@@ -142,7 +143,7 @@ def test_pen_speed_of_a_known_path():
 
 
 def test_answer_strings_and_no_answer_appears_before_its_exercise(graded_student):
-    strings = checks.answer_strings()
+    strings = list(answer_strings(checks.__name__))
     assert len(strings) >= 5 and all(len(s) >= 5 for s in strings)
     assert "PLT fails at 78 mm" in strings
     path, executed, _ = graded_student

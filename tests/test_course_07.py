@@ -10,6 +10,7 @@ import math
 import nbformat
 import numpy as np
 import pytest
+from course_answers import answer_strings
 from course_support import (
     CourseNotebookBasics,
     graded_student_fixture,
@@ -241,7 +242,7 @@ def test_best_cells_check_on_the_shipped_sweep():
 
 
 def test_answer_strings_come_from_the_checks():
-    strings = checks.answer_strings()
+    strings = list(answer_strings(checks.__name__))
     assert f"{g_low_rad_s(0.3):.2f} rad/s" in strings
     assert f"all: {min(checks.accepted_holds('tau_res_s')[0]) * 1e3:.0f} ms" in strings
     best = checks.tied_with_best(checks.shipped_sweep())

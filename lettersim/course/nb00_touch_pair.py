@@ -24,7 +24,6 @@ __all__ = [
     "NOISE_CUTOFF_RAD_S",
     "PD_CASES",
     "POINTS",
-    "answer_strings",
     "check_pseudo_derivative",
     "check_sheet_reach",
     "check_velocity_noise",
@@ -288,15 +287,3 @@ def check_sheet_reach(binds_first, highest_mm) -> Verdict:
             pts,
         )
     return Verdict(True, f"correct: {line}", pts)
-
-
-def answer_strings() -> list[str]:
-    """The checked answers as a student could find them printed (the notebook's own encoder log)."""
-    theta = encoder_still()
-    ref = velocity_rms(theta, NOISE_CUTOFF_RAD_S)
-    ratio = float(np.mean(ref / velocity_rms(theta, Gains().g_pd_rad_s)))
-    out = [f"{ratio:.2f}x", str(np.round(ref * 1e3, 2).tolist()), str(np.round(ref, 5).tolist())]
-    out += [f"{r * 1e3:.2f} mrad/s" for r in ref] + [f"{r:.2e} rad/s" for r in ref]
-    answer, binds, _ = reach_table()
-    out += [f"{answer:.0f} mm", f"highest_mm = {answer:.0f}", f'binds_first = "{binds}"']
-    return out

@@ -238,18 +238,3 @@ def check_md_mid_noise(prediction, demo, noise_std_rad: float = MID_NOISE_RAD) -
         "J": "which band does MD take J from, and what pre-processing does the single fit use?",
     }
     return Verdict(False, "not quite: " + "; ".join(lines) + ". Hint: " + " ".join(hints[k] for k in wrong), pts)
-
-
-def answer_strings() -> list[str]:
-    """The checked answers as a student could find them printed (the course's leak test searches
-    the student notebooks, the README and the instructors' guide for each). The errors measured at
-    check time depend on the student's runs; notebook 01's own test searches for those."""
-    return [
-        'prediction_cutoff = "lower"',
-        "Preprocess(cutoff_rad_s=60.0, decimation=10)",
-        "np.linalg.lstsq(",
-        "[ddth[idx], dth[idx]",
-        '"D": "smaller"',
-        f"noise_std_rad={MID_NOISE_RAD:g}",
-        "noise_std_rad=5 *",
-    ]

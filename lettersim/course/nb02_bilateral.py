@@ -361,16 +361,3 @@ def check_four_channel(law) -> Verdict:
                 pts,
             )
     return Verdict(True, "correct: your law is eqs. 3-4 (checked at Table I's gains and two others)", pts)
-
-
-def answer_strings() -> list[str]:
-    """The checked answers as a student could find them printed (the course's leak test searches
-    the student notebooks, the README and the instructors' guide for each). The run-based answers
-    (exercises 1 and 2) come from the student's own runs; notebook 02's own test searches for those."""
-    return [
-        "b0, a1 = a / (2 + a), (a - 2) / (a + 2)",
-        "b0 * (u + u_prev) - a1 * y_prev",
-        "j_n / 2 * pos - force",
-        "gains.kf / 2 * (tau_res_m + tau_res_s)",
-        "Gains(g_dob_rad_s=15",
-    ]

@@ -28,7 +28,6 @@ __all__ = [
     "HOLD_PERIOD_S",
     "POINTS",
     "UNSEEN_HEIGHT_MM",
-    "answer_strings",
     "check_hold_limit",
     "check_hold_pen",
     "hold_limit_table",
@@ -347,13 +346,3 @@ def check_unseen_height(prediction, trials, passed, height_mm: float = UNSEEN_HE
             pts,
         )
     return Verdict(True, f"correct: {line}: the operator writes at any height; only the models must generalise", pts)
-
-
-def answer_strings() -> list[str]:
-    """The checked answers as a student could find them printed, from the shipped demonstrations."""
-    ref = held_pen_error_mm(HOLD_PERIOD_S)
-    out = [f"{ref.mean():.2f} mm", f"{ref.mean():.3f} mm", f'= "{_band(float(ref.mean()))}"']
-    ok, table = hold_limit_table()
-    for t in ok:
-        out += [f"{t * 1e3:.0f} ms", f"longest_hold_s = {t:g}", f"{table[t][0]:.2f} mm"]
-    return out

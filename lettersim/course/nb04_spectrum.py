@@ -295,15 +295,3 @@ def _band_hint(x, low, high, ref_low, g: float, period: float) -> str:
     if np.abs(low - np.array(euler)).max() <= tol:
         return "that is backward Euler; substitute s <- (2/T)(1 - z^-1)/(1 + z^-1) (Tustin) into g/(s + g)"
     return "y[k] = b0 (x[k] + x[k-1]) - a1 y[k-1] from Tustin's map, with x[-1] = y[-1] = x[0]"
-
-
-def answer_strings() -> list[str]:
-    """The checked answers as a student could find them printed (the course's leak test searches
-    the student notebooks, the README and the instructors' guide for each)."""
-    g = g_low_rad_s(ST_D_S)
-    out = [f"{g:.2f} rad/s", f"{g:.3f}", "pi / 0.6", "g_low_rad_s(0.6)", 'keeps_more = "theta"']
-    share = kept_share("tau_res_s", g)[0]
-    out += [f"{s * 100:.1f} %" for s in share] + [f"{s:.4f}" for s in share]
-    ok, _ = _accepted_periods()
-    out += [f"longest_period_s = {t:g}" for t in ok] + [f"hold {t * 1e3:.0f} ms" for t in ok]
-    return out + ["(a - 2) / (a + 2)", "b0 * (x[k] + x_prev)"]

@@ -20,7 +20,7 @@ from lettersim.course.verdict import Verdict, not_done, standard_error
 from lettersim.data.preprocess import g_low_rad_s
 from lettersim.data.windows import sample_windows
 from lettersim.models.md import MDConfig, MDModel
-from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM
+from lettersim.models.multirate import MultiRateLSTM
 from lettersim.models.net import GROUPS, slave_master_arrays
 from lettersim.models.train import TrainConfig, Trainer, build_model, fit, split_trials, training_threads
 
@@ -30,7 +30,6 @@ __all__ = [
     "POINTS",
     "ST_D_S",
     "STEP_CFG",
-    "answer_strings",
     "check_hold_counts",
     "check_md_period",
     "check_train_step",
@@ -84,11 +83,6 @@ def copy_rmse(model: MultiRateLSTM | None = None) -> tuple[dict[str, float], dic
         rms[g] = float(np.sqrt(np.mean(err[..., cols] ** 2)))
         se[g] = float(standard_error(per_trial))
     return rms, se
-
-
-def _reference_hold_model() -> MultiRateLSTM:
-    p = HOLD_PERIODS_S
-    return MultiRateLSTM(MultiRateConfig(theta_period_s=p["theta"], dtheta_period_s=p["dtheta"], tau_period_s=p["tau"]))
 
 
 def _as_dict(value, keys) -> dict | None:
@@ -367,18 +361,3 @@ def step_loss_curves(my_train_step, epochs: int = 30, dataset=None) -> tuple[np.
 
 
 # -- the answers, as a student could find them printed ---------------------------------------------
-
-
-def answer_strings() -> list[str]:
-    """The checked answers formatted the ways a notebook could print them (for the leak tests)."""
-    model = _reference_hold_model()
-    counts = input_changes(model)
-    held, _ = copy_rmse(model)
-    out = [f"{counts['theta']} changes", f"'theta': {counts['theta']}", f"'tau': {counts['tau']}"]
-    out += [f"{held['theta'] * 1e3:.1f} mrad", f"{held['tau'] * 1e3:.1f} mN m", f"{held['theta']:.4f}"]
-    g = g_low_rad_s(ST_D_S)
-    out += [f"{g:.2f} rad/s", f"{g:.3f}", f"{g:.4g}"]
-    for mode in ("hold", "interp"):
-        rms = low_theta_rms(ST_D_S, mode)[0]
-        out += [f"{rms * 1e3:.1f} mrad", f"{rms * 1e3:.2f} mrad", f"{rms:.4f}"]
-    return list(dict.fromkeys(out))

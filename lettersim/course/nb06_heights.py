@@ -9,14 +9,11 @@ yet`` and no points, never an error.
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
 from lettersim.course.verdict import Verdict, compare_within_spread, not_done
-from lettersim.experiments import TrialScore, evaluate_model
+from lettersim.experiments import TrialScore
 from lettersim.params import Gains, Timing
-from lettersim.paths import data_path
 
 __all__ = [
     "BASE_MM",
@@ -27,7 +24,6 @@ __all__ = [
     "SLOW_PERIOD_S",
     "UNLEARNED_MM",
     "WRITES",
-    "answer_strings",
     "check_model_period",
     "check_slave_dob",
     "check_unlearned_height",
@@ -283,37 +279,3 @@ def check_slave_dob(prediction, base, low, low_gains, g_dob_rad_s: float = DOB_L
         "push-back; above it the slave yields to them"
     )
     return _compare(prediction, "pen_force", "N", low, base, f"g_DOB = {g_dob_rad_s:g} rad/s", pts, hint)
-
-
-# -- the answers, as a student could find them printed -----------------------------------------
-
-
-@functools.lru_cache(maxsize=1)
-def _answer_runs() -> dict:
-    """One 15 s letter per setting (the shipped PLT): the figures the verdicts print."""
-    plt_ckpt = data_path("models", "plt.pt")
-    kw = dict(seeds=1, duration_s=15.0, progress=False)
-    scores, trials = evaluate_model(plt_ckpt, [UNLEARNED_MM, BASE_MM], return_trials=True, **kw)
-    out = {"unlearned": scores[:1], "base": run_figures((scores[1:], trials[1:]))}
-    for name, extra in (
-        ("slow", {"timing": Timing(model_period_s=SLOW_PERIOD_S)}),
-        ("dob", {"gains": Gains(g_dob_rad_s=DOB_LOW_RAD_S)}),
-    ):
-        out[name] = run_figures(evaluate_model(plt_ckpt, [BASE_MM], return_trials=True, **kw, **extra))
-    return out
-
-
-def answer_strings() -> list[str]:
-    """The checked answers as the verdicts print them (one 15 s letter per setting, three batches; about 8 s)."""
-    runs = _answer_runs()
-    s = runs["unlearned"]
-    share = sum(r.letters_ok for r in s) / sum(r.n_letters for r in s)
-    out = [f"at {UNLEARNED_MM:g} mm {sum(r.letters_ok for r in s)} of", f"letters succeed ({share:.0%})"]
-    out.append(f"PLT {'writes' if share >= 0.5 else 'fails'} at {UNLEARNED_MM:g} mm")
-    base = runs["base"]
-    for key, field, unit in (("slow", "speed", "mm/s"), ("dob", "force", "N")):
-        new = runs[key]
-        name = "pen speed" if field == "speed" else "pen force"
-        out.append(f"{name} {new[field].mean():.2f} {unit} against {base[field].mean():.2f} {unit}")
-        out.append(f"{new[field].mean():.2f} {unit}")
-    return out

@@ -32,7 +32,6 @@ __all__ = [
     "POINTS",
     "ST_D_S",
     "accepted_holds",
-    "answer_strings",
     "breaking_period_ms",
     "check_best_cells",
     "check_glow_cutoff",
@@ -426,22 +425,3 @@ def check_best_cells(plt_among_best, best_cells_ms, grid: SweepGrid | None = Non
 
 
 # -- the answers, as a student could find them printed -------------------------------------------
-
-
-def answer_strings() -> list[str]:
-    """The checked answers, formatted as they could be printed (for the answer-leak tests)."""
-    g = g_low_rad_s(ST_D_S)
-    out = [f"{g:.2f} rad/s", f"{g:.3f} rad/s", f"{g:.1f} rad/s"]
-    for c in CHANNELS:
-        share = kept_share(c, g)[0]
-        out += [str(np.round(share * 100, 1).tolist()), str(np.round(share * 100, 1))]
-    for name in GROUPS:
-        ok, _ = accepted_holds(name)
-        out += [f"all: {t * 1e3:.0f} ms" for t in ok]
-        per_joint = np.round(1e3 * suggest_period(stack(name), _period_s(), energy=ENERGY)).astype(int)
-        out.append(str(per_joint))
-    best = (tied_with_best(shipped_sweep()) or set()) - {PLT_CELL_MS}  # PLT's cell is named in the question
-    for th, ta in sorted(best):
-        out += [f"({th:.0f}, {ta:.0f})", f"θ {th:.0f} / τ {ta:.0f} ms", f"theta {th:.0f} / tau {ta:.0f} ms"]
-        out += [f"{th:.0f} ms / {ta:.0f} ms"]
-    return out

@@ -30,7 +30,6 @@ from lettersim.paths import data_path
 
 __all__ = [
     "CHOICES",
-    "answer_strings",
     "ENSEMBLE_CASES",
     "M_BASE",
     "M_OLD",
@@ -242,16 +241,3 @@ def check_ensemble_weight(prediction, theta_rmse_old) -> Verdict:
             pts,
         )
     return Verdict(True, f"correct: {lines}", pts)
-
-
-def answer_strings() -> list[str]:
-    """The checked answers as a student could find them printed (the course's leak test searches
-    the student notebooks, the README, the instructors' guide and docs for each)."""
-    k = held_out()[2].shape[2]
-    (first, b_first), (last, b_last) = horizon_rmse(0), horizon_rmse(k - 1)
-    (old, b_old), (_, b_base) = weight_rmse(M_OLD), weight_rmse(M_BASE)
-    out = [f'horizon_prediction = "{compare_within_spread(b_last, b_first, N_SE)}"']
-    out += [f'weight_prediction = "{compare_within_spread(b_old, b_base, N_SE)}"']
-    for v in (first, last, old):
-        out += [f"{v:.4f}", f"{v * 1e3:.1f} mrad", f"{v * 1e3:.2f} mrad"]
-    return out + ['np.einsum("j,njf->nf", w, chunks[:, t - ages, ages])', "np.arange(min(t, k - 1), -1, -1)"]
