@@ -112,13 +112,16 @@ def test_velocity_noise_check(still):
     right = checks.check_velocity_noise(3, theta, rms)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
     assert checks.check_velocity_noise(3.0, theta, rms * 1.005).passed  # within 1 %
-    for wrong in (1, 1.7, 9):
+    ratio = f"{(rms / rms_40).mean():.2f}"
+    for wrong in (1, 1.7, 9):  # the measurement's point, and not a word of the outcome
         v = checks.check_velocity_noise(wrong, theta, rms)
-        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message
+        assert not leaked([ratio, "3x", f"{rms_40[0] * 1e3:.2f}", f"{rms[0] * 1e3:.2f}"], v.message), v.message
+    assert checks.check_velocity_noise(9, theta, rms * 1.2).points == 0.0
     assert "40 rad/s" in checks.check_velocity_noise(3, theta, rms_40).message
     assert "not at zero" in checks.check_velocity_noise(3, theta, rms * 100).message
-    v = checks.check_velocity_noise(3, theta, rms * 1.2)
-    assert not v.passed and "Hint:" in v.message
+    v = checks.check_velocity_noise(3, theta, rms * 1.2)  # the prediction's point; the right RMS unsaid
+    assert not v.passed and v.points == 1.0 and "Hint:" in v.message and f"{rms[0] * 1e3:.2f}" not in v.message
     assert "one of" in checks.check_velocity_noise(2, theta, rms).message
     assert "moves" in checks.check_velocity_noise(3, checks.free_swing()[1], rms).message
     assert "three finite" in checks.check_velocity_noise(3, theta, rms[:2]).message
@@ -144,11 +147,14 @@ def test_sheet_reach_check():
     right = checks.check_sheet_reach("theta2", 163)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
     assert checks.check_sheet_reach("theta2", 163.2).passed
-    for wrong_binds in ("theta1", "theta3", "reach"):
-        assert not checks.check_sheet_reach(wrong_binds, 163).passed
+    for wrong_binds in ("theta1", "theta3", "reach"):  # the height's point, and not a word of the outcome
+        v = checks.check_sheet_reach(wrong_binds, 163)
+        assert not v.passed and v.points == 1.0 and not leaked(["theta2", "163", "99.2"], v.message), v.message
     for wrong, hint in ((160, "1 mm steps"), (162, "higher up"), (170, "look lower"), (110, "stand"), (0.163, "in m")):
-        v = checks.check_sheet_reach("theta2", wrong)
-        assert not v.passed and v.points == 0.0 and hint in v.message, v.message
+        v = checks.check_sheet_reach("theta2", wrong)  # the prediction's point; the height unsaid
+        assert not v.passed and v.points == 1.0 and hint in v.message, v.message
+        assert not leaked([" 163 mm", "164 mm"], v.message), v.message
+    assert checks.check_sheet_reach("theta1", 170).points == 0.0
     assert "one of" in checks.check_sheet_reach("elbow", 163).message
     assert checks.check_sheet_reach(None, None).message.startswith(NOT_DONE)
     assert checks.check_sheet_reach("theta2", None).message.startswith(NOT_DONE)

@@ -98,9 +98,13 @@ def test_hold_pen_check(held):
     se = held.std(ddof=1) / np.sqrt(len(held))
     assert checks.check_hold_pen("1 to 2 mm", held + 1.5 * se).passed  # within the spread over trials
     assert not checks.check_hold_pen("1 to 2 mm", held + 3 * se).passed
-    for wrong in ("below 1 mm", "above 2 mm"):
+    for wrong in ("below 1 mm", "above 2 mm"):  # the measurement's point, and not a word of the outcome
         v = checks.check_hold_pen(wrong, held)
-        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message, v.message
+        assert not leaked(["1 to 2 mm", f"{held.mean():.2f}", f"{held.mean():.3f}"], v.message), v.message
+    v = checks.check_hold_pen("1 to 2 mm", held + 3 * se)  # the prediction's point; the right mean unsaid
+    assert v.points == 1.0 and not leaked([f"{held.mean():.2f}", f"{held.mean():.3f}"], v.message), v.message
+    assert checks.check_hold_pen("below 1 mm", held * 2).points == 0.0
     assert "40 ms" in checks.check_hold_pen("1 to 2 mm", checks.held_pen_error_mm(0.04)).message
     assert "120 ms" in checks.check_hold_pen("1 to 2 mm", checks.held_pen_error_mm(0.12)).message
     assert "not in um" in checks.check_hold_pen("1 to 2 mm", held * 1e3).message

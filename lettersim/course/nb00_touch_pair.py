@@ -14,7 +14,7 @@ import numpy as np
 from scipy import signal
 
 from lettersim.control.filters import PseudoDerivative, lowpass_coeffs
-from lettersim.course.verdict import Verdict, not_done
+from lettersim.course.verdict import Verdict, not_done, predicted_and_measured
 from lettersim.params import CONTROL_PERIOD_S, EncoderConfig, Gains
 from lettersim.sim import TouchPairWorld, workspace
 
@@ -35,6 +35,7 @@ __all__ = [
 ]
 
 POINTS = {"pseudo_derivative": 3.0, "velocity_noise": 2.0, "sheet_reach": 2.0}  # as in the notebook's metadata
+# velocity_noise and sheet_reach: 1 point for the prediction, 1 for the measurement
 PD_CASES = ((40.0, 0.001), (150.0, 0.001), (40.0, 0.004), (150.0, 0.004))  # (cut-off [rad/s], period [s])
 NOISE_CUTOFF_RAD_S = 120.0  # exercise 2: the cut-off the notebook does not show (it shows Table I's 40)
 FACTORS = (1.0, 1.7, 3.0, 9.0)  # exercise 2: how much the noise may grow, 40 -> 120 rad/s
@@ -199,7 +200,11 @@ def check_velocity_noise(grows_by, theta_still, rms_high, cutoff_rad_s: float = 
         rms = np.zeros(0)
     if rms.shape != (3,) or not np.isfinite(rms).all():
         return Verdict(False, "not quite: rms_high must hold three finite RMS values, one per joint [rad/s]", pts)
-    if not (np.abs(rms - ref) <= RMS_TOL * ref).all():
+    ratio = float(np.mean(ref / ref_40))
+    right = _nearest_factor(ratio)
+    if (np.abs(rms - ref) <= RMS_TOL * ref).all():
+        measured = Verdict(True, f"your RMS at {cutoff_rad_s:g} rad/s is {np.round(ref * 1e3, 2).tolist()} mrad/s", pts)
+    else:
         hint = (
             f"run the pseudo-derivative at {cutoff_rad_s:g} rad/s on theta_still, then sqrt(mean(dtheta**2)) per joint"
         )
@@ -207,21 +212,11 @@ def check_velocity_noise(grows_by, theta_still, rms_high, cutoff_rad_s: float = 
             hint = f"that is the noise at 40 rad/s; the question is {cutoff_rad_s:g} rad/s"
         elif (rms > 10 * ref).all():
             hint = "start the filter at rest at the first reading (theta[-1] = theta_still[0]), not at zero"
-        return Verdict(False, f"not quite: your RMS {np.round(rms, 5).tolist()} rad/s. Hint: {hint}", pts)
-    ratio = float(np.mean(ref / ref_40))
-    right = _nearest_factor(ratio)
-    line = (
-        f"at {cutoff_rad_s:g} rad/s the velocity noise is {np.round(ref * 1e3, 2).tolist()} mrad/s, "
-        f"{ratio:.2f}x the {np.round(ref_40 * 1e3, 2).tolist()} mrad/s at 40 rad/s"
-    )
-    if abs(predicted - right) > 1e-9:
-        return Verdict(
-            False,
-            f"not quite: you predicted {predicted:g}x; {line}. Hint: at high frequencies g s / (s + g) -> g: "
-            "white encoder noise comes out multiplied by about g",
-            pts,
-        )
-    return Verdict(True, f"correct: {line}: the noise grows in proportion to g", pts)
+        measured = Verdict(False, f"not quite: your RMS {np.round(rms, 5).tolist()} rad/s. Hint: {hint}", pts)
+    outcome = f"the noise grows about {right:g}x, in proportion to g"
+    detail = f"{ratio:.2f}x the {np.round(ref_40 * 1e3, 2).tolist()} mrad/s at 40 rad/s"
+    hint = "at high frequencies g s / (s + g) -> g: white encoder noise comes out multiplied by about g"
+    return predicted_and_measured(measured, abs(predicted - right) <= 1e-9, outcome, hint, detail)
 
 
 # -- exercise 3: how high may the paper go? ----------------------------------------------------
@@ -274,16 +269,10 @@ def check_sheet_reach(binds_first, highest_mm) -> Verdict:
             reach = share.get(float(round(h)))
             at = f"at {h:g} mm only {reach:.1%} of the sheet is in reach" if reach is not None else "too high"
             hint = f"{at}: look lower"
-        return Verdict(False, f"not quite: {h:g} mm. Hint: {hint}", pts)
-    line = (
-        f"{answer:.0f} mm; at {answer + 1:.0f} mm {share[answer + 1]:.1%} of the sheet is in reach, "
-        f"and what runs out first is {binds}"
-    )
-    if binds_first != binds:
-        return Verdict(
-            False,
-            f"not quite: you predicted {binds_first!r}; {line}. Hint: look at the figure above: which band nears "
-            "its dashed limit as the paper rises?",
-            pts,
+        measured = Verdict(False, f"not quite: {h:g} mm. Hint: {hint}", pts)
+    else:
+        measured = Verdict(
+            True, f"{answer:.0f} mm; at {answer + 1:.0f} mm {share[answer + 1]:.1%} of the sheet is in reach", pts
         )
-    return Verdict(True, f"correct: {line}", pts)
+    hint = "look at the figure above: which band nears its dashed limit as the paper rises?"
+    return predicted_and_measured(measured, binds_first == binds, f"{binds} runs out first", hint)

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from lettersim.course.shipped import demos
-from lettersim.course.verdict import Verdict, not_done, standard_error
+from lettersim.course.verdict import Verdict, not_done, predicted_and_measured, standard_error
 from lettersim.data import Dataset, MinMax
 from lettersim.data.windows import hold_index
 from lettersim.metrics import score_run
@@ -43,7 +43,7 @@ POINTS = {
     "hold_pen": 2.0,
     "hold_limit": 2.0,
     "unseen_height": 2.0,
-}  # per exercise, as in the notebook's metadata
+}  # per exercise, as in the notebook's metadata; hold_pen: 1 point for the prediction, 1 for the measurement
 FEATURES = ("theta_s", "dtheta_s", "tau_res_s")  # the models' inputs: the slave's 9 features
 HOLD_PERIOD_S = 0.1  # exercise 2: the period the notebook does not show (it shows 40 ms)
 TOL_MM = 2.0  # exercise 2: the strict letter score's distance to a stroke that still counts
@@ -178,7 +178,12 @@ def check_hold_pen(prediction, pen_error_mm, period_s: float = HOLD_PERIOD_S) ->
     if mine.shape != ref.shape or not np.isfinite(mine).all():
         return Verdict(False, f"not quite: pen_error_mm must hold {len(ref)} finite distances, one per trial [mm]", pts)
     se = standard_error(ref)
-    if not abs(mine.mean() - ref.mean()) <= N_SE * se + 1e-6:
+    band = _band(float(ref.mean()))
+    if abs(mine.mean() - ref.mean()) <= N_SE * se + 1e-6:
+        measured = Verdict(
+            True, f"held every {period_s * 1e3:g} ms your pen lies {mine.mean():.2f} mm from itself", pts
+        )
+    else:
         hint = "the RMS over the inked samples of |pen_xy_mm[hold_index(len(d), k)] - pen_xy_mm|, per trial"
         for other in (0.04, 0.02 * round(period_s / 0.02 - 1), 0.02 * round(period_s / 0.02 + 1)):
             if other > 0 and abs(mine.mean() - held_pen_error_mm(other).mean()) <= N_SE * se:
@@ -189,20 +194,11 @@ def check_hold_pen(prediction, pen_error_mm, period_s: float = HOLD_PERIOD_S) ->
                 hint = "give the distance in mm, not in um"
             elif mine.mean() < ref.mean():
                 hint = "count only the samples where the pen inks (d.ink_mask): the pen in the air moves faster"
-        return Verdict(False, f"not quite: your mean {mine.mean():.3f} mm. Hint: {hint}", pts)
-    band = _band(float(ref.mean()))
-    line = (
-        f"held every {period_s * 1e3:g} ms the pen lies {ref.mean():.2f} mm (+- {se:.3f}) from itself "
-        f"while writing, {band}; the strict score forgives {TOL_MM:g} mm"
-    )
-    if prediction != band:
-        return Verdict(
-            False,
-            f"not quite: you predicted {prediction!r}; {line}. Hint: the pen writes at tens of mm/s; a held "
-            "sample is on average half a period old",
-            pts,
-        )
-    return Verdict(True, f"correct: {line}", pts)
+        measured = Verdict(False, f"not quite: your mean {mine.mean():.3f} mm. Hint: {hint}", pts)
+    outcome = f"the held pen lies {band} from the pen while writing"
+    detail = f"{ref.mean():.2f} mm +- {se:.3f} over trials; the strict score forgives {TOL_MM:g} mm"
+    hint = "the pen writes at tens of mm/s; a held sample is on average half a period old"
+    return predicted_and_measured(measured, prediction == band, outcome, hint, detail)
 
 
 # -- exercise 3: the longest hold that keeps the pen within the strict score's tolerance -----------

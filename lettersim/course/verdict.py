@@ -17,6 +17,7 @@ __all__ = [
     "block_means",
     "compare_within_spread",
     "not_done",
+    "predicted_and_measured",
     "prediction_verdict",
     "standard_error",
 ]
@@ -32,11 +33,12 @@ class Verdict:
     message: str
     max_points: float = 1.0
     done: bool = True  # False: the answer is still None or the stub untouched
+    earned: float = 0.0  # when not passed: the points of the parts that are right (``predicted_and_measured``)
 
     @property
     def points(self) -> float:
-        """``max_points`` if passed, else 0 (what nbgrader reads from the check cell)."""
-        return float(self.max_points) if self.passed else 0.0
+        """``max_points`` if passed, else the parts' ``earned`` (what nbgrader reads from the check cell)."""
+        return float(self.max_points) if self.passed else float(self.earned)
 
     def __str__(self) -> str:
         return self.message
@@ -55,6 +57,33 @@ def prediction_verdict(prediction, choices, what: str, max_points: float) -> Ver
     if prediction not in choices:
         return Verdict(False, f"{prediction!r}: the prediction must be one of {list(choices)}", max_points)
     return None
+
+
+def predicted_and_measured(
+    measured: Verdict, predicted_right: bool, outcome: str, hint: str, detail: str = ""
+) -> Verdict:
+    """An exercise that scores a prediction and a measurement apart, half its points each.
+
+    ``measured``: the verdict on the measurement alone (its figures are said only when the
+    prediction is right too; a hint when it is wrong, never the prediction's outcome);
+    ``predicted_right``: whether the prediction is what the check finds; ``outcome``: that finding
+    in words, said only when the prediction is right (a wrong one cannot be corrected from the
+    verdict); ``hint``: said when it is wrong; ``detail``: the check's own figures, said only when
+    both parts are right.
+    """
+    half = measured.max_points / 2
+    each = f"{half:g} point" + ("" if half == 1 else "s")
+    what = measured.message.removeprefix("correct: ").removeprefix("not quite: ")
+    if measured.passed and predicted_right:
+        return Verdict(True, f"correct: {what}; {outcome}" + (f" ({detail})" if detail else ""), measured.max_points)
+    said = [f"your measurement is right ({each})" if measured.passed else what]
+    if predicted_right:
+        said.append(f"your prediction is right ({each}): {outcome}")
+    else:
+        said.append(f"your prediction is not what the check finds (0 of {each}). Hint: {hint}")
+    earned = half * (measured.passed + predicted_right)
+    message = f"not quite ({earned:g} of {measured.max_points:g} points): " + "; ".join(said)
+    return Verdict(False, message, measured.max_points, earned=earned)
 
 
 def block_means(values: np.ndarray, n_blocks: int = 5) -> np.ndarray:
