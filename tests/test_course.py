@@ -211,6 +211,9 @@ def _law(
 def test_four_channel_check():
     v = checks.check_four_channel(_law)
     assert v.passed and v.points == 3.0 and v.message.startswith("correct")
+    for borrowed in (ls.control.four_channel_law, lambda *a: ls.control.four_channel_law(*a)):  # the library's
+        v = checks.check_four_channel(borrowed)
+        assert not v.passed and v.points == 0.0 and "uses the library's four_channel_law" in v.message, v.message
     full_j = checks.check_four_channel(lambda *a: _law(*a, pos_scale=1.0))
     assert not full_j.passed and "J/2 each" in full_j.message
     no_half = checks.check_four_channel(lambda *a: _law(*a, force_scale=1.0))
@@ -307,3 +310,27 @@ def test_standard_error_is_the_spread_of_the_mean_over_axis_0():
     x = np.array([[1.0, 10.0], [2.0, 14.0], [4.0, 12.0]])
     np.testing.assert_allclose(standard_error(x), x.std(axis=0, ddof=1) / np.sqrt(3), rtol=0, atol=0)
     assert standard_error([2.0, 4.0]) == pytest.approx(1.0)  # std 1.414 / sqrt(2)
+
+
+def test_borrowed_finds_the_librarys_reference_however_it_is_reached():
+    from lettersim.course.verdict import borrowed
+
+    law = ls.control.four_channel_law
+    alias = law
+
+    def nested(*a):
+        def inner():
+            return alias(*a)
+
+        return inner()
+
+    def closure():
+        ref = law
+        return lambda *a: ref(*a)
+
+    for fn in (law, lambda *a: law(*a), lambda *a: ls.control.four_channel_law(*a), nested, closure()):
+        assert borrowed(fn, (law,)) is not None, fn
+    assert borrowed(_tustin, (law, checks.DisturbanceObserver)) is None  # the student's own code
+    bare: dict = {}
+    exec("def mine(x):\n    return 2 * x", bare)  # no __name__: its __module__ is None
+    assert borrowed(bare["mine"], (law,)) is None

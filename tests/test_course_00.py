@@ -67,10 +67,24 @@ def _lowpass(theta, period_s, g):
     return signal.lfilter(*lowpass_coeffs(g, period_s), theta, axis=0)
 
 
+def _library_filter(theta, period_s, cutoff_rad_s):
+    pd = PseudoDerivative(cutoff_rad_s, period_s, theta.shape[1:])
+    pd.reset(theta[0], np.zeros(theta.shape[1:]))
+    return np.array([pd.step(row) for row in theta])
+
+
 def test_pseudo_derivative_check():
-    for right in (_tustin_loop, _lfilter_at_rest, checks.reference_pseudo_derivative):
+    for right in (_tustin_loop, _lfilter_at_rest):
         v = checks.check_pseudo_derivative(right)
         assert v.passed and v.points == 3.0 and v.message.startswith("correct"), v.message
+    reference = checks.reference_pseudo_derivative
+    for borrowed, name in (
+        (reference, "reference_pseudo_derivative"),
+        (lambda th, t, g: reference(th, t, g), "reference_pseudo_derivative"),
+        (_library_filter, "PseudoDerivative"),
+    ):  # the library's own answer is not the student's
+        v = checks.check_pseudo_derivative(borrowed)
+        assert not v.passed and v.points == 0.0 and f"uses the library's {name}" in v.message, v.message
     for wrong, hint in (
         (_from_zero, "at rest at zero"),
         (_difference, "plain difference"),

@@ -55,9 +55,10 @@ def _raw_fit(x):
 
 
 def test_minmax_check():
-    for right in ((_fit, _norm, _denorm), (_library_fit, _norm, _denorm)):
-        v = checks.check_minmax(*right)
-        assert v.passed and v.points == 3.0 and v.message.startswith("correct"), v.message
+    v = checks.check_minmax(_fit, _norm, _denorm)
+    assert v.passed and v.points == 3.0 and v.message.startswith("correct"), v.message
+    v = checks.check_minmax(_library_fit, _norm, _denorm)  # the library's own answer is not the student's
+    assert not v.passed and v.points == 0.0 and "_library_fit uses the library's MinMax" in v.message, v.message
     for wrong, hint in (
         ((_raw_fit, _norm, _denorm), "never changes"),
         ((lambda x: (np.min(x, axis=0), np.max(x, axis=0)), _norm, _denorm), "every axis but the last"),

@@ -139,21 +139,23 @@ def _backward_euler(x, period_s, cutoff_rad_s):
 
 
 def _zero_phase(x, period_s, cutoff_rad_s):
-    return band_split(x, period_s, cutoff_rad_s, zero_phase=True)
+    low = signal.filtfilt(*lowpass_coeffs(cutoff_rad_s, period_s), x, axis=0, padtype="odd")
+    return low, x - low
 
 
 def _swapped(x, period_s, cutoff_rad_s):
-    return _library(x, period_s, cutoff_rad_s)[::-1]
+    return _tustin_loop(x, period_s, cutoff_rad_s)[::-1]
 
 
 def _high_is_x(x, period_s, cutoff_rad_s):
-    return _library(x, period_s, cutoff_rad_s)[0], x
+    return _tustin_loop(x, period_s, cutoff_rad_s)[0], x
 
 
 def test_band_split_check():
-    for right in (_library, _tustin_loop):
-        v = checks.check_band_split(right)
-        assert v.passed and v.points == 3.0, v.message
+    v = checks.check_band_split(_tustin_loop)
+    assert v.passed and v.points == 3.0, v.message
+    v = checks.check_band_split(_library)  # band_split(..., zero_phase=False): the library's own answer
+    assert not v.passed and v.points == 0.0 and "uses the library's band_split" in v.message, v.message
     for wrong, hint in (
         (_from_zero, "at rest at zero"),
         (_backward_euler, "backward Euler"),

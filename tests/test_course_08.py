@@ -55,12 +55,26 @@ def _newest_first(chunks, coeff):
     return out
 
 
+def _oldest_first(chunks, coeff):
+    """The temporal ensemble written out: weight exp(-m i), i = 0 the oldest chunk that predicted the step."""
+    n, t_len, k, f = chunks.shape
+    out = np.zeros((n, t_len, f))
+    for t in range(t_len):
+        ages = np.arange(min(t, k - 1), -1, -1)
+        w = np.exp(-coeff * np.arange(len(ages)))
+        out[:, t] = np.einsum("j,njf->nf", w, chunks[:, t - ages, ages]) / w.sum()
+    return out
+
+
 def test_ensemble_check():
-    right = checks.check_ensemble(temporal_ensemble)
+    right = checks.check_ensemble(_oldest_first)
     assert right.passed and right.points == 3.0 and right.message.startswith("correct")
+    for borrowed in (temporal_ensemble, lambda c, m: temporal_ensemble(c, m)):  # the library's own answer
+        v = checks.check_ensemble(borrowed)
+        assert not v.passed and "uses the library's temporal_ensemble" in v.message, v.message
     reversed_ = checks.check_ensemble(_newest_first)
     assert not reversed_.passed and "reversed" in reversed_.message
-    plain_mean = checks.check_ensemble(lambda c, m: temporal_ensemble(c, 0.0))  # right only where m = 0
+    plain_mean = checks.check_ensemble(lambda c, m: _oldest_first(c, 0.0))  # right only where m = 0
     assert not plain_mean.passed and "Hint:" in plain_mean.message
     newest = checks.check_ensemble(lambda c, m: c[:, :, 0])  # no ensembling: the newest chunk's next step
     assert not newest.passed and "first row is right" in newest.message

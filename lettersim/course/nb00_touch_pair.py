@@ -14,7 +14,7 @@ import numpy as np
 from scipy import signal
 
 from lettersim.control.filters import PseudoDerivative, lowpass_coeffs
-from lettersim.course.verdict import Verdict, not_done, predicted_and_measured
+from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured
 from lettersim.params import CONTROL_PERIOD_S, EncoderConfig, Gains
 from lettersim.sim import TouchPairWorld, workspace
 
@@ -94,6 +94,10 @@ def check_pseudo_derivative(my_pseudo_derivative) -> Verdict:
     pts = POINTS["pseudo_derivative"]
     if my_pseudo_derivative is None:
         return not_done("write my_pseudo_derivative", pts)
+    if (used := borrowed(my_pseudo_derivative, (PseudoDerivative, reference_pseudo_derivative))) is not None:
+        return Verdict(
+            False, f"not quite: my_pseudo_derivative uses the library's {used}; build the filter yourself", pts
+        )
     for g, period in PD_CASES:
         theta = _pd_inputs(period)
         try:

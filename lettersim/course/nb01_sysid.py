@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 import lettersim
-from lettersim.course.verdict import Verdict, compare_within_spread, not_done, standard_error
+from lettersim.course.verdict import Verdict, borrowed, compare_within_spread, not_done, standard_error
 from lettersim.params import EncoderConfig
 from lettersim.sysid.experiments import InertiaExperiment, inertia_plans, run_plans
 from lettersim.sysid.identify import Preprocess, derivatives, identify_inertia, lowpass, window_rows
@@ -134,8 +134,10 @@ def check_ls_fit(fit) -> Verdict:
     pts = POINTS["ls_fit"]
     if fit is None:
         return not_done("write fit_j_d", pts)
-    if "fit_joint1" in getattr(getattr(fit, "__code__", None), "co_names", ()):
-        return Verdict(False, "not quite: fit_j_d calls sysid.fit_joint1; build the regressor and solve yourself", pts)
+    if (used := borrowed(fit, (fit_joint1, identify_inertia))) is not None:
+        return Verdict(
+            False, f"not quite: fit_j_d uses the library's {used}; build the regressor and solve yourself", pts
+        )
     theta, tau, window = ls_inputs()
     for cut, dec in LS_CASES:
         pre = Preprocess(cut, 2, dec)

@@ -11,7 +11,7 @@ import numpy as np
 
 from lettersim.control import ControlDiverged, DisturbanceObserver, common_inertia, four_channel_law
 from lettersim.control.observers import tip_force_estimate
-from lettersim.course.verdict import Verdict, compare_within_spread, not_done
+from lettersim.course.verdict import Verdict, borrowed, compare_within_spread, not_done
 from lettersim.operator import teleoperate
 from lettersim.params import TRUE_MASTER, TRUE_SLAVE, Gains
 
@@ -236,6 +236,8 @@ def check_dob_step(dob_step) -> Verdict:
     pts = POINTS["dob_step"]
     if dob_step is None:
         return not_done("write dob_step", pts)
+    if (used := borrowed(dob_step, (DisturbanceObserver, reference_dob))) is not None:
+        return Verdict(False, f"not quite: dob_step uses the library's {used}; write the Tustin step yourself", pts)
     for g, period in CASES:
         try:
             mine = _run_student_dob(dob_step, g, period)
@@ -332,6 +334,8 @@ def check_four_channel(law) -> Verdict:
     pts = POINTS["four_channel"]
     if law is None:
         return not_done("write four_channel", pts)
+    if (used := borrowed(law, (four_channel_law,))) is not None:
+        return Verdict(False, f"not quite: your law uses the library's {used}; write eqs. 3-4 yourself", pts)
     x = four_channel_inputs()
     j_n = common_inertia(TRUE_MASTER, TRUE_SLAVE)
     for g in FOUR_CHANNEL_GAINS:

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from lettersim.course.shipped import demos
-from lettersim.course.verdict import Verdict, not_done, predicted_and_measured, standard_error
+from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured, standard_error
 from lettersim.data import Dataset, MinMax
 from lettersim.data.windows import hold_index
 from lettersim.metrics import score_run
@@ -93,6 +93,10 @@ def check_minmax(my_minmax_fit, my_normalise, my_denormalise) -> Verdict:
     pts = POINTS["minmax"]
     if my_minmax_fit is None or my_normalise is None or my_denormalise is None:
         return not_done("write my_minmax_fit, my_normalise and my_denormalise", pts)
+    for fn in (my_minmax_fit, my_normalise, my_denormalise):
+        if (used := borrowed(fn, (MinMax,))) is not None:
+            name = getattr(fn, "__name__", "your function")
+            return Verdict(False, f"not quite: {name} uses the library's {used}; write eqs. 8-9 yourself", pts)
     for what, train, x in minmax_cases():
         ref = MinMax.fit(train)
         try:

@@ -14,9 +14,9 @@ import math
 import numpy as np
 from scipy import signal
 
-from lettersim.control.filters import lowpass_coeffs
+from lettersim.control.filters import LowPass, lowpass_coeffs
 from lettersim.course.shipped import demos, stack
-from lettersim.course.verdict import Verdict, not_done, prediction_verdict, standard_error
+from lettersim.course.verdict import Verdict, borrowed, not_done, prediction_verdict, standard_error
 from lettersim.data.preprocess import band_split, g_low_rad_s
 from lettersim.spectrum import psd
 
@@ -247,6 +247,8 @@ def check_band_split(my_band_split) -> Verdict:
     pts = POINTS["band_split"]
     if my_band_split is None:
         return not_done("write my_band_split", pts)
+    if (used := borrowed(my_band_split, (band_split, reference_band_split, LowPass))) is not None:
+        return Verdict(False, f"not quite: my_band_split uses the library's {used}; write the filter yourself", pts)
     for g, period in BAND_CASES:
         x = _band_inputs(period)
         try:

@@ -18,6 +18,7 @@ from lettersim.course.shipped import demos
 from lettersim.course.verdict import (
     Verdict,
     block_means,
+    borrowed,
     compare_within_spread,
     not_done,
     prediction_verdict,
@@ -125,6 +126,10 @@ def check_ensemble(fn) -> Verdict:
     pts = POINTS["ensemble"]
     if fn is None:
         return not_done("write my_temporal_ensemble(chunks, coeff)", pts)
+    if (used := borrowed(fn, (temporal_ensemble,))) is not None:
+        return Verdict(
+            False, f"not quite: my_temporal_ensemble uses the library's {used}; write the mean yourself", pts
+        )
     for n, t, k, f, m in ENSEMBLE_CASES:
         chunks = _inputs(n, t, k, f)
         want = temporal_ensemble(chunks, m)

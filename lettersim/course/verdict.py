@@ -7,6 +7,7 @@ A check returns a ``Verdict``; the notebook's check cell prints it and ends with
 from __future__ import annotations
 
 import math
+import types
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,6 +16,7 @@ __all__ = [
     "NOT_DONE",
     "Verdict",
     "block_means",
+    "borrowed",
     "compare_within_spread",
     "not_done",
     "predicted_and_measured",
@@ -84,6 +86,33 @@ def predicted_and_measured(
     earned = half * (measured.passed + predicted_right)
     message = f"not quite ({earned:g} of {measured.max_points:g} points): " + "; ".join(said)
     return Verdict(False, message, measured.max_points, earned=earned)
+
+
+def borrowed(fn, references) -> str | None:
+    """The name of the library's reference among ``references`` (functions, classes) that a
+    student's build-it-yourself ``fn`` is or calls, or None: ``fn`` itself, a name its code (and
+    the functions and lambdas inside it) reads, or a global or closure variable bound to one."""
+    names = {getattr(r, "__name__", ""): r for r in references}
+    if any(fn is r for r in references) or (getattr(fn, "__module__", None) or "").startswith("lettersim."):
+        return getattr(fn, "__name__", repr(fn))
+    bound = [c.cell_contents for c in getattr(fn, "__closure__", None) or () if _filled(c)]
+    stack = [fn.__code__] if isinstance(getattr(fn, "__code__", None), types.CodeType) else []
+    env = getattr(fn, "__globals__", {})
+    while stack:
+        code = stack.pop()
+        for name in code.co_names:
+            if name in names or any(env.get(name) is r for r in references):
+                return name if name in names else f"{name} ({getattr(env[name], '__name__', name)})"
+        stack += [c for c in code.co_consts if isinstance(c, types.CodeType)]
+    return next((getattr(b, "__name__", "") for b in bound if any(b is r for r in references)), None)
+
+
+def _filled(cell) -> bool:
+    try:
+        cell.cell_contents  # noqa: B018  (an empty cell raises)
+    except ValueError:
+        return False
+    return True
 
 
 def block_means(values: np.ndarray, n_blocks: int = 5) -> np.ndarray:
