@@ -149,6 +149,20 @@ def test_rfob_cutoff_check(rfob_runs):
     assert checks.check_rfob_cutoff(None, rfob_runs, 20.0).message.startswith(NOT_DONE)
 
 
+def test_the_checks_grade_their_own_runs_of_the_students_setting(softer_runs, rfob_runs):
+    """A run the student's code made up is not read: the check runs the setting again."""
+    ref, low, gains = softer_runs
+    tied = {"sync_contact": "same", "action_reaction": "same"}  # true of the Table I run against itself
+    assert not checks.check_softer_dob(tied, ref, ref, gains).passed
+    assert checks.check_softer_dob(_measured(ref, low), ref, ref, gains).passed  # graded on its own runs
+    v = checks.check_softer_dob(_measured(ref, low), low, ref, ls_gains(gains, kp=200.0))
+    assert not v.passed and "change only g_dob_rad_s" in v.message
+    made_up = {g: rfob_runs[40.0] for g in (40.0, 20.0, 10.0, 7.0, 5.0)}  # every cut-off "as good as" 40 rad/s
+    made_up[4.0] = None  # and a "diverged" one just below: read as they are, 5 rad/s would pass
+    v = checks.check_rfob_cutoff(5.0, made_up, 20.0)
+    assert not v.passed and "5 rad/s: diverged" in v.message, v.message
+
+
 def _tustin(tau_cmd, dtheta, state, j_n, g_rad_s, period_s):
     a = g_rad_s * period_s
     jgd = j_n * g_rad_s * dtheta

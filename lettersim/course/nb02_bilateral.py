@@ -1,11 +1,16 @@
 """Checks of notebook 02's exercises (four-channel bilateral control).
 
-Every expected answer is computed here at check time, from the student's own run where the
-exercise has one, and ties within the run's spread (figures per block of the run) are
-accepted. A missing answer gives ``not done yet`` and no points, never an error.
+Every expected answer is computed here at check time. Where the student runs the simulation,
+the check takes the setting they settled on (the gains, the cut-offs they tried) and runs it
+again with the library's own code: the runs the student's code returned are not trusted. Ties
+within a run's spread (figures per block of the run) are accepted. A missing answer gives
+``not done yet`` and no points, never an error.
 """
 
 from __future__ import annotations
+
+import functools
+from dataclasses import replace
 
 import numpy as np
 
@@ -41,6 +46,8 @@ CHOICES = ("larger", "same", "smaller")
 RFOB_CORR_MIN = 0.9  # notebook 02's target for the RFOB's pen-force estimate
 N_BLOCKS = 8  # a run is cut into this many consecutive blocks to measure its spread
 RESOLUTION = 1.5  # exercise 2: a failing cut-off must lie within this factor below the answer
+LETTER_MM, LETTER_S, LETTER_SEED = 40.0, 15.0, 0  # exercise 1: the notebook's letter
+RFOB_S = 8.0  # exercise 2: each cut-off's run, as the notebook's sweep
 
 
 # -- exercise 1: a softer DOB ------------------------------------------------------------------
@@ -52,6 +59,13 @@ def _contact_masks(demo) -> tuple[np.ndarray, np.ndarray]:
     edge = int(round(0.05 / demo.period_s))
     inner = c & (np.convolve(~c, np.ones(2 * edge + 1), mode="same") == 0)
     return c, inner
+
+
+@functools.lru_cache(maxsize=4)
+def _own_letter_figures(gains: Gains) -> dict[str, np.ndarray]:
+    """``softer_dob_figures`` of the notebook's letter (40 mm, 15 s, seed 0) run by the check with ``gains``."""
+    demo = teleoperate([LETTER_MM], LETTER_S, seed=LETTER_SEED, gains=gains, progress=False)[0]
+    return softer_dob_figures(demo)
 
 
 def softer_dob_figures(demo) -> dict[str, np.ndarray]:
@@ -74,7 +88,9 @@ def check_softer_dob(prediction, demo_low, demo_ref, gains_low, g_dob_rad_s: flo
     """Exercise 1: lowering g_DOB to ``g_dob_rad_s``, which figures grow, stay or shrink?
 
     ``prediction``: {"sync_contact": choice, "action_reaction": choice}, each one of ``CHOICES``;
-    ``demo_low``: the student's run with ``gains_low``; ``demo_ref``: the notebook's run at Table I.
+    ``gains_low``: the student's gains, Table I's but g_DOB; ``demo_low``: the student's run with
+    them (its being there says the student ran it: the check runs the letter again with
+    ``gains_low`` and with Table I's, and reads neither ``demo_low`` nor ``demo_ref``).
     """
     pts = POINTS["softer_dob"]
     if not isinstance(prediction, dict) or any(prediction.get(k) is None for k in _NAMES):
@@ -85,7 +101,9 @@ def check_softer_dob(prediction, demo_low, demo_ref, gains_low, g_dob_rad_s: flo
     if demo_low is None or gains_low is None or abs(gains_low.g_dob_rad_s - g_dob_rad_s) > 1e-9:
         used = None if gains_low is None else gains_low.g_dob_rad_s
         return not_done(f"run the letter with g_dob_rad_s={g_dob_rad_s:g} (your gains have {used})", pts)
-    low, ref = softer_dob_figures(demo_low), softer_dob_figures(demo_ref)
+    if not isinstance(gains_low, Gains) or replace(gains_low, g_dob_rad_s=Gains().g_dob_rad_s) != Gains():
+        return Verdict(False, f"not quite: change only g_dob_rad_s from Table I's gains; yours are {gains_low}", pts)
+    low, ref = _own_letter_figures(gains_low), _own_letter_figures(Gains())
     lines, wrong = [], []
     for key in _NAMES:
         scale, fmt = _UNITS[key]
@@ -115,7 +133,7 @@ def check_softer_dob(prediction, demo_low, demo_ref, gains_low, g_dob_rad_s: flo
 # -- exercise 2: how slow may the RFOB be? -----------------------------------------------------
 
 
-def run_rfob_cutoffs(cutoffs_rad_s, duration_s: float = 8.0, height_mm: float = 40.0, seed: int = 0) -> dict:
+def run_rfob_cutoffs(cutoffs_rad_s, duration_s: float = RFOB_S, height_mm: float = 40.0, seed: int = 0) -> dict:
     """One teleoperated letter per RFOB cut-off [rad/s]: {cut-off: Demo, or None if the loop diverged}."""
     runs = {}
     for g in sorted({float(g) for g in cutoffs_rad_s}, reverse=True):
@@ -124,6 +142,12 @@ def run_rfob_cutoffs(cutoffs_rad_s, duration_s: float = 8.0, height_mm: float = 
         except ControlDiverged:
             runs[g] = None
     return runs
+
+
+@functools.lru_cache(maxsize=32)
+def _own_rfob_correlation(g: float) -> tuple[float, float] | None:
+    """The check's own run at cut-off ``g`` (the notebook's 8 s letter), as ``rfob_correlations`` reads it."""
+    return rfob_correlations(run_rfob_cutoffs([g], RFOB_S))[g]
 
 
 def rfob_correlations(runs: dict) -> dict[float, tuple[float, float] | None]:
@@ -149,13 +173,17 @@ def check_rfob_cutoff(answer_rad_s, runs: dict | None, predicted_rad_s=None) -> 
     """Exercise 2: the lowest g_RFOB [rad/s] among the student's runs whose pen-force estimate
     still correlates >= 0.9 with the true force, within two standard errors; no lower run
     passes beyond them, and one that fails beyond them (or diverges) lies less than
-    ``RESOLUTION`` times below it."""
+    ``RESOLUTION`` times below it. ``runs``: the student's {cut-off: run}; the check runs each
+    cut-off again (the notebook's 8 s letter) and reads its own runs, never the student's."""
     pts = POINTS["rfob_cutoff"]
     if predicted_rad_s is None:
         return not_done("write your prediction (predicted_g_rfob) before you run the sweep", pts)
     if answer_rad_s is None or not runs:
         return not_done("run the sweep, then give the lowest cut-off that still passes (lowest_g_rfob)", pts)
-    corr = rfob_correlations(runs)
+    try:
+        corr = {g: _own_rfob_correlation(g) for g in sorted({float(g) for g in runs})}
+    except (TypeError, ValueError):
+        return Verdict(False, "not quite: rfob_runs must map the cut-offs you tried [rad/s] to their runs", pts)
     answer = float(answer_rad_s)
     if answer not in corr:
         return Verdict(False, f"not quite: {answer:g} rad/s is not among your runs {sorted(corr)}: add it and run", pts)
