@@ -131,9 +131,13 @@ def test_hold_limit_check():
     right = checks.check_hold_limit(140, 0.14, measured)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
     assert checks.check_hold_limit(180, 0.14, measured).passed  # a guess within 40 ms
-    for guess in (60, 400):
+    for guess in (60, 400):  # the measurement's point, and not a word of the answer
         v = checks.check_hold_limit(guess, 0.14, measured)
-        assert not v.passed and "proportion to the period" in v.message
+        assert not v.passed and v.points == 1.0 and "proportion to the period" in v.message, v.message
+        assert not leaked(["140 ms", "0.14", f"{table[0.14][0]:.2f} mm"], v.message), v.message
+    v = checks.check_hold_limit(160, 0.12, measured)  # the guess's point; the longest hold unsaid
+    assert v.points == 1.0 and not leaked(["140 ms", "0.14"], v.message), v.message
+    assert checks.check_hold_limit(400, 0.12, measured).points == 0.0
     assert "try shorter" in checks.check_hold_limit(140, 0.16, measured).message
     assert "a longer one" in checks.check_hold_limit(140, 0.12, measured).message
     assert "not in ms" in checks.check_hold_limit(140, 140, measured).message

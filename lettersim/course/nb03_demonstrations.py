@@ -43,7 +43,7 @@ POINTS = {
     "hold_pen": 2.0,
     "hold_limit": 2.0,
     "unseen_height": 2.0,
-}  # per exercise, as in the notebook's metadata; hold_pen: 1 point for the prediction, 1 for the measurement
+}  # per exercise, as in the notebook's metadata; hold_pen, hold_limit: 1 for the prediction, 1 for the measurement
 FEATURES = ("theta_s", "dtheta_s", "tau_res_s")  # the models' inputs: the slave's 9 features
 HOLD_PERIOD_S = 0.1  # exercise 2: the period the notebook does not show (it shows 40 ms)
 TOL_MM = 2.0  # exercise 2: the strict letter score's distance to a stroke that still counts
@@ -232,7 +232,8 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
     """Exercise 3: ``pen_error_by_period`` = {period [s]: the mean over the 45 trials of the held
     pen's RMS distance [mm]} as the student measured it; ``longest_period_s``, the longest multiple
     of 20 ms whose held pen stays within the strict score's 2 mm; ``predicted_ms``, the student's
-    guess of it [ms] before measuring (right within ``GUESS_MS``)."""
+    guess of it [ms] before measuring (right within ``GUESS_MS``). 1 point for the guess, 1 for
+    the measurement (the table and the longest hold)."""
     pts = POINTS["hold_limit"]
     if predicted_ms is None:
         return not_done("predict the longest period [ms] before you measure (predicted_limit_ms)", pts)
@@ -246,7 +247,21 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
         mine = {round(float(t), 6): float(v) for t, v in dict(pen_error_by_period).items()}
     except (TypeError, ValueError):
         return Verdict(False, "not quite: pen_error_by_period must map periods [s] to distances [mm]", pts)
+    if longest_period_s is None:
+        return not_done("give the longest period whose held pen stays within 2 mm (longest_hold_s)", pts)
     ok, table = hold_limit_table()
+    measured = _hold_limit_measured(longest_period_s, mine, ok, table, pts)
+    hint = (
+        "the held pen's lag grows in proportion to the period: scale your 100 ms figure up to 2 mm "
+        f"(a guess within {GUESS_MS:g} ms counts)"
+    )
+    predicted_right = min(abs(guess - t * 1e3) for t in ok) <= GUESS_MS + 1e-9
+    outcome = f"your {guess:g} ms lies within {GUESS_MS:g} ms of the longest hold"
+    return predicted_and_measured(measured, predicted_right, outcome, hint)
+
+
+def _hold_limit_measured(longest_period_s, mine: dict, ok: list, table: dict, pts: float) -> Verdict:
+    """The verdict on exercise 3's measurement alone: the student's table, then their longest hold."""
     for t, v in sorted(mine.items()):
         k = t / STEP_S
         if not t > 0 or abs(k - round(k)) > 1e-6:
@@ -260,8 +275,6 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
             if abs(v / 1e3 - ref[0]) <= N_SE * ref[1] + 1e-6:
                 hint = "give the distance in mm, not in um"
             return Verdict(False, f"not quite: at {t * 1e3:g} ms you have {v:.3f} mm. Hint: {hint}", pts)
-    if longest_period_s is None:
-        return not_done("give the longest period whose held pen stays within 2 mm (longest_hold_s)", pts)
     try:
         answer = round(float(longest_period_s), 6)
     except (TypeError, ValueError):
@@ -275,7 +288,6 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
         return Verdict(
             False, f"not quite: measure {nxt * 1e3:g} ms too, to see whether a longer period still fits", pts
         )
-    show = "; ".join(f"{t * 1e3:g} ms: {table[t][0]:.2f} mm" for t in sorted(table) if abs(t - answer) <= 0.04 + 1e-9)
     if answer not in ok:
         mm, se = table.get(answer, (float("nan"), 0.0))
         hint = (
@@ -284,15 +296,8 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
             else "a longer one stays within 2 mm"
         )
         return Verdict(False, f"not quite: {answer * 1e3:g} ms. Hint: {hint}", pts)
-    line = f"{answer * 1e3:g} ms ({show})"
-    if not min(abs(guess - t * 1e3) for t in ok) <= GUESS_MS + 1e-9:
-        return Verdict(
-            False,
-            f"not quite: you predicted {guess:g} ms; the longest is {line}. Hint: the held pen's lag grows in "
-            "proportion to the period: scale your 100 ms figure up to 2 mm",
-            pts,
-        )
-    return Verdict(True, f"correct: {line}", pts)
+    show = "; ".join(f"{t * 1e3:g} ms: {table[t][0]:.2f} mm" for t in sorted(table) if abs(t - answer) <= 0.04 + 1e-9)
+    return Verdict(True, f"{answer * 1e3:g} ms ({show})", pts)
 
 
 # -- exercise 4: writing at a height the models never see ----------------------------------------
