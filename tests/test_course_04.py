@@ -47,12 +47,15 @@ def test_glow_share_check(tau_600):
     # within the spread over trials passes, beyond it fails
     assert checks.check_glow_share("theta", g, share + np.maximum(1.5 * se, 0.0005)).passed
     assert not checks.check_glow_share("theta", g, share + 3 * se + 2e-3).passed
+    answers = [f"{g:.2f}", "'theta'", *(f"{x * 100:.1f}" for x in share)]
     for wrong in ("tau", "same"):  # the angle keeps more on every joint, beyond the spread
-        v = checks.check_glow_share(wrong, g, share)
-        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+        v = checks.check_glow_share(wrong, g, share)  # the measurement's point, and not a word of the outcome
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message, v.message
+        assert not [a for a in answers if a in v.message], v.message
     for bad_g, hint in ((2 * g, "sampling frequency"), (g / (2 * math.pi), "in Hz"), (g_low_rad_s(0.4), "400 ms")):
-        v = checks.check_glow_share("theta", bad_g, share)
-        assert not v.passed and hint in v.message
+        v = checks.check_glow_share("theta", bad_g, share)  # the prediction's point; g_LOW unsaid
+        assert not v.passed and v.points == 1.0 and hint in v.message and f"{g:.2f}" not in v.message, v.message
+    assert checks.check_glow_share("tau", 2 * g, share).points == 0.0
     assert "not percent" in checks.check_glow_share("theta", g, share * 100).message
     assert "share above" in checks.check_glow_share("theta", g, 1 - share).message
     theta = checks.kept_share("theta_s", g)[0]

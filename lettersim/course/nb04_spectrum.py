@@ -16,7 +16,14 @@ from scipy import signal
 
 from lettersim.control.filters import LowPass, lowpass_coeffs
 from lettersim.course.shipped import demos, stack
-from lettersim.course.verdict import Verdict, borrowed, not_done, prediction_verdict, standard_error
+from lettersim.course.verdict import (
+    Verdict,
+    borrowed,
+    not_done,
+    predicted_and_measured,
+    prediction_verdict,
+    standard_error,
+)
 from lettersim.data.preprocess import band_split, g_low_rad_s
 from lettersim.spectrum import psd
 
@@ -36,6 +43,7 @@ __all__ = [
 ]
 
 POINTS = {"glow_share": 2.0, "hold_period": 2.0, "band_split": 3.0}  # per exercise, as in the notebook's metadata
+# glow_share: 1 point for the prediction, 1 for the measurement (g_LOW and the shares)
 CHOICES = ("theta", "tau", "same")
 ST_D_S = 0.6  # exercise 1: the long period st_d [s] (notebook 04 uses 400 ms elsewhere)
 HOLD_CHANNEL, HOLD_JOINT = "tau_res_s", 1  # exercise 2: the slave's torque, joint 2
@@ -92,6 +100,21 @@ def check_glow_share(prediction, g_low, tau_share_below, st_d_s: float = ST_D_S)
     if g_low is None or tau_share_below is None:
         return not_done(f"compute g_low for st_d = {st_d_s * 1e3:g} ms and tau_share_below (one share per joint)", pts)
     right_g = g_low_rad_s(st_d_s)
+    outcome = _which_keeps_more(right_g)
+    decided = [o for o in outcome if o != "same"]
+    predicted_right = all(o in (prediction, "same") for o in outcome) and (prediction != "same" or not decided)
+    measured = _glow_measured(g_low, tau_share_below, right_g, pts)
+    theta, (ref, se) = kept_share("theta_s", right_g)[0], kept_share("tau_res_s", right_g)
+    detail = (
+        f"below it theta keeps {np.round(theta * 100, 1).tolist()} %, tau {np.round(ref * 100, 1).tolist()} % "
+        f"per joint (+- {np.round(se * 100, 2).tolist()} over trials)"
+    )
+    hint = "the paper's Fig. 5: which signal's spectrum sits at the low frequencies, and which spreads wider?"
+    return predicted_and_measured(measured, predicted_right, f"more per joint: {outcome}", hint, detail)
+
+
+def _glow_measured(g_low, tau_share_below, right_g: float, pts: float) -> Verdict:
+    """The verdict on exercise 1's measurement alone: g_LOW by eq. 10, then the torque's shares below it."""
     try:
         g = float(g_low)
     except (TypeError, ValueError):
@@ -119,23 +142,7 @@ def check_glow_share(prediction, g_low, tau_share_below, st_d_s: float = ST_D_S)
         elif (np.abs(share - kept_share("theta_s", right_g)[0]) <= tol).all():
             hint = "that is the angle's share; the question is the torque's (tau_res_s)"
         return Verdict(False, f"not quite: your shares {np.round(share, 4).tolist()} per joint. Hint: {hint}", pts)
-    outcome = _which_keeps_more(right_g)
-    decided = [o for o in outcome if o != "same"]
-    predicted_right = all(o in (prediction, "same") for o in outcome) and (prediction != "same" or not decided)
-    theta = kept_share("theta_s", right_g)[0]
-    lines = (
-        f"g_LOW = {right_g:.2f} rad/s; below it theta keeps {np.round(theta * 100, 1).tolist()} %, "
-        f"tau {np.round(ref * 100, 1).tolist()} % per joint (+- {np.round(se * 100, 2).tolist()} over trials); "
-        f"more per joint: {outcome}"
-    )
-    if not predicted_right:
-        return Verdict(
-            False,
-            f"not quite: your prediction {prediction!r}; {lines}. Hint: the paper's Fig. 5: which signal's "
-            "spectrum sits at the low frequencies, and which spreads wider?",
-            pts,
-        )
-    return Verdict(True, f"correct: {lines}", pts)
+    return Verdict(True, f"g_LOW = {right_g:.2f} rad/s and your torque shares below it are right", pts)
 
 
 # -- exercise 2: how long may the torque be held? ----------------------------------------------
