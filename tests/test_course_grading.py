@@ -13,7 +13,7 @@ import nbformat
 import pytest
 
 from lettersim.__main__ import main
-from lettersim.course import course_notebooks, exercises, student_version
+from lettersim.course import course_notebooks, exercises, grade_notebook, student_version
 from lettersim.course.classroom import grade_class, write_csv
 from lettersim.course.notebooks import NOTEBOOKS_DIR, _graded_copy, notebook_id
 
@@ -162,3 +162,16 @@ def test_the_students_own_exception_is_in_the_record(graded_class):
     record = next(r for r in dave["records"] if r["id"] == "pseudo_derivative")
     assert record["error"].startswith("SyntaxError: expected ':'") and record["error"].endswith("(in cell 16)")
     assert "NameError" not in record["error"] and record["points"] == 0
+
+
+def test_a_notebook_that_runs_past_its_time_is_graded_for_what_ran(tmp_path):
+    nb = nbformat.v4.new_notebook(metadata={"lettersim": {"id": "slow"}})
+    check = nbformat.v4.new_code_cell("1.0")
+    check.metadata["nbgrader"] = {"grade": True, "grade_id": "late", "points": 1, "locked": True, "solution": False}
+    nb.cells = [nbformat.v4.new_code_cell("import time\ntime.sleep(60)"), nbformat.v4.new_code_cell("x = 1"), check]
+    path = tmp_path / "slow.ipynb"
+    nbformat.write(nb, path)
+    result = grade_notebook(path, source=path, timeout_s=8)
+    assert result["seconds"] < 30 and result["points"] == 0.0, result
+    assert result["error"].startswith("the notebook ran out of its 8 s: 2 code cells after it not run"), result
+    assert result["cell_errors"][0]["cell"] == 0 and result["cell_errors"][0]["type"] == "CellTimeoutError"
