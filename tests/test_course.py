@@ -11,7 +11,7 @@ import lettersim as ls
 from lettersim.__main__ import main
 from lettersim.course import NOT_DONE, STUB, course_notebooks, exercises, grade_notebook, score, student_version
 from lettersim.course import nb02_bilateral as checks
-from lettersim.course.notebooks import NOTEBOOKS_DIR, _restore_grade_cells
+from lettersim.course.notebooks import NOTEBOOKS_DIR, _graded_copy
 from lettersim.operator import teleoperate
 
 NB02 = NOTEBOOKS_DIR / "02_bilateral_control.ipynb"
@@ -74,13 +74,15 @@ def test_a_student_cannot_edit_a_check_away():
     nb = student_version(solution)
     for e in exercises(nb):
         nb.cells[e["cell"]].source = "2.0"  # would claim the points without a check
-    assert _restore_grade_cells(nb, solution) == 4
-    assert [nb.cells[e["cell"]].source for e in exercises(nb)] == [
+    copy, flagged, _ = _graded_copy(nb, solution)
+    assert [copy.cells[e["cell"]].source for e in exercises(copy)] == [
         solution.cells[e["cell"]].source for e in exercises(solution)
     ]
+    assert len(flagged) == 4
     del nb.cells[exercises(nb)[0]["cell"]]
-    with pytest.raises(ValueError, match="lacks the check cells"):
-        _restore_grade_cells(nb, solution)
+    copy, flagged, _ = _graded_copy(nb, solution)
+    assert [e["id"] for e in exercises(copy)] == list(checks.POINTS)  # the deleted check is put back
+    assert flagged[-1] == {"cell": None, "why": "check 'softer_dob' missing: the instructor's put back"}
 
 
 def test_score_reads_each_check_cells_number():
@@ -147,6 +149,20 @@ def test_rfob_cutoff_check(rfob_runs):
     assert checks.check_rfob_cutoff(None, rfob_runs, 20.0).message.startswith(NOT_DONE)
 
 
+def test_the_checks_grade_their_own_runs_of_the_students_setting(softer_runs, rfob_runs):
+    """A run the student's code made up is not read: the check runs the setting again."""
+    ref, low, gains = softer_runs
+    tied = {"sync_contact": "same", "action_reaction": "same"}  # true of the Table I run against itself
+    assert not checks.check_softer_dob(tied, ref, ref, gains).passed
+    assert checks.check_softer_dob(_measured(ref, low), ref, ref, gains).passed  # graded on its own runs
+    v = checks.check_softer_dob(_measured(ref, low), low, ref, ls_gains(gains, kp=200.0))
+    assert not v.passed and "change only g_dob_rad_s" in v.message
+    made_up = {g: rfob_runs[40.0] for g in (40.0, 20.0, 10.0, 7.0, 5.0)}  # every cut-off "as good as" 40 rad/s
+    made_up[4.0] = None  # and a "diverged" one just below: read as they are, 5 rad/s would pass
+    v = checks.check_rfob_cutoff(5.0, made_up, 20.0)
+    assert not v.passed and "5 rad/s: diverged" in v.message, v.message
+
+
 def _tustin(tau_cmd, dtheta, state, j_n, g_rad_s, period_s):
     a = g_rad_s * period_s
     jgd = j_n * g_rad_s * dtheta
@@ -209,6 +225,9 @@ def _law(
 def test_four_channel_check():
     v = checks.check_four_channel(_law)
     assert v.passed and v.points == 3.0 and v.message.startswith("correct")
+    for borrowed in (ls.control.four_channel_law, lambda *a: ls.control.four_channel_law(*a)):  # the library's
+        v = checks.check_four_channel(borrowed)
+        assert not v.passed and v.points == 0.0 and "uses the library's four_channel_law" in v.message, v.message
     full_j = checks.check_four_channel(lambda *a: _law(*a, pos_scale=1.0))
     assert not full_j.passed and "J/2 each" in full_j.message
     no_half = checks.check_four_channel(lambda *a: _law(*a, force_scale=1.0))
@@ -285,7 +304,7 @@ def test_dob_step_beside_draws_the_students_estimate_or_none():
 
 def test_the_grader_does_not_run_interactive_widgets(tmp_path):
     """A widget cell is skipped while grading (executing widgets headless can hang) and kept as it was."""
-    nb = nbformat.v4.new_notebook()
+    nb = nbformat.v4.new_notebook(metadata={"lettersim": {"id": "widgets"}})
     nb.cells = [
         nbformat.v4.new_code_cell("# NBVAL_IGNORE_OUTPUT\nwidgets.train_and_try(undefined_dataset)"),
         nbformat.v4.new_code_cell("1 / 0  # not a widget: it runs, and fails"),
@@ -293,7 +312,7 @@ def test_the_grader_does_not_run_interactive_widgets(tmp_path):
     path = tmp_path / "w.ipynb"
     nbformat.write(nb, path)
     executed = tmp_path / "w.graded.ipynb"
-    assert grade_notebook(path, save_executed=executed)["error"] is None
+    assert grade_notebook(path, source=path, save_executed=executed)["error"] is None
     cells = nbformat.read(executed, as_version=4).cells
     assert cells[0].source.endswith("widgets.train_and_try(undefined_dataset)") and not cells[0].outputs  # no NameError
     assert [o.ename for o in cells[1].outputs if o.output_type == "error"] == ["ZeroDivisionError"]  # it ran
@@ -305,3 +324,27 @@ def test_standard_error_is_the_spread_of_the_mean_over_axis_0():
     x = np.array([[1.0, 10.0], [2.0, 14.0], [4.0, 12.0]])
     np.testing.assert_allclose(standard_error(x), x.std(axis=0, ddof=1) / np.sqrt(3), rtol=0, atol=0)
     assert standard_error([2.0, 4.0]) == pytest.approx(1.0)  # std 1.414 / sqrt(2)
+
+
+def test_borrowed_finds_the_librarys_reference_however_it_is_reached():
+    from lettersim.course.verdict import borrowed
+
+    law = ls.control.four_channel_law
+    alias = law
+
+    def nested(*a):
+        def inner():
+            return alias(*a)
+
+        return inner()
+
+    def closure():
+        ref = law
+        return lambda *a: ref(*a)
+
+    for fn in (law, lambda *a: law(*a), lambda *a: ls.control.four_channel_law(*a), nested, closure()):
+        assert borrowed(fn, (law,)) is not None, fn
+    assert borrowed(_tustin, (law, checks.DisturbanceObserver)) is None  # the student's own code
+    bare: dict = {}
+    exec("def mine(x):\n    return 2 * x", bare)  # no __name__: its __module__ is None
+    assert borrowed(bare["mine"], (law,)) is None

@@ -3,6 +3,7 @@
 import nbformat
 import numpy as np
 import pytest
+from course_answers import answer_strings
 from course_support import (
     CourseNotebookBasics,
     graded_student_fixture,
@@ -54,9 +55,10 @@ def _raw_fit(x):
 
 
 def test_minmax_check():
-    for right in ((_fit, _norm, _denorm), (_library_fit, _norm, _denorm)):
-        v = checks.check_minmax(*right)
-        assert v.passed and v.points == 3.0 and v.message.startswith("correct"), v.message
+    v = checks.check_minmax(_fit, _norm, _denorm)
+    assert v.passed and v.points == 3.0 and v.message.startswith("correct"), v.message
+    v = checks.check_minmax(_library_fit, _norm, _denorm)  # the library's own answer is not the student's
+    assert not v.passed and v.points == 0.0 and "_library_fit uses the library's MinMax" in v.message, v.message
     for wrong, hint in (
         ((_raw_fit, _norm, _denorm), "never changes"),
         ((lambda x: (np.min(x, axis=0), np.max(x, axis=0)), _norm, _denorm), "every axis but the last"),
@@ -97,9 +99,13 @@ def test_hold_pen_check(held):
     se = held.std(ddof=1) / np.sqrt(len(held))
     assert checks.check_hold_pen("1 to 2 mm", held + 1.5 * se).passed  # within the spread over trials
     assert not checks.check_hold_pen("1 to 2 mm", held + 3 * se).passed
-    for wrong in ("below 1 mm", "above 2 mm"):
+    for wrong in ("below 1 mm", "above 2 mm"):  # the measurement's point, and not a word of the outcome
         v = checks.check_hold_pen(wrong, held)
-        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message, v.message
+        assert not leaked(["1 to 2 mm", f"{held.mean():.2f}", f"{held.mean():.3f}"], v.message), v.message
+    v = checks.check_hold_pen("1 to 2 mm", held + 3 * se)  # the prediction's point; the right mean unsaid
+    assert v.points == 1.0 and not leaked([f"{held.mean():.2f}", f"{held.mean():.3f}"], v.message), v.message
+    assert checks.check_hold_pen("below 1 mm", held * 2).points == 0.0
     assert "40 ms" in checks.check_hold_pen("1 to 2 mm", checks.held_pen_error_mm(0.04)).message
     assert "120 ms" in checks.check_hold_pen("1 to 2 mm", checks.held_pen_error_mm(0.12)).message
     assert "not in um" in checks.check_hold_pen("1 to 2 mm", held * 1e3).message
@@ -125,9 +131,13 @@ def test_hold_limit_check():
     right = checks.check_hold_limit(140, 0.14, measured)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
     assert checks.check_hold_limit(180, 0.14, measured).passed  # a guess within 40 ms
-    for guess in (60, 400):
+    for guess in (60, 400):  # the measurement's point, and not a word of the answer
         v = checks.check_hold_limit(guess, 0.14, measured)
-        assert not v.passed and "proportion to the period" in v.message
+        assert not v.passed and v.points == 1.0 and "proportion to the period" in v.message, v.message
+        assert not leaked(["140 ms", "0.14", f"{table[0.14][0]:.2f} mm"], v.message), v.message
+    v = checks.check_hold_limit(160, 0.12, measured)  # the guess's point; the longest hold unsaid
+    assert v.points == 1.0 and not leaked(["140 ms", "0.14"], v.message), v.message
+    assert checks.check_hold_limit(400, 0.12, measured).points == 0.0
     assert "try shorter" in checks.check_hold_limit(140, 0.16, measured).message
     assert "a longer one" in checks.check_hold_limit(140, 0.12, measured).message
     assert "not in ms" in checks.check_hold_limit(140, 140, measured).message
@@ -219,6 +229,6 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
 
 
 def test_answer_strings_name_the_checked_answers(held):
-    strings = checks.answer_strings()
+    strings = list(answer_strings(checks.__name__))
     assert f"{held.mean():.2f} mm" in strings and '= "1 to 2 mm"' in strings and "140 ms" in strings
     assert all(len(s) >= 5 for s in strings)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 import lettersim
-from lettersim.course.verdict import Verdict, compare_within_spread, not_done, standard_error
+from lettersim.course.verdict import Verdict, borrowed, compare_within_spread, not_done, standard_error
 from lettersim.params import EncoderConfig
 from lettersim.sysid.experiments import InertiaExperiment, inertia_plans, run_plans
 from lettersim.sysid.identify import Preprocess, derivatives, identify_inertia, lowpass, window_rows
@@ -134,8 +134,10 @@ def check_ls_fit(fit) -> Verdict:
     pts = POINTS["ls_fit"]
     if fit is None:
         return not_done("write fit_j_d", pts)
-    if "fit_joint1" in getattr(getattr(fit, "__code__", None), "co_names", ()):
-        return Verdict(False, "not quite: fit_j_d calls sysid.fit_joint1; build the regressor and solve yourself", pts)
+    if (used := borrowed(fit, (fit_joint1, identify_inertia))) is not None:
+        return Verdict(
+            False, f"not quite: fit_j_d uses the library's {used}; build the regressor and solve yourself", pts
+        )
     theta, tau, window = ls_inputs()
     for cut, dec in LS_CASES:
         pre = Preprocess(cut, 2, dec)
@@ -238,18 +240,3 @@ def check_md_mid_noise(prediction, demo, noise_std_rad: float = MID_NOISE_RAD) -
         "J": "which band does MD take J from, and what pre-processing does the single fit use?",
     }
     return Verdict(False, "not quite: " + "; ".join(lines) + ". Hint: " + " ".join(hints[k] for k in wrong), pts)
-
-
-def answer_strings() -> list[str]:
-    """The checked answers as a student could find them printed (the course's leak test searches
-    the student notebooks, the README and the instructors' guide for each). The errors measured at
-    check time depend on the student's runs; notebook 01's own test searches for those."""
-    return [
-        'prediction_cutoff = "lower"',
-        "Preprocess(cutoff_rad_s=60.0, decimation=10)",
-        "np.linalg.lstsq(",
-        "[ddth[idx], dth[idx]",
-        '"D": "smaller"',
-        f"noise_std_rad={MID_NOISE_RAD:g}",
-        "noise_std_rad=5 *",
-    ]

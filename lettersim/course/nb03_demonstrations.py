@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from lettersim.course.shipped import demos
-from lettersim.course.verdict import Verdict, not_done, standard_error
+from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured, standard_error
 from lettersim.data import Dataset, MinMax
 from lettersim.data.windows import hold_index
 from lettersim.metrics import score_run
@@ -29,7 +29,6 @@ __all__ = [
     "HOLD_PERIOD_S",
     "POINTS",
     "UNSEEN_HEIGHT_MM",
-    "answer_strings",
     "check_hold_limit",
     "check_hold_pen",
     "hold_limit_table",
@@ -45,7 +44,7 @@ POINTS = {
     "hold_pen": 2.0,
     "hold_limit": 2.0,
     "unseen_height": 2.0,
-}  # per exercise, as in the notebook's metadata
+}  # per exercise, as in the notebook's metadata; hold_pen, hold_limit: 1 for the prediction, 1 for the measurement
 FEATURES = ("theta_s", "dtheta_s", "tau_res_s")  # the models' inputs: the slave's 9 features
 HOLD_PERIOD_S = 0.1  # exercise 2: the period the notebook does not show (it shows 40 ms)
 TOL_MM = 2.0  # exercise 2: the strict letter score's distance to a stroke that still counts
@@ -95,6 +94,10 @@ def check_minmax(my_minmax_fit, my_normalise, my_denormalise) -> Verdict:
     pts = POINTS["minmax"]
     if my_minmax_fit is None or my_normalise is None or my_denormalise is None:
         return not_done("write my_minmax_fit, my_normalise and my_denormalise", pts)
+    for fn in (my_minmax_fit, my_normalise, my_denormalise):
+        if (used := borrowed(fn, (MinMax,))) is not None:
+            name = getattr(fn, "__name__", "your function")
+            return Verdict(False, f"not quite: {name} uses the library's {used}; write eqs. 8-9 yourself", pts)
     for what, train, x in minmax_cases():
         ref = MinMax.fit(train)
         try:
@@ -180,7 +183,12 @@ def check_hold_pen(prediction, pen_error_mm, period_s: float = HOLD_PERIOD_S) ->
     if mine.shape != ref.shape or not np.isfinite(mine).all():
         return Verdict(False, f"not quite: pen_error_mm must hold {len(ref)} finite distances, one per trial [mm]", pts)
     se = standard_error(ref)
-    if not abs(mine.mean() - ref.mean()) <= N_SE * se + 1e-6:
+    band = _band(float(ref.mean()))
+    if abs(mine.mean() - ref.mean()) <= N_SE * se + 1e-6:
+        measured = Verdict(
+            True, f"held every {period_s * 1e3:g} ms your pen lies {mine.mean():.2f} mm from itself", pts
+        )
+    else:
         hint = "the RMS over the inked samples of |pen_xy_mm[hold_index(len(d), k)] - pen_xy_mm|, per trial"
         for other in (0.04, STEP_S * round(period_s / STEP_S - 1), STEP_S * round(period_s / STEP_S + 1)):
             if other > 0 and abs(mine.mean() - held_pen_error_mm(other).mean()) <= N_SE * se:
@@ -191,20 +199,11 @@ def check_hold_pen(prediction, pen_error_mm, period_s: float = HOLD_PERIOD_S) ->
                 hint = "give the distance in mm, not in um"
             elif mine.mean() < ref.mean():
                 hint = "count only the samples where the pen inks (d.ink_mask): the pen in the air moves faster"
-        return Verdict(False, f"not quite: your mean {mine.mean():.3f} mm. Hint: {hint}", pts)
-    band = _band(float(ref.mean()))
-    line = (
-        f"held every {period_s * 1e3:g} ms the pen lies {ref.mean():.2f} mm (+- {se:.3f}) from itself "
-        f"while writing, {band}; the strict score forgives {TOL_MM:g} mm"
-    )
-    if prediction != band:
-        return Verdict(
-            False,
-            f"not quite: you predicted {prediction!r}; {line}. Hint: the pen writes at tens of mm/s; a held "
-            "sample is on average half a period old",
-            pts,
-        )
-    return Verdict(True, f"correct: {line}", pts)
+        measured = Verdict(False, f"not quite: your mean {mine.mean():.3f} mm. Hint: {hint}", pts)
+    outcome = f"the held pen lies {band} from the pen while writing"
+    detail = f"{ref.mean():.2f} mm +- {se:.3f} over trials; the strict score forgives {TOL_MM:g} mm"
+    hint = "the pen writes at tens of mm/s; a held sample is on average half a period old"
+    return predicted_and_measured(measured, prediction == band, outcome, hint, detail)
 
 
 # -- exercise 3: the longest hold that keeps the pen within the strict score's tolerance -----------
@@ -234,7 +233,8 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
     """Exercise 3: ``pen_error_by_period`` = {period [s]: the mean over the 45 trials of the held
     pen's RMS distance [mm]} as the student measured it; ``longest_period_s``, the longest multiple
     of 20 ms whose held pen stays within the strict score's 2 mm; ``predicted_ms``, the student's
-    guess of it [ms] before measuring (right within ``GUESS_MS``)."""
+    guess of it [ms] before measuring (right within ``GUESS_MS``). 1 point for the guess, 1 for
+    the measurement (the table and the longest hold)."""
     pts = POINTS["hold_limit"]
     if predicted_ms is None:
         return not_done("predict the longest period [ms] before you measure (predicted_limit_ms)", pts)
@@ -248,7 +248,21 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
         mine = {round(float(t), 6): float(v) for t, v in dict(pen_error_by_period).items()}
     except (TypeError, ValueError):
         return Verdict(False, "not quite: pen_error_by_period must map periods [s] to distances [mm]", pts)
+    if longest_period_s is None:
+        return not_done("give the longest period whose held pen stays within 2 mm (longest_hold_s)", pts)
     ok, table = hold_limit_table()
+    measured = _hold_limit_measured(longest_period_s, mine, ok, table, pts)
+    hint = (
+        "the held pen's lag grows in proportion to the period: scale your 100 ms figure up to 2 mm "
+        f"(a guess within {GUESS_MS:g} ms counts)"
+    )
+    predicted_right = min(abs(guess - t * 1e3) for t in ok) <= GUESS_MS + 1e-9
+    outcome = f"your {guess:g} ms lies within {GUESS_MS:g} ms of the longest hold"
+    return predicted_and_measured(measured, predicted_right, outcome, hint)
+
+
+def _hold_limit_measured(longest_period_s, mine: dict, ok: list, table: dict, pts: float) -> Verdict:
+    """The verdict on exercise 3's measurement alone: the student's table, then their longest hold."""
     for t, v in sorted(mine.items()):
         k = t / STEP_S
         if not t > 0 or abs(k - round(k)) > 1e-6:
@@ -262,8 +276,6 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
             if abs(v / 1e3 - ref[0]) <= N_SE * ref[1] + 1e-6:
                 hint = "give the distance in mm, not in um"
             return Verdict(False, f"not quite: at {t * 1e3:g} ms you have {v:.3f} mm. Hint: {hint}", pts)
-    if longest_period_s is None:
-        return not_done("give the longest period whose held pen stays within 2 mm (longest_hold_s)", pts)
     try:
         answer = round(float(longest_period_s), 6)
     except (TypeError, ValueError):
@@ -277,7 +289,6 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
         return Verdict(
             False, f"not quite: measure {nxt * 1e3:g} ms too, to see whether a longer period still fits", pts
         )
-    show = "; ".join(f"{t * 1e3:g} ms: {table[t][0]:.2f} mm" for t in sorted(table) if abs(t - answer) <= 0.04 + 1e-9)
     if answer not in ok:
         mm, se = table.get(answer, (float("nan"), 0.0))
         hint = (
@@ -286,15 +297,8 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
             else "a longer one stays within 2 mm"
         )
         return Verdict(False, f"not quite: {answer * 1e3:g} ms. Hint: {hint}", pts)
-    line = f"{answer * 1e3:g} ms ({show})"
-    if not min(abs(guess - t * 1e3) for t in ok) <= GUESS_MS + 1e-9:
-        return Verdict(
-            False,
-            f"not quite: you predicted {guess:g} ms; the longest is {line}. Hint: the held pen's lag grows in "
-            "proportion to the period: scale your 100 ms figure up to 2 mm",
-            pts,
-        )
-    return Verdict(True, f"correct: {line}", pts)
+    show = "; ".join(f"{t * 1e3:g} ms: {table[t][0]:.2f} mm" for t in sorted(table) if abs(t - answer) <= 0.04 + 1e-9)
+    return Verdict(True, f"{answer * 1e3:g} ms ({show})", pts)
 
 
 # -- exercise 4: writing at a height the models never see ----------------------------------------
@@ -348,13 +352,3 @@ def check_unseen_height(prediction, trials, passed, height_mm: float = UNSEEN_HE
             pts,
         )
     return Verdict(True, f"correct: {line}: the operator writes at any height; only the models must generalise", pts)
-
-
-def answer_strings() -> list[str]:
-    """The checked answers as a student could find them printed, from the shipped demonstrations."""
-    ref = held_pen_error_mm(HOLD_PERIOD_S)
-    out = [f"{ref.mean():.2f} mm", f"{ref.mean():.3f} mm", f'= "{_band(float(ref.mean()))}"']
-    ok, table = hold_limit_table()
-    for t in ok:
-        out += [f"{t * 1e3:.0f} ms", f"longest_hold_s = {t:g}", f"{table[t][0]:.2f} mm"]
-    return out

@@ -14,9 +14,16 @@ import math
 import numpy as np
 from scipy import signal
 
-from lettersim.control.filters import lowpass_coeffs
+from lettersim.control.filters import LowPass, lowpass_coeffs
 from lettersim.course.shipped import demos, stack
-from lettersim.course.verdict import Verdict, not_done, prediction_verdict, standard_error
+from lettersim.course.verdict import (
+    Verdict,
+    borrowed,
+    not_done,
+    predicted_and_measured,
+    prediction_verdict,
+    standard_error,
+)
 from lettersim.data.preprocess import band_split, g_low_rad_s
 from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
 from lettersim.spectrum import psd
@@ -37,6 +44,7 @@ __all__ = [
 ]
 
 POINTS = {"glow_share": 2.0, "hold_period": 2.0, "band_split": 3.0}  # per exercise, as in the notebook's metadata
+# glow_share: 1 point for the prediction, 1 for the measurement (g_LOW and the shares)
 CHOICES = ("theta", "tau", "same")
 ST_D_S = 0.6  # exercise 1: the long period st_d [s] (notebook 04 uses 400 ms elsewhere)
 HOLD_CHANNEL, HOLD_JOINT = "tau_res_s", 1  # exercise 2: the slave's torque, joint 2
@@ -93,6 +101,21 @@ def check_glow_share(prediction, g_low, tau_share_below, st_d_s: float = ST_D_S)
     if g_low is None or tau_share_below is None:
         return not_done(f"compute g_low for st_d = {st_d_s * 1e3:g} ms and tau_share_below (one share per joint)", pts)
     right_g = g_low_rad_s(st_d_s)
+    outcome = _which_keeps_more(right_g)
+    decided = [o for o in outcome if o != "same"]
+    predicted_right = all(o in (prediction, "same") for o in outcome) and (prediction != "same" or not decided)
+    measured = _glow_measured(g_low, tau_share_below, right_g, pts)
+    theta, (ref, se) = kept_share("theta_s", right_g)[0], kept_share("tau_res_s", right_g)
+    detail = (
+        f"below it theta keeps {np.round(theta * 100, 1).tolist()} %, tau {np.round(ref * 100, 1).tolist()} % "
+        f"per joint (+- {np.round(se * 100, 2).tolist()} over trials)"
+    )
+    hint = "the paper's Fig. 5: which signal's spectrum sits at the low frequencies, and which spreads wider?"
+    return predicted_and_measured(measured, predicted_right, f"more per joint: {outcome}", hint, detail)
+
+
+def _glow_measured(g_low, tau_share_below, right_g: float, pts: float) -> Verdict:
+    """The verdict on exercise 1's measurement alone: g_LOW by eq. 10, then the torque's shares below it."""
     try:
         g = float(g_low)
     except (TypeError, ValueError):
@@ -120,23 +143,7 @@ def check_glow_share(prediction, g_low, tau_share_below, st_d_s: float = ST_D_S)
         elif (np.abs(share - kept_share("theta_s", right_g)[0]) <= tol).all():
             hint = "that is the angle's share; the question is the torque's (tau_res_s)"
         return Verdict(False, f"not quite: your shares {np.round(share, 4).tolist()} per joint. Hint: {hint}", pts)
-    outcome = _which_keeps_more(right_g)
-    decided = [o for o in outcome if o != "same"]
-    predicted_right = all(o in (prediction, "same") for o in outcome) and (prediction != "same" or not decided)
-    theta = kept_share("theta_s", right_g)[0]
-    lines = (
-        f"g_LOW = {right_g:.2f} rad/s; below it theta keeps {np.round(theta * 100, 1).tolist()} %, "
-        f"tau {np.round(ref * 100, 1).tolist()} % per joint (+- {np.round(se * 100, 2).tolist()} over trials); "
-        f"more per joint: {outcome}"
-    )
-    if not predicted_right:
-        return Verdict(
-            False,
-            f"not quite: your prediction {prediction!r}; {lines}. Hint: the paper's Fig. 5: which signal's "
-            "spectrum sits at the low frequencies, and which spreads wider?",
-            pts,
-        )
-    return Verdict(True, f"correct: {lines}", pts)
+    return Verdict(True, f"g_LOW = {right_g:.2f} rad/s and your torque shares below it are right", pts)
 
 
 # -- exercise 2: how long may the torque be held? ----------------------------------------------
@@ -252,6 +259,8 @@ def check_band_split(my_band_split) -> Verdict:
     pts = POINTS["band_split"]
     if my_band_split is None:
         return not_done("write my_band_split", pts)
+    if (used := borrowed(my_band_split, (band_split, reference_band_split, LowPass))) is not None:
+        return Verdict(False, f"not quite: my_band_split uses the library's {used}; write the filter yourself", pts)
     for g, period in BAND_CASES:
         x = _band_inputs(period)
         try:
@@ -300,15 +309,3 @@ def _band_hint(x, low, high, ref_low, g: float, period: float) -> str:
     if np.abs(low - np.array(euler)).max() <= tol:
         return "that is backward Euler; substitute s <- (2/T)(1 - z^-1)/(1 + z^-1) (Tustin) into g/(s + g)"
     return "y[k] = b0 (x[k] + x[k-1]) - a1 y[k-1] from Tustin's map, with x[-1] = y[-1] = x[0]"
-
-
-def answer_strings() -> list[str]:
-    """The checked answers as a student could find them printed (the course's leak test searches
-    the student notebooks, the README and the instructors' guide for each)."""
-    g = g_low_rad_s(ST_D_S)
-    out = [f"{g:.2f} rad/s", f"{g:.3f}", "pi / 0.6", "g_low_rad_s(0.6)", 'keeps_more = "theta"']
-    share = kept_share("tau_res_s", g)[0]
-    out += [f"{s * 100:.1f} %" for s in share] + [f"{s:.4f}" for s in share]
-    ok, _ = _accepted_periods()
-    out += [f"longest_period_s = {t:g}" for t in ok] + [f"hold {t * 1e3:.0f} ms" for t in ok]
-    return out + ["(a - 2) / (a + 2)", "b0 * (x[k] + x_prev)"]

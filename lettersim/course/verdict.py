@@ -7,6 +7,7 @@ A check returns a ``Verdict``; the notebook's check cell prints it and ends with
 from __future__ import annotations
 
 import math
+import types
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,8 +16,10 @@ __all__ = [
     "NOT_DONE",
     "Verdict",
     "block_means",
+    "borrowed",
     "compare_within_spread",
     "not_done",
+    "predicted_and_measured",
     "prediction_verdict",
     "standard_error",
 ]
@@ -32,11 +35,12 @@ class Verdict:
     message: str
     max_points: float = 1.0
     done: bool = True  # False: the answer is still None or the stub untouched
+    earned: float = 0.0  # when not passed: the points of the parts that are right (``predicted_and_measured``)
 
     @property
     def points(self) -> float:
-        """``max_points`` if passed, else 0 (what nbgrader reads from the check cell)."""
-        return float(self.max_points) if self.passed else 0.0
+        """``max_points`` if passed, else the parts' ``earned`` (what nbgrader reads from the check cell)."""
+        return float(self.max_points) if self.passed else float(self.earned)
 
     def __str__(self) -> str:
         return self.message
@@ -55,6 +59,60 @@ def prediction_verdict(prediction, choices, what: str, max_points: float) -> Ver
     if prediction not in choices:
         return Verdict(False, f"{prediction!r}: the prediction must be one of {list(choices)}", max_points)
     return None
+
+
+def predicted_and_measured(
+    measured: Verdict, predicted_right: bool, outcome: str, hint: str, detail: str = ""
+) -> Verdict:
+    """An exercise that scores a prediction and a measurement apart, half its points each.
+
+    ``measured``: the verdict on the measurement alone (its figures are said only when the
+    prediction is right too; a hint when it is wrong, never the prediction's outcome);
+    ``predicted_right``: whether the prediction is what the check finds; ``outcome``: that finding
+    in words, said only when the prediction is right (a wrong one cannot be corrected from the
+    verdict); ``hint``: said when it is wrong; ``detail``: the check's own figures, said only when
+    both parts are right.
+    """
+    half = measured.max_points / 2
+    each = f"{half:g} point" + ("" if half == 1 else "s")
+    what = measured.message.removeprefix("correct: ").removeprefix("not quite: ")
+    if measured.passed and predicted_right:
+        return Verdict(True, f"correct: {what}; {outcome}" + (f" ({detail})" if detail else ""), measured.max_points)
+    said = [f"your measurement is right ({each})" if measured.passed else what]
+    if predicted_right:
+        said.append(f"your prediction is right ({each}): {outcome}")
+    else:
+        said.append(f"your prediction is not what the check finds (0 of {each}). Hint: {hint}")
+    earned = half * (measured.passed + predicted_right)
+    message = f"not quite ({earned:g} of {measured.max_points:g} points): " + "; ".join(said)
+    return Verdict(False, message, measured.max_points, earned=earned)
+
+
+def borrowed(fn, references) -> str | None:
+    """The name of the library's reference among ``references`` (functions, classes) that a
+    student's build-it-yourself ``fn`` is or calls, or None: ``fn`` itself, a name its code (and
+    the functions and lambdas inside it) reads, or a global or closure variable bound to one."""
+    names = {getattr(r, "__name__", ""): r for r in references}
+    if any(fn is r for r in references) or (getattr(fn, "__module__", None) or "").startswith("lettersim."):
+        return getattr(fn, "__name__", repr(fn))
+    bound = [c.cell_contents for c in getattr(fn, "__closure__", None) or () if _filled(c)]
+    stack = [fn.__code__] if isinstance(getattr(fn, "__code__", None), types.CodeType) else []
+    env = getattr(fn, "__globals__", {})
+    while stack:
+        code = stack.pop()
+        for name in code.co_names:
+            if name in names or any(env.get(name) is r for r in references):
+                return name if name in names else f"{name} ({getattr(env[name], '__name__', name)})"
+        stack += [c for c in code.co_consts if isinstance(c, types.CodeType)]
+    return next((getattr(b, "__name__", "") for b in bound if any(b is r for r in references)), None)
+
+
+def _filled(cell) -> bool:
+    try:
+        cell.cell_contents  # noqa: B018  (an empty cell raises)
+    except ValueError:
+        return False
+    return True
 
 
 def block_means(values: np.ndarray, n_blocks: int = 5) -> np.ndarray:
