@@ -86,6 +86,9 @@ MAX_PERIOD_S = 10.0  # not in the paper: longer holds than 10 s leave a 15 s let
 SUMMARY_NAME = "summary.json"
 SCORE = "strict"  # metrics.score_run: each letter on its own, every stroke, in order
 LEGACY_SCORE = "whole-run registered F1 (before the strict score; not yet re-scored)"
+# MultiRateConfig fields added after cells were made: left out of a cell's config while at their
+# default, so that a cell made before them still matches (as models.config_key does for training)
+LATER_MODEL_FIELDS = {k: getattr(MultiRateConfig(), k) for k in ("clock", "letter_s")}
 
 
 def _distinct(name: str, values, item, what: str, example: str, unit: str = "") -> tuple:
@@ -255,7 +258,9 @@ def _cell_config(cfg: SweepConfig, cell: tuple[float, float, int], dataset_sha25
         "epochs": cfg.epochs,
         "duration_s": cfg.duration_s,
         "seed": seed,
-        "model_config": asdict(model_cfg),
+        "model_config": {
+            k: v for k, v in asdict(model_cfg).items() if not (k in LATER_MODEL_FIELDS and v == LATER_MODEL_FIELDS[k])
+        },
         "train_config": config_key(train_cfg),  # fields added since a cell was made do not redo it
         "dataset_npz_sha256": dataset_sha256,
         "score": SCORE,
