@@ -70,8 +70,9 @@ def _help() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run one command. Returns 0; 2 on bad input or a file that cannot be written or read (one
-    ``error: ...`` line on stderr, no traceback); 130 on Ctrl-C (one line: ``interrupted``, and for
+    """Run one command. Returns 0; 2 on bad input, a file that cannot be written or read, or one the
+    project ships that the command would replace without ``--overwrite`` (one ``error: ...`` line on
+    stderr, no traceback); 130 on Ctrl-C (one line: ``interrupted``, and for
     the sweep how many cells are done)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
@@ -85,10 +86,12 @@ def main(argv: list[str] | None = None) -> int:
     if argv[0] not in COMMANDS:
         _top_parser().error(f"unknown command {argv[0]!r}; choose from {', '.join(COMMANDS)}")
     args = build_parser([argv[0]]).parse_args(argv)
+    from lettersim._io import keep_shipped
     from lettersim.paths import DataNotFound
 
     try:
-        return args.func(args)
+        with keep_shipped(not getattr(args, "overwrite", False)):  # a shipped file is replaced only when asked
+            return args.func(args)
     except (ValueError, DataNotFound) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

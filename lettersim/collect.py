@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import asdict, replace
+from fractions import Fraction
 
 import numpy as np
 
@@ -15,8 +16,9 @@ from lettersim.metrics import letter_score, writing_force
 from lettersim.operator.human import HUMAN_PRESETS, HumanConfig, human_config
 from lettersim.operator.teleop import teleoperate
 from lettersim.params import TRAINED_HEIGHTS_MM, DeviceConfig, Gains, Timing, as_device
+from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
-__all__ = ["collect", "PAPER_HEIGHTS_MM"]
+__all__ = ["collect", "check_collect", "PAPER_HEIGHTS_MM"]
 
 PAPER_HEIGHTS_MM = TRAINED_HEIGHTS_MM  # Sec. V-A
 
@@ -34,6 +36,31 @@ def _with_scores(demo: Demo) -> Demo:
 def _preset_name(human: HumanConfig) -> str | None:
     """The name of the preset ``human`` is, or None for a config of one's own."""
     return next((name for name, cfg in HUMAN_PRESETS.items() if cfg == human), None)
+
+
+def check_collect(heights_mm, trials: int, duration_s: float, period_s: float | None = None) -> None:
+    """Raise ``ValueError`` on a bad argument of ``collect`` before any simulation or folder.
+
+    ``period_s``: the period [s] of a resampled copy (None: none), at least the 1 ms control
+    period and a simple ratio of it (2.5 ms is 5/2 of it; 0.3 ms is not reachable).
+    """
+    heights = np.atleast_1d(np.asarray(heights_mm, dtype=float))
+    if heights.size == 0:
+        raise ValueError("heights_mm is empty: give at least one paper height in mm, e.g. 10 40 70")
+    for i, h in enumerate(heights):
+        check_range(f"heights_mm[{i}]", float(h), *PAPER_HEIGHT_RANGE_MM, "mm")
+    if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
+        raise ValueError(f"trials = {trials!r} must be an integer >= 1")
+    check_range("duration_s", duration_s, 0.1, 120.0, "s")
+    if period_s is not None:
+        base = Timing().control_period_s
+        ratio = period_s / base if np.isfinite(period_s) else float("nan")
+        simple = np.isfinite(ratio) and abs(float(Fraction(ratio).limit_denominator(1000)) - ratio) <= 1e-9
+        if not (ratio >= 1 and simple and period_s <= duration_s):
+            raise ValueError(
+                f"period = {period_s * 1e3:g} ms cannot be resampled from the {base * 1e3:g} ms control period; "
+                f"allowed: {base * 1e3:g} ms or longer (e.g. 20), up to the trial's {duration_s:g} s"
+            )
 
 
 def collect(
@@ -58,10 +85,8 @@ def collect(
     """
     human = human_config(operator)
     device = as_device(device)
+    check_collect(heights_mm, trials, duration_s)
     heights = [float(h) for h in np.atleast_1d(heights_mm)]
-    if not isinstance(trials, (int, np.integer)) or trials < 1:
-        raise ValueError(f"trials = {trials!r} must be an integer >= 1")
-    check_range("duration_s", duration_s, 0.1, 120.0, "s")
     if control_params is None:
         control_params = identified_or_nominal()
     master, slave = control_params

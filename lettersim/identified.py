@@ -55,7 +55,7 @@ def load_identified(path: Path | str | None = None) -> tuple[ArmParams, ArmParam
     is corrupted or was written for other arms (kinematics, ranges or motor limits differ).
     """
     path = Path(path) if path is not None else default_path()
-    regen = "regenerate it with: python -m lettersim sysid"
+    regen = f"regenerate it with: python -m lettersim sysid --out {path} --overwrite"
     try:
         doc = json.loads(path.read_text())
     except FileNotFoundError:
@@ -97,7 +97,7 @@ def identified_or_nominal(path: Path | str | None = None) -> tuple[ArmParams, Ar
         where = err.filename or err
         warnings.warn(
             f"{where} not found: using the nominal parameters TRUE_MASTER / TRUE_SLAVE; "
-            "run `python -m lettersim sysid` to identify them",
+            "run `python -m lettersim sysid --out data/identified_params.json` to identify them",
             stacklevel=2,
         )
         return TRUE_MASTER, TRUE_SLAVE

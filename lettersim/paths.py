@@ -19,7 +19,7 @@ CHECKOUT_DATA = Path(__file__).resolve().parent.parent / "data"  # <repo>/data b
 
 # The command that makes each shipped file or folder (the README's Data table), by first part.
 MAKERS = {
-    "identified_params.json": "python -m lettersim sysid",
+    "identified_params.json": "python -m lettersim sysid --out data/identified_params.json",
     "demos": "python -m lettersim collect --out data/demos",
     "models": "python -m lettersim train --model {conv,md,plt} --data data/demos --out data/models/NAME.pt",
     "sweep": "python -m lettersim study sweep --out data/sweep  (the full command is in the README's Data table)",
@@ -57,7 +57,10 @@ def _maker(parts: tuple[str, ...]) -> str:
     if parts[:2] == ("models", "plain"):
         return _PLAIN
     if parts[:2] == ("models", "seeds"):
-        return "python -m lettersim train --seeds 0 1 2 3 4  (every model x training seeds 0-4, resumable)"
+        return (
+            "python -m lettersim train --seeds 0 1 2 3 4 --out data/models/seeds  "
+            "(every model x training seeds 0-4, resumable)"
+        )
     return MAKERS.get(parts[0], "see the Data table in the README") if parts else "see the README"
 
 

@@ -225,6 +225,30 @@ def test_seeds_trains_then_keeps_and_protocol_names_missing_seeds(tmp_path, caps
     )
 
 
+BAD_COLLECT = {  # flags, the one line after "error: "
+    "a period below 1 ms": (
+        ["--period-ms", "0.3"],
+        "period = 0.3 ms cannot be resampled from the 1 ms control period; allowed: 1 ms or longer (e.g. 20), "
+        "up to the trial's 15 s",
+    ),
+    "no trials": (["--trials", "0"], "trials = 0 must be an integer >= 1"),
+    "a height off the paper": (
+        ["--heights-mm", "40", "500"],
+        "heights_mm[1] = 500.0 mm is out of range; allowed: [0.0, 110.0] mm",
+    ),
+    "a duration of 0": (["--duration-s", "0"], "duration_s = 0.0 s is out of range; allowed: [0.1, 120.0] s"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_COLLECT))
+def test_collect_refuses_bad_arguments_before_any_folder_or_simulation(case, tmp_path, monkeypatch, capsys):
+    flags, why = BAD_COLLECT[case]
+    monkeypatch.setattr("lettersim.cli.library.collect", _must_not_run)
+    assert main(["collect", "--out", str(tmp_path / "c2" / "deep"), *flags]) == 2
+    assert capsys.readouterr().err == f"error: {why}\n"
+    assert list(tmp_path.iterdir()) == []  # not even the folder
+
+
 def test_collect_with_the_varied_operator_records_it_in_the_sidecar(tmp_path, capsys):
     from dataclasses import asdict
 

@@ -3,10 +3,22 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from lettersim._io import NotWritableError
 
-__all__ = ["HELP", "INTERRUPTED", "RECIPE_FLAGS", "add_recipe_flags", "os_error", "recipe_of"]
+__all__ = [
+    "HELP",
+    "INTERRUPTED",
+    "RECIPE_FLAGS",
+    "RESULTS",
+    "add_overwrite",
+    "add_recipe_flags",
+    "os_error",
+    "recipe_of",
+]
+
+RESULTS = Path("results")  # where a command writes unless --out says otherwise: never the shipped data/
 
 INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for a command stopped by Ctrl-C
 HELP = {  # each command's one line, for --help (read without importing the command)
@@ -17,7 +29,7 @@ HELP = {  # each command's one line, for --help (read without importing the comm
     "export": "write the shipped demonstrations in another format (LeRobot v3.0)",
     "reproduce": "run every stage of the paper and the claims, write results/",
     "score": "the strict letter score of saved trials (one .npz or a folder)",
-    "sysid": "identify both arms (Sec. III) and write data/identified_params.json",
+    "sysid": "identify both arms (Sec. III) and write their parameters (default results/identified_params.json)",
     "train": "train a model into one checkpoint; --seeds: each model once per training seed (resumable)",
     "claims": "the paper's claims C1-C6 under the protocol (reproduce's claims stage)",
     "benchmark": "all five models' training seeds under the protocol",
@@ -40,6 +52,15 @@ def add_recipe_flags(p: argparse.ArgumentParser) -> None:
     """``--lr``, ``--lr-schedule``, ``--warmup``, ``--batch-windows``, ``--window-len`` (default: the recipe's)."""
     for name, (kind, text) in RECIPE_FLAGS.items():
         p.add_argument(f"--{name.replace('_', '-')}", type=kind, default=None, help=text)
+
+
+def add_overwrite(p: argparse.ArgumentParser) -> None:
+    """``--overwrite``: without it a command refuses to replace a shipped file (data folder, or tracked by git)."""
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace files the project ships (in lettersim.data_dir() or tracked by git); else refused",
+    )
 
 
 def recipe_of(args: argparse.Namespace) -> dict:

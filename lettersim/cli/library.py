@@ -8,21 +8,20 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from lettersim._io import atomic_write_text, writable_dir
+from lettersim._io import atomic_write_text, refuse_shipped, writable_dir
 from lettersim.bench import BENCHES
-from lettersim.cli.common import HELP, add_recipe_flags, recipe_of
-from lettersim.collect import collect
+from lettersim.cli.common import HELP, RESULTS, add_overwrite, add_recipe_flags, recipe_of
+from lettersim.collect import check_collect, collect
 from lettersim.course import grade_notebook, write_student_versions
 from lettersim.data import Dataset
 from lettersim.data.export import export_lerobot
 from lettersim.experiments import evaluate_model, score_files, summarise
-from lettersim.identified import default_path
 from lettersim.models import MODELS
 from lettersim.models.recipe import train_and_save
 from lettersim.operator import HUMAN_PRESETS
 from lettersim.operator.human import CONTACT_BY, human_config
 from lettersim.params import DEVICE_PRESETS, INTERPOLATED_MM, TRAINED_HEIGHTS_MM
-from lettersim.paths import data_dir, data_path
+from lettersim.paths import data_path
 from lettersim.studies.protocol import (
     PROTOCOL_HEIGHTS_MM,
     TRAINING_SEEDS,
@@ -31,7 +30,7 @@ from lettersim.studies.protocol import (
     seed_checkpoints,
     train_seeds,
 )
-from lettersim.studies.reproduce import reproduce
+from lettersim.studies.reproduce import OUTPUTS, reproduce
 from lettersim.sysid import format_table_ii, peer_identify, peer_json, run_sysid, save_identified, table_ii
 
 __all__ = ["COMMANDS"]
@@ -59,7 +58,12 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _collect(args: argparse.Namespace) -> int:
-    out = writable_dir(args.out if args.out is not None else data_dir() / "demos")  # before the simulation
+    period_s = args.period_ms * 1e-3 if args.period_ms else None
+    check_collect(args.heights_mm, args.trials, args.duration_s, period_s)  # before any folder or simulation
+    out = Path(args.out) if args.out is not None else RESULTS / "demos"
+    names = ["demos_1ms"] + ([f"demos_{args.period_ms:g}ms"] if period_s else [])
+    refuse_shipped([out / f"{n}{ext}" for n in names for ext in (".npz", ".json")], args.overwrite)
+    writable_dir(out)
     t0 = time.perf_counter()
     ds = collect(
         args.heights_mm,
@@ -72,9 +76,9 @@ def _collect(args: argparse.Namespace) -> int:
     )
     elapsed = time.perf_counter() - t0
     written = [str(p) for p in ds.save(out / "demos_1ms")]
-    if args.period_ms:
-        short = ds.__class__(tuple(d.resample(args.period_ms * 1e-3) for d in ds), ds.meta)
-        written += [str(p) for p in short.save(out / f"demos_{args.period_ms:g}ms")]
+    if period_s:
+        short = ds.__class__(tuple(d.resample(period_s) for d in ds), ds.meta)
+        written += [str(p) for p in short.save(out / names[1])]
     result = {"demos": len(ds), "collect_s": round(elapsed, 2), "files": written}
     print(json.dumps(result) if args.json else "\n".join(f"{k}: {v}" for k, v in result.items()))
     return 0
@@ -84,11 +88,14 @@ def _course(args: argparse.Namespace) -> int:
     if args.action == "student":
         if args.out is None:
             raise ValueError("course student needs --out DIR")
-        written = write_student_versions(args.out, args.notebooks or None)
+        written = write_student_versions(args.out, args.notebooks or None, overwrite=args.overwrite)
         print(json.dumps({"student_notebooks": [str(p) for p in written]}))
         return 0
     if len(args.notebooks) != 1 or args.out is not None:
         raise ValueError("course grade takes one NOTEBOOK.ipynb and no --out")
+    if args.save_executed is not None:  # before the notebook runs (minutes)
+        refuse_shipped([args.save_executed], args.overwrite)
+        writable_dir(Path(args.save_executed).parent)
     result = grade_notebook(args.notebooks[0], source=args.source, save_executed=args.save_executed)
     if args.json:
         print(json.dumps(result))
@@ -151,7 +158,8 @@ def _protocol(args: argparse.Namespace) -> int:
     args.models = PAPER_THREE if args.models is None else args.models
     args.seeds = list(TRAINING_SEEDS) if args.seeds is None else args.seeds
     args.heights_mm = list(PROTOCOL_HEIGHTS_MM) if args.heights_mm is None else args.heights_mm
-    out = Path(args.out if args.out is not None else "results/protocol.json")
+    out = Path(args.out) if args.out is not None else RESULTS / "protocol.json"
+    refuse_shipped([out], args.overwrite)
     writable_dir(out.parent)
     protocol = Protocol(tuple(args.heights_mm), args.eval_seeds, args.duration_s, args.device)
     ckpts = seed_checkpoints(args.models, args.seeds, args.seeds_dir)
@@ -168,6 +176,7 @@ def _protocol(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    refuse_shipped([Path(args.out) / name for name in OUTPUTS], args.overwrite)
     writable_dir(args.out)
     summary = reproduce(args.out, fast=args.fast, retrain=args.retrain)
     print(json.dumps(summary, indent=1))
@@ -194,7 +203,9 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _sysid(args: argparse.Namespace) -> int:
-    writable_dir(Path(args.out if args.out is not None else default_path()).parent)
+    args.out = Path(args.out) if args.out is not None else RESULTS / "identified_params.json"
+    refuse_shipped([args.out], args.overwrite)
+    writable_dir(args.out.parent)
     report = run_sysid(seed=args.seed, fast=args.fast)
     result = report.to_json()
     extra = None
@@ -233,6 +244,7 @@ def _train(args: argparse.Namespace) -> int:
         raise ValueError("train needs --model NAME and --out FILE.pt (or --seeds K ...: each of --models per seed)")
     if args.models is not None:
         raise ValueError("--models goes with --seeds (one training per model and seed); for one model give --model")
+    refuse_shipped([Path(args.out).with_suffix(".pt"), Path(args.out).with_suffix(".json")], args.overwrite)
     writable_dir(Path(args.out).parent)
     summary = train_and_save(
         args.model,
@@ -252,7 +264,8 @@ def _seeds(args: argparse.Namespace) -> int:
     if args.model is not None and args.models is not None:
         raise ValueError("give --model or --models, not both")
     args.models = [args.model] if args.model is not None else (args.models or PAPER_THREE)
-    summaries = train_seeds(
+    args.out = Path(args.out) if args.out is not None else RESULTS / "models" / "seeds"
+    summaries = train_seeds(  # refuses, before any training, to retrain a shipped checkpoint without --overwrite
         args.models,
         args.seeds,
         args.out,
@@ -264,7 +277,7 @@ def _seeds(args: argparse.Namespace) -> int:
     )
     rows = [{k: s.get(k) for k in ("model", "seed", "epochs", "input_noise", "wall_s", "kept")} for s in summaries]
     if args.json:
-        print(json.dumps({"out": str(args.out or data_dir() / "models" / "seeds"), "checkpoints": rows}))
+        print(json.dumps({"out": str(args.out), "checkpoints": rows}))
     else:
         for r in rows:
             what = "kept (same recipe and dataset)" if r["kept"] else f"trained in {r['wall_s']} s"
@@ -289,7 +302,7 @@ def add_bench(sub) -> None:
 
 def add_collect(sub) -> None:
     p = sub.add_parser("collect", help=HELP["collect"])
-    p.add_argument("--out", default=None, help="output folder (default: demos/ in lettersim.data_dir())")
+    p.add_argument("--out", default=None, help="output folder (default: results/demos)")
     p.add_argument("--heights-mm", type=float, nargs="+", default=list(TRAINED_HEIGHTS_MM))
     p.add_argument("--trials", type=int, default=15, help="trials per height (default 15)")
     p.add_argument("--duration-s", type=float, default=15.0)
@@ -311,6 +324,7 @@ def add_collect(sub) -> None:
         "--device", choices=sorted(DEVICE_PRESETS), default="ideal", help="the simulated hardware (default: ideal)"
     )
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_overwrite(p)
     p.set_defaults(func=_collect)
 
 
@@ -322,6 +336,7 @@ def add_course(sub) -> None:
     p.add_argument("--source", default=None, help="grade: the solution notebook (default: notebooks/ of the same name)")
     p.add_argument("--save-executed", default=None, help="grade: also write the executed notebook here")
     p.add_argument("--json", action="store_true", help="grade: print one JSON line")
+    add_overwrite(p)
     p.set_defaults(func=_course)
 
 
@@ -349,6 +364,7 @@ def add_evaluate(sub) -> None:
         "--device", choices=sorted(DEVICE_PRESETS), default="ideal", help="the simulated hardware (default: ideal)"
     )
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_overwrite(p)
     p.set_defaults(func=_evaluate)
 
 
@@ -365,6 +381,7 @@ def add_reproduce(sub) -> None:
     p.add_argument("--out", default="results", help="output folder (default: results/)")
     p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
     p.add_argument("--retrain", action="store_true", help="train CONV, MD and PLT afresh instead of the shipped ones")
+    add_overwrite(p)
     p.set_defaults(func=_reproduce)
 
 
@@ -378,10 +395,11 @@ def add_score(sub) -> None:
 def add_sysid(sub) -> None:
     p = sub.add_parser("sysid", help=HELP["sysid"])
     p.add_argument("--json", action="store_true", help="print one JSON line")
-    p.add_argument("--out", default=None, help="params file (default: identified_params.json in lettersim.data_dir())")
+    p.add_argument("--out", default=None, help="params file (default: results/identified_params.json)")
     p.add_argument("--seed", type=int, default=0, help="encoder noise and excitation seed")
     p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
     p.add_argument("--peer", action="store_true", help="also fit with mujoco.sysid (about 10 s more)")
+    add_overwrite(p)
     p.set_defaults(func=_sysid)
 
 
@@ -394,7 +412,9 @@ def add_train(sub) -> None:
     )
     p.add_argument("--data", default=None, help="dataset folder holding demos_20ms (default: the shipped demos/)")
     p.add_argument(
-        "--out", default=None, help="checkpoint file (a .json beside it); with --seeds a folder (default models/seeds/)"
+        "--out",
+        default=None,
+        help="checkpoint file (a .json beside it); with --seeds a folder (default results/models/seeds)",
     )
     p.add_argument("--epochs", type=int, default=None, help="mini-batch updates (default 2000, as in the paper)")
     p.add_argument("--seed", type=int, default=0, help="one model: initial weights, validation split and mini-batches")
@@ -406,6 +426,7 @@ def add_train(sub) -> None:
     )
     add_recipe_flags(p)
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_overwrite(p)
     p.set_defaults(func=_train)
 
 

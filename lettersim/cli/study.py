@@ -12,8 +12,8 @@ import json
 import sys
 from pathlib import Path
 
-from lettersim._io import atomic_write, atomic_write_text, writable_dir
-from lettersim.cli.common import HELP, INTERRUPTED, add_recipe_flags, recipe_of
+from lettersim._io import atomic_write, atomic_write_text, refuse_shipped, writable_dir
+from lettersim.cli.common import HELP, INTERRUPTED, add_overwrite, add_recipe_flags, recipe_of
 from lettersim.models import MODELS
 from lettersim.params import DEVICE_PRESETS
 from lettersim.studies.benchmark import BENCHMARK_MODELS, benchmark_table, measure_benchmark, verdicts
@@ -55,7 +55,9 @@ def _sweep(args: argparse.Namespace) -> int:
         print(f"mean F1 over {cfg.heights_mm} mm, ± std over seeds {cfg.seeds}\n{'':>16}{taus}")
         rows = zip(summary["theta_periods_s"], summary["f1_mean"], summary["f1_std"], strict=True)
         for theta, means, stds in rows:
-            cells = "".join(f"{f'{m:.3f} ± {sd:.3f}':>16}" for m, sd in zip(means, stds, strict=True))
+            cells = "".join(
+                f"{'-' if m is None else f'{m:.3f} ± {sd:.3f}':>16}" for m, sd in zip(means, stds, strict=True)
+            )
             print(f"{f'theta {theta * 1e3:g} ms':>16}" + cells)
         print(f"computed {len(summary['computed'])}, skipped {len(summary['skipped'])} cells; wrote {args.out}")
     return 0
@@ -124,6 +126,8 @@ def _conditions_status(args: argparse.Namespace) -> int:
 def _conditions(args: argparse.Namespace) -> int:
     if args.status:
         return _conditions_status(args)
+    if not args.no_table:  # the records are checked by run_conditions, before any run
+        refuse_shipped([Path(args.out) / f"conditions.{ext}" for ext in ("json", "md", "png")], args.overwrite)
     table = run_conditions(*_conditions_run(args), progress=not args.json, write_table=not args.no_table)
     out = Path(args.out)
     if args.no_table:
@@ -168,7 +172,9 @@ def _extrapolation(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     if args.wider:
+        refuse_shipped([out / args.conditions[0] / "wider" / "wider.json"], args.overwrite)
         return _wider(args, out)
+    refuse_shipped([out / "extrapolation.json", out / "extrapolation.png"], args.overwrite)
     got = measure_extrapolation(
         args.conditions,
         out,
@@ -222,6 +228,7 @@ def _wider(args: argparse.Namespace, out: Path) -> int:
 
 def _claims(args: argparse.Namespace) -> int:
     out = Path(args.out)
+    refuse_shipped([out], args.overwrite)
     writable_dir(out.parent)
     claims = measure_claims(args.fast, args.seeds_dir, cache=out.parent / f"{out.stem}_cache", progress=not args.json)
     atomic_write_text(out, json.dumps(claims, indent=1) + "\n")
@@ -238,6 +245,7 @@ def _claims(args: argparse.Namespace) -> int:
 
 def _benchmark(args: argparse.Namespace) -> int:
     out = Path(args.out)
+    refuse_shipped([out], args.overwrite)
     writable_dir(out.parent)
     try:
         bench = measure_benchmark(
@@ -267,6 +275,7 @@ def add_study(top) -> None:
     p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
     p.add_argument("--seeds-dir", default=None, help="training seeds (default: models/seeds/ in lettersim.data_dir())")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_overwrite(p)
     p.set_defaults(func=_claims)
     p = sub.add_parser("benchmark", help=HELP["benchmark"])
     p.add_argument("--out", default="results/benchmark.json", help="JSON file (a _cache folder goes beside it)")
@@ -274,6 +283,7 @@ def add_study(top) -> None:
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=list(BENCHMARK_MODELS))
     p.add_argument("--seeds-dir", default=None, help="training seeds (default: models/seeds/ in lettersim.data_dir())")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_overwrite(p)
     p.set_defaults(func=_benchmark)
     p = sub.add_parser("conditions", help=HELP["conditions"])
     p.add_argument("--conditions", nargs="+", choices=list(CONDITIONS), default=list(CONDITIONS))
@@ -291,6 +301,7 @@ def add_study(top) -> None:
         "--no-table", action="store_true", help="train and record only; leave conditions.json/.md/.png as they are"
     )
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_overwrite(p)
     p.set_defaults(func=_conditions)
     p = sub.add_parser("extrapolation", help=HELP["extrapolation"])
     p.add_argument("--conditions", nargs="+", choices=list(CONDITIONS), default=list(CONDITIONS))
@@ -311,6 +322,7 @@ def add_study(top) -> None:
     p.add_argument("--seeds", type=int, nargs="+", default=list(TRAINING_SEEDS), help="with --wider: training seeds")
     p.add_argument("--epochs", type=int, default=None, help="with --wider: mini-batch updates (the recipe's 2000)")
     p.add_argument("--eval-seeds", type=int, default=5, help="with --wider: evaluation seeds (default 5)")
+    add_overwrite(p)
     p.set_defaults(func=_extrapolation)
     p = sub.add_parser("recipe", help=HELP["recipe"])
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=["plt"])
@@ -325,6 +337,7 @@ def add_study(top) -> None:
     p.add_argument("--duration-s", type=float, default=45.0)
     p.add_argument("--device", choices=sorted(DEVICE_PRESETS), default="ideal", help="the hardware that writes")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_overwrite(p)
     p.set_defaults(func=_recipe_check)
     p = sub.add_parser("sweep", help=HELP["sweep"])
     p.add_argument("--out", default="results/sweep", help="output folder, one JSON per cell (default: results/sweep)")
@@ -350,6 +363,7 @@ def add_study(top) -> None:
     p.add_argument("--jobs", type=int, default=2, help="cells at once (joblib; dask without --scheduler)")
     p.add_argument("--scheduler", default=None, help="a Dask scheduler address, e.g. tcp://host:8786")
     p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_overwrite(p)
     p.set_defaults(func=_sweep)
 
 

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import nbformat
 
+from lettersim._io import atomic_write, refuse_shipped
+
 __all__ = [
     "STUB",
     "course_notebooks",
@@ -75,18 +77,27 @@ def student_version(nb):
     return nb
 
 
-def write_student_versions(out: str | Path, notebooks=None) -> list[Path]:
-    """Write the student version of each solution notebook (default: ``course_notebooks()``) into ``out``."""
+def _write_notebook(nb, path: str | Path) -> Path:
+    """Write ``nb`` to ``path`` atomically: a reader (Jupyter, the grader) never sees half a notebook."""
+    return atomic_write(path, lambda tmp: nbformat.write(nb, tmp), suffix=".ipynb")
+
+
+def write_student_versions(out: str | Path, notebooks=None, overwrite: bool | None = None) -> list[Path]:
+    """Write the student version of each solution notebook (default: ``course_notebooks()``) into ``out``.
+
+    Every notebook is read and checked before any is written; a shipped notebook there (a solution
+    tracked by git) is replaced only with ``overwrite`` (None: as ``lettersim._io.keep_shipped`` says).
+    """
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for path in [Path(p) for p in notebooks] if notebooks else course_notebooks():
+    sources = [Path(p) for p in notebooks] if notebooks else course_notebooks()
+    books = []
+    for path in sources:
         nb = nbformat.read(path, as_version=4)
         if not exercises(nb):
             raise ValueError(f"{path} has no graded exercises (nbgrader grade cells)")
-        nbformat.write(student_version(nb), out / path.name)
-        written.append(out / path.name)
-    return written
+        books.append((student_version(nb), out / path.name))
+    refuse_shipped([target for _, target in books], overwrite)
+    return [_write_notebook(nb, target) for nb, target in books]
 
 
 def _restore_grade_cells(nb, source) -> int:
@@ -141,7 +152,7 @@ def grade_notebook(
         nb.cells[i].source = source
     seconds = time.perf_counter() - t0
     if save_executed is not None:
-        nbformat.write(nb, save_executed)
+        _write_notebook(nb, save_executed)
     records = score(nb)
     return {
         "notebook": str(path),

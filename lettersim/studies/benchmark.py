@@ -1,8 +1,8 @@
 """The successors' benchmark: all five models under Science's protocol, and the sudden height change.
 
 Every model's training seeds (``data/models/seeds/{model}_seed{k}.pt``, ``python -m lettersim
-seeds``) write alone at 10-100 mm x the evaluation seeds (``protocol.Protocol``, the strict score),
-and each seed meets the sudden height change of Fig. 11 (55 -> 40 mm at 7 s,
+train --seeds 0 1 2 3 4 --out data/models/seeds``) write alone at 10-100 mm x the evaluation seeds
+(``protocol.Protocol``, the strict score), and each seed meets the sudden height change of Fig. 11 (55 -> 40 mm at 7 s,
 ``experiments.height_change``). Per model and height group (the trained heights, those between
 them, 85 mm, 100 mm): the letters that succeed, pooled with a Wilson interval and per training
 seed, the verdict by the claims' rules (``claims.WRITES_RATE`` ...: "writes", "fails" or

@@ -241,10 +241,10 @@ def claim_c6(identified: list[dict]) -> Claim:
 def measure_claims(fast: bool = False, seeds_dir=None, cache=None, progress: bool = False) -> dict:
     """Measure C1-C6 as ``reproduce`` does; returns {"claims": [...], "missing": [...], "protocol": ...}.
 
-    C1-C3 and C5 need the shipped training seeds (``python -m lettersim train --seeds 0 1 2 3 4``); where they are
-    missing those claims are left out and ``missing`` says why and how to make them. ``fast``:
-    the protocol at 25/55/85/100 mm, one evaluation seed, one 15 s letter; one identification
-    seed (else five).
+    C1-C3 and C5 need the shipped training seeds (``python -m lettersim train --seeds 0 1 2 3 4 --out
+    data/models/seeds``); where they are missing those claims are left out and ``missing`` says why
+    and how to make them. ``fast``: the protocol at 25/55/85/100 mm, one evaluation seed, one 15 s
+    letter; one identification seed (else five).
     """
     claims, missing, protocol_dict = [], [], None
     try:

@@ -4,8 +4,9 @@ One training run is one draw of the weights; a model's success at a height is a 
 the recipe only when it holds over several of them. So:
 
 - ``train_seeds``: each model trained once per training seed (the recipe of ``TrainConfig``,
-  changed only in its seed), written to ``data/models/seeds/{model}_seed{k}.pt`` (+ ``.json``),
-  resumably (a checkpoint whose summary shows the same recipe and dataset is kept).
+  changed only in its seed), written to ``results/models/seeds/{model}_seed{k}.pt`` (+ ``.json``;
+  the shipped ones are ``data/models/seeds/``), resumably (a checkpoint whose summary shows the
+  same recipe and dataset is kept).
 - ``evaluate_seeds``: each of those checkpoints writes alone at every height x evaluation seed
   (``experiments.evaluate_model``, one batch per checkpoint); each checkpoint's letters are
   cached under its own hash, so an interrupted run resumes and a new height is the only work.
@@ -24,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from lettersim._io import atomic_write_text, writable_dir
+from lettersim._io import atomic_write_text, refuse_shipped, writable_dir
 from lettersim.checks import check_range, check_size
 from lettersim.data.dataset import file_sha256
 from lettersim.experiments import evaluate_model
@@ -73,7 +74,8 @@ def seed_checkpoints(models: Sequence[str] = ("conv", "md", "plt"), seeds=TRAINI
         if missing:
             raise FileNotFoundError(
                 f"{len(missing)} of {len(paths)} training seeds of {m} are missing (first: {missing[0]}); make them "
-                f"with `python -m lettersim train --models {m} --seeds {' '.join(map(str, seeds))}`"
+                f"with `python -m lettersim train --models {m} --seeds {' '.join(map(str, seeds))} "
+                f"--out {missing[0].parent}`"
             )
         out[m] = paths
     return out
@@ -126,7 +128,7 @@ def train_seeds(
     progress: bool = True,
     recipe: dict | None = None,
 ) -> list[dict]:
-    """Train every model once per seed into ``out`` (default ``data/models/seeds/``); return the summaries.
+    """Train every model once per seed into ``out`` (default ``results/models/seeds/``); return the summaries.
 
     recipe: other ``TrainConfig`` fields to change (Science §5's shorter trainings). A checkpoint
     already there whose summary shows the same training configuration and dataset is kept (its
@@ -137,16 +139,20 @@ def train_seeds(
             raise ValueError(f"model = {m!r} is not one of {', '.join(MODELS)}")
     if not seeds:
         raise ValueError("seeds is empty: give at least one training seed, e.g. 0 1 2 3 4")
-    out = writable_dir(Path(out) if out is not None else data_dir().joinpath(*SEEDS_FOLDER))
+    out = Path(out) if out is not None else Path("results").joinpath(*SEEDS_FOLDER)
     data = Path(data) if data is not None else data_path("demos")
     sha = file_sha256((data / DATASET_NAME).with_suffix(".npz"))
-    jobs = [(m, int(s)) for m in models for s in seeds]
-    summaries = []
-    for m, s in tqdm(jobs, desc="training seeds", disable=not progress):
+    jobs = []  # (model, seed, checkpoint, kept): planned before any training
+    for m, s in ((m, int(s)) for m in models for s in seeds):
         path = seed_checkpoint(m, s, out)
         base = _base_config(m, s, epochs, input_noise)
         cfg = replace(base, **(recipe or {}))
-        if path.exists() and _same_recipe(path.with_suffix(".json"), cfg, sha, base):
+        jobs.append((m, s, path, path.exists() and _same_recipe(path.with_suffix(".json"), cfg, sha, base)))
+    refuse_shipped(f for _, _, path, kept in jobs if not kept for f in (path, path.with_suffix(".json")))
+    writable_dir(out)
+    summaries = []
+    for m, s, path, kept in tqdm(jobs, desc="training seeds", disable=not progress):
+        if kept:
             summaries.append(json.loads(path.with_suffix(".json").read_text()) | {"kept": True})
             continue
         summaries.append(train_and_save(m, data, path, epochs, s, input_noise, progress=False, recipe=recipe))

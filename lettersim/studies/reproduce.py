@@ -7,7 +7,7 @@ Figs. 8/10 as ``ink_grid.png``, the F1 sweep, and the sudden height change of Fi
 README's headline figures into ``results/headline.json`` (``tools/readme_results.py`` ships them
 to ``data/results/`` and writes the README's results section from them), and the paper's claims
 C1-C6 under Science's protocol into ``results/claims.json`` (``claims.measure_claims``; C1-C3 and
-C5 need the training seeds of ``python -m lettersim train --seeds 0 1 2 3 4``).
+C5 need the training seeds of ``python -m lettersim train --seeds 0 1 2 3 4 --out data/models/seeds``).
 ``--retrain`` trains CONV, MD and PLT afresh into ``results/models/`` first (about 8 min; with
 ``--fast`` a few hundred updates, enough to run the pipeline, not to write well). The paper's
 successors ACT and AR write beside them from their shipped checkpoints, when present
@@ -38,7 +38,24 @@ from lettersim.studies.claims import measure_claims
 from lettersim.studies.results import headline
 from lettersim.sysid import run_sysid
 
-__all__ = ["reproduce"]
+__all__ = ["OUTPUTS", "reproduce"]
+
+OUTPUTS = (  # every file reproduce writes into its folder (the command checks them before any work)
+    "touch_pair.png",
+    "workspace.png",
+    "teleoperation_ink.png",
+    "demonstrations.png",
+    "spectrum_joint1.png",
+    "table.md",
+    "ink_grid.png",
+    "sweep_f1.png",
+    "height_change.png",
+    "claims.json",
+    "benchmark.json",
+    "summary.json",
+    "headline.json",
+    *(f"models/{name}.{ext}" for name in ("conv", "md", "plt") for ext in ("pt", "json")),  # --retrain
+)
 
 
 def _save_figure(fig, path: Path) -> None:

@@ -58,7 +58,7 @@ import torch
 from tqdm import tqdm as tqdm_std  # tqdm.auto's classes inherit its lock
 from tqdm.auto import tqdm
 
-from lettersim._io import atomic_write_text, writable_dir
+from lettersim._io import atomic_write_text, refuse_shipped, writable_dir
 from lettersim.checks import check_range, check_size, period_steps
 from lettersim.data import Dataset
 from lettersim.data.dataset import file_sha256
@@ -370,6 +370,7 @@ def run_sweep(
             records[cell] = record
     todo = [cell for cell in cfg.cells if cell not in records]
     skipped = [cell_path("", *c).name for c in cfg.cells if c in records]
+    refuse_shipped([out_dir / SUMMARY_NAME, *(cell_path(out_dir, *c) for c in todo)])  # before any training
     if not todo:
         results = (r for r in ())  # nothing to do: no pool, no cluster
     elif backend == "serial":

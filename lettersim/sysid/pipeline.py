@@ -4,7 +4,9 @@
 squares, runs the multi-decimation demonstration, and compares everything with the model's
 own parameters (``effective_params``, used here only as the *true* reference for errors).
 ``save_identified`` / ``load_identified`` (re-exported from ``lettersim.identified``, where the
-file format lives) write and read ``data/identified_params.json``.
+file format lives) write and read the parameters file (``python -m lettersim sysid`` writes
+``results/identified_params.json``; the shipped one, which the controllers read, is
+``data/identified_params.json``).
 """
 
 from __future__ import annotations
