@@ -192,3 +192,19 @@ def test_the_shipped_table_is_made_from_the_shipped_records(tmp_path):
     assert again == table and (shipped / "conditions.md").read_text() == answers_markdown(table)
     assert len(list(tmp_path.rglob("*.json"))) == n + 1 and not list(tmp_path.rglob("*.pt"))  # + conditions.json
     assert table["n_training_seeds"] == 5 and table["n_eval_seeds"] == 5  # Science §1's protocol
+    # One seed of one model asked for: its record is there, and the table is still every record's
+    one = run_conditions(("touch-today",), (0.3,), tmp_path, ("plt",), (2,), progress=False)
+    assert one == table and json.loads((tmp_path / "conditions.json").read_text()) == table
+
+
+def test_a_table_of_records_that_miss_a_model_somewhere_is_refused(tmp_path):
+    """PLT's records under two conditions, CONV's under one: no table compares them, and it says so."""
+    shipped = data_path("results") / "conditions"
+    for cond, model in (("ideal-today", "plt"), ("ideal-today", "conv"), ("touch-today", "plt")):
+        p = shipped / cond / "noise0.3" / "records" / f"{model}_seed0.json"
+        (tmp_path / p.parent.relative_to(shipped)).mkdir(parents=True, exist_ok=True)
+        (tmp_path / p.relative_to(shipped)).write_bytes(p.read_bytes())
+    with pytest.raises(ValueError, match=f"no table: {tmp_path} holds records of 3 training seeds but none of conv "):
+        run_conditions(("touch-today",), (0.3,), tmp_path, ("plt",), (0,), progress=False)
+    assert not (tmp_path / "conditions.json").exists()
+    assert run_conditions(("touch-today",), (0.3,), tmp_path, ("plt",), (0,), progress=False, write_table=False) is None

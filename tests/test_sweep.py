@@ -115,6 +115,24 @@ def test_more_seeds_train_only_the_new_seeds_and_give_the_spread(serial, tmp_pat
     assert partial.f1_seeds[1, 0, 0] == first[1] and np.isnan(partial.f1_seeds[1, 0, 1])
 
 
+def test_the_summary_holds_every_cell_of_the_folder_not_only_those_asked_for(serial, tmp_path, monkeypatch):
+    out = _copy(serial, tmp_path)
+    calls = []
+    monkeypatch.setattr(sweep, "run_cell", _fake_cell(calls))
+    one = run_sweep(replace(TINY, theta_periods_s=(0.4,)), out, backend="serial", data=DATA, progress=False)
+    assert calls == [] and one["skipped"] == ["cell_400_20_seed0.json"]
+    for key in ("theta_periods_s", "tau_periods_s", "seeds", "f1_mean", "f1_std", "f1", "success_rate", "cells"):
+        assert one[key] == serial[1][key], key
+    assert json.loads((out / "summary.json").read_text())["f1_mean"] == serial[1]["f1_mean"]
+    # a second seed of one cell: the other cell's mean is null until it has that seed too
+    two = run_sweep(replace(TINY, theta_periods_s=(0.4,), seeds=(1,)), out, backend="serial", data=DATA, progress=False)
+    [[first]], [[second]] = serial[1]["f1_seeds"]  # (theta, tau, seed)
+    assert calls == [(0.4, 0.02, 1)] and two["seeds"] == [0, 1] and two["computed"] == ["cell_400_20_seed1.json"]
+    assert two["f1_mean"][0] == [None] and two["f1_seeds"][0] == [[first, None]]
+    assert two["f1_mean"][1][0] == pytest.approx((second + 0.5) / 2)  # the fake scores 0.5
+    assert np.isnan(load_sweep(out).f1[0, 0]) and load_sweep(out).f1[1, 0] == pytest.approx((second + 0.5) / 2)
+
+
 def test_a_cell_made_with_another_config_is_redone(serial, tmp_path, monkeypatch):
     out = _copy(serial, tmp_path)
     calls = []

@@ -34,6 +34,7 @@ The answers, by the rules of ``lettersim.studies.claims`` (fixed before any run)
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Sequence
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -41,13 +42,13 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from lettersim._io import atomic_write_text, writable_dir
+from lettersim._io import atomic_write_text, refuse_shipped, writable_dir
 from lettersim.checks import check_size
 from lettersim.collect import collect
 from lettersim.data import Dataset
 from lettersim.data.dataset import file_sha256
 from lettersim.metrics import permutation_test, success_rate, teleop_report
-from lettersim.models import config_key
+from lettersim.models import MODELS, config_key
 from lettersim.models.recipe import DATASET_NAME
 from lettersim.operator.human import HumanConfig, human_config
 from lettersim.params import TRAINED_HEIGHTS_MM, TRUE_SLAVE
@@ -56,6 +57,7 @@ from lettersim.studies.protocol import (
     Protocol,
     ProtocolResult,
     evaluate_seeds,
+    seed_checkpoint,
     seed_checkpoints,
     seed_config,
     train_seeds,
@@ -87,6 +89,8 @@ NOISES = (0.0, 0.3)  # the paper's plain recipe, and the shipped one's input noi
 Q2_HEIGHTS_MM = (25.0, 55.0, 85.0)  # Sec. V-B's unlearned heights
 Q3_HEIGHTS_MM = tuple(float(h) for h in range(70, 101, 5))  # from the highest trained height to 100 mm
 RECORDS = "records"  # root/<condition>/noise<σ>/records/<model>_seed<k>.json: one training seed's record
+_NOISE_DIR = re.compile(r"noise(\d+(?:\.\d+)?)")
+_RECORD_FILE = re.compile(r"(.+)_seed(\d+)")
 GOAL_HEIGHT_MM = 85.0  # the issue's goal figure: PLT's strict success there (the paper's extrapolation, Sec. V-B)
 TRIAL_S = 15.0  # one demonstration trial, as the shipped demonstrations' (Sec. V-A: three letters)
 
@@ -189,16 +193,19 @@ def condition_demos(
     return folder
 
 
-def _of_model(summaries: list, models: Sequence[str], model: str) -> list:
-    """The summaries of ``model`` among ``train_seeds``'s, which come model by model, seed by seed."""
+def _of_model(summaries: list | dict, models: Sequence[str], model: str) -> list:
+    """The summaries of ``model``: ``summaries[model]`` of {model: [summary]}, or among ``train_seeds``'s
+    list, which comes model by model, seed by seed (the same number of seeds each)."""
+    if isinstance(summaries, dict):
+        return summaries[model]
     per = len(summaries) // len(models)
     i = list(models).index(model)
     return summaries[i * per : (i + 1) * per]
 
 
 def answer(results: dict, summaries: dict, lead: dict, models: Sequence[str]) -> dict:
-    """Q1-Q4 from {condition: {noise: ProtocolResult}}, the seeds' {condition: {noise: [summary]}} and
-    {condition: [lead per demonstration]}; see the module's doc for the rules."""
+    """Q1-Q4 from {condition: {noise: ProtocolResult}}, the seeds' {condition: {noise: [summary]}} (or
+    {model: [summary]} per noise) and {condition: [lead per demonstration]}; see the module's doc for the rules."""
     out = {}
     for cond, by_noise in results.items():
         rows = {}
@@ -292,6 +299,79 @@ def records_status(
     return out
 
 
+def _folder_records(root: Path, run: tuple) -> dict:
+    """Every record under ``root`` made under this study's configuration ``run`` (recipe, epochs, eval
+    seeds, trials, duration), whichever conditions, noises, models and seeds: {(condition, noise,
+    model, seed): record}. Another configuration's records (or a file that is no record) are left out."""
+    found = {}
+    for name in CONDITIONS:
+        for folder in sorted((root / name).glob("noise*")):
+            noise = _NOISE_DIR.fullmatch(folder.name)
+            for file in sorted((folder / RECORDS).glob("*.json")) if noise else ():
+                got = _RECORD_FILE.fullmatch(file.stem)
+                if got is None or got[1] not in MODELS:
+                    continue
+                key = (name, float(noise[1]), got[1], int(got[2]))
+                record = _job(root, *key, *run)[3]
+                if record is not None:
+                    found[key] = record
+    return found
+
+
+def _table(root: Path, records: dict, recipe, epochs, eval_seeds: int, eval_duration_s: float) -> dict:
+    """conditions.json from ``records`` {(condition, noise, model, seed): record}: every condition, noise
+    and model among them (in the order of ``CONDITIONS`` and ``MODELS``), each with the training seeds it
+    has a record of.
+
+    Raises ``ValueError`` naming a missing cell (a condition and noise without any seed of a model):
+    the answers compare the models within each condition and noise.
+    """
+    names = [n for n in CONDITIONS if any(k[0] == n for k in records)]
+    noises = sorted({k[1] for k in records})
+    found = {k[2] for k in records}
+    models = [m for m in MODELS if m in found]  # one order whatever was asked for: the same table
+    seeds = {
+        (n, s, m): sorted(k[3] for k in records if k[:3] == (n, s, m)) for n in names for s in noises for m in models
+    }
+    missing = [cell for cell, ks in seeds.items() if not ks]
+    if missing:
+        n, s, m = missing[0]
+        raise ValueError(
+            f"no table: {root} holds records of {len(records)} training seeds but none of {m} under {n}, "
+            f"noise {s:g} ({len(missing)} such cells); run them too, or give --no-table"
+        )
+    heights = protocol_heights()
+    results, summaries, lead = {}, {}, {}
+    for name in names:
+        protocol = Protocol(heights, eval_seeds, eval_duration_s, CONDITIONS[name][0])
+        lead[name] = next(r for k, r in records.items() if k[0] == name)["lead_sync_free_max_rad"]
+        for noise in noises:
+            got = {m: [records[(name, noise, m, k)] for k in seeds[(name, noise, m)]] for m in models}
+            letters = {m: {h: [r["letters"][f"{h:g}"] for r in rs] for h in heights} for m, rs in got.items()}
+            paths = {m: [Path(r["checkpoint"]) for r in rs] for m, rs in got.items()}  # relative to root
+            results.setdefault(name, {})[noise] = ProtocolResult(protocol, paths, letters)
+            summaries.setdefault(name, {})[noise] = {m: [r["summary"] for r in rs] for m, rs in got.items()}
+    every = sorted({k[3] for k in records})
+    return {
+        "conditions": {
+            n: {"device": CONDITIONS[n][0], "operator": CONDITIONS[n][1], "contact_by": "sight"} for n in names
+        },
+        "noises": noises,
+        "models": models,
+        "recipe": ({"epochs": epochs} if epochs is not None else {}) | (recipe or {}),
+        "n_training_seeds": len(every),
+        "training_seeds": every,
+        "n_eval_seeds": eval_seeds,
+        "answers": answer(results, summaries, lead, models),
+        # the demonstrations are the same seed's everywhere, but their floats differ between CPUs: a run
+        # resumed on another machine re-collects them, and its records say so by their dataset's hash
+        "demonstration_sets": {
+            n: sorted({r["dataset_npz_sha256"] for j, r in records.items() if j[0] == n}) for n in names
+        },
+        "success": {n: {f"{s:g}": results[n][s].to_dict()["models"] for s in noises} for n in names},
+    }
+
+
 def run_conditions(
     names: Sequence[str] = tuple(CONDITIONS),
     noises: Sequence[float] = NOISES,
@@ -305,56 +385,40 @@ def run_conditions(
     eval_duration_s: float = 45.0,
     progress: bool = True,
     write_table: bool = True,
-) -> dict:
-    """Every stage for every condition and noise (resumable); writes ``root/conditions.json`` and returns it.
+) -> dict | None:
+    """Every stage for the asked conditions, noises, models and seeds (resumable); then writes
+    ``root/conditions.json`` and returns it.
 
-    ``write_table=False`` leaves ``conditions.json`` as it is: a job that trains a few of the seeds (a
-    queue of single-seed runs) ends in their records, and the table is made once from all of them.
+    The table is made from *every* record in ``root`` of this configuration (recipe, epochs, eval
+    seeds, trials, duration), not only from the seeds asked for now: a run of one seed adds that
+    seed to the table, it never shrinks the table to it. ``write_table=False`` leaves
+    ``conditions.json`` as it is and returns None: a job that trains a few of the seeds (a queue of
+    single-seed runs) ends in their records, and the table is made once from all of them.
     """
+    run = (recipe, epochs, eval_seeds, trials, eval_duration_s)
+    jobs = []  # every asked training seed with its record if one is there: planned before any run
+    for name, noise, m, k in ((n, float(s), m, int(k)) for n in names for m in models for s in noises for k in seeds):
+        jobs.append(((name, noise, m, k), *_job(Path(root), name, noise, m, k, *run)))
     root = writable_dir(root)
-    heights = protocol_heights()
-    results, summaries, lead, records = {}, {}, {}, {}
-    # model by model, both noises each: a run stopped part-way has whole models (the first named first)
-    jobs = [(n, float(noise), m, int(k)) for n in names for m in models for noise in noises for k in seeds]
-    bar = tqdm(jobs, desc="conditions (training seeds)", disable=not progress)
-    for name, noise, m, k in bar:
-        bar.set_postfix_str(f"{name}, noise {noise:g}, {m} seed {k}")
-        protocol, folder, spec, record = _job(
-            root, name, noise, m, k, recipe, epochs, eval_seeds, trials, eval_duration_s
+    todo = [j for j in jobs if j[4] is None]
+    refuse_shipped(
+        f
+        for (_, _, m, k), _, folder, _, _ in todo
+        for f in (
+            folder / RECORDS / f"{m}_seed{k}.json",
+            *(seed_checkpoint(m, k, folder).with_suffix(e) for e in (".pt", ".json")),
         )
-        run = {"trials": trials, "epochs": epochs, "recipe": recipe, "protocol": protocol}
-        if record is None:
-            record = _seed_record(name, root, folder, spec, m, k, run, progress)
-        records[(name, noise, m, k)] = record
-        lead.setdefault(name, record["lead_sync_free_max_rad"])
-    for name in names:
-        protocol = Protocol(heights, eval_seeds, eval_duration_s, CONDITIONS[name][0])
-        for noise in map(float, noises):
-            got = {m: [records[(name, noise, m, int(k))] for k in seeds] for m in models}
-            letters = {m: {h: [r["letters"][f"{h:g}"] for r in rs] for h in heights} for m, rs in got.items()}
-            paths = {m: [Path(r["checkpoint"]) for r in rs] for m, rs in got.items()}  # relative to root
-            results.setdefault(name, {})[noise] = ProtocolResult(protocol, paths, letters)
-            summaries.setdefault(name, {})[noise] = [r["summary"] for m in models for r in got[m]]
-    table = {
-        "conditions": {
-            n: {"device": CONDITIONS[n][0], "operator": CONDITIONS[n][1], "contact_by": "sight"} for n in names
-        },
-        "noises": list(noises),
-        "models": list(models),
-        "recipe": ({"epochs": epochs} if epochs is not None else {}) | (recipe or {}),
-        "n_training_seeds": len(seeds),
-        "training_seeds": [int(k) for k in seeds],
-        "n_eval_seeds": eval_seeds,
-        "answers": answer(results, summaries, lead, models),
-        # the demonstrations are the same seed's everywhere, but their floats differ between CPUs: a run
-        # resumed on another machine re-collects them, and its records say so by their dataset's hash
-        "demonstration_sets": {
-            n: sorted({r["dataset_npz_sha256"] for j, r in records.items() if j[0] == n}) for n in names
-        },
-        "success": {n: {f"{s:g}": results[n][s].to_dict()["models"] for s in noises} for n in names},
-    }
-    if write_table:
-        atomic_write_text(root / "conditions.json", json.dumps(table, indent=1) + "\n")
+    )
+    # model by model, both noises each: a run stopped part-way has whole models (the first named first)
+    bar = tqdm(todo, desc="conditions (training seeds)", disable=not progress)
+    for (name, noise, m, k), protocol, folder, spec, _ in bar:
+        bar.set_postfix_str(f"{name}, noise {noise:g}, {m} seed {k}")
+        run_args = {"trials": trials, "epochs": epochs, "recipe": recipe, "protocol": protocol}
+        _seed_record(name, root, folder, spec, m, k, run_args, progress)
+    if not write_table:
+        return None
+    table = _table(root, _folder_records(root, run), recipe, epochs, eval_seeds, eval_duration_s)
+    atomic_write_text(root / "conditions.json", json.dumps(table, indent=1) + "\n")
     return table
 
 

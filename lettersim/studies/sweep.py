@@ -27,7 +27,10 @@ model and training configs, dataset hash, control parameters), so an interrupted
 and a grown grid only trains its new cells; a corrupted cell file is redone with a warning.
 Ctrl-C stops the pool or cluster (the running cells are lost, the finished ones stay on disk) and
 raises ``SweepInterrupted``; ``python -m lettersim study sweep`` then prints one line and exits 130.
-``out_dir/summary.json`` holds the grid; ``load_sweep`` returns it as arrays for a heat map.
+``out_dir/summary.json`` holds the grid of *every* cell in ``out_dir`` made with this configuration
+(heights, epochs, duration, dataset, control parameters), not only of the cells asked for now: a
+run of one cell adds it to the grid, never shrinks the grid to it (a cell not yet run is null).
+``load_sweep`` returns it as arrays for a heat map.
 
 A real cluster::
 
@@ -49,7 +52,7 @@ import time
 import warnings
 from collections.abc import Iterator
 from contextlib import closing, contextmanager
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -388,7 +391,14 @@ def run_sweep(
                 bar.update()
     except KeyboardInterrupt as err:  # closing() has stopped the pool or cluster by now
         raise SweepInterrupted(len(records), len(cfg.cells), out_dir) from err
-    summary = _summary(cfg, records, backend, sha, dataset_path)
+    every = _folder_records(out_dir, cfg, sha, control) | records
+    grid_cfg = replace(
+        cfg,
+        theta_periods_s=tuple(sorted({c[0] for c in every})),
+        tau_periods_s=tuple(sorted({c[1] for c in every})),
+        seeds=tuple(sorted({c[2] for c in every})),
+    )
+    summary = _summary(grid_cfg, every, backend, sha, dataset_path)
     summary["computed"] = [cell_path("", *c).name for c in todo]
     summary["skipped"] = skipped
     summary["wall_s"] = round(time.perf_counter() - t0, 2)
@@ -396,11 +406,33 @@ def run_sweep(
     return summary
 
 
+def _folder_records(out_dir: Path, cfg: SweepConfig, sha: str, control) -> dict:
+    """Every cell file in ``out_dir`` made with ``cfg``'s heights, epochs and duration on dataset ``sha``
+    with ``control``, whatever its periods and seed: {(theta_period_s, tau_period_s, seed): record}."""
+    found = {}
+    for path in sorted(out_dir.glob("cell_*_seed*.json")):
+        try:
+            record = json.loads(path.read_text())
+            cell = (float(record["theta_period_s"]), float(record["tau_period_s"]), int(record["seed"]))
+            spec = _cell_config(cfg, cell, sha, control)
+        except (OSError, ValueError, KeyError, TypeError, UnicodeDecodeError):
+            continue  # not a cell of this sweep (run_sweep warns about the ones it was asked for)
+        if record.get("config") == spec and isinstance(record.get("f1"), list) and "f1_mean" in record:
+            found[cell] = record
+    return found
+
+
 def _summary(cfg: SweepConfig, records: dict, backend: str, sha: str, dataset_path: Path) -> dict:
-    def grid(fn) -> list:
-        return [
-            [fn([records[(th, tau, k)] for k in cfg.seeds]) for tau in cfg.tau_periods_s] for th in cfg.theta_periods_s
-        ]
+    """The grid of ``cfg``'s periods x seeds from ``records``; a cell with a seed not in them is None."""
+
+    def grid(fn, per_seed: bool = False) -> list:
+        def cell(th: float, tau: float):
+            rs = [records.get((th, tau, k)) for k in cfg.seeds]
+            if per_seed:
+                return [None if r is None else fn(r) for r in rs]
+            return None if None in rs else fn(rs)
+
+        return [[cell(th, tau) for tau in cfg.tau_periods_s] for th in cfg.theta_periods_s]
 
     def success(rs: list) -> float:
         if all("success" in r for r in rs):  # strict: the share of letters that succeed
@@ -416,13 +448,13 @@ def _summary(cfg: SweepConfig, records: dict, backend: str, sha: str, dataset_pa
         "heights_mm": list(cfg.heights_mm),
         "f1_mean": grid(lambda rs: float(np.mean([r["f1_mean"] for r in rs]))),  # (n_theta, n_tau)
         "f1_std": grid(lambda rs: float(np.std([r["f1_mean"] for r in rs]))),  # over seeds
-        "f1_seeds": grid(lambda rs: [r["f1_mean"] for r in rs]),  # (n_theta, n_tau, n_seeds)
-        "f1": grid(lambda rs: [r["f1"] for r in rs]),  # (n_theta, n_tau, n_seeds, n_heights)
+        "f1_seeds": grid(lambda r: r["f1_mean"], per_seed=True),  # (n_theta, n_tau, n_seeds)
+        "f1": grid(lambda r: r["f1"], per_seed=True),  # (n_theta, n_tau, n_seeds, n_heights)
         "score": SCORE if strict else LEGACY_SCORE,
         "success_f1": SUCCESS_F1,
         "success_rate": grid(success),  # strict: share of letters that succeed; before: of runs with F1 >= success_f1
-        "train_wall_s": grid(lambda rs: [r["train_wall_s"] for r in rs]),
-        "cells": grid(lambda rs: [cell_path("", *_key(r)).name for r in rs]),
+        "train_wall_s": grid(lambda r: r["train_wall_s"], per_seed=True),
+        "cells": grid(lambda r: cell_path("", *_key(r)).name, per_seed=True),
         "config": asdict(cfg),
         "dataset": {"path": str(dataset_path), "npz_sha256": sha},
         "backend": backend,
