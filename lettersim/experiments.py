@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import time
 import warnings
+import zipfile
+import zlib
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -29,6 +31,8 @@ from lettersim.checks import check_range
 from lettersim.control import ControlDiverged
 from lettersim.metrics import (
     Criteria,
+    check_ink,
+    check_strokes,
     letter_score,
     n_strokes,
     registered_letter_score,
@@ -46,11 +50,13 @@ from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 __all__ = [
     "SUCCESS_F1",
     "HeightChange",
+    "ScoredFile",
     "TrialScore",
     "Written",
     "evaluate_model",
     "height_change",
     "height_sweep",
+    "load_scored",
     "score_files",
     "start_pose",
     "summarise",
@@ -271,6 +277,101 @@ def score_trial(
 
 
 SCORE_KEYS = ("ink_xy_mm", "ink_t_s", "reference_strokes_mm")
+MAX_RUN_S = 600.0  # the longest run the protocol writes (Protocol.duration_s): later ink times are not seconds
+_NPZ_EXPECTED = (
+    "expected an .npz archive of a saved trial (Trial.save, or numpy.savez with " + ", ".join(SCORE_KEYS) + ")"
+)
+
+
+@dataclass(frozen=True, eq=False)
+class ScoredFile:
+    """What the strict score reads from one saved trial: ink [mm], its times [s], the letter [mm], the run [s]."""
+
+    ink_xy_mm: np.ndarray  # (K, 2)
+    ink_t_s: np.ndarray  # (K,)
+    reference_strokes_mm: np.ndarray  # (S, 2, 2)
+    duration_s: float | None  # None: as far as the ink's last time reaches
+
+
+def _numeric(f: Path, z, key: str) -> np.ndarray:
+    """Array ``key`` of the open archive ``z`` as floats; ``ValueError`` naming the file and what is wrong."""
+    try:
+        x = z[key]
+    except ValueError as err:  # numpy refuses an object array without allow_pickle, which is never given
+        raise ValueError(f"{f}: {key} holds pickled Python objects; expected a numeric array") from err
+    except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as err:
+        raise ValueError(
+            f"{f}: {key} cannot be read, the archive is truncated or damaged ({err}); save it again"
+        ) from err
+    if x.dtype.kind not in "biuf":
+        raise ValueError(f"{f}: {key} holds {x.dtype} values; expected a numeric array")
+    return x.astype(float)
+
+
+def load_scored(path: str | Path) -> ScoredFile:
+    """Read one saved trial for the strict score, or raise ``ValueError``: ``PATH: what is wrong; what is expected``.
+
+    Refused: a file that is no .npz archive (a .npy array, text), a truncated or damaged archive,
+    pickled objects (never loaded), a missing array, a wrong shape, NaN or infinite values, a
+    ``duration_s`` that is not one positive number, ``t_s`` that is not 1-D; ink times that look like
+    milliseconds (beyond the run's end, or more letters than a run holds) and ink that looks like cm
+    (a tenth of the letter's size in both x and y).
+    """
+    f = Path(path)
+    try:
+        with open(f, "rb") as fh:
+            head = fh.read(6)
+    except OSError as err:
+        raise ValueError(f"{f}: cannot be read ({err.strerror or err}); {_NPZ_EXPECTED}") from err
+    if head == b"\x93NUMPY":
+        raise ValueError(f"{f}: a single .npy array, not an .npz archive; {_NPZ_EXPECTED}")
+    if not zipfile.is_zipfile(f):
+        what = "a truncated or damaged zip archive" if head.startswith(b"PK") else "not a zip archive"
+        raise ValueError(f"{f}: {what}; {_NPZ_EXPECTED}")
+    try:
+        with np.load(f, allow_pickle=False) as z:
+            missing = [k for k in SCORE_KEYS if k not in z.files]
+            if missing:
+                raise ValueError(f"{f}: lacks {', '.join(missing)}; a scored file holds {', '.join(SCORE_KEYS)}")
+            arrays = {k: _numeric(f, z, k) for k in (*SCORE_KEYS, "duration_s", "t_s") if k in z.files}
+    except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as err:
+        raise ValueError(f"{f}: a truncated or damaged zip archive ({err}); {_NPZ_EXPECTED}") from err
+    try:
+        ink, t = check_ink(arrays["ink_xy_mm"], arrays["ink_t_s"])
+        strokes = check_strokes(arrays["reference_strokes_mm"], "reference_strokes_mm")
+    except ValueError as err:
+        raise ValueError(f"{f}: {err}") from err
+    duration = None
+    ticks = arrays.get("t_s")
+    if ticks is not None and (ticks.ndim != 1 or not np.isfinite(ticks).all()):
+        raise ValueError(f"{f}: t_s has shape {ticks.shape}; expected (T,): the finite model ticks in s")
+    if "duration_s" in arrays:
+        d = arrays["duration_s"]
+        if d.shape != () or not np.isfinite(d) or d <= 0:
+            raise ValueError(
+                f"{f}: duration_s is {d.tolist()!r} (shape {d.shape}); expected one positive run length in s"
+            )
+        duration = float(d)
+    elif ticks is not None and len(ticks) > 1:
+        duration = len(ticks) * float(ticks[1] - ticks[0])
+    _check_units(f, ink, t, strokes, duration)
+    return ScoredFile(ink, t, strokes, duration)
+
+
+def _check_units(f: Path, ink: np.ndarray, t: np.ndarray, strokes: np.ndarray, duration: float | None) -> None:
+    """ms for s and cm for mm: each gives a plausible-looking but wrong score, so each is refused."""
+    last = float(t.max()) if len(t) else 0.0
+    end = MAX_RUN_S if duration is None else duration + 1.0  # a second of slack past the run's end
+    if last > end:
+        where = "more letters than a run holds" if duration is None else f"beyond the run's {duration:g} s"
+        raise ValueError(f"{f}: ink_t_s reaches {last:g}, {where}: times look like ms; give s")
+    if len(ink) > 1:
+        ratio = np.ptp(ink, axis=0) / np.maximum(np.ptp(strokes.reshape(-1, 2), axis=0), 1e-9)
+        if (ratio > 0.07).all() and (ratio < 0.14).all():
+            raise ValueError(
+                f"{f}: the ink spans {np.ptp(ink, axis=0).max():.3g} mm, a tenth of the letter's "
+                f"{np.ptp(strokes.reshape(-1, 2), axis=0).max():.3g} mm: units look like cm; give mm"
+            )
 
 
 def score_files(path: str | Path, criteria: Criteria = Criteria()) -> dict:
@@ -279,6 +380,7 @@ def score_files(path: str | Path, criteria: Criteria = Criteria()) -> dict:
     A file needs ``ink_xy_mm`` (K, 2) [mm], ``ink_t_s`` (K,) [s from the run's start] and
     ``reference_strokes_mm`` (S, 2, 2) [mm]; the run's length comes from ``duration_s`` or the
     20 ms ticks ``t_s`` if present (a ``Trial.save`` file has them), else from the ink's last time.
+    Each is read by ``load_scored``: a bad file is a ``ValueError`` naming it and what is wrong.
     Returns {"files": [{file, success_rate, n_letters, f1_mean, letters: [...]}, ...],
     "success_rate": over all letters}.
     """
@@ -293,22 +395,9 @@ def score_files(path: str | Path, criteria: Criteria = Criteria()) -> dict:
         raise ValueError(f"{path} does not exist: give a saved trial (.npz) or a folder of them")
     records, ok, total = [], 0, 0
     for f in files:
+        got = load_scored(f)
         try:
-            with np.load(f, allow_pickle=False) as z:
-                missing = [k for k in SCORE_KEYS if k not in z.files]
-                if missing:
-                    raise ValueError(f"{f} lacks {', '.join(missing)}; a scored file needs {', '.join(SCORE_KEYS)}")
-                arrays = {k: z[k] for k in (*SCORE_KEYS, "duration_s", "t_s") if k in z.files}
-        except (OSError, EOFError) as err:  # not an npz, truncated
-            raise ValueError(f"{f} is not a readable .npz ({err})") from err
-        duration = None
-        if "duration_s" in arrays:
-            duration = float(arrays["duration_s"])
-        elif "t_s" in arrays and len(arrays["t_s"]) > 1:
-            t = arrays["t_s"]
-            duration = len(t) * float(t[1] - t[0])
-        try:
-            run = score_run(arrays["ink_xy_mm"], arrays["ink_t_s"], arrays["reference_strokes_mm"], duration, criteria)
+            run = score_run(got.ink_xy_mm, got.ink_t_s, got.reference_strokes_mm, got.duration_s, criteria)
         except ValueError as err:
             raise ValueError(f"{f}: {err}") from err
         records.append({"file": str(f), **run.to_dict()})

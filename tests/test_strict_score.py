@@ -234,6 +234,109 @@ def test_score_cli_says_what_is_wrong(tmp_path, capsys):
     assert "does not exist" in capsys.readouterr().err
 
 
+def _good(path, **changes):
+    """A letter written in 15 s, saved as ``path`` with ``changes`` to its arrays (None: left out)."""
+    ink, t = trace(A, t0_s=0.5)
+    arrays = {"ink_xy_mm": ink, "ink_t_s": t, "reference_strokes_mm": A, "duration_s": 15.0} | changes
+    np.savez(path, **{k: v for k, v in arrays.items() if v is not None})
+
+
+def _truncated(path):
+    _good(path)
+    path.write_bytes(path.read_bytes()[:-200])
+
+
+def _damaged_member(path):
+    """The zip's directory whole, one array's compressed bytes overwritten."""
+    ink, t = trace(A, t0_s=0.5)
+    np.savez_compressed(path, ink_xy_mm=ink, ink_t_s=t, reference_strokes_mm=A)
+    raw = bytearray(path.read_bytes())
+    raw[80:400] = b"\x00" * 320
+    path.write_bytes(bytes(raw))
+
+
+def _npy(path):
+    np.save(path.with_suffix(".npy"), np.zeros((3, 2)))
+    path.with_suffix(".npy").rename(path)
+
+
+EXPECTED = "expected an .npz archive of a saved trial (Trial.save, or numpy.savez with ink_xy_mm, ink_t_s, "
+EXPECTED += "reference_strokes_mm)"
+BAD_FILES = {  # how the file is made, the one line (after "error: PATH: ")
+    "text named .npz": (lambda p: p.write_text("junk"), f"not a zip archive; {EXPECTED}"),
+    "truncated": (_truncated, f"a truncated or damaged zip archive; {EXPECTED}"),
+    "a .npy array": (_npy, f"a single .npy array, not an .npz archive; {EXPECTED}"),
+    "pickled objects": (
+        lambda p: _good(p, ink_xy_mm=np.array([{"x": 1}], dtype=object)),
+        "ink_xy_mm holds pickled Python objects; expected a numeric array",
+    ),
+    "text values": (
+        lambda p: _good(p, ink_t_s=np.array(["0.1"])),
+        "ink_t_s holds <U3 values; expected a numeric array",
+    ),
+    "a missing key": (
+        lambda p: _good(p, reference_strokes_mm=None),
+        "lacks reference_strokes_mm; a scored file holds ink_xy_mm, ink_t_s, reference_strokes_mm",
+    ),
+    "ink of a wrong shape": (
+        lambda p: _good(p, ink_xy_mm=np.zeros(5)),
+        "ink_xy_mm has shape (5,); expected (K, 2): paper x, y in mm",
+    ),
+    "infinite times": (
+        lambda p: _good(p, ink_t_s=np.full(len(trace(A, t0_s=0.5)[1]), np.inf)),
+        "ink_t_s holds NaN, infinite or negative times; expected seconds from the run's start",
+    ),
+    "two durations": (
+        lambda p: _good(p, duration_s=np.array([15.0, 30.0])),
+        "duration_s is [15.0, 30.0] (shape (2,)); expected one positive run length in s",
+    ),
+    "a NaN duration": (
+        lambda p: _good(p, duration_s=np.nan),
+        "duration_s is nan (shape ()); expected one positive run length in s",
+    ),
+    "2-D ticks": (
+        lambda p: _good(p, duration_s=None, t_s=np.zeros((10, 2))),
+        "t_s has shape (10, 2); expected (T,): the finite model ticks in s",
+    ),
+    "ms beyond the run": (
+        lambda p: _good(p, ink_t_s=trace(A, t0_s=0.5)[1] * 1e3),
+        "ink_t_s reaches 8981, beyond the run's 15 s: times look like ms; give s",
+    ),
+    "ms without a duration": (
+        lambda p: _good(p, ink_t_s=trace(A, t0_s=0.5)[1] * 1e3, duration_s=None),
+        "ink_t_s reaches 8981, more letters than a run holds: times look like ms; give s",
+    ),
+    "cm": (
+        lambda p: _good(p, ink_xy_mm=trace(A, t0_s=0.5)[0] / 10),
+        "the ink spans 5 mm, a tenth of the letter's 50 mm: units look like cm; give mm",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_FILES))
+def test_a_bad_trial_file_is_one_line_naming_it(case, tmp_path, capsys):
+    """Alone and inside a folder (beside a good file): exit 2, one line, the file and what is wrong."""
+    from lettersim.__main__ import main
+
+    make, why = BAD_FILES[case]
+    bad = tmp_path / "b.npz"
+    make(bad)
+    _good(tmp_path / "a.npz")
+    for target in (bad, tmp_path):
+        assert main(["score", str(target)]) == 2
+        captured = capsys.readouterr()
+        assert captured.err == f"error: {bad}: {why}\n" and captured.out == ""
+
+
+def test_a_damaged_member_is_one_line_naming_the_file(tmp_path, capsys):
+    from lettersim.__main__ import main
+
+    _damaged_member(tmp_path / "d.npz")
+    assert main(["score", str(tmp_path / "d.npz")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {tmp_path / 'd.npz'}: ") and err.count("\n") == 1 and "Traceback" not in err
+
+
 def test_writing_force_of_a_run_shorter_than_its_edges_is_zero_not_an_error():
     """A 0.1 s demonstration (collect --duration-s 0.1) has no contact phase long enough to measure."""
     from lettersim.metrics import writing_force
