@@ -232,6 +232,20 @@ def test_checkpoint_round_trip_and_mismatches(trained, small, tmp_path):
     assert checkpoint_module.FORMAT in payload["format"]
 
 
+@pytest.mark.parametrize("content", [b"junk", b"junk\n", b"\x80\x02}q\x00.", b""])
+def test_a_file_that_is_no_checkpoint_is_one_line_naming_it(content, tmp_path, capsys):
+    from lettersim.__main__ import main
+
+    path = tmp_path / "model.pt"
+    path.write_bytes(content)
+    with pytest.raises(CheckpointError, match=r"model\.pt: cannot be read as a checkpoint \(.*\); expected a file"):
+        load_checkpoint(path)
+    assert main(["evaluate", "--model", str(path), "--json"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {path}: cannot be read as a checkpoint (") and err.count("\n") == 1
+    assert err.endswith("; expected a file written by `python -m lettersim train`\n")
+
+
 def test_bad_configs_are_clear_errors(small):
     with pytest.raises(ValueError, match=r"theta_period_s = 0\.03 s must be a whole multiple of the 0\.02 s model"):
         MultiRateConfig(theta_period_s=0.03)

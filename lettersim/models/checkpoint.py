@@ -9,8 +9,6 @@ config.
 
 from __future__ import annotations
 
-import pickle
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -91,8 +89,11 @@ def load_checkpoint(path: str | Path, expect: str | None = None) -> Checkpoint:
         raise CheckpointError(f"{path}: no such file ({retrain})")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
-    except (pickle.UnpicklingError, zipfile.BadZipFile, RuntimeError, EOFError, OSError, ValueError) as err:
-        raise CheckpointError(f"{path}: cannot be read as a checkpoint ({type(err).__name__}: {err})") from err
+    except Exception as err:  # foreign bytes fail the unpickler in many ways (KeyError, IndexError, ...)
+        raise CheckpointError(
+            f"{path}: cannot be read as a checkpoint ({type(err).__name__}: {err}); expected a file written by "
+            "`python -m lettersim train`"
+        ) from err
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         got = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
         raise CheckpointError(f"{path}: format {got!r}, expected {FORMAT!r}")
@@ -107,13 +108,13 @@ def load_checkpoint(path: str | Path, expect: str | None = None) -> Checkpoint:
     cls, config_cls = KINDS[kind]
     try:
         model = cls(config_cls(**payload["model_config"]))
-    except (TypeError, ValueError) as err:
+    except (KeyError, TypeError, ValueError) as err:
         raise CheckpointError(f"{path}: its model config does not fit this lettersim ({err})") from err
     if expect is not None and model.name.lower() != str(expect).lower():
         raise CheckpointError(f"{path} holds a {model.name} model, expected {str(expect).upper()}")
     try:
         model.load_state_dict(payload["state_dict"], strict=True)
-    except RuntimeError as err:
+    except (KeyError, TypeError, RuntimeError) as err:
         raise CheckpointError(f"{path}: its weights do not fit its {model.name} config: {err}") from err
     try:
         model.normaliser = {k: MinMax.from_dict(v) for k, v in payload["normaliser"].items()}
