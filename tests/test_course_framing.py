@@ -95,6 +95,24 @@ def test_at_least_half_the_exercises_change_a_cutoff_or_a_period():
     assert len(changing) * 2 >= len(knobs), knobs
 
 
+def test_a_student_notebook_is_written_whole_or_not_at_all(tmp_path, monkeypatch):
+    """The writer stops half-way (a full disk, Ctrl-C): the notebook there before is left as it was."""
+    from lettersim.course import notebooks
+
+    source = NOTEBOOKS[0]
+    (tmp_path / source.name).write_text("the student's own work")
+
+    def half_way(nb, fp):
+        Path(fp).write_text('{"cells": [')
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(notebooks.nbformat, "write", half_way)
+    with pytest.raises(KeyboardInterrupt):
+        notebooks.write_student_versions(tmp_path, [source])
+    assert [p.name for p in tmp_path.iterdir()] == [source.name]  # no temporary left beside it
+    assert (tmp_path / source.name).read_text() == "the student's own work"
+
+
 def test_course_student_writes_the_eight_student_notebooks(tmp_path, capsys):
     from lettersim.__main__ import main
 

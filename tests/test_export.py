@@ -146,6 +146,32 @@ def test_refuses_a_folder_in_use(tmp_path, shipped, capsys):
     assert "not empty" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("existing", [False, True])
+def test_an_interrupted_export_leaves_nothing_and_a_rerun_works(existing, tmp_path, monkeypatch, capsys):
+    """The writer raises half-way (the frames and episodes written, the tasks not): no folder, no temporary."""
+    from lettersim.data import export
+
+    out = tmp_path / "lerobot"
+    if existing:
+        out.mkdir()  # an empty folder given as --out stays, empty
+    real = export._tasks_table
+
+    def half_way(pa):
+        assert list(tmp_path.glob(".lerobot.*/data/chunk-000/*.parquet")), "the frames are written first"
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(export, "_tasks_table", half_way)
+    assert main(["export", "--format", "lerobot", "--out", str(out)]) == 130
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["lerobot"] if existing else [])
+    assert not existing or list(out.iterdir()) == []
+    monkeypatch.setattr(export, "_tasks_table", real)
+    capsys.readouterr()
+    assert main(["export", "--format", "lerobot", "--out", str(out)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lerobot"]
+    assert (out / "meta" / "info.json").is_file() and (out / "meta" / "tasks.parquet").is_file()
+    assert oct(out.stat().st_mode & 0o777) == "0o755"
+
+
 def _lerobot_dataset_class():
     modules = ("lerobot.datasets.lerobot_dataset", "lerobot.common.datasets.lerobot_dataset")
     modules += ("ledataset.datasets.lerobot_dataset",)  # the standalone lerobot-dataset package

@@ -25,10 +25,14 @@ Needs ``pyarrow`` (``pip install lettersim[export]``); LeRobot itself is not nee
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from lettersim._io import NotWritableError
 from lettersim.data.dataset import Dataset
 
 __all__ = ["CODEBASE_VERSION", "LEROBOT_FEATURES", "TASK", "export_lerobot"]
@@ -158,17 +162,35 @@ def _tasks_table(pa):
 def export_lerobot(dataset: Dataset, out_dir: str | Path) -> Path:
     """Write ``dataset`` to ``out_dir`` in the LeRobot v3.0 layout (see the module docstring); return it.
 
-    ``out_dir`` must be empty or absent. Raises ``ValueError`` when 1 / period_s is not a whole
-    number of frames per second (LeRobot stores fps as an integer).
+    ``out_dir`` must be empty or absent. Everything is written into a temporary folder beside it,
+    renamed onto ``out_dir`` when complete: an interrupted export leaves nothing, and a rerun works.
+    Raises ``ValueError`` when 1 / period_s is not a whole number of frames per second (LeRobot
+    stores fps as an integer).
     """
     pa, pq = _pyarrow()
     out = Path(out_dir)
-    if out.exists() and any(out.iterdir()):
-        raise ValueError(f"{out} is not empty: export into a new folder")
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ValueError(f"{out} is {'a file' if out.is_file() else 'not empty'}: export into a new folder")
     fps = round(1.0 / dataset.period_s)
     if abs(fps * dataset.period_s - 1.0) > 1e-9:
         raise ValueError(f"period_s = {dataset.period_s} s is not 1/fps for a whole fps; resample the dataset first")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
+    except OSError as err:
+        raise NotWritableError(err.errno, err.strerror or str(err), str(out)) from err
+    try:
+        _write_lerobot(pa, pq, dataset, fps, tmp)
+        tmp.chmod(0o755)  # mkdtemp makes it private; the export is for reading
+        os.replace(tmp, out)  # onto an empty folder too: the export appears whole or not at all
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
 
+
+def _write_lerobot(pa, pq, dataset: Dataset, fps: int, out: Path) -> None:
+    """Every file of the LeRobot layout into the (new, empty) folder ``out``."""
     frames = _frames(dataset)
     n_frames = len(frames["index"])
     data_file = out / DATA_PATH.format(chunk_index=0, file_index=0)
@@ -214,4 +236,3 @@ def export_lerobot(dataset: Dataset, out_dir: str | Path) -> Path:
     stats = {name: _stats(x) for name, x in frames.items()}
     (out / "meta" / "stats.json").write_text(json.dumps(stats, indent=1) + "\n")
     (out / "meta" / "info.json").write_text(json.dumps(_info(dataset, fps, n_frames), indent=1) + "\n")
-    return out
