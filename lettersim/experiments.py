@@ -53,6 +53,7 @@ __all__ = [
     "ScoredFile",
     "TrialScore",
     "Written",
+    "check_evaluation",
     "evaluate_model",
     "height_change",
     "height_sweep",
@@ -144,6 +145,15 @@ def train_and_write(
     return Written(model, history, trials, runs, time.perf_counter() - t0)
 
 
+def check_evaluation(heights_mm, seeds: int, duration_s: float, timing: Timing = Timing()) -> None:
+    """Raise ``ValueError`` on a bad argument of ``evaluate_model`` before any folder or simulation."""
+    for i, h in enumerate(float(h) for h in np.atleast_1d(heights_mm)):
+        check_range(f"heights_mm[{i}]", h, *PAPER_HEIGHT_RANGE_MM, "mm")
+    if isinstance(seeds, bool) or not isinstance(seeds, (int, np.integer)) or seeds < 1:
+        raise ValueError(f"seeds = {seeds!r} must be an integer >= 1")
+    check_range("duration_s", duration_s, timing.model_period_s, 600.0, "s")  # as run_autonomous
+
+
 def evaluate_model(
     model_path: str | Path,
     heights_mm,
@@ -166,11 +176,8 @@ def evaluate_model(
     loop unstable (``ControlDiverged``, ``SimulationDiverged``), that run stops: its letters fail,
     its score says when (``diverged_at_s``), its trial is None, and a warning names it.
     """
+    check_evaluation(heights_mm, seeds, duration_s, timing)
     heights = [float(h) for h in np.atleast_1d(heights_mm)]
-    for i, h in enumerate(heights):
-        check_range(f"heights_mm[{i}]", h, *PAPER_HEIGHT_RANGE_MM, "mm")
-    if not isinstance(seeds, (int, np.integer)) or seeds < 1:
-        raise ValueError(f"seeds = {seeds!r} must be an integer >= 1")
     ckpt = load_checkpoint(model_path)
     name = ckpt.model.name if hasattr(ckpt.model, "name") else Path(model_path).stem
     grid_h = np.repeat(heights, seeds)

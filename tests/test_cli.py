@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from lettersim.__main__ import main
-from lettersim.paths import data_dir
+from lettersim.paths import data_dir, data_path
 from lettersim.studies.benchmark import BENCHMARK_MODELS
 from lettersim.studies.protocol import TRAINING_SEEDS, seed_checkpoint
 
@@ -247,6 +247,44 @@ def test_collect_refuses_bad_arguments_before_any_folder_or_simulation(case, tmp
     assert main(["collect", "--out", str(tmp_path / "c2" / "deep"), *flags]) == 2
     assert capsys.readouterr().err == f"error: {why}\n"
     assert list(tmp_path.iterdir()) == []  # not even the folder
+
+
+PLT = str(data_path("models", "plt.pt"))
+BAD_ARGUMENTS = {  # a command whose --out is tmp/x/deep, one bad argument, the one line after "error: "
+    "evaluate --eval-seeds 0": (
+        ["evaluate", "--model", PLT, "--save-trials", "{out}", "--eval-seeds", "0"],
+        "seeds = 0 must be an integer >= 1",
+    ),
+    "evaluate --duration-s 0": (
+        ["evaluate", "--model", PLT, "--save-trials", "{out}", "--duration-s", "0"],
+        "duration_s = 0.0 s is out of range; allowed: [0.02, 600.0] s",
+    ),
+    "evaluate a missing checkpoint": (
+        ["evaluate", "--model", "{out}.pt", "--save-trials", "{out}"],
+        "{out}.pt: no such file (make it with `python -m lettersim train --model {conv,md,plt,act,ar} --data "
+        "data/demos --out ...`)",
+    ),
+    "evaluate --protocol --eval-seeds 0": (
+        ["evaluate", "--protocol", "--out", "{out}/p.json", "--eval-seeds", "0"],
+        "eval_seeds = 0 is out of range; allowed: whole numbers in [1, 1000]",
+    ),
+    "train --epochs 0": (
+        ["train", "--model", "plt", "--out", "{out}/plt.pt", "--epochs", "0"],
+        "epochs = 0 is out of range; allowed: whole numbers in [1, 10000000]",
+    ),
+    "train --lr -1": (["train", "--model", "plt", "--out", "{out}/plt.pt", "--lr", "-1"], "lr = -1.0 is out of range"),
+    "sysid --seed -1": (["sysid", "--out", "{out}/p.json", "--seed", "-1"], "seed = -1 must be a non-negative integer"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_ARGUMENTS))
+def test_a_bad_argument_is_refused_before_any_folder(case, tmp_path, capsys):
+    argv, why = BAD_ARGUMENTS[case]
+    out = tmp_path / "x" / "deep"
+    assert main([a.replace("{out}", str(out)) for a in argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {why.replace('{out}', str(out))}") and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_collect_with_the_varied_operator_records_it_in_the_sidecar(tmp_path, capsys):

@@ -15,8 +15,8 @@ from lettersim.collect import check_collect, collect
 from lettersim.course import grade_notebook, write_student_versions
 from lettersim.data import Dataset
 from lettersim.data.export import export_lerobot
-from lettersim.experiments import evaluate_model, score_files, summarise
-from lettersim.models import MODELS
+from lettersim.experiments import check_evaluation, evaluate_model, score_files, summarise
+from lettersim.models import MODELS, load_checkpoint
 from lettersim.models.recipe import train_and_save
 from lettersim.operator import HUMAN_PRESETS
 from lettersim.operator.human import CONTACT_BY, human_config
@@ -28,6 +28,7 @@ from lettersim.studies.protocol import (
     Protocol,
     evaluate_seeds,
     seed_checkpoints,
+    seed_config,
     train_seeds,
 )
 from lettersim.studies.reproduce import OUTPUTS, reproduce
@@ -129,7 +130,9 @@ def _evaluate(args: argparse.Namespace) -> int:
         args.eval_seeds = args.seeds[0]
     args.seeds = args.eval_seeds
     args.heights_mm = list(INTERPOLATED_MM) if args.heights_mm is None else args.heights_mm
+    check_evaluation(args.heights_mm, args.seeds, args.duration_s)  # before the trials' folder is made
     if args.save_trials is not None:
+        load_checkpoint(args.model)  # a file that is no checkpoint: no folder either
         writable_dir(args.save_trials)
     scores = evaluate_model(
         args.model,
@@ -159,9 +162,9 @@ def _protocol(args: argparse.Namespace) -> int:
     args.seeds = list(TRAINING_SEEDS) if args.seeds is None else args.seeds
     args.heights_mm = list(PROTOCOL_HEIGHTS_MM) if args.heights_mm is None else args.heights_mm
     out = Path(args.out) if args.out is not None else RESULTS / "protocol.json"
+    protocol = Protocol(tuple(args.heights_mm), args.eval_seeds, args.duration_s, args.device)  # before any folder
     refuse_shipped([out], args.overwrite)
     writable_dir(out.parent)
-    protocol = Protocol(tuple(args.heights_mm), args.eval_seeds, args.duration_s, args.device)
     ckpts = seed_checkpoints(args.models, args.seeds, args.seeds_dir)
     result = evaluate_seeds(ckpts, protocol, cache=out.parent / f"{out.stem}_cache", progress=not args.json)
     atomic_write_text(out, json.dumps(result.to_dict(), indent=1) + "\n")
@@ -203,6 +206,8 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _sysid(args: argparse.Namespace) -> int:
+    if isinstance(args.seed, bool) or args.seed < 0:  # run_sysid's own check comes after the folder
+        raise ValueError(f"seed = {args.seed!r} must be a non-negative integer")
     args.out = Path(args.out) if args.out is not None else RESULTS / "identified_params.json"
     refuse_shipped([args.out], args.overwrite)
     writable_dir(args.out.parent)
@@ -244,6 +249,7 @@ def _train(args: argparse.Namespace) -> int:
         raise ValueError("train needs --model NAME and --out FILE.pt (or --seeds K ...: each of --models per seed)")
     if args.models is not None:
         raise ValueError("--models goes with --seeds (one training per model and seed); for one model give --model")
+    seed_config(args.model, args.seed, args.epochs, args.input_noise, recipe_of(args))  # a bad recipe: no folder
     refuse_shipped([Path(args.out).with_suffix(".pt"), Path(args.out).with_suffix(".json")], args.overwrite)
     writable_dir(Path(args.out).parent)
     summary = train_and_save(
