@@ -109,6 +109,33 @@ def test_why_each_fails():
     assert dwell.precision < 0.6 and not dwell.success  # by covered cells, 15 s of resting pen weigh nothing
 
 
+def _part(stroke, lo: float, hi: float):
+    """The piece of ``stroke`` (2, 2) from ``lo`` to ``hi`` of its length."""
+    a, b = np.asarray(stroke, dtype=float)
+    return [a + lo * (b - a), a + hi * (b - a)]
+
+
+def test_three_quarters_of_each_stroke_with_stray_ink_fails_on_f1_alone():
+    """Legs drawn 20-80 %, the crossbar 25-75 % (each stroke covered >= 0.7, in order), and a 24 mm
+    line 20 mm below the letter: F1 just under 0.8 is the one reason it fails."""
+    drawn = [_part(A[0], 0.2, 0.8), _part(A[1], 0.2, 0.8), _part(A[2], 0.25, 0.75), [[-12, -45], [12, -45]]]
+    ink, t = trace(drawn)
+    v = verdict(ink, t)
+    assert 0.75 < v.f1 < 0.8 and not v.success and v.reasons == (f"F1 {v.f1:.2f} < 0.8",)
+    assert min(v.stroke_coverage) > 0.72 and v.order == "right" and v.ink_ratio < 1.0 and v.precision < 0.8
+    assert score_letter(ink, t, A, Criteria(f1_min=0.75)).success  # nothing else holds it back
+
+
+def test_ink_beyond_the_pens_tolerance_counts_against_precision():
+    """The letter and a copy of its crossbar 4 mm below: of about 330 cells the copy's 40 that lie
+    more than 2 mm from every stroke are off (precision 290/330 = 0.88); 1.5 mm below, all are on."""
+    for offset, lo, hi in ((4.0, 0.86, 0.90), (1.5, 1.0, 1.0)):
+        ink, t = trace(np.concatenate([A, A[2:] + [0.0, -offset]]))
+        v = verdict(ink, t)
+        assert lo <= v.precision <= hi, (offset, v.precision, v.n_cells)
+    assert 320 <= v.n_cells <= 340
+
+
 def test_exact_letter_scores_one():
     v = verdict(*trace(A))
     assert v.f1 == pytest.approx(1.0, abs=0.01)
@@ -216,7 +243,9 @@ def test_score_cli_scores_a_folder(tmp_path, capsys):
     assert [r["success_rate"] for r in out["files"]] == [1.0, 0.0] and out["success_rate"] == 0.5
     letter = out["files"][1]["letters"][0]
     assert letter["success"] is False and letter["stroke_coverage"][2] < 0.7 and letter["order"] == "incomplete"
-    assert {"f1", "stroke_coverage", "order", "success"} <= set(letter)
+    alone = score_letter(bar, t_bar, A)  # the same letter scored directly: the file changes nothing
+    assert letter["f1"] == pytest.approx(alone.f1, abs=1e-3) and letter["f1"] > 0.8  # passes F1, fails the bar
+    assert letter["stroke_coverage"] == pytest.approx(list(alone.stroke_coverage), abs=1e-3)
 
 
 def test_score_cli_says_what_is_wrong(tmp_path, capsys):
