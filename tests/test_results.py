@@ -75,24 +75,78 @@ def test_section_text_from_known_figures():
 
 
 def test_headline_of_a_reproduce_summary():
-    row = {"f1_mean": 0.9, "f1_std": 0.0, "success_rate": 1.0, "letters": 3, "f1_whole_mean": 0.9}
-    row |= {"success_rate_whole": 1.0, "force_mean_n": 1.0, "theta_outside": 0.0}
-    change = {"from_mm": 55.0, "to_mm": 40.0, "seeds": 1, "seeds_writing_in_both": 1}
-    change |= {k: {"mean": 0.1, "std": 0.0} for k in ("dtheta2_rad", "dtau2_nm", "tau2_writing_nm")}
+    """Every figure from a small handmade summary, written out by hand: each comes from its own source."""
+
+    def row(f1: float, f1_whole: float, rate: float, whole: float) -> dict:
+        """A summary's row: the README's six figures, and two it leaves out (force, poses outside)."""
+        figures = {"f1_mean": f1, "f1_std": 0.05, "success_rate": rate, "letters": 3, "f1_whole_mean": f1_whole}
+        return figures | {"success_rate_whole": whole, "force_mean_n": 1.2, "theta_outside": 0.1}
+
+    plt, plain, act = row(0.91, 0.92, 2 / 3, 1.0), row(0.42, 0.43, 0.0, 1 / 3), row(0.77, 0.78, 1 / 3, 2 / 3)
+    change = {"from_mm": 55.0, "to_mm": 40.0, "seeds": 5, "seeds_writing_in_both": 4, "at_s": 7.0}
+    change |= {"dtheta2_rad": {"mean": 0.012, "std": 0.003}, "dtau2_nm": {"mean": -0.034, "std": 0.01}}
+    change |= {"tau2_writing_nm": {"mean": 0.21, "std": 0.02}}
     summary = {
-        "fast": True,
+        "fast": False,
         "stages": {
             "autonomy": {
-                "sweep": {"heights_mm": [40.0], "seeds": 1, "duration_s": 15.0},
-                "per_model": {"PLT": {"40": row}},
-                "per_model_plain": {"PLT": {"40": row}},
+                "sweep": {"heights_mm": [40.0], "seeds": 5, "duration_s": 45.0},
+                "per_model": {"PLT": {"40": plt}},
+                "per_model_plain": {"PLT": {"40": plain}},
+                "per_model_successors": {"ACT": {"40": act}},
                 "height_change_plt": change,
             }
         },
     }
-    head = headline(summary)
-    assert head["models"]["PLT"]["40"]["letters"] == 3 and "force_mean_n" not in head["models"]["PLT"]["40"]
-    assert head["height_change_plt"]["dtheta2_rad"] == 0.1
+    assert headline(summary) == {
+        "fast": False,
+        "sweep": {"heights_mm": [40.0], "seeds": 5, "duration_s": 45.0},
+        "models": {
+            "PLT": {
+                "40": {
+                    "f1_mean": 0.91,
+                    "f1_std": 0.05,
+                    "success_rate": 2 / 3,
+                    "letters": 3,
+                    "f1_whole_mean": 0.92,
+                    "success_rate_whole": 1.0,
+                }
+            }
+        },
+        "plain": {
+            "PLT": {
+                "40": {
+                    "f1_mean": 0.42,
+                    "f1_std": 0.05,
+                    "success_rate": 0.0,
+                    "letters": 3,
+                    "f1_whole_mean": 0.43,
+                    "success_rate_whole": 1 / 3,
+                }
+            }
+        },
+        "successors": {
+            "ACT": {
+                "40": {
+                    "f1_mean": 0.77,
+                    "f1_std": 0.05,
+                    "success_rate": 1 / 3,
+                    "letters": 3,
+                    "f1_whole_mean": 0.78,
+                    "success_rate_whole": 2 / 3,
+                }
+            }
+        },
+        "height_change_plt": {
+            "from_mm": 55.0,
+            "to_mm": 40.0,
+            "seeds_writing_in_both": 4,
+            "seeds": 5,
+            "dtheta2_rad": 0.012,
+            "dtau2_nm": -0.034,
+            "tau2_writing_nm": 0.21,
+        },
+    }
 
 
 def test_a_changed_claim_is_noticed(tmp_path):
