@@ -88,4 +88,9 @@ def test_a_run_that_diverges_fails_its_letters_and_leaves_the_others_as_they_are
     for s in scores[2:]:
         assert (s.letters_ok, s.f1, s.diverged_at_s) == (0, 0.0, 1.0) and s.n_letters == alone[0].n_letters
         assert s.letters[0]["reasons"] == ["the slave loop diverged at t = 1.00 s"] and not s.letters[0]["success"]
-    assert trials[2] is None and trials[3] is None and trials[0] is not None
+    assert trials[2] is None and trials[3] is None
+    # the runs that wrote are returned whole: their ink scores as the runs alone did
+    assert [t.paper_height_mm for t in trials[:2]] == [40.0, 40.0]
+    assert [ex.score_trial(t, s.model, s.seed).f1 for t, s in zip(trials[:2], alone, strict=True)] == [
+        s.f1 for s in alone
+    ]

@@ -4,11 +4,13 @@ from dataclasses import asdict
 import numpy as np
 import pytest
 
+import lettersim
 from lettersim import spectrum
 from lettersim.collect import collect
 from lettersim.data import Dataset, DatasetError, MinMax, band_split, g_low_rad_s, resample
+from lettersim.data.demo import CHANNELS
 from lettersim.operator import HumanConfig
-from lettersim.params import TRUE_MASTER, TRUE_SLAVE
+from lettersim.params import TRUE_MASTER, TRUE_SLAVE, Gains
 
 
 @pytest.fixture(scope="module")
@@ -23,8 +25,11 @@ def test_dataset_round_trip(small, tmp_path):
     np.testing.assert_array_equal(back.heights_mm, [10.0, 70.0])
     np.testing.assert_allclose(back[1].theta_s, small[1].theta_s, rtol=1e-6, atol=1e-7)  # float32 on disk
     meta = json.loads(sidecar.read_text())
-    for key in ("lettersim_version", "seed", "heights_mm", "gains", "control_params", "control_period_s", "channels"):
-        assert key in meta
+    assert meta["lettersim_version"] == lettersim.__version__ and meta["seed"] == 0
+    assert meta["heights_mm"] == [10.0, 70.0] and meta["trials_per_height"] == 1 and meta["duration_s"] == 0.6
+    assert meta["gains"] == json.loads(json.dumps(Gains().__dict__)) and meta["control_period_s"] == 1e-3
+    assert meta["control_params"] == {"master": TRUE_MASTER.as_dict(), "slave": TRUE_SLAVE.as_dict()}
+    assert meta["channels"] == CHANNELS and meta["n_demos"] == 2 and meta["npz_file"] == "d.npz"
     assert meta["operator"] == {"preset": "today", "config": asdict(HumanConfig())}  # who wrote it
     assert meta["channels"]["tau_res_s"] == "N m"
     assert not list(tmp_path.glob(".*tmp"))  # atomic writes leave nothing behind

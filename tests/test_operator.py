@@ -118,6 +118,15 @@ def _clipped_product_moments(cfg: HumanConfig) -> tuple[float, float]:
     return mean, float(np.sqrt(second - mean**2))
 
 
+def _clipped_product_tails(cfg: HumanConfig) -> tuple[float, float]:
+    """P(tempo * phase < timing_min) and P(> timing_max), tempo ~ N(1, tempo_spread), phase ~ N(1, timing_spread)."""
+    tempo = np.linspace(1 - 8 * cfg.tempo_spread, 1 + 8 * cfg.tempo_spread, 801)
+    w = stats.norm.pdf(tempo, 1.0, cfg.tempo_spread)
+    w /= w.sum()
+    lo = (w * stats.norm.cdf(cfg.timing_min, tempo, tempo * cfg.timing_spread)).sum()
+    return float(lo), float((w * stats.norm.sf(cfg.timing_max, tempo, tempo * cfg.timing_spread)).sum())
+
+
 def test_varied_draws_have_the_configured_spreads():
     """Over 4000 trials the tempo's SD, each phase's relative duration and the pauses match the
     configured distributions within sampling error (4 standard errors)."""
@@ -132,12 +141,19 @@ def test_varied_draws_have_the_configured_spreads():
     assert timing.mean() == pytest.approx(mean, abs=4 * sd / np.sqrt(n))
     assert timing.std(ddof=1) == pytest.approx(sd, abs=4 * sd / np.sqrt(2 * (n - 1)))
     assert sd / mean > 0.07  # a phase varies more than today's 4 % (tempo and phase spreads together)
-    assert timing.min() >= cfg.timing_min and timing.max() <= cfg.timing_max
+    # the clip: as many draws sit on each bound as the distribution puts beyond it (not just >= lo, <= hi)
+    p_lo, p_hi = _clipped_product_tails(cfg)  # about 2.4 % and 6.5 %
+    for share, p in (((timing == cfg.timing_min).mean(), p_lo), ((timing == cfg.timing_max).mean(), p_hi)):
+        assert share == pytest.approx(p, abs=4 * np.sqrt(p * (1 - p) / n))
+    assert ((timing > cfg.timing_min) & (timing < cfg.timing_max)).mean() == pytest.approx(1 - p_lo - p_hi, abs=0.02)
     pm, psd = _censored_normal_moments(cfg.pause_mean_s, cfg.pause_spread_s, 0.0, cfg.pause_max_s)
     pause = var.pause_s[:, 1]
     assert pause.mean() == pytest.approx(pm, abs=4 * psd / np.sqrt(n))
     assert pause.std(ddof=1) == pytest.approx(psd, abs=4 * psd / np.sqrt(2 * (n - 1)))
-    assert pause.min() >= 0.0 and pause.max() <= cfg.pause_max_s
+    p_zero = stats.norm.cdf(0.0, cfg.pause_mean_s, cfg.pause_spread_s)  # about 10.6 %: no pause
+    p_max = stats.norm.sf(cfg.pause_max_s, cfg.pause_mean_s, cfg.pause_spread_s)  # about 0.6 %
+    for share, p in (((pause == 0.0).mean(), p_zero), ((pause == cfg.pause_max_s).mean(), p_max)):
+        assert share == pytest.approx(p, abs=4 * np.sqrt(p * (1 - p) / n))
 
 
 def test_a_trial_s_draw_does_not_depend_on_its_batch():

@@ -223,8 +223,13 @@ def test_cli_prints_one_json_line_and_writes_the_params_file(tmp_path, capsys, t
     lines = capsys.readouterr().out.strip().splitlines()
     assert len(lines) == 1
     result = json.loads(lines[0])
-    for key in ("true", "identified", "rel_error", "md_vs_ls"):
-        assert key in result
+    assert result["params_file"] == str(out)
+    written = dict(zip(("master", "slave"), load_identified(out), strict=True))
+    for arm in ("master", "slave"):
+        ident, true = result["identified"][arm], result["true"][arm]
+        assert ident == pytest.approx(param_values(written[arm]), rel=1e-9)  # the file holds what is printed
+        rel = {k: (ident[k] - true[k]) / true[k] for k in PARAM_NAMES}
+        assert result["rel_error"][arm] == pytest.approx(rel, rel=1e-6, abs=1e-9)
     for arm in ("master", "slave"):
         assert set(result["rel_error"][arm]) == set(PARAM_NAMES)
         assert max(abs(v) for v in result["rel_error"][arm].values()) < 0.05
