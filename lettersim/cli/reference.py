@@ -14,7 +14,10 @@ HEADER = """# Command reference
 Made from the parser by `python tools/cli_reference.py` (a test fails when this page is stale).
 `python -m lettersim COMMAND --help` prints the same for one command. Every command that writes
 validates its arguments and its output folder before any work, writes each file atomically, and
-exits 2 with one `error: ...` line on bad input (130 on Ctrl-C).
+exits 2 with one `error: ...` line on bad input (130 on Ctrl-C). Default outputs go under `results/`;
+nothing is written into the shipped `data/` unless `--out` names it, and a command that would replace
+a shipped file (any file already in `lettersim.data_dir()`, or one tracked by git) refuses, naming
+it, unless given `--overwrite`.
 """
 
 
