@@ -206,7 +206,7 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _sysid(args: argparse.Namespace) -> int:
-    if isinstance(args.seed, bool) or args.seed < 0:  # run_sysid's own check comes after the folder
+    if args.seed < 0:  # run_sysid's own check would come after the folder
         raise ValueError(f"seed = {args.seed!r} must be a non-negative integer")
     args.out = Path(args.out) if args.out is not None else RESULTS / "identified_params.json"
     refuse_shipped([args.out], args.overwrite)
@@ -250,7 +250,7 @@ def _train(args: argparse.Namespace) -> int:
     if args.models is not None:
         raise ValueError("--models goes with --seeds (one training per model and seed); for one model give --model")
     seed_config(args.model, args.seed, args.epochs, args.input_noise, recipe_of(args))  # a bad recipe: no folder
-    refuse_shipped([Path(args.out).with_suffix(".pt"), Path(args.out).with_suffix(".json")], args.overwrite)
+    refuse_shipped([Path(args.out), Path(args.out).with_suffix(".json")], args.overwrite)
     writable_dir(Path(args.out).parent)
     summary = train_and_save(
         args.model,

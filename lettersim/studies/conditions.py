@@ -89,7 +89,6 @@ NOISES = (0.0, 0.3)  # the paper's plain recipe, and the shipped one's input noi
 Q2_HEIGHTS_MM = (25.0, 55.0, 85.0)  # Sec. V-B's unlearned heights
 Q3_HEIGHTS_MM = tuple(float(h) for h in range(70, 101, 5))  # from the highest trained height to 100 mm
 RECORDS = "records"  # root/<condition>/noise<σ>/records/<model>_seed<k>.json: one training seed's record
-_NOISE_DIR = re.compile(r"noise(\d+(?:\.\d+)?)")
 _RECORD_FILE = re.compile(r"(.+)_seed(\d+)")
 GOAL_HEIGHT_MM = 85.0  # the issue's goal figure: PLT's strict success there (the paper's extrapolation, Sec. V-B)
 TRIAL_S = 15.0  # one demonstration trial, as the shipped demonstrations' (Sec. V-A: three letters)
@@ -306,12 +305,17 @@ def _folder_records(root: Path, run: tuple) -> dict:
     found = {}
     for name in CONDITIONS:
         for folder in sorted((root / name).glob("noise*")):
-            noise = _NOISE_DIR.fullmatch(folder.name)
-            for file in sorted((folder / RECORDS).glob("*.json")) if noise else ():
+            try:
+                noise = float(folder.name.removeprefix("noise"))
+            except ValueError:
+                continue
+            if folder.name != f"noise{noise:g}":  # the folder _job would name: no other spelling
+                continue
+            for file in sorted((folder / RECORDS).glob("*.json")):
                 got = _RECORD_FILE.fullmatch(file.stem)
                 if got is None or got[1] not in MODELS:
                     continue
-                key = (name, float(noise[1]), got[1], int(got[2]))
+                key = (name, noise, got[1], int(got[2]))
                 record = _job(root, *key, *run)[3]
                 if record is not None:
                     found[key] = record
