@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from lettersim.__main__ import main
-from lettersim.paths import data_dir
+from lettersim.paths import data_dir, data_path
 from lettersim.studies.benchmark import BENCHMARK_MODELS
 from lettersim.studies.protocol import TRAINING_SEEDS, seed_checkpoint
 
@@ -223,6 +223,68 @@ def test_seeds_trains_then_keeps_and_protocol_names_missing_seeds(tmp_path, caps
         err.startswith("error: 1 of 2 training seeds of plt are missing")
         and "lettersim train --models plt --seeds 0 1" in err
     )
+
+
+BAD_COLLECT = {  # flags, the one line after "error: "
+    "a period below 1 ms": (
+        ["--period-ms", "0.3"],
+        "period = 0.3 ms cannot be resampled from the 1 ms control period; allowed: 1 ms or longer (e.g. 20), "
+        "up to the trial's 15 s",
+    ),
+    "no trials": (["--trials", "0"], "trials = 0 must be an integer >= 1"),
+    "a height off the paper": (
+        ["--heights-mm", "40", "500"],
+        "heights_mm[1] = 500.0 mm is out of range; allowed: [0.0, 110.0] mm",
+    ),
+    "a duration of 0": (["--duration-s", "0"], "duration_s = 0.0 s is out of range; allowed: [0.1, 120.0] s"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_COLLECT))
+def test_collect_refuses_bad_arguments_before_any_folder_or_simulation(case, tmp_path, monkeypatch, capsys):
+    flags, why = BAD_COLLECT[case]
+    monkeypatch.setattr("lettersim.cli.library.collect", _must_not_run)
+    assert main(["collect", "--out", str(tmp_path / "c2" / "deep"), *flags]) == 2
+    assert capsys.readouterr().err == f"error: {why}\n"
+    assert list(tmp_path.iterdir()) == []  # not even the folder
+
+
+PLT = str(data_path("models", "plt.pt"))
+BAD_ARGUMENTS = {  # a command whose --out is tmp/x/deep, one bad argument, the one line after "error: "
+    "evaluate --eval-seeds 0": (
+        ["evaluate", "--model", PLT, "--save-trials", "{out}", "--eval-seeds", "0"],
+        "seeds = 0 must be an integer >= 1",
+    ),
+    "evaluate --duration-s 0": (
+        ["evaluate", "--model", PLT, "--save-trials", "{out}", "--duration-s", "0"],
+        "duration_s = 0.0 s is out of range; allowed: [0.02, 600.0] s",
+    ),
+    "evaluate a missing checkpoint": (
+        ["evaluate", "--model", "{out}.pt", "--save-trials", "{out}"],
+        "{out}.pt: no such file (make it with `python -m lettersim train --model {conv,md,plt,act,ar} --data "
+        "data/demos --out ...`)",
+    ),
+    "evaluate --protocol --eval-seeds 0": (
+        ["evaluate", "--protocol", "--out", "{out}/p.json", "--eval-seeds", "0"],
+        "eval_seeds = 0 is out of range; allowed: whole numbers in [1, 1000]",
+    ),
+    "train --epochs 0": (
+        ["train", "--model", "plt", "--out", "{out}/plt.pt", "--epochs", "0"],
+        "epochs = 0 is out of range; allowed: whole numbers in [1, 10000000]",
+    ),
+    "train --lr -1": (["train", "--model", "plt", "--out", "{out}/plt.pt", "--lr", "-1"], "lr = -1.0 is out of range"),
+    "sysid --seed -1": (["sysid", "--out", "{out}/p.json", "--seed", "-1"], "seed = -1 must be a non-negative integer"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_ARGUMENTS))
+def test_a_bad_argument_is_refused_before_any_folder(case, tmp_path, capsys):
+    argv, why = BAD_ARGUMENTS[case]
+    out = tmp_path / "x" / "deep"
+    assert main([a.replace("{out}", str(out)) for a in argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {why.replace('{out}', str(out))}") and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_collect_with_the_varied_operator_records_it_in_the_sidecar(tmp_path, capsys):

@@ -109,6 +109,33 @@ def test_why_each_fails():
     assert dwell.precision < 0.6 and not dwell.success  # by covered cells, 15 s of resting pen weigh nothing
 
 
+def _part(stroke, lo: float, hi: float):
+    """The piece of ``stroke`` (2, 2) from ``lo`` to ``hi`` of its length."""
+    a, b = np.asarray(stroke, dtype=float)
+    return [a + lo * (b - a), a + hi * (b - a)]
+
+
+def test_three_quarters_of_each_stroke_with_stray_ink_fails_on_f1_alone():
+    """Legs drawn 20-80 %, the crossbar 25-75 % (each stroke covered >= 0.7, in order), and a 24 mm
+    line 20 mm below the letter: F1 just under 0.8 is the one reason it fails."""
+    drawn = [_part(A[0], 0.2, 0.8), _part(A[1], 0.2, 0.8), _part(A[2], 0.25, 0.75), [[-12, -45], [12, -45]]]
+    ink, t = trace(drawn)
+    v = verdict(ink, t)
+    assert 0.75 < v.f1 < 0.8 and not v.success and v.reasons == (f"F1 {v.f1:.2f} < 0.8",)
+    assert min(v.stroke_coverage) > 0.72 and v.order == "right" and v.ink_ratio < 1.0 and v.precision < 0.8
+    assert score_letter(ink, t, A, Criteria(f1_min=0.75)).success  # nothing else holds it back
+
+
+def test_ink_beyond_the_pens_tolerance_counts_against_precision():
+    """The letter and a copy of its crossbar 4 mm below: of about 330 cells the copy's 40 that lie
+    more than 2 mm from every stroke are off (precision 290/330 = 0.88); 1.5 mm below, all are on."""
+    for offset, lo, hi in ((4.0, 0.86, 0.90), (1.5, 1.0, 1.0)):
+        ink, t = trace(np.concatenate([A, A[2:] + [0.0, -offset]]))
+        v = verdict(ink, t)
+        assert lo <= v.precision <= hi, (offset, v.precision, v.n_cells)
+    assert 320 <= v.n_cells <= 340
+
+
 def test_exact_letter_scores_one():
     v = verdict(*trace(A))
     assert v.f1 == pytest.approx(1.0, abs=0.01)
@@ -216,7 +243,9 @@ def test_score_cli_scores_a_folder(tmp_path, capsys):
     assert [r["success_rate"] for r in out["files"]] == [1.0, 0.0] and out["success_rate"] == 0.5
     letter = out["files"][1]["letters"][0]
     assert letter["success"] is False and letter["stroke_coverage"][2] < 0.7 and letter["order"] == "incomplete"
-    assert {"f1", "stroke_coverage", "order", "success"} <= set(letter)
+    alone = score_letter(bar, t_bar, A)  # the same letter scored directly: the file changes nothing
+    assert letter["f1"] == pytest.approx(alone.f1, abs=1e-3) and letter["f1"] > 0.8  # passes F1, fails the bar
+    assert letter["stroke_coverage"] == pytest.approx(list(alone.stroke_coverage), abs=1e-3)
 
 
 def test_score_cli_says_what_is_wrong(tmp_path, capsys):
@@ -232,6 +261,109 @@ def test_score_cli_says_what_is_wrong(tmp_path, capsys):
     assert "x.npz: ink_xy_mm has 1 NaN or infinite rows" in capsys.readouterr().err
     assert main(["score", str(tmp_path / "missing")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def _good(path, **changes):
+    """A letter written in 15 s, saved as ``path`` with ``changes`` to its arrays (None: left out)."""
+    ink, t = trace(A, t0_s=0.5)
+    arrays = {"ink_xy_mm": ink, "ink_t_s": t, "reference_strokes_mm": A, "duration_s": 15.0} | changes
+    np.savez(path, **{k: v for k, v in arrays.items() if v is not None})
+
+
+def _truncated(path):
+    _good(path)
+    path.write_bytes(path.read_bytes()[:-200])
+
+
+def _damaged_member(path):
+    """The zip's directory whole, one array's compressed bytes overwritten."""
+    ink, t = trace(A, t0_s=0.5)
+    np.savez_compressed(path, ink_xy_mm=ink, ink_t_s=t, reference_strokes_mm=A)
+    raw = bytearray(path.read_bytes())
+    raw[80:400] = b"\x00" * 320
+    path.write_bytes(bytes(raw))
+
+
+def _npy(path):
+    np.save(path.with_suffix(".npy"), np.zeros((3, 2)))
+    path.with_suffix(".npy").rename(path)
+
+
+EXPECTED = "expected an .npz archive of a saved trial (Trial.save, or numpy.savez with ink_xy_mm, ink_t_s, "
+EXPECTED += "reference_strokes_mm)"
+BAD_FILES = {  # how the file is made, the one line (after "error: PATH: ")
+    "text named .npz": (lambda p: p.write_text("junk"), f"not a zip archive; {EXPECTED}"),
+    "truncated": (_truncated, f"a truncated or damaged zip archive; {EXPECTED}"),
+    "a .npy array": (_npy, f"a single .npy array, not an .npz archive; {EXPECTED}"),
+    "pickled objects": (
+        lambda p: _good(p, ink_xy_mm=np.array([{"x": 1}], dtype=object)),
+        "ink_xy_mm holds pickled Python objects; expected a numeric array",
+    ),
+    "text values": (
+        lambda p: _good(p, ink_t_s=np.array(["0.1"])),
+        "ink_t_s holds <U3 values; expected a numeric array",
+    ),
+    "a missing key": (
+        lambda p: _good(p, reference_strokes_mm=None),
+        "lacks reference_strokes_mm; a scored file holds ink_xy_mm, ink_t_s, reference_strokes_mm",
+    ),
+    "ink of a wrong shape": (
+        lambda p: _good(p, ink_xy_mm=np.zeros(5)),
+        "ink_xy_mm has shape (5,); expected (K, 2): paper x, y in mm",
+    ),
+    "infinite times": (
+        lambda p: _good(p, ink_t_s=np.full(len(trace(A, t0_s=0.5)[1]), np.inf)),
+        "ink_t_s holds NaN, infinite or negative times; expected seconds from the run's start",
+    ),
+    "two durations": (
+        lambda p: _good(p, duration_s=np.array([15.0, 30.0])),
+        "duration_s is [15.0, 30.0] (shape (2,)); expected one positive run length in s",
+    ),
+    "a NaN duration": (
+        lambda p: _good(p, duration_s=np.nan),
+        "duration_s is nan (shape ()); expected one positive run length in s",
+    ),
+    "2-D ticks": (
+        lambda p: _good(p, duration_s=None, t_s=np.zeros((10, 2))),
+        "t_s has shape (10, 2); expected (T,): the finite model ticks in s",
+    ),
+    "ms beyond the run": (
+        lambda p: _good(p, ink_t_s=trace(A, t0_s=0.5)[1] * 1e3),
+        "ink_t_s reaches 8981, beyond the run's 15 s: times look like ms; give s",
+    ),
+    "ms without a duration": (
+        lambda p: _good(p, ink_t_s=trace(A, t0_s=0.5)[1] * 1e3, duration_s=None),
+        "ink_t_s reaches 8981, more letters than a run holds: times look like ms; give s",
+    ),
+    "cm": (
+        lambda p: _good(p, ink_xy_mm=trace(A, t0_s=0.5)[0] / 10),
+        "the ink spans 5 mm, a tenth of the letter's 50 mm: units look like cm; give mm",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_FILES))
+def test_a_bad_trial_file_is_one_line_naming_it(case, tmp_path, capsys):
+    """Alone and inside a folder (beside a good file): exit 2, one line, the file and what is wrong."""
+    from lettersim.__main__ import main
+
+    make, why = BAD_FILES[case]
+    bad = tmp_path / "b.npz"
+    make(bad)
+    _good(tmp_path / "a.npz")
+    for target in (bad, tmp_path):
+        assert main(["score", str(target)]) == 2
+        captured = capsys.readouterr()
+        assert captured.err == f"error: {bad}: {why}\n" and captured.out == ""
+
+
+def test_a_damaged_member_is_one_line_naming_the_file(tmp_path, capsys):
+    from lettersim.__main__ import main
+
+    _damaged_member(tmp_path / "d.npz")
+    assert main(["score", str(tmp_path / "d.npz")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {tmp_path / 'd.npz'}: ") and err.count("\n") == 1 and "Traceback" not in err
 
 
 def test_writing_force_of_a_run_shorter_than_its_edges_is_zero_not_an_error():
