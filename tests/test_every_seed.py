@@ -69,3 +69,17 @@ def test_a_changed_result_shows_on_the_page(tmp_path):
     page = tmp_path / "page.md"
     shutil.copy(Path(__file__).resolve().parent.parent / "docs" / "every_seed.md", page)
     assert update_page(page, root) is not None and "100% / 33% / 7%" in page.read_text()
+
+
+def test_the_claims_table_names_who_stood_where():
+    from lettersim.studies.every_seed import claims_table
+
+    asked = {
+        "models": {"conv": "conv-t", "md": "md-t", "plt": "plt-t"},
+        "claims": [
+            {"id": "C3", "claim": "PLT writes", "measured": "PLT 25 mm 90%", "verdict": "partly", "reason": "r"}
+        ],
+    }
+    text = claims_table(asked)
+    assert text.startswith("Models: CONV-T for CONV, MD-T for MD, PLT-T for PLT.")
+    assert "| C3: PLT writes | PLT 25 mm 90% | **partly** (r) |" in text

@@ -17,7 +17,16 @@ from lettersim.metrics import success_rate
 from lettersim.params import TRAINED_HEIGHTS_MM
 from lettersim.studies.recipes import load_checks
 
-__all__ = ["BETWEEN_MM", "GOAL", "checks_table", "goal_rows", "goal_table", "page_tables", "update_page"]
+__all__ = [
+    "BETWEEN_MM",
+    "GOAL",
+    "checks_table",
+    "goal_rows",
+    "claims_table",
+    "goal_table",
+    "page_tables",
+    "update_page",
+]
 
 BETWEEN_MM = (25.0, 55.0)
 GOAL = {"trained": 0.90, "trained_lo": 0.85, "every_seed": 0.60, "between": 0.85, "at_85": 0.80}
@@ -96,9 +105,12 @@ def checks_table(checks: list[dict]) -> str:
 PROTOCOL_FILES = (
     ("shipped (the paper's nine inputs)", ("results", "claims.json")),
     ("clock (tenth input: the time in the letter)", ("results", "every_seed", "clock_protocol.json")),
+    ("DART (pushes on the slave while collecting)", ("results", "every_seed", "dart_protocol.json")),
 )
+CLAIMS_FILE = ("results", "every_seed", "clock_claims.json")
 CHECK_FOLDERS = (("results", "recipes"), ("results", "every_seed", "checks"))
 MARKERS = {
+    "claims": ("<!-- claims:begin -->", "<!-- claims:end -->"),
     "goal": ("<!-- goal:begin -->", "<!-- goal:end -->"),
     "checks": ("<!-- checks:begin -->", "<!-- checks:end -->"),
 }
@@ -117,7 +129,19 @@ def page_tables(root: Path) -> dict[str, str]:
         folder = root.joinpath(*parts)
         if folder.is_dir() and any(folder.glob("*.json")):
             checks += load_checks(folder)
-    return {"goal": goal_table(rows), "checks": checks_table(checks)}
+    tables = {"goal": goal_table(rows), "checks": checks_table(checks)}
+    claims = root.joinpath(*CLAIMS_FILE)
+    tables["claims"] = claims_table(json.loads(claims.read_text())) if claims.exists() else "(not measured yet)"
+    return tables
+
+
+def claims_table(asked: dict) -> str:
+    """C1-C3 asked of other models (``claims.measure_model_claims``): which model stood where, and each verdict."""
+    places = ", ".join(f"{m.upper()} for {p.upper()}" for p, m in asked["models"].items())
+    lines = [f"Models: {places}.", "", "| claim | measured | verdict |", "|---|---|---|"]
+    for c in asked["claims"]:
+        lines.append(f"| {c['id']}: {c['claim']} | {c['measured']} | **{c['verdict']}** ({c['reason']}) |")
+    return "\n".join(lines)
 
 
 def update_page(page: Path, root: Path, write: bool = True) -> str | None:
