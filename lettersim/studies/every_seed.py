@@ -13,8 +13,8 @@ import json
 from pathlib import Path
 
 from lettersim._io import atomic_write_text
-from lettersim.metrics import success_rate
 from lettersim.params import TRAINED_HEIGHTS_MM
+from lettersim.studies.protocol import pooled_stored
 from lettersim.studies.recipes import load_checks
 
 __all__ = [
@@ -25,17 +25,12 @@ __all__ = [
     "claims_table",
     "goal_table",
     "page_tables",
+    "rate_text",
     "update_page",
 ]
 
 BETWEEN_MM = (25.0, 55.0)
 GOAL = {"trained": 0.90, "trained_lo": 0.85, "every_seed": 0.60, "between": 0.85, "at_85": 0.80}
-
-
-def _pooled(rows: dict, heights) -> tuple:
-    cells = [rows[f"{h:g}"]["per_training_seed"] for h in heights]
-    per_seed = [(sum(c[k]["successes"] for c in cells), sum(c[k]["n"] for c in cells)) for k in range(len(cells[0]))]
-    return success_rate(per_seed)
 
 
 def goal_rows(path: str | Path, candidate: str) -> list[dict]:
@@ -46,9 +41,9 @@ def goal_rows(path: str | Path, candidate: str) -> list[dict]:
         data = data["protocol"]
     out = []
     for model, rows in data["models"].items():
-        trained = _pooled(rows, TRAINED_HEIGHTS_MM)
+        trained = pooled_stored(rows, TRAINED_HEIGHTS_MM)
         seeds = [r for _, _, r, _, _ in trained.per_seed]
-        at = {h: _pooled(rows, (h,)) for h in (*BETWEEN_MM, 78.0, 85.0) if f"{h:g}" in rows}
+        at = {h: pooled_stored(rows, (h,)) for h in (*BETWEEN_MM, 78.0, 85.0) if f"{h:g}" in rows}
         met = (
             trained.rate >= GOAL["trained"]
             and trained.lo >= GOAL["trained_lo"]
@@ -59,7 +54,8 @@ def goal_rows(path: str | Path, candidate: str) -> list[dict]:
     return out
 
 
-def _rate(r) -> str:
+def rate_text(r) -> str:
+    """A pooled rate with its Wilson 95 % interval: ``34% [28%, 40%]``."""
     return f"{r.rate:.0%} [{r.lo:.0%}, {r.hi:.0%}]"
 
 
@@ -70,11 +66,11 @@ def goal_table(rows: list[dict]) -> str:
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        cells = [_rate(r["at"][h]) if h in r["at"] else "-" for h in (*BETWEEN_MM, 78.0, 85.0)]
+        cells = [rate_text(r["at"][h]) if h in r["at"] else "-" for h in (*BETWEEN_MM, 78.0, 85.0)]
         seeds = " / ".join(f"{s:.0%}" for s in r["seeds"])
         met = "**met**" if r["met"] else "not met"
         lines.append(
-            f"| {r['candidate']} | {r['model'].upper()} | {_rate(r['trained'])} | {seeds} | "
+            f"| {r['candidate']} | {r['model'].upper()} | {rate_text(r['trained'])} | {seeds} | "
             + " | ".join(cells)
             + f" | {met} |"
         )

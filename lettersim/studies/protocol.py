@@ -43,6 +43,7 @@ __all__ = [
     "Protocol",
     "ProtocolResult",
     "evaluate_seeds",
+    "pooled_stored",
     "seed_checkpoint",
     "seed_checkpoints",
     "seed_config",
@@ -168,6 +169,16 @@ def train_seeds(
             train_and_save(m, data, path, epochs, s, input_noise, progress=False, recipe=recipe, select=select)
         )
     return summaries
+
+
+def pooled_stored(rows: dict, heights_mm: Sequence[float]) -> SuccessRate:
+    """Letters that succeed over ``heights_mm``, pooled and per training seed, from one model's entry
+    of a stored ``ProtocolResult.to_dict()["models"]`` (each seed's counts summed over the heights;
+    ``KeyError`` where a height was not evaluated)."""
+    cells = [rows[f"{h:g}"]["per_training_seed"] for h in heights_mm]
+    return success_rate(
+        [(sum(c[k]["successes"] for c in cells), sum(c[k]["n"] for c in cells)) for k in range(len(cells[0]))]
+    )
 
 
 @dataclass(frozen=True)

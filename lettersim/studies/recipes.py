@@ -24,10 +24,17 @@ from pathlib import Path
 import numpy as np
 
 from lettersim._io import atomic_write_text, writable_dir
-from lettersim.metrics import SuccessRate, permutation_test, success_rate
+from lettersim.metrics import SuccessRate, permutation_test
 from lettersim.models import CLOCK_MODELS, TrainConfig
 from lettersim.paths import data_dir
-from lettersim.studies.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
+from lettersim.studies.protocol import (
+    TRAINING_SEEDS,
+    Protocol,
+    evaluate_seeds,
+    pooled_stored,
+    seed_checkpoints,
+    train_seeds,
+)
 from lettersim.studies.selection import Selection
 
 __all__ = ["CHECK_HEIGHTS_MM", "MARGIN", "TARGET_S", "check_recipe", "load_checks", "recipe_samples", "recipe_tag"]
@@ -51,16 +58,10 @@ def _from_claims(model: str, protocol: Protocol, claims_path: Path) -> SuccessRa
         same = stored["protocol"]["eval_seeds"] == protocol.eval_seeds
         same &= stored["protocol"]["duration_s"] == protocol.duration_s
         same &= stored["protocol"].get("device", "ideal") == protocol.device
-        rows = stored["models"][model]
-        per_height = [rows[f"{h:g}"]["per_training_seed"] for h in protocol.heights_mm]
+        rate = pooled_stored(stored["models"][model], protocol.heights_mm)
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    if not same:
-        return None
-    n_seeds = len(per_height[0])
-    return success_rate(
-        [(sum(p[k]["successes"] for p in per_height), sum(p[k]["n"] for p in per_height)) for k in range(n_seeds)]
-    )
+    return rate if same else None
 
 
 def _summary(rate: SuccessRate) -> dict:

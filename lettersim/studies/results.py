@@ -15,7 +15,7 @@ from pathlib import Path
 from lettersim._io import atomic_write_text
 from lettersim.params import MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
 from lettersim.studies.benchmark import against_plt, benchmark_table
-from lettersim.studies.every_seed import BETWEEN_MM, goal_rows
+from lettersim.studies.every_seed import BETWEEN_MM, goal_rows, rate_text
 
 __all__ = ["BEGIN", "END", "headline", "load_results", "readme_mismatch", "readme_section", "update_readme"]
 
@@ -79,16 +79,12 @@ def _every_seed_line(rows: list[dict]) -> str:
     between = " / ".join(f"{clock['at'][h].rate:.0%}" for h in BETWEEN_MM)
     return (
         "Every training seed (`docs/every_seed.md`): with the time since the letter began as a tenth input "
-        f"(PLT-T, a departure from the paper's nine inputs) the trained heights give {_pct(clock['trained'])} "
-        f"(every seed >= {min(clock['seeds']):.0%}) against PLT's {_pct(plt['trained'])} (seeds "
+        f"(PLT-T, a departure from the paper's nine inputs) the trained heights give {rate_text(clock['trained'])} "
+        f"(every seed >= {min(clock['seeds']):.0%}) against PLT's {rate_text(plt['trained'])} (seeds "
         f"{min(plt['seeds']):.0%}-{max(plt['seeds']):.0%}); between them {between} at "
         f"{' / '.join(f'{h:g}' for h in BETWEEN_MM)} mm, short of the goal's 85 %; "
         f"{clock['at'][85.0].rate:.0%} at 85 mm."
     )
-
-
-def _pct(r) -> str:
-    return f"{r.rate:.0%} [{r.lo:.0%}, {r.hi:.0%}]"
 
 
 def readme_section(
