@@ -337,3 +337,26 @@ def test_another_platforms_reference_is_matched_within_its_tolerance_only():
     assert close_to(far, ref) == [".trial.slave_last[1]: -0.045399 against -0.04541606568"]
     other_ink = {"trial": {"ink_samples": 1020, "slave_last": [0.5 * (1 + 0.5 * RTOL), -0.04541606568]}}
     assert close_to(other_ink, ref) == [".trial.ink_samples: 1020 against 1021"]
+
+
+def test_a_clock_sweep_trains_clock_models_and_never_reuses_plain_cells(serial, tmp_path):
+    out = _copy(serial, tmp_path)
+    clock = replace(TINY, theta_periods_s=(0.4,), clock=True)
+    with pytest.warns(UserWarning, match="another configuration"):  # the plain PLT cell is not a PLT-T cell
+        summary = run_sweep(clock, out, backend="serial", data=DATA, progress=False)
+    cell = json.loads(cell_path(out, 0.4, 0.02).read_text())
+    assert cell["model"] == "PLT-T" and cell["config"]["model_config"]["clock"] is True
+    assert summary["computed"] == ["cell_400_20_seed0.json"] and summary["config"]["clock"] is True
+    assert "clock" not in json.loads(cell_path(out, 0.02, 0.02).read_text())["config"]["model_config"]
+    assert summary["theta_periods_s"] == [0.4]  # the plain CONV cell is not part of the clock's grid
+    with pytest.raises(ValueError, match="clock = 1 must be True or False"):
+        replace(TINY, clock=1)
+
+
+def test_cli_clock_flag_reaches_the_cells(serial, tmp_path, monkeypatch, capsys):
+    calls = []
+    monkeypatch.setattr(sweep, "run_cell", _fake_cell(calls))
+    argv = ["study", "sweep", "--out", str(tmp_path), "--data", str(DATA), "--theta-periods-ms", "400"]
+    argv += ["--tau-periods-ms", "20", "--epochs", "2", "--heights-mm", "55", "--duration-s", "1", "--json", "--clock"]
+    assert main([*argv, "--backend", "serial"]) == 0
+    assert json.loads(capsys.readouterr().out)["config"]["clock"] is True and calls == [(0.4, 0.02, 0)]

@@ -41,6 +41,7 @@ def _sweep(args: argparse.Namespace) -> int:
         epochs=args.epochs,
         duration_s=args.duration_s,
         seeds=tuple(args.seeds),
+        clock=args.clock,
     )
     try:
         summary = run_sweep(
@@ -377,6 +378,11 @@ def add_study(top) -> None:
         nargs="+",
         default=list(SWEEP.seeds),
         help=f"training seeds, one run each (default {seeds})",
+    )
+    p.add_argument(
+        "--clock",
+        action="store_true",
+        help="not in the paper: each cell's model also sees the time since the letter began (PLT-T at 400/20 ms)",
     )
     p.add_argument("--backend", choices=list(BACKENDS), default=None, help="default: joblib")
     p.add_argument("--jobs", type=int, default=2, help="cells at once (joblib; dask without --scheduler)")

@@ -141,8 +141,11 @@ class SweepConfig:
     epochs: int = 2000  # Sec. IV-C: 2000 mini-batch updates
     duration_s: float = 45.0  # three 15 s letters, as in experiments.evaluate_model
     seeds: tuple[int, ...] = (0,)  # one training run per seed: weights, validation split, batches, noise
+    clock: bool = False  # not in the paper: every cell's model also sees the time since the letter began
 
     def __post_init__(self) -> None:
+        if not isinstance(self.clock, bool):
+            raise ValueError(f"clock = {self.clock!r} must be True or False")
         for name, unit in (("theta_periods_s", "s"), ("tau_periods_s", "s"), ("heights_mm", "mm")):
             object.__setattr__(self, name, _floats(name, getattr(self, name), unit))
         for name in ("theta_periods_s", "tau_periods_s"):
@@ -190,7 +193,7 @@ def cell_path(out_dir: str | Path, theta_period_s: float, tau_period_s: float, s
 
 def _model_and_train_configs(cfg: SweepConfig, theta_period_s: float, tau_period_s: float, seed: int):
     theta, tau = theta_period_s, tau_period_s
-    model_cfg = MultiRateConfig(theta_period_s=theta, dtheta_period_s=theta, tau_period_s=tau)
+    model_cfg = MultiRateConfig(theta_period_s=theta, dtheta_period_s=theta, tau_period_s=tau, clock=cfg.clock)
     return model_cfg, TrainConfig(epochs=cfg.epochs, seed=seed)
 
 
