@@ -40,7 +40,7 @@ from lettersim.metrics import (
     share_outside,
     writing_force,
 )
-from lettersim.models import SeqModel, fit, load_checkpoint
+from lettersim.models import Ensemble, SeqModel, fit, load_checkpoint
 from lettersim.operator.letters import LETTER_A
 from lettersim.operator.teleop import start_pose
 from lettersim.params import MODEL_PERIOD_S, SUCCESS_F1, TRAINED_HEIGHTS_MM, DeviceConfig, Gains, Timing
@@ -168,7 +168,8 @@ def evaluate_model(
     device: DeviceConfig | str = DeviceConfig(),
     first_seed: int = 0,
 ):
-    """Let a checkpoint (a path, or a trained model) write alone at every height x seed (one batch); score each letter.
+    """Let a checkpoint (a path, a trained model or a models.Ensemble) write alone at every height x seed
+    (one batch); score each letter.
 
     The evaluation seeds are ``first_seed`` .. ``first_seed + seeds - 1`` (each sets the encoder noise
     and the start pose's offset); a choice made on some seeds is checked on others by another range.
@@ -183,7 +184,7 @@ def evaluate_model(
     check_evaluation(heights_mm, seeds, duration_s, timing)
     heights = [float(h) for h in np.atleast_1d(heights_mm)]
     check_size("first_seed", first_seed, 0, 2**31 - 1)
-    model = model_path if isinstance(model_path, SeqModel) else load_checkpoint(model_path).model
+    model = model_path if isinstance(model_path, SeqModel | Ensemble) else load_checkpoint(model_path).model
     name = model.name if hasattr(model, "name") else Path(model_path).stem
     grid_h = np.repeat(heights, seeds)
     grid_s = np.tile(first_seed + np.arange(seeds), len(heights))

@@ -27,6 +27,7 @@ from lettersim.studies.protocol import (
     PROTOCOL_HEIGHTS_MM,
     TRAINING_SEEDS,
     Protocol,
+    ensembles,
     evaluate_seeds,
     seed_checkpoints,
     seed_config,
@@ -204,15 +205,17 @@ def _protocol(args: argparse.Namespace) -> int:
     args.heights_mm = list(PROTOCOL_HEIGHTS_MM) if args.heights_mm is None else args.heights_mm
     out = Path(args.out) if args.out is not None else RESULTS / "protocol.json"
     protocol = Protocol(tuple(args.heights_mm), args.eval_seeds, args.duration_s, args.device)  # before any folder
+    ckpts = seed_checkpoints(args.models, args.seeds, args.seeds_dir)
+    if args.ensemble is not None:  # each "training seed" is an ensemble of that many seeds
+        ckpts = {f"{m} x{args.ensemble}": ensembles(ps, args.ensemble) for m, ps in ckpts.items()}
     refuse_shipped([out], args.overwrite)
     writable_dir(out.parent)
-    ckpts = seed_checkpoints(args.models, args.seeds, args.seeds_dir)
     result = evaluate_seeds(ckpts, protocol, cache=out.parent / f"{out.stem}_cache", progress=not args.json)
     atomic_write_text(out, json.dumps(result.to_dict(), indent=1) + "\n")
     if args.json:
         print(json.dumps({"out": str(out)} | result.to_dict()))
     else:
-        for m in args.models:
+        for m in result.checkpoints:
             cells = [f"{h:g} mm {result.rate(m, h).rate:.0%}" for h in protocol.heights_mm]
             print(f"{m}: " + ", ".join(cells))
         print(f"wrote {out}")
@@ -423,6 +426,12 @@ def add_evaluate(sub) -> None:
         help="--protocol: training seeds (default 0-4); else: as --eval-seeds",
     )
     p.add_argument("--seeds-dir", default=None, help="--protocol: default models/seeds/ in lettersim.data_dir()")
+    p.add_argument(
+        "--ensemble",
+        type=int,
+        default=None,
+        help="--protocol: each unit the mean of K training seeds' outputs (cyclic: seeds i..i+K-1 of --seeds)",
+    )
     p.add_argument("--eval-seeds", type=int, default=5, help="evaluation seeds per height (default 5)")
     p.add_argument(
         "--heights-mm", type=float, nargs="+", default=None, help="default 25 55 85; --protocol: 10 25 ... 100"

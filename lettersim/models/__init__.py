@@ -8,12 +8,14 @@
 - ``ACTModel`` (``act``): an action-chunking transformer (ACT, Bi-ACT) on the same nine inputs,
   with temporal ensembling in the closed loop; ``ARModel`` (``ar``): an autoregressive LSTM
   after Sasagawa et al. 2021 (its own predictions fed back).
+- ``Ensemble`` (``ensemble``): several trainings of one model writing as one, the mean of their outputs.
 - ``model.stepper()``: the stateful one-step form for the closed loop.
 """
 
 from lettersim.models.act import ACTConfig, ACTModel, ACTStepper, ensemble_weights, temporal_ensemble
 from lettersim.models.ar import ARConfig, ARModel, ARStepper
 from lettersim.models.checkpoint import Checkpoint, CheckpointError, load_checkpoint, save_checkpoint
+from lettersim.models.ensemble import Ensemble, EnsembleStepper
 from lettersim.models.md import MDConfig, MDModel, MDStepper, combine_low
 from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM, MultiRateStepper
 from lettersim.models.net import CellNet, LSTMNet, SeqModel, slave_master_arrays, with_clock
@@ -39,6 +41,8 @@ __all__ = [
     "ARModel",
     "ARStepper",
     "CLOCK_MODELS",
+    "Ensemble",
+    "EnsembleStepper",
     "MODELS",
     "PAPER_MODELS",
     "CellNet",

@@ -17,6 +17,7 @@ the recipe only when it holds over several of them. So:
 
 from __future__ import annotations
 
+import hashlib
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
@@ -30,7 +31,7 @@ from lettersim.checks import check_range, check_size
 from lettersim.data.dataset import file_sha256
 from lettersim.experiments import evaluate_model
 from lettersim.metrics import SuccessRate, permutation_test, success_rate
-from lettersim.models import MODELS, TrainConfig, build_model, config_key
+from lettersim.models import MODELS, Ensemble, TrainConfig, build_model, config_key
 from lettersim.models.recipe import DATASET_NAME, train_and_save
 from lettersim.params import ABOVE_MM, DEVICE_PRESETS, INTERPOLATED_MM
 from lettersim.paths import data_dir, data_path
@@ -42,6 +43,7 @@ __all__ = [
     "TRAINING_SEEDS",
     "Protocol",
     "ProtocolResult",
+    "ensembles",
     "evaluate_seeds",
     "pooled_stored",
     "seed_checkpoint",
@@ -202,15 +204,39 @@ class Protocol:
         check_range("duration_s", self.duration_s, 1.0, 600.0, "s")
 
 
-def _evaluate_one(path: Path, protocol: Protocol, cache: Path | None) -> tuple[dict, dict | None]:
-    """{height: [(letters_ok, n_letters, f1) per eval seed]} of one checkpoint, from the cache if it
-    has them, and the runs whose slave loop diverged, {height: [[eval seed, t_s], ...]} (None: a cache
-    made before they were kept holds some of the heights)."""
-    sha = file_sha256(path)
+def ensembles(paths: Sequence[str | Path], size: int) -> list[tuple[Path, ...]]:
+    """The cyclic ensembles of ``size`` of ``paths`` (n of them): ensemble i holds paths i .. i + size - 1
+    (mod n), so each path is in ``size`` ensembles and each ensemble is one "training seed" of the
+    protocol. They share members: their spread over ensembles understates a fresh draw's."""
+    paths = [Path(p) for p in paths]
+    check_size("size", size, 2, max(2, len(paths)))
+    if len(paths) < 2:
+        raise ValueError(f"an ensemble needs at least 2 training seeds; got {len(paths)}")
+    if size == len(paths):
+        return [tuple(paths)]
+    return [tuple(paths[(i + j) % len(paths)] for j in range(size)) for i in range(len(paths))]
+
+
+def _unit_label(unit: Path | tuple[Path, ...]) -> str:
+    """A checkpoint's path, or an ensemble's members joined by " + "."""
+    return " + ".join(map(str, unit)) if isinstance(unit, tuple) else str(unit)
+
+
+def _evaluate_one(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path | None) -> tuple[dict, dict | None]:
+    """{height: [(letters_ok, n_letters, f1) per eval seed]} of one checkpoint (or an ensemble of
+    checkpoints, a tuple), from the cache if it has them, and the runs whose slave loop diverged,
+    {height: [[eval seed, t_s], ...]} (None: a cache made before they were kept holds some of the heights)."""
+    if isinstance(unit, tuple):
+        shas = [file_sha256(p) for p in unit]
+        sha = hashlib.sha256(" ".join(shas).encode()).hexdigest()
+        path, stem, model = unit, "ensemble_" + "+".join(p.stem for p in unit), Ensemble.load(unit)
+    else:
+        path = model = unit
+        sha, stem = file_sha256(unit), unit.stem
     key = {"checkpoint_sha256": sha, "eval_seeds": protocol.eval_seeds, "duration_s": protocol.duration_s}
     if protocol.device != "ideal":  # the ideal device's key as before, so caches made before stay valid
         key["device"] = protocol.device
-    file = cache / f"{path.stem}.json" if cache is not None else None
+    file = cache / f"{stem}.json" if cache is not None else None
     stored, diverged = {}, {}
     if file is not None and file.exists():
         try:
@@ -222,7 +248,7 @@ def _evaluate_one(path: Path, protocol: Protocol, cache: Path | None) -> tuple[d
     todo = [h for h in protocol.heights_mm if f"{h:g}" not in stored]
     if todo:
         scores = evaluate_model(
-            path, todo, protocol.eval_seeds, protocol.duration_s, progress=False, device=protocol.device
+            model, todo, protocol.eval_seeds, protocol.duration_s, progress=False, device=protocol.device
         )
         for h in todo:
             rows = sorted((s for s in scores if s.height_mm == h), key=lambda s: s.seed)
@@ -231,7 +257,7 @@ def _evaluate_one(path: Path, protocol: Protocol, cache: Path | None) -> tuple[d
             if runs and diverged is not None:
                 diverged[f"{h:g}"] = runs
         if file is not None:
-            got = {"checkpoint": str(path), "key": key, "heights": stored}
+            got = {"checkpoint": _unit_label(path), "key": key, "heights": stored}
             atomic_write_text(file, json.dumps(got | ({} if diverged is None else {"diverged": diverged})) + "\n")
     heights = [f"{h:g}" for h in protocol.heights_mm]
     return {h: stored[f"{h:g}"] for h in protocol.heights_mm}, (
@@ -245,7 +271,7 @@ class ProtocolResult:
     training seeds of lists over evaluation seeds of (letters_ok, n_letters, f1)."""
 
     protocol: Protocol
-    checkpoints: dict  # model -> [path per training seed]
+    checkpoints: dict  # model -> [path (or tuple of paths: an ensemble) per training seed]
     letters: dict = field(repr=False)
     # model -> per training seed the runs whose slave loop diverged, {height "40": [[eval seed, t_s]]}
     # (their letters fail; None where an older cache did not keep them)
@@ -289,7 +315,7 @@ class ProtocolResult:
         return {
             "protocol": asdict(self.protocol),
             "n_training_seeds": {m: len(p) for m, p in self.checkpoints.items()},
-            "checkpoints": {m: [str(p) for p in ps] for m, ps in self.checkpoints.items()},
+            "checkpoints": {m: [_unit_label(p) for p in ps] for m, ps in self.checkpoints.items()},
             "models": {
                 m: {
                     f"{h:g}": self.rate(m, h).to_dict() | {"f1_per_training_seed": np.round(self.f1(m, h), 4).tolist()}
@@ -301,29 +327,30 @@ class ProtocolResult:
 
 
 def evaluate_seeds(
-    checkpoints: Mapping[str, Sequence[str | Path]],
+    checkpoints: Mapping[str, Sequence],
     protocol: Protocol = Protocol(),
     cache: str | Path | None = None,
     progress: bool = True,
 ) -> ProtocolResult:
     """Every checkpoint (model -> one per training seed) at every height x evaluation seed.
 
-    cache: a folder for each checkpoint's letters (keyed by the checkpoint's hash and the
-    protocol), so that a rerun only evaluates what is new. About 50 s per checkpoint for the
-    full protocol (7 heights x 5 seeds x 45 s) on 2 cores.
+    A training seed may also be a tuple of checkpoints: their ``models.Ensemble`` writes
+    (``ensembles`` makes them). cache: a folder for each checkpoint's letters (keyed by the
+    checkpoint's hash, or its members', and the protocol), so that a rerun only evaluates what is
+    new. About 50 s per checkpoint for the full protocol (7 heights x 5 seeds x 45 s) on 2 cores.
     """
     if not checkpoints:
         raise ValueError("checkpoints is empty: give {model: [checkpoint per training seed]}")
     cache = writable_dir(cache) if cache is not None else None
-    jobs = [(m, Path(p)) for m, ps in checkpoints.items() for p in ps]
-    for m, p in jobs:
-        if not p.exists():
-            raise FileNotFoundError(f"{p} does not exist (a training seed of {m})")
+    units = {m: [tuple(map(Path, u)) if isinstance(u, tuple) else Path(u) for u in us] for m, us in checkpoints.items()}
+    jobs = [(m, u) for m, us in units.items() for u in us]
+    for m, u in jobs:
+        for p in u if isinstance(u, tuple) else (u,):
+            if not p.exists():
+                raise FileNotFoundError(f"{p} does not exist (a training seed of {m})")
     done = {}
-    for m, p in tqdm(jobs, desc="evaluating training seeds", disable=not progress):
-        done[(m, p)] = _evaluate_one(p, protocol, cache)
-    letters = {
-        m: {h: [done[(m, Path(p))][0][h] for p in ps] for h in protocol.heights_mm} for m, ps in checkpoints.items()
-    }
-    diverged = {m: [done[(m, Path(p))][1] for p in ps] for m, ps in checkpoints.items()}
-    return ProtocolResult(protocol, {m: [Path(p) for p in ps] for m, ps in checkpoints.items()}, letters, diverged)
+    for m, u in tqdm(jobs, desc="evaluating training seeds", disable=not progress):
+        done[(m, u)] = _evaluate_one(u, protocol, cache)
+    letters = {m: {h: [done[(m, u)][0][h] for u in us] for h in protocol.heights_mm} for m, us in units.items()}
+    diverged = {m: [done[(m, u)][1] for u in us] for m, us in units.items()}
+    return ProtocolResult(protocol, units, letters, diverged)
