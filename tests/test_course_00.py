@@ -133,7 +133,15 @@ def test_velocity_noise_check(still):
         assert not leaked([ratio, "3x", f"{rms_40[0] * 1e3:.2f}", f"{rms[0] * 1e3:.2f}"], v.message), v.message
     assert checks.check_velocity_noise(9, theta, rms * 1.2).points == 0.0
     assert "40 rad/s" in checks.check_velocity_noise(3, theta, rms_40).message
-    assert "not at zero" in checks.check_velocity_noise(3, theta, rms * 100).message
+    pd = PseudoDerivative(120.0, 1e-3, (3,))
+    pd.reset(np.zeros(3), np.zeros(3))  # started at zero, not at the first reading
+    from_zero = np.sqrt((np.array([pd.step(th) for th in theta]) ** 2).mean(axis=0))
+    assert "not at zero" in checks.check_velocity_noise(3, theta, from_zero).message
+    raw = np.sqrt(((np.diff(theta, axis=0) / 1e-3) ** 2).mean(axis=0))  # a raw finite difference
+    for slip in (raw, np.sqrt((np.gradient(theta, 1e-3, axis=0) ** 2).mean(axis=0))):
+        message = checks.check_velocity_noise(3, theta, slip).message
+        assert "raw finite difference" in message and "not at zero" not in message, message
+    assert "Hint: run the pseudo-derivative" in checks.check_velocity_noise(3, theta, rms * 100).message
     v = checks.check_velocity_noise(3, theta, rms * 1.2)  # the prediction's point; the right RMS unsaid
     assert not v.passed and v.points == 1.0 and "Hint:" in v.message and f"{rms[0] * 1e3:.2f}" not in v.message
     assert "one of" in checks.check_velocity_noise(2, theta, rms).message

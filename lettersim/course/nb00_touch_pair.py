@@ -42,6 +42,7 @@ FACTORS = (1.0, 1.7, 3.0, 9.0)  # exercise 2: how much the noise may grow, 40 ->
 STILL_SEED, STILL_N = 1, 2000  # exercise 2, the notebook's log: encoder seed, readings (2 s at 1 kHz)
 JOINTS = ("theta1", "theta2", "theta3", "reach")  # exercise 3: which runs out first ("reach": arm too short)
 REACH_HEIGHTS_MM = np.arange(100.0, 201.0, 1.0)  # exercise 3: the whole millimetres scanned
+SLIP_TOL = 0.05  # exercise 2: an RMS within 5 % of a usual slip's is taken for that slip
 RMS_TOL = 0.01  # exercise 2: an RMS within 1 % of the library's on the same log is right (std ~ RMS at rest)
 
 
@@ -170,6 +171,20 @@ def velocity_rms(theta: np.ndarray, cutoff_rad_s: float, period_s: float = CONTR
     return np.sqrt((reference_pseudo_derivative(theta, period_s, cutoff_rad_s) ** 2).mean(axis=0))
 
 
+def _raw_difference_rms(theta: np.ndarray, period_s: float = CONTROL_PERIOD_S) -> list[np.ndarray]:
+    """The RMS per joint of unfiltered differences of ``theta``: backward (np.diff) and central (np.gradient)."""
+    return [
+        np.sqrt((d**2).mean(axis=0)) for d in (np.diff(theta, axis=0) / period_s, np.gradient(theta, period_s, axis=0))
+    ]
+
+
+def _from_zero_rms(theta: np.ndarray, cutoff_rad_s: float, period_s: float = CONTROL_PERIOD_S) -> np.ndarray:
+    """The RMS per joint of the pseudo-derivative started at theta = 0 instead of at the first reading."""
+    pd = PseudoDerivative(cutoff_rad_s, period_s, theta.shape[1:])
+    pd.reset(np.zeros(theta.shape[1:]), np.zeros(theta.shape[1:]))
+    return np.sqrt((np.array([pd.step(row) for row in theta]) ** 2).mean(axis=0))
+
+
 def _nearest_factor(ratio: float) -> float:
     return min(FACTORS, key=lambda f: abs(np.log(f) - np.log(ratio)))
 
@@ -214,7 +229,12 @@ def check_velocity_noise(grows_by, theta_still, rms_high, cutoff_rad_s: float = 
         )
         if (np.abs(rms - ref_40) <= RMS_TOL * ref_40).all():
             hint = f"that is the noise at 40 rad/s; the question is {cutoff_rad_s:g} rad/s"
-        elif (rms > 10 * ref).all():
+        elif any((np.abs(rms - raw) <= SLIP_TOL * raw).all() for raw in _raw_difference_rms(theta)):
+            hint = (
+                "that is a raw finite difference (theta[k] - theta[k-1]) / T: it passes the encoder's noise at "
+                f"every frequency; filter it: g s / (s + g) rolls it off above g = {cutoff_rad_s:g} rad/s"
+            )
+        elif (np.abs(rms - (zero := _from_zero_rms(theta, cutoff_rad_s))) <= SLIP_TOL * zero).all():
             hint = "start the filter at rest at the first reading (theta[-1] = theta_still[0]), not at zero"
         measured = Verdict(False, f"not quite: your RMS {np.round(rms, 5).tolist()} rad/s. Hint: {hint}", pts)
     outcome = f"the noise grows about {right:g}x, in proportion to g"
