@@ -74,7 +74,10 @@ def band_split_explorer(demo, channel: str = "theta_s", joint: int = 0):
             )
             axes[1].legend(fontsize=8, loc="upper right")
             axes[1].set_xlabel("time [s]")
-            label.value = f"Nyquist of {period.value} ms: {np.pi / p:.2f} rad/s = eq. 10's cut-off for that period"
+            label.value = (
+                f"Nyquist of {period.value} ms: {np.pi / p:.2f} rad/s (eq. 10's cut-off for st_d = {period.value} ms); "
+                f"the top panel splits at the cut-off slider's {cutoff.value:.2f} rad/s"
+            )
             plt.show()
 
     cutoff.observe(draw, "value")

@@ -92,6 +92,10 @@ def test_hold_period_check(lost_all):
     kept = checks.check_hold_period(0.34, _lost([0.1, 0.34], fn=lambda k: k))
     assert not kept.passed and "share kept" in kept.message
     assert "not percent" in checks.check_hold_period(0.34, _lost([0.34], fn=lambda k: 100)).message
+    for wrong_joint in (0, 2):  # joint 1's or joint 3's column for joint 2's
+        lost = {t: float(1 - checks.kept_share("tau_res_s", math.pi / t)[0][wrong_joint]) for t in (0.1, 0.34)}
+        message = checks.check_hold_period(0.34, lost).message
+        assert f"joint {wrong_joint + 1}'s share ([{wrong_joint}])" in message and "2 pi / T" not in message, message
     assert checks.check_hold_period(None, {}).message.startswith(NOT_DONE)
     assert checks.check_hold_period(None, lost_all).message.startswith(NOT_DONE)
 
@@ -215,3 +219,21 @@ def test_band_split_beside_draws_the_students_low_band_or_none():
     assert not np.allclose(euler, ref, atol=1e-6)  # a wrong split shows as a different line
     assert checks.band_split_beside(None)[3] is None and checks.band_split_beside(lambda *a: None)[3] is None
     assert checks.band_split_beside(lambda *a: 1 / 0)[3] is None  # the check cell reports the error
+
+
+def test_band_split_explorer_says_where_it_splits():
+    """The label names the cut-off the top panel splits at, which is the cut-off slider's."""
+    import matplotlib.pyplot as plt
+
+    from lettersim import widgets
+    from lettersim.course.shipped import demos
+
+    plt.close("all")
+    panel = widgets.band_split_explorer(demos()[0], channel="tau_res_s", joint=1)
+    (cutoff, period), label = panel.children[0].children, panel.children[1]
+    for value in (3.0, 12.0):
+        cutoff.value, period.value = value, 600
+        split_at = plt.gcf().axes[0].get_title().split(" split at ")[1]
+        assert f"splits at the cut-off slider's {split_at}" in label.value, (label.value, split_at)
+        assert label.value.startswith("Nyquist of 600 ms: 5.24 rad/s")
+    plt.close("all")

@@ -192,6 +192,10 @@ def check_hold_period(longest_period_s, lost: dict | None) -> Verdict:
                 hint = "give shares in [0, 1], not percent"
             elif abs(v - kept[j]) <= max(N_SE * se[j], FLOOR):
                 hint = "that is the share kept below the Nyquist frequency; the question is the share lost above it"
+            elif other := [
+                k for k in range(len(kept)) if k != j and abs(v - (1 - kept[k])) <= max(N_SE * se[k], FLOOR)
+            ]:
+                hint = f"that is joint {other[0] + 1}'s share ([{other[0]}]); joint 2 is column [{j}] (0-based)"
             elif abs(v - (1 - kept_share(name, 2 * math.pi / t)[0][j])) <= FLOOR:
                 hint = "2 pi / T is the sampling frequency; what survives a period T lies below pi / T"
             return Verdict(False, f"not quite: at {t * 1e3:g} ms you have {v:.4f} lost. Hint: {hint}", pts)
