@@ -183,11 +183,13 @@ def test_unseen_height_check(trials_25):
     assert passed == [True, True, True]  # the operator finds the paper by feel at any height
     right = checks.check_unseen_height("all", trials, passed)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
-    for wrong in ("some", "none"):
+    for wrong in ("some", "none"):  # the measurement's point; the outcome unsaid
         v = checks.check_unseen_height(wrong, trials, passed)
-        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
-    v = checks.check_unseen_height("all", trials, [True, False, True])
-    assert not v.passed and "strict score says" in v.message
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message
+        assert "3 of your 3" not in v.message and "'all'" not in v.message, v.message
+    v = checks.check_unseen_height("all", trials, [True, False, True])  # the prediction's point
+    assert not v.passed and v.points == 1.0 and "wrong for trial(s) [1]" in v.message
+    assert checks.check_unseen_height("none", trials, [True, False, True]).points == 0.0
     assert "at least 3" in checks.check_unseen_height("all", list(trials)[:2], passed[:2]).message
     assert "collect them at 25 mm" in checks.check_unseen_height("all", shipped.demos().demos[:3], passed).message
     assert "one of" in checks.check_unseen_height("most", trials, passed).message

@@ -334,21 +334,22 @@ def check_unseen_height(prediction, trials, passed, height_mm: float = UNSEEN_HE
     except TypeError:
         return Verdict(False, "not quite: passed must hold one True/False per trial", pts)
     right = [letter_passes(d) for d in demos]
-    if mine != right:
-        return Verdict(
+    n = sum(right)
+    outcome = "all" if n == len(right) else ("none" if n == 0 else "some")
+    if mine == right:
+        measured = Verdict(True, f"your scores of the {len(right)} letters at {height_mm:g} mm", pts)
+    else:
+        wrong = [i for i, (a, b) in enumerate(zip(mine, right, strict=True)) if a != b]
+        measured = Verdict(
             False,
-            f"not quite: your passed {mine}, the strict score says {right}. Hint: "
+            f"not quite: your passed is wrong for trial(s) {wrong}. Hint: "
             "score_run(d.ink_xy_mm, d.t_s[d.ink_mask], LETTER_A.strokes_mm, d.duration_s).letters[0].success",
             pts,
         )
-    n = sum(right)
-    outcome = "all" if n == len(right) else ("none" if n == 0 else "some")
-    line = f"{n} of your {len(right)} letters at {height_mm:g} mm pass the strict score"
-    if prediction != outcome:
-        return Verdict(
-            False,
-            f"not quite: you predicted {prediction!r}; {line}. Hint: the operator finds the paper by feel, at "
-            "any height; the height is unseen only by the models",
-            pts,
-        )
-    return Verdict(True, f"correct: {line}: the operator writes at any height; only the models must generalise", pts)
+    return predicted_and_measured(
+        measured,
+        prediction == outcome,
+        f"{n} of your {len(right)} letters pass the strict score: the operator writes at any height; "
+        "only the models must generalise",
+        "the operator finds the paper by feel, at any height; the height is unseen only by the models",
+    )
