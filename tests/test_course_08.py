@@ -113,9 +113,11 @@ def test_horizon_check(horizon):
     outcome = _outcome(b_last, b_first)
     right = checks.check_horizon(outcome, first, last)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
-    for wrong in set(checks.CHOICES) - {outcome}:
+    for wrong in set(checks.CHOICES) - {outcome}:  # the measurement's point; the outcome unsaid
         v = checks.check_horizon(wrong, first, last)
-        assert not v.passed and "Hint:" in v.message
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message and "against the first" not in v.message
+    v = checks.check_horizon(outcome, first * 1e3, last)  # the prediction's point
+    assert v.points == 1.0 and "your prediction is right" in v.message
     se = standard_error(b_first)
     assert checks.check_horizon(outcome, first + 1.5 * se, last).passed  # within the spread
     assert not checks.check_horizon(outcome, first + 3 * se + 1e-5, last).passed

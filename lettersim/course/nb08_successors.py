@@ -21,6 +21,7 @@ from lettersim.course.verdict import (
     borrowed,
     compare_within_spread,
     not_done,
+    predicted_and_measured,
     prediction_verdict,
     standard_error,
 )
@@ -184,6 +185,8 @@ def check_horizon(prediction, theta_rmse_first, theta_rmse_last) -> Verdict:
         return Verdict(False, "not quite: both errors must be finite numbers in rad", pts)
     k = held_out()[2].shape[2]
     (ref_first, b_first), (ref_last, b_last) = horizon_rmse(0), horizon_rmse(k - 1)
+    errors = f"theta error {ref_first * 1e3:.1f} mrad 20 ms ahead, {ref_last * 1e3:.1f} mrad {k * 20} ms ahead"
+    measured = Verdict(True, errors, pts)
     for name, got, ref, blocks, step in (
         ("first", first, ref_first, b_first, 0),
         ("last", last, ref_last, b_last, k - 1),
@@ -194,20 +197,15 @@ def check_horizon(prediction, theta_rmse_first, theta_rmse_last) -> Verdict:
                 hint = "give it in rad, not mrad"
             elif step and _near(got, horizon_rmse(step - 1)[0], blocks):
                 hint = f"that is element {step - 1}: the last of k = {k} is element {k - 1}"
-            return Verdict(False, f"not quite: theta_rmse_{name} = {got:.5g} rad. Hint: {hint}", pts)
+            measured = Verdict(False, f"not quite: theta_rmse_{name} = {got:.5g} rad. Hint: {hint}", pts)
+            break
     outcome = compare_within_spread(b_last, b_first, N_SE)
-    lines = (
-        f"theta error {ref_first * 1e3:.1f} mrad 20 ms ahead, {ref_last * 1e3:.1f} mrad {k * 20} ms ahead; "
-        f"the last against the first: {outcome} (two standard errors over {len(b_first)} blocks)"
+    return predicted_and_measured(
+        measured,
+        prediction == outcome,
+        f"the last against the first: {outcome} (two standard errors over {len(b_first)} blocks)",
+        "how far ahead can the slave's last 200 ms and the clock say where the master will be?",
     )
-    if prediction != outcome:
-        return Verdict(
-            False,
-            f"not quite: your prediction {prediction!r}; {lines}. Hint: how far ahead can the slave's last "
-            "200 ms and the clock say where the master will be?",
-            pts,
-        )
-    return Verdict(True, f"correct: {lines}", pts)
 
 
 # -- exercise 3: the ensembling weight -----------------------------------------------------------
