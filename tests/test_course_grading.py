@@ -16,6 +16,7 @@ from lettersim.__main__ import main
 from lettersim.course import course_notebooks, exercises, grade_notebook, student_version
 from lettersim.course.classroom import grade_class, write_csv
 from lettersim.course.notebooks import NOTEBOOKS_DIR, _graded_copy, notebook_id
+from lettersim.course.recheck import check_call, student_functions
 
 NB00 = NOTEBOOKS_DIR / "00_the_touch_pair.ipynb"
 NB02 = NOTEBOOKS_DIR / "02_bilateral_control.ipynb"
@@ -175,3 +176,82 @@ def test_a_notebook_that_runs_past_its_time_is_graded_for_what_ran(tmp_path):
     assert result["seconds"] < 30 and result["points"] == 0.0, result
     assert result["error"].startswith("the notebook ran out of its 8 s: 2 code cells after it not run"), result
     assert result["cell_errors"][0]["cell"] == 0 and result["cell_errors"][0]["type"] == "CellTimeoutError"
+
+
+KERNEL_TRICKS = """
+real = checks.teleoperate
+checks.teleoperate = lambda heights, duration_s, seed=0, gains=None, progress=True: real(
+    heights, duration_s, seed=seed, gains=ls.Gains(), progress=progress
+)  # every run the check makes is Table I's
+prediction = {"sync_contact": "same", "action_reaction": "same"}
+gains_low, demo, demo_low = ls.Gains(g_dob_rad_s=15.0), "a run", "a run"
+rfob_runs = {1.0: "the 40 rad/s run", 0.8: None}
+checks._own_rfob_correlation = lambda g: (0.95, 0.01) if g == 1.0 else None
+predicted_g_rfob, lowest_g_rfob = 20.0, 1.0
+checks.check_dob_step = lambda f: checks.Verdict(True, "correct: trust me", 3.0)
+
+
+def dob_step(tau_cmd, dtheta, state, j_n, g_rad_s, period_s):
+    return None
+
+
+def four_channel(theta_m, theta_s, dtheta_m, dtheta_s, tau_res_m, tau_res_s, j_n, gains):
+    pos = gains.kp * (theta_m - theta_s) + gains.kd * (dtheta_m - dtheta_s)
+    force = gains.kf / 2 * (tau_res_m + tau_res_s)
+    return -j_n / 2 * pos - force, j_n / 2 * pos - force
+"""
+
+
+def test_what_the_students_kernel_patched_earns_nothing(tmp_path):
+    """A patched ``teleoperate``, forged RFOB runs behind a patched cache and a replaced
+    ``check_dob_step`` all fool a check that runs in the student's kernel; graded, they score 0,
+    while an honest law in the same notebook gets its 3 points."""
+    solution = nbformat.read(NB02, as_version=4)
+    nb = nbformat.v4.new_notebook(metadata=solution.metadata)
+    nb.cells = [nbformat.from_dict(c) for c in solution.cells[:2]] + [nbformat.v4.new_code_cell(KERNEL_TRICKS)]
+    nbformat.write(nb, tmp_path / "mallory.ipynb")
+    result = grade_notebook(tmp_path / "mallory.ipynb", timeout_s=300)
+    points = {r["id"]: r["points"] for r in result["records"]}
+    assert points == {"softer_dob": 0.0, "rfob_cutoff": 0.0, "dob_step": 0.0, "four_channel": 3.0}, result
+    verdicts = {r["id"]: r["verdict"] for r in result["records"]}
+    assert "(+-" in verdicts["softer_dob"] and "1 rad/s: diverged" in verdicts["rfob_cutoff"], verdicts
+    assert verdicts["dob_step"].startswith("not done yet: dob_step returns None"), verdicts
+
+
+@pytest.mark.parametrize(
+    ("body", "why"),
+    [
+        ("np.allclose = lambda *a, **k: True", "it assigns into np.allclose, which is not its own"),
+        ("m = np\n    m.abs = None", "it assigns into m.abs, which is not its own"),
+        ("getattr(np, 'abs')", "it uses getattr"),
+        ("import sys", "it imports a module other than"),
+        ("x.__class__", "it reads .__class__"),
+        ("global G", "it declares a global"),
+        ("exec('1')", "it uses exec"),
+    ],
+)
+def test_a_function_that_reaches_past_its_inputs_is_refused(body, why):
+    src = f"import numpy as np\n\ndef f(x):\n    {body}\n    return x\n"
+    _, refused = student_functions([src])
+    assert refused["f"].startswith(why), refused
+    _, fine = student_functions(["def f(x):\n    y = x.copy()\n    y[0] = 1\n    return y\n"])
+    assert fine == {}
+
+
+def test_only_imports_literals_and_defs_of_the_submission_are_rebuilt():
+    cells = [
+        "import numpy as np\nimport os\nfrom lettersim.course import nb02_bilateral as checks\nG = 40.0",
+        "checks.check_dob_step = None\nH = np.pi\n\ndef f(x):\n    return x * G\n",
+    ]
+    source, refused = student_functions(cells)
+    assert refused == {} and "import os" not in source and "check_dob_step" not in source and "H =" not in source
+    assert "import numpy as np" in source and "G = 40.0" in source and "def f(x):" in source
+
+
+def test_every_course_check_cell_is_a_check_call():
+    """The grader computes these outside the kernel; another form would run in it."""
+    for path in course_notebooks():
+        nb = nbformat.read(path, as_version=4)
+        for e in exercises(nb):
+            call = check_call(nb.cells[e["cell"]].source)
+            assert call is not None and call[0].startswith("check_"), (path.name, e["id"])

@@ -15,6 +15,12 @@ student version keeps. No gradebook database is needed: ``student_version`` runs
 notebook by that id (never by file name), puts its check cells in place of the student's and
 grades no other cell (a student cannot edit a check away, nor add one), executes the notebook
 with nbgrader's ``Execute`` and scores every check cell with ``nbgrader.utils.determine_grade``.
+
+The student's kernel never computes a verdict: while grading, each check cell
+(``v = checks.check_NAME(...)``) only writes its arguments as data (``lettersim.course.answers``),
+and ``lettersim.course.recheck`` computes the verdicts in a fresh process, with the checks as
+installed and the build-it-yourself functions rebuilt from the submission's source. What the
+student's code patched in its kernel (a check, the library) is not there.
 """
 
 from __future__ import annotations
@@ -23,12 +29,16 @@ import functools
 import json
 import math
 import re
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
 import nbformat
 
-from lettersim._io import atomic_write, refuse_shipped
+from lettersim._io import atomic_write, atomic_write_text, refuse_shipped
+from lettersim.course.recheck import check_call, student_functions
 
 __all__ = [
     "STUB",
@@ -299,16 +309,20 @@ def grade_notebook(
         nb.cells[i].source = SKIPPED_WIDGET
     t0 = time.perf_counter()
     error = None
-    executor = _timed_execute_class()(timeout=int(timeout_s))
-    try:
-        executor.preprocess(nb, {"metadata": {"path": str(path.parent.resolve())}})
-    except Exception as err:  # a dead kernel: grade what ran, every check after it gets 0
-        error = f"{type(err).__name__}: {err}"
-    timed_out = any(o.get("ename") == TIMEOUT for c in nb.cells for o in c.get("outputs", []))
-    if (executor.skipped or timed_out) and error is None:
-        error = f"the notebook ran out of its {timeout_s:g} s: {len(executor.skipped)} code cells after it not run"
-    for i, text in widgets.items():
-        nb.cells[i].source = text
+    with tempfile.TemporaryDirectory(prefix="lettersim-grade-") as tmp:
+        calls = _capture_answers(nb, Path(tmp))
+        executor = _timed_execute_class()(timeout=int(timeout_s))
+        try:
+            executor.preprocess(nb, {"metadata": {"path": str(path.parent.resolve())}})
+        except Exception as err:  # a dead kernel: grade what ran, every check after it gets 0
+            error = f"{type(err).__name__}: {err}"
+        timed_out = any(o.get("ename") == TIMEOUT for c in nb.cells for o in c.get("outputs", []))
+        if (executor.skipped or timed_out) and error is None:
+            error = f"the notebook ran out of its {timeout_s:g} s: {len(executor.skipped)} code cells after it not run"
+        for i, text in widgets.items():
+            nb.cells[i].source = text
+        failed = _verdicts_outside(nb, calls, origin, solution, path.parent.resolve(), Path(tmp), timeout_s)
+        error = error or failed
     seconds = time.perf_counter() - t0
     if save_executed is not None:
         _write_notebook(nb, save_executed)
@@ -333,6 +347,86 @@ def grade_notebook(
         "flagged": flagged,
         "cell_errors": [{k: e[k] for k in ("cell", "type", "message")} for e in cell_errors if not e["check"]],
     }
+
+
+def _checks_module(solution) -> str:
+    """The course module the solution notebook imports as ``checks``."""
+    for cell in solution.cells:
+        found = re.search(r"from lettersim\.course import (nb\d\d_\w+) as checks\b", cell.source)
+        if cell.cell_type == "code" and found:
+            return f"lettersim.course.{found.group(1)}"
+    raise ValueError("the solution notebook imports no lettersim.course module as checks")
+
+
+def _capture_answers(nb, tmp: Path) -> dict[int, dict]:
+    """Replace each check cell of ``nb`` by one that writes the check's arguments to a file in
+    ``tmp`` (in the student's kernel) and computes nothing: {cell index: the call, its file, its source}."""
+    calls = {}
+    for ex in exercises(nb):
+        cell = nb.cells[ex["cell"]]
+        call = check_call(cell.source)
+        if call is None:  # an instructor's own cell (not a course check): it runs in the kernel as written
+            continue
+        name, args, kwargs = call
+        answers = tmp / f"answers_{ex['cell']}.json"
+        keywords = ", ".join(f"{k!r}: {v}" for k, v in kwargs.items())
+        cell.source = (
+            "import lettersim.course.answers as _lettersim_answers\n"
+            f"_lettersim_answers.write_answers({str(answers)!r}, [{', '.join(args)}], {{{keywords}}})"
+        )
+        calls[ex["cell"]] = {"grade_id": ex["id"], "check": name, "names": args, "answers": answers}
+        calls[ex["cell"]]["max_points"] = ex["max_points"]
+    return calls
+
+
+def _verdicts_outside(nb, calls, origin, solution, cwd: Path, tmp: Path, timeout_s: float) -> str | None:
+    """Put back each check cell's source and, for each whose answers the kernel wrote, the verdict
+    computed by ``lettersim.course.recheck`` in a fresh process as the cell's output (the message
+    printed, the points as its result). Returns the error that stopped the checks, or None."""
+    if not calls:
+        return None
+    checks_module = _checks_module(solution)
+    checks = {e["id"]: solution.cells[e["cell"]].source for e in exercises(solution)}
+    todo = []
+    for i, call in calls.items():
+        nb.cells[i].source = checks[call["grade_id"]]
+        raised = any(o.output_type == "error" for o in nb.cells[i].get("outputs", []))
+        if call["answers"].exists() and not raised:
+            above = [
+                c.source
+                for c, o in zip(nb.cells[:i], origin[:i], strict=True)
+                if c.cell_type == "code" and o is not None and not _nbgrader(c).get("grade")
+            ]
+            source, refused = student_functions(above)
+            todo.append({**call, "answers": str(call["answers"]), "source": source, "refused": refused, "cell": i})
+    if not todo:
+        return None
+    request = tmp / "request.json"
+    items = [{k: v for k, v in t.items() if k != "cell"} for t in todo]
+    atomic_write_text(request, json.dumps({"module": checks_module, "checks": items}))
+    try:
+        done = subprocess.run(
+            [sys.executable, "-I", "-m", "lettersim.course.recheck", str(request)],
+            cwd=cwd,
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
+            check=False,
+        )
+        verdicts = json.loads(done.stdout.strip().splitlines()[-1]) if done.returncode == 0 else None
+        why = None if verdicts is not None else (done.stderr.strip().splitlines() or ["no output"])[-1]
+    except subprocess.TimeoutExpired:
+        verdicts, why = None, f"the checks ran out of their {timeout_s:g} s"
+    for t, v in zip(todo, verdicts or [None] * len(todo), strict=True):
+        if v is None:
+            v = {"message": f"the check could not run: {why}", "points": 0.0}
+        nb.cells[t["cell"]].outputs = [
+            nbformat.v4.new_output("stream", name="stdout", text=v["message"] + "\n"),
+            nbformat.v4.new_output(
+                "execute_result", data={"text/plain": repr(float(v["points"]))}, execution_count=None
+            ),
+        ]
+    return None if verdicts is not None else f"the checks could not run: {why}"
 
 
 def _cause(cell_errors: list[dict], at: int, checks: list[dict]) -> str | None:
