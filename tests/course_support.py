@@ -129,3 +129,14 @@ class CourseNotebookBasics:
 
     def test_solution_notebook_gets_full_points(self, capsys):
         check_full_points(grade_by_cli(self.notebook, capsys), self.n_exercises, self.max_points)
+
+
+def course_tests(name: str, checks: ModuleType, n_regions: int, n_exercises: int, max_points: float):
+    """What a course notebook's test module starts with: (its path under ``notebooks/``, its
+    ``graded_student`` fixture, its ``TestBasics`` class with the counts it expects)."""
+    from lettersim.course.notebooks import NOTEBOOKS_DIR
+
+    path = NOTEBOOKS_DIR / name
+    counts = {"notebook": path, "checks": checks, "n_regions": n_regions, "n_exercises": n_exercises}
+    basics = type("TestBasics", (CourseNotebookBasics,), {**counts, "max_points": max_points})
+    return path, graded_student_fixture(path), basics

@@ -4,28 +4,15 @@ import nbformat
 import numpy as np
 import pytest
 from course_answers import answer_strings
-from course_support import (
-    CourseNotebookBasics,
-    graded_student_fixture,
-    leaked,
-    text_before,
-)
+from course_support import course_tests, leaked, text_before
 from scipy import signal
 
 from lettersim.control import PseudoDerivative
 from lettersim.control.filters import lowpass_coeffs
 from lettersim.course import NOT_DONE, exercises
 from lettersim.course import nb00_touch_pair as checks
-from lettersim.course.notebooks import NOTEBOOKS_DIR
 
-NB00 = NOTEBOOKS_DIR / "00_the_touch_pair.ipynb"
-
-
-graded_student = graded_student_fixture(NB00)
-
-
-class TestBasics(CourseNotebookBasics):
-    notebook, checks, n_regions, n_exercises, max_points = NB00, checks, 5, 3, 7.0
+NB00, graded_student, TestBasics = course_tests("00_the_touch_pair.ipynb", checks, 5, 3, 7.0)
 
 
 # -- exercise 1: build the pseudo-derivative ---------------------------------------------------------

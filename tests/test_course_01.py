@@ -3,22 +3,14 @@
 import nbformat
 import numpy as np
 import pytest
-from course_support import CourseNotebookBasics, graded_student_fixture, text_before
+from course_support import course_tests, text_before
 
 import lettersim as ls
 from lettersim import sysid
 from lettersim.course import NOT_DONE, exercises
 from lettersim.course import nb01_sysid as checks
-from lettersim.course.notebooks import NOTEBOOKS_DIR
 
-NB01 = NOTEBOOKS_DIR / "01_system_identification.ipynb"
-
-
-graded_student = graded_student_fixture(NB01)
-
-
-class TestBasics(CourseNotebookBasics):
-    notebook, checks, n_regions, n_exercises, max_points = NB01, checks, 5, 3, 7.0
+NB01, graded_student, TestBasics = course_tests("01_system_identification.ipynb", checks, 5, 3, 7.0)
 
 
 # -- the checks, each with its right answer and wrong ones ------------------------------------

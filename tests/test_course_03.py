@@ -4,27 +4,14 @@ import nbformat
 import numpy as np
 import pytest
 from course_answers import answer_strings
-from course_support import (
-    CourseNotebookBasics,
-    graded_student_fixture,
-    leaked,
-    text_before,
-)
+from course_support import course_tests, leaked, text_before
 
 from lettersim.collect import collect
 from lettersim.course import NOT_DONE, exercises, shipped
 from lettersim.course import nb03_demonstrations as checks
-from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import MinMax
 
-NB03 = NOTEBOOKS_DIR / "03_demonstrations.ipynb"
-
-
-graded_student = graded_student_fixture(NB03)
-
-
-class TestBasics(CourseNotebookBasics):
-    notebook, checks, n_regions, n_exercises, max_points = NB03, checks, 9, 4, 9.0
+NB03, graded_student, TestBasics = course_tests("03_demonstrations.ipynb", checks, 9, 4, 9.0)
 
 
 # -- exercise 1: build the min-max normalisation -------------------------------------------------------

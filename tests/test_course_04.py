@@ -5,28 +5,15 @@ import math
 import nbformat
 import numpy as np
 import pytest
-from course_support import (
-    CourseNotebookBasics,
-    graded_student_fixture,
-    leaked,
-    text_before,
-)
+from course_support import course_tests, leaked, text_before
 from scipy import signal
 
 from lettersim.control.filters import lowpass_coeffs
 from lettersim.course import NOT_DONE, exercises
 from lettersim.course import nb04_spectrum as checks
-from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import band_split, g_low_rad_s
 
-NB04 = NOTEBOOKS_DIR / "04_spectrum_analysis.ipynb"
-
-
-graded_student = graded_student_fixture(NB04)
-
-
-class TestBasics(CourseNotebookBasics):
-    notebook, checks, n_regions, n_exercises, max_points = NB04, checks, 5, 3, 7.0
+NB04, graded_student, TestBasics = course_tests("04_spectrum_analysis.ipynb", checks, 5, 3, 7.0)
 
 
 # -- exercise 1: g_LOW for st_d = 600 ms and the torque's share below it --------------------------

@@ -6,27 +6,14 @@ import pytest
 import torch
 import torch.nn.functional as F
 from course_answers import answer_strings
-from course_support import (
-    CourseNotebookBasics,
-    graded_student_fixture,
-    leaked,
-    text_before,
-)
+from course_support import course_tests, leaked, text_before
 
 from lettersim.course import NOT_DONE, exercises
 from lettersim.course import nb05_training as checks
-from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import g_low_rad_s
 from lettersim.models import MDConfig, MDModel, MultiRateConfig, MultiRateLSTM, build_model
 
-NB05 = NOTEBOOKS_DIR / "05_training_md_vs_plt.ipynb"
-
-
-graded_student = graded_student_fixture(NB05)
-
-
-class TestBasics(CourseNotebookBasics):
-    notebook, checks, n_regions, n_exercises, max_points = NB05, checks, 5, 3, 7.0
+NB05, graded_student, TestBasics = course_tests("05_training_md_vs_plt.ipynb", checks, 5, 3, 7.0)
 
 
 # -- exercise 1: hold periods of a multi-rate model -----------------------------------------------

@@ -11,27 +11,14 @@ import nbformat
 import numpy as np
 import pytest
 from course_answers import answer_strings
-from course_support import (
-    CourseNotebookBasics,
-    graded_student_fixture,
-    leaked,
-    text_before,
-)
+from course_support import course_tests, leaked, text_before
 
 from lettersim.course import NOT_DONE, exercises
 from lettersim.course import nb07_sampling_periods as checks
-from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.data import g_low_rad_s
 from lettersim.studies.sweep import SweepConfig, SweepGrid
 
-NB07 = NOTEBOOKS_DIR / "07_sampling_period_explorer.ipynb"
-
-
-graded_student = graded_student_fixture(NB07)
-
-
-class TestBasics(CourseNotebookBasics):
-    notebook, checks, n_regions, n_exercises, max_points = NB07, checks, 9, 4, 9.0
+NB07, graded_student, TestBasics = course_tests("07_sampling_period_explorer.ipynb", checks, 9, 4, 9.0)
 
 
 # -- exercise 1: g_LOW for st_d = 300 ms and each channel's share below it -------------------------

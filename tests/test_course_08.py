@@ -3,27 +3,14 @@
 import nbformat
 import numpy as np
 import pytest
-from course_support import (
-    CourseNotebookBasics,
-    graded_student_fixture,
-    leaked,
-    text_before,
-)
+from course_support import course_tests, leaked, text_before
 
 from lettersim.course import NOT_DONE, exercises
 from lettersim.course import nb08_successors as checks
-from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.course.verdict import compare_within_spread, standard_error
 from lettersim.models.act import temporal_ensemble
 
-NB08 = NOTEBOOKS_DIR / "08_after_the_paper.ipynb"
-
-
-graded_student = graded_student_fixture(NB08)
-
-
-class TestBasics(CourseNotebookBasics):
-    notebook, checks, n_regions, n_exercises, max_points = NB08, checks, 5, 3, 7.0
+NB08, graded_student, TestBasics = course_tests("08_after_the_paper.ipynb", checks, 5, 3, 7.0)
 
 
 def test_no_answer_is_printed_before_its_check(graded_student):
