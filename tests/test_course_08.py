@@ -3,27 +3,14 @@
 import nbformat
 import numpy as np
 import pytest
-from course_support import (
-    CourseNotebookBasics,
-    graded_student_fixture,
-    leaked,
-    text_before,
-)
+from course_support import course_tests, leaked, text_before
 
 from lettersim.course import NOT_DONE, exercises
 from lettersim.course import nb08_successors as checks
-from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.course.verdict import compare_within_spread, standard_error
 from lettersim.models.act import temporal_ensemble
 
-NB08 = NOTEBOOKS_DIR / "08_after_the_paper.ipynb"
-
-
-graded_student = graded_student_fixture(NB08)
-
-
-class TestBasics(CourseNotebookBasics):
-    notebook, checks, n_regions, n_exercises, max_points = NB08, checks, 5, 3, 7.0
+NB08, graded_student, TestBasics = course_tests("08_after_the_paper.ipynb", checks, 5, 3, 7.0)
 
 
 def test_no_answer_is_printed_before_its_check(graded_student):
@@ -113,9 +100,11 @@ def test_horizon_check(horizon):
     outcome = _outcome(b_last, b_first)
     right = checks.check_horizon(outcome, first, last)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
-    for wrong in set(checks.CHOICES) - {outcome}:
+    for wrong in set(checks.CHOICES) - {outcome}:  # the measurement's point; the outcome unsaid
         v = checks.check_horizon(wrong, first, last)
-        assert not v.passed and "Hint:" in v.message
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message and "against the first" not in v.message
+    v = checks.check_horizon(outcome, first * 1e3, last)  # the prediction's point
+    assert v.points == 1.0 and "your prediction is right" in v.message
     se = standard_error(b_first)
     assert checks.check_horizon(outcome, first + 1.5 * se, last).passed  # within the spread
     assert not checks.check_horizon(outcome, first + 3 * se + 1e-5, last).passed
