@@ -42,19 +42,24 @@ def test_an_ensemble_of_one_model_twice_writes_as_that_model(members):
     assert two[0].f1 == evaluate_model(members[0], [55.0], seeds=1, duration_s=2.0, progress=False)[0].f1
 
 
-def test_the_cyclic_ensembles_hold_each_seed_size_times():
-    paths = [f"m_seed{k}.pt" for k in range(5)]
-    got = ensembles(paths, 3)
-    assert [[p.name for p in e] for e in got[:2]] == [["m_seed0.pt", "m_seed1.pt", "m_seed2.pt"]] + [
-        ["m_seed1.pt", "m_seed2.pt", "m_seed3.pt"]
+def test_ensembles_are_disjoint_draws_or_cyclic():
+    paths = [f"m_seed{k}.pt" for k in range(6)]
+    assert [[p.name for p in e] for e in ensembles(paths, 3)] == [
+        ["m_seed0.pt", "m_seed1.pt", "m_seed2.pt"],
+        ["m_seed3.pt", "m_seed4.pt", "m_seed5.pt"],
     ]
+    five = paths[:5]
+    got = ensembles(five, 3, cyclic=True)
+    assert [p.name for p in got[1]] == ["m_seed1.pt", "m_seed2.pt", "m_seed3.pt"]
     assert [p.name for p in got[4]] == ["m_seed4.pt", "m_seed0.pt", "m_seed1.pt"]
     assert all(sum(p.name == f"m_seed{k}.pt" for e in got for p in e) == 3 for k in range(5))
-    assert len(ensembles(paths, 5)) == 1  # all of them: one ensemble, not five copies
+    assert len(ensembles(five, 5, cyclic=True)) == 1  # all of them: one ensemble, not five copies
+    with pytest.raises(ValueError, match="5 training seeds do not split into ensembles of size = 3"):
+        ensembles(five, 3)
     with pytest.raises(ValueError, match="size = 6 is out of range"):
-        ensembles(paths, 6)
+        ensembles(five, 6, cyclic=True)
     with pytest.raises(ValueError, match="size = 1 is out of range"):
-        ensembles(paths, 1)
+        ensembles(five, 1)
 
 
 def test_bad_ensembles_are_clear_errors(members):
@@ -75,9 +80,10 @@ def test_the_protocol_evaluates_an_ensemble_as_one_training_seed(members, tmp_pa
     assert cached["checkpoint"] == f"{PLT_T[0]} + {PLT_T[1]}"
     assert result.to_dict()["checkpoints"]["plt-t x2"] == [cached["checkpoint"]]
     single = evaluate_seeds({"plt-t": [PLT_T[0]]}, protocol, cache=tmp_path, progress=False)
-    assert cached["key"]["checkpoint_sha256"] != json.loads((tmp_path / "plt-t_seed0.json").read_text())["key"][
-        "checkpoint_sha256"
-    ]  # an ensemble's cache is never read as a member's
+    assert (
+        cached["key"]["checkpoint_sha256"]
+        != json.loads((tmp_path / "plt-t_seed0.json").read_text())["key"]["checkpoint_sha256"]
+    )  # an ensemble's cache is never read as a member's
     assert single.letters["plt-t"][55.0][0][0][2] == pytest.approx(
         evaluate_model(members[0], [55.0], 1, 2.0, progress=False)[0].f1, abs=1e-4
     )
@@ -85,11 +91,15 @@ def test_the_protocol_evaluates_an_ensemble_as_one_training_seed(members, tmp_pa
 
 def test_cli_protocol_ensemble(tmp_path, capsys):
     out = tmp_path / "ens.json"
-    argv = ["evaluate", "--protocol", "--models", "plt-t", "--seeds-dir", str(CLOCK), "--seeds", "0", "1", "2"]
-    argv += ["--ensemble", "3", "--heights-mm", "55", "--eval-seeds", "1", "--duration-s", "1", "--out", str(out)]
-    assert main([*argv, "--json"]) == 0
+    base = ["evaluate", "--protocol", "--models", "plt-t", "--seeds-dir", str(CLOCK), "--seeds", "0", "1", "2"]
+    base += ["--heights-mm", "55", "--eval-seeds", "1", "--duration-s", "1"]
+    assert main([*base, "--ensemble", "3", "--out", str(out), "--json"]) == 0
     got = json.loads(out.read_text())
     assert got["n_training_seeds"] == {"plt-t x3": 1} and " + " in got["checkpoints"]["plt-t x3"][0]
     capsys.readouterr()
-    assert main([*argv[:-2], "--out", str(tmp_path / "bad.json"), "--ensemble", "4"]) == 2
+    bad = [*base, "--out", str(tmp_path / "bad.json")]
+    assert main([*bad, "--ensemble", "2"]) == 2
+    assert "3 training seeds do not split into ensembles of size = 2" in capsys.readouterr().err
+    assert main([*bad, "--ensemble", "4", "--cyclic"]) == 2
     assert "size = 4 is out of range" in capsys.readouterr().err and not (tmp_path / "bad.json").exists()
+    assert main([*bad, "--cyclic"]) == 2 and "--cyclic goes with --ensemble" in capsys.readouterr().err

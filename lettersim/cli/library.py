@@ -207,7 +207,9 @@ def _protocol(args: argparse.Namespace) -> int:
     protocol = Protocol(tuple(args.heights_mm), args.eval_seeds, args.duration_s, args.device)  # before any folder
     ckpts = seed_checkpoints(args.models, args.seeds, args.seeds_dir)
     if args.ensemble is not None:  # each "training seed" is an ensemble of that many seeds
-        ckpts = {f"{m} x{args.ensemble}": ensembles(ps, args.ensemble) for m, ps in ckpts.items()}
+        ckpts = {f"{m} x{args.ensemble}": ensembles(ps, args.ensemble, args.cyclic) for m, ps in ckpts.items()}
+    elif args.cyclic:
+        raise ValueError("--cyclic goes with --ensemble K")
     refuse_shipped([out], args.overwrite)
     writable_dir(out.parent)
     result = evaluate_seeds(ckpts, protocol, cache=out.parent / f"{out.stem}_cache", progress=not args.json)
@@ -430,7 +432,10 @@ def add_evaluate(sub) -> None:
         "--ensemble",
         type=int,
         default=None,
-        help="--protocol: each unit the mean of K training seeds' outputs (cyclic: seeds i..i+K-1 of --seeds)",
+        help="--protocol: each unit the mean of K training seeds' outputs, --seeds taken K at a time in order",
+    )
+    p.add_argument(
+        "--cyclic", action="store_true", help="--ensemble: unit i holds seeds i..i+K-1 of --seeds (they share members)"
     )
     p.add_argument("--eval-seeds", type=int, default=5, help="evaluation seeds per height (default 5)")
     p.add_argument(

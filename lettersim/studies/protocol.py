@@ -204,14 +204,24 @@ class Protocol:
         check_range("duration_s", self.duration_s, 1.0, 600.0, "s")
 
 
-def ensembles(paths: Sequence[str | Path], size: int) -> list[tuple[Path, ...]]:
-    """The cyclic ensembles of ``size`` of ``paths`` (n of them): ensemble i holds paths i .. i + size - 1
-    (mod n), so each path is in ``size`` ensembles and each ensemble is one "training seed" of the
-    protocol. They share members: their spread over ensembles understates a fresh draw's."""
+def ensembles(paths: Sequence[str | Path], size: int, cyclic: bool = False) -> list[tuple[Path, ...]]:
+    """Ensembles of ``size`` of ``paths``, each one "training seed" of the protocol.
+
+    Disjoint (default): paths 0 .. size - 1, then size .. 2 size - 1, ...: independent draws, as the
+    protocol's training seeds are (``len(paths)`` a multiple of ``size``). ``cyclic``: ensemble i holds
+    paths i .. i + size - 1 (mod n), n ensembles from n trainings; they share members, so their spread
+    over ensembles understates a fresh draw's.
+    """
     paths = [Path(p) for p in paths]
-    check_size("size", size, 2, max(2, len(paths)))
     if len(paths) < 2:
         raise ValueError(f"an ensemble needs at least 2 training seeds; got {len(paths)}")
+    check_size("size", size, 2, len(paths))
+    if not cyclic:
+        if len(paths) % size:
+            raise ValueError(
+                f"{len(paths)} training seeds do not split into ensembles of size = {size}; give a multiple of {size}"
+            )
+        return [tuple(paths[i : i + size]) for i in range(0, len(paths), size)]
     if size == len(paths):
         return [tuple(paths)]
     return [tuple(paths[(i + j) % len(paths)] for j in range(size)) for i in range(len(paths))]
