@@ -13,7 +13,7 @@ from lettersim.course import nb05_training as checks
 from lettersim.data import g_low_rad_s
 from lettersim.models import MDConfig, MDModel, MultiRateConfig, MultiRateLSTM, build_model
 
-NB05, graded_student, TestBasics = course_tests("05_training_md_vs_plt.ipynb", checks, 5, 3, 7.0)
+NB05, graded_student, TestBasics = course_tests("05_training_md_vs_plt.ipynb", checks, 6, 4, 9.0)
 
 
 # -- exercise 1: hold periods of a multi-rate model -----------------------------------------------
@@ -208,3 +208,35 @@ def test_answer_strings_are_the_checked_answers():
     strings = list(answer_strings(checks.__name__))
     assert f"{g_low_rad_s(0.8):.2f} rad/s" in strings and "24 changes" in strings
     assert all(len(s) >= 4 for s in strings)
+
+
+# -- exercise 4: the clock ---------------------------------------------------------------------------
+
+
+def _clock(x, step_s, letter_s, k0=0, scale=1.0, shift=0):
+    t = (k0 + shift + np.arange(x.shape[1])) * step_s / letter_s * scale
+    return np.concatenate([x, np.broadcast_to(t[None, :, None], (*x.shape[:2], 1)).astype(x.dtype)], axis=-1)
+
+
+def test_clock_check():
+    right = checks.check_clock(_clock)
+    assert right.passed and right.points == 2.0 and right.message.startswith("correct")
+    wrong = {
+        "letters, not seconds": lambda x, s, L, k0=0: _clock(x, s, L, k0, scale=L),
+        "starts its clock later": lambda x, s, L, k0=0: _clock(x, s, L, 0),
+        "not one step later": lambda x, s, L, k0=0: _clock(x, s, L, k0, shift=1),
+        "keep the inputs' dtype": lambda x, s, L, k0=0: _clock(x.astype(np.float64), s, L, k0),
+        "come back unchanged": lambda x, s, L, k0=0: _clock(x * 2, s, L, k0),
+        "return shape": lambda x, s, L, k0=0: x,
+        "raised ZeroDivisionError": lambda x, s, L, k0=0: 1 / 0,
+    }
+    for message, fn in wrong.items():
+        v = checks.check_clock(fn)
+        assert not v.passed and v.points == 0.0 and message in v.message, (message, v.message)
+    from lettersim.models import with_clock
+
+    borrowed = checks.check_clock(lambda x, s, L, k0=0: with_clock(x, s, L, k0))
+    assert not borrowed.passed and "uses the library's with_clock" in borrowed.message
+    assert checks.check_clock(None).message.startswith(NOT_DONE)
+    assert checks.check_clock(lambda *a: None).message.startswith(NOT_DONE)
+    assert [c[:2] for c in checks.CLOCK_CASES][1] == (0.02, 40)  # a window that does not start the letter

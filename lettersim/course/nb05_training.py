@@ -1,4 +1,5 @@
-"""Checks of notebook 05's exercises (hold periods of a multi-rate model; MD at another st_d; a training step).
+"""Checks of notebook 05's exercises (hold periods of a multi-rate model; MD at another st_d; a training
+step; the clock input, built by hand).
 
 Every expected answer is computed here at check time from the shipped demonstrations
 (``lettersim.data_path("demos", "demos_20ms")``) and, where the student built a model, from that
@@ -16,23 +17,25 @@ import numpy as np
 import torch
 
 from lettersim.course.shipped import demos
-from lettersim.course.verdict import Verdict, not_done, standard_error
+from lettersim.course.verdict import Verdict, borrowed, not_done, standard_error
 from lettersim.data.preprocess import g_low_rad_s
 from lettersim.data.windows import sample_windows
 from lettersim.models.md import MDConfig, MDModel
 from lettersim.models.multirate import MultiRateLSTM
-from lettersim.models.net import GROUPS, slave_master_arrays
+from lettersim.models.net import GROUPS, slave_master_arrays, with_clock
 from lettersim.models.train import TrainConfig, Trainer, build_model, fit, split_trials, training_threads
-from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
+from lettersim.params import LETTER_S, LONG_PERIOD_S, MODEL_PERIOD_S
 
 __all__ = [
     "HOLD_PERIODS_S",
     "MD_CHOICES",
     "POINTS",
     "ST_D_S",
+    "CLOCK_CASES",
     "STEP_CFG",
     "check_hold_counts",
     "check_md_period",
+    "check_clock",
     "check_train_step",
     "copy_rmse",
     "input_changes",
@@ -40,7 +43,7 @@ __all__ = [
     "step_loss_curves",
 ]
 
-POINTS = {"hold_counts": 2.0, "md_period": 2.0, "train_step": 3.0}  # per exercise, as in the notebook's metadata
+POINTS = {"hold_counts": 2.0, "md_period": 2.0, "train_step": 3.0, "clock": 2.0}  # as the notebook's metadata
 HOLD_PERIODS_S = {"theta": 0.6, "dtheta": 0.6, "tau": 0.06}  # exercise 1: periods used nowhere else in the course
 ST_D_S = 0.8  # exercise 2: MD's long period st_d [s] (notebooks 04/05 use 400 and 600 ms elsewhere)
 MD_CHOICES = ("hold", "interp", "same")
@@ -49,6 +52,9 @@ STEP_CFG = TrainConfig(input_noise=0.0, chunks=1)  # exercise 3: the library's s
 STEP_SEED = 5  # exercise 3: the windows the check draws (another seed than the notebook's loss curves)
 N_CHECK_STEPS = 3  # exercise 3: updates compared (the second one finds a missing zero_grad)
 WEIGHT_TOL = 1e-6  # exercise 3: largest |difference| of any weight after the updates
+# exercise 4: (step_s, k0, trials, steps): the model's 20 ms from the start, a window from step 40, the
+# 1 ms control period in float32
+CLOCK_CASES = ((MODEL_PERIOD_S, 0, 3, 750), (MODEL_PERIOD_S, 40, 2, 300), (0.001, 7, 1, 50))
 
 
 @functools.lru_cache(maxsize=1)
@@ -359,6 +365,69 @@ def step_loss_curves(my_train_step, epochs: int = 30, dataset=None) -> tuple[np.
             losses[e] = float(out)
     history = fit(copy.deepcopy(base), dataset, cfg, progress=False)
     return losses, history.train_loss
+
+
+# -- exercise 4: the clock, the tenth input --------------------------------------------------------
+
+
+def _clock_inputs(case: int) -> np.ndarray:
+    """(N, T, 9) inputs for the clock check: a slice of the shipped trials, in float32 for one case."""
+    x, _ = _arrays()
+    n, t = CLOCK_CASES[case][2:]
+    out = x[:n, :t]
+    return out.astype(np.float32) if case == 2 else out
+
+
+def check_clock(my_with_clock) -> Verdict:
+    """Exercise 4: ``my_with_clock(x, step_s, letter_s, k0) -> x with one more column``, the time since
+    the letter began in letters, against ``models.net.with_clock`` at ``CLOCK_CASES``."""
+    pts = POINTS["clock"]
+    if my_with_clock is None:
+        return not_done("write my_with_clock", pts)
+    if (used := borrowed(my_with_clock, (with_clock,))) is not None:
+        return Verdict(False, f"not quite: my_with_clock uses the library's {used}; build the column yourself", pts)
+    for i, (step_s, k0, _, _) in enumerate(CLOCK_CASES):
+        x = _clock_inputs(i)
+        try:
+            mine = my_with_clock(x.copy(), step_s, LETTER_S, k0)
+        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
+            return Verdict(False, f"not quite: my_with_clock raised {type(err).__name__}: {err}", pts)
+        if mine is None:
+            return not_done("my_with_clock returns None: write its body and return the inputs with the clock", pts)
+        ref = with_clock(x, step_s, LETTER_S, k0)
+        mine = np.asarray(mine)
+        if mine.shape != ref.shape:
+            return Verdict(
+                False, f"not quite: for x of shape {x.shape} return shape {ref.shape}, got {mine.shape}", pts
+            )
+        if mine.dtype != x.dtype:
+            return Verdict(False, f"not quite: keep the inputs' dtype ({x.dtype}), got {mine.dtype}", pts)
+        if not np.array_equal(mine[..., :-1], x):
+            return Verdict(False, "not quite: the nine inputs must come back unchanged, the clock after them", pts)
+        clock, want = mine[..., -1].astype(float), ref[..., -1].astype(float)
+        if np.abs(clock - want).max() > 1e-6:
+            hint = _clock_hint(clock, want, step_s, k0)
+            where = f"with step_s = {step_s * 1e3:g} ms and k0 = {k0}"
+            return Verdict(False, f"not quite: {where} your clock is not the library's. Hint: {hint}", pts)
+    return Verdict(True, f"correct: your clock matches the library's in {len(CLOCK_CASES)} cases", pts)
+
+
+def _clock_hint(clock: np.ndarray, want: np.ndarray, step_s: float, k0: int) -> str:
+    """Name the usual mistake: seconds not letters, the offset k0 left out, one row out, trials apart."""
+    one = step_s / LETTER_S  # one step, in letters
+
+    def near(a, b) -> bool:
+        return bool(np.allclose(a, b, atol=1e-6))
+
+    if near(clock, want * LETTER_S):
+        return "the clock counts letters, not seconds: divide the time by letter_s"
+    if k0 and near(clock, want - k0 * one):
+        return "row k is (k0 + k) steps into the letter: a window that starts later starts its clock later"
+    if near(clock, want + one) or near(clock, want - one):
+        return "row 0 is the window's first step, at k0 * step_s: not one step later or earlier"
+    if not near(clock, clock[:1]):
+        return "every trial of the batch has the same clock: the time since its letter began"
+    return "row k of every trial is (k0 + k) * step_s / letter_s"
 
 
 # -- the answers, as a student could find them printed ---------------------------------------------
