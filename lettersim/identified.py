@@ -1,4 +1,4 @@
-"""The identified-parameters file, ``data/identified_params.json``: write, read, or fall back.
+"""The identified-parameters file: write it where told, read the shipped ``data/identified_params.json``.
 
 The controllers' DOB and RFOB use the *identified* arm parameters, as on the real device.
 ``lettersim.sysid`` produces them; every other layer reads them through this module, so
@@ -39,9 +39,12 @@ def default_path() -> Path:
     return data_dir() / "identified_params.json"
 
 
-def save_identified(master: ArmParams, slave: ArmParams, path: Path | str | None = None, **provenance) -> Path:
-    """Write the identified parameters as JSON (temp file + rename: never half-written)."""
-    path = Path(path) if path is not None else default_path()
+def save_identified(master: ArmParams, slave: ArmParams, path: Path | str, **provenance) -> Path:
+    """Write the identified parameters as JSON to ``path`` (temp file + rename: never half-written).
+
+    There is no default: the shipped file (``default_path()``) is replaced only when named.
+    """
+    path = Path(path)
     doc = {"format": FORMAT, "version": VERSION, "master": master.as_dict(), "slave": slave.as_dict()}
     doc["provenance"] = provenance
     atomic_write_text(path, json.dumps(doc, indent=1, sort_keys=False) + "\n")

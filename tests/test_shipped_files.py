@@ -126,3 +126,56 @@ def test_defaults_write_under_results_not_the_data_folder(tmp_path, monkeypatch,
     capsys.readouterr()
     assert sorted(p.name for p in (tmp_path / "results" / "demos").iterdir()) == ["demos_1ms.json", "demos_1ms.npz"]
     assert sorted(p.name for p in data_path("demos").iterdir()) == before
+
+
+def _defaults_of_writers():
+    """(function, parameter, default) for every output-like parameter with a path default in the library."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import lettersim
+
+    names = ("out", "out_dir", "root", "folder", "path", "cache", "dest")
+    for info in pkgutil.walk_packages(lettersim.__path__, "lettersim."):
+        if info.name.startswith(("lettersim.course", "lettersim.__main__")):
+            continue
+        module = importlib.import_module(info.name)
+        for fname, fn in inspect.getmembers(module, inspect.isfunction):
+            if fn.__module__ != info.name:
+                continue
+            for p in inspect.signature(fn).parameters.values():
+                if p.name in names and isinstance(p.default, str | Path):
+                    yield f"{info.name}.{fname}", p.name, Path(p.default)
+
+
+def test_no_library_default_output_is_in_the_data_folder():
+    found = list(_defaults_of_writers())
+    assert {f for f, _, _ in found} >= {
+        "lettersim.studies.reproduce.reproduce",
+        "lettersim.studies.recipes.check_recipe",
+    }
+    for fn, name, default in found:
+        assert not default.is_absolute() and default.parts[0] == "results", f"{fn}({name}={str(default)!r})"
+
+
+def test_save_identified_writes_only_where_told(tmp_path, monkeypatch):
+    from lettersim.identified import save_identified
+    from lettersim.params import TRUE_MASTER, TRUE_SLAVE
+
+    monkeypatch.setenv("LETTERSIM_DATA", str(tmp_path / "data"))
+    (tmp_path / "data").mkdir()
+    with pytest.raises(TypeError, match="path"):
+        save_identified(TRUE_MASTER, TRUE_SLAVE)  # no default: the shipped file is replaced only when named
+    assert not list((tmp_path / "data").iterdir())
+    assert save_identified(TRUE_MASTER, TRUE_SLAVE, tmp_path / "p.json").is_file()
+
+
+def test_train_seeds_by_default_writes_under_results(tmp_path, monkeypatch):
+    from lettersim.studies import protocol
+
+    written = []
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(protocol, "train_and_save", lambda m, data, path, *a, **k: written.append(Path(path)) or {})
+    protocol.train_seeds(["plt"], [0], progress=False)
+    assert written == [Path("results/models/seeds/plt_seed0.pt")]

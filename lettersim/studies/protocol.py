@@ -58,7 +58,8 @@ FAST_PROTOCOL = {"heights_mm": (*INTERPOLATED_MM, ABOVE_MM), "eval_seeds": 1, "d
 
 
 def seed_checkpoint(model: str, seed: int, folder: str | Path | None = None) -> Path:
-    """Where training seed ``seed`` of ``model`` lives (default: ``data/models/seeds/``)."""
+    """Where training seed ``seed`` of ``model`` lives in ``folder`` (default: the shipped ``data/models/seeds/``,
+    read by ``seed_checkpoints``; ``train_seeds`` writes under ``results/`` unless told)."""
     if model not in MODELS:
         raise ValueError(f"model = {model!r} is not one of {', '.join(MODELS)}")
     check_size("seed", seed, 0, 2**31 - 1)
