@@ -8,6 +8,9 @@ course pins 2.13, so it is usually absent and that check is skipped with the rea
 """
 
 import json
+import os
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -172,25 +175,37 @@ def test_an_interrupted_export_leaves_nothing_and_a_rerun_works(existing, tmp_pa
     assert oct(out.stat().st_mode & 0o777) == "0o755"
 
 
-def _lerobot_dataset_class():
-    modules = ("lerobot.datasets.lerobot_dataset", "lerobot.common.datasets.lerobot_dataset")
-    modules += ("ledataset.datasets.lerobot_dataset",)  # the standalone lerobot-dataset package
-    for module in modules:
-        try:
-            return __import__(module, fromlist=["LeRobotDataset"]).LeRobotDataset
-        except Exception as err:  # absent, or present but broken (it pulls in torchvision, av, datasets)
-            reason = f"{module}: {type(err).__name__}: {err}"
-    return reason
+ROOT = Path(__file__).resolve().parents[1]
+LEROBOT_PYTHON = Path(os.environ.get("LETTERSIM_LEROBOT_PYTHON", ROOT / ".venv-lerobot" / "bin" / "python"))
+MAKE_LEROBOT_ENV = "python3.12 -m venv .venv-lerobot && .venv-lerobot/bin/pip install -r requirements-lerobot.txt"
 
 
-def test_lerobot_reads_it(exported, shipped):
-    cls = _lerobot_dataset_class()
-    if isinstance(cls, str):
-        print(f"LeRobot not importable, skipped: {cls}")
-        pytest.skip(f"LeRobot is not importable here (test-only dependency; it pins torch < 2.11): {cls}")
-    ds = cls("local/lettersim", root=exported)
-    assert len(ds) == sum(len(d) for d in shipped) and ds.num_episodes == len(shipped) and ds.fps == 50
-    item = ds[len(shipped[0]) + 1]  # episode 1, frame 1
-    assert int(item["episode_index"]) == 1 and int(item["frame_index"]) == 1
-    np.testing.assert_allclose(item["action"].numpy()[:3], shipped[1].theta_m[1], atol=1e-6)
-    assert item["task"] == TASK
+def _lerobot_read(root: Path, indices: list[int], tmp_path: Path) -> dict:
+    """LeRobot's view of the dataset at ``root`` (tests/lerobot_read.py, in the LeRobot environment)."""
+    if not LEROBOT_PYTHON.exists():
+        why = f"{LEROBOT_PYTHON} is missing (LeRobot's own environment; make it with: {MAKE_LEROBOT_ENV})"
+        if os.environ.get("CI"):  # .ci/run makes it: there, its absence is a failure
+            pytest.fail(why)
+        pytest.skip(why)
+    env = os.environ | {"HF_HUB_OFFLINE": "1", "HF_HOME": str(tmp_path / "hf")}  # nothing fetched, no cache in ~
+    script = [str(LEROBOT_PYTHON), str(ROOT / "tests" / "lerobot_read.py"), str(root), *map(str, indices)]
+    done = subprocess.run(script, capture_output=True, text=True, env=env, timeout=600)
+    assert done.returncode == 0, f"LeRobot could not read the export:\n{done.stderr[-3000:]}"
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+def test_lerobot_reads_it(exported, shipped, tmp_path):
+    """LeRobot's ``LeRobotDataset`` opens the export: every frame, the episodes, the rate, the values."""
+    first = len(shipped[0])
+    last = sum(len(d) for d in shipped) - 1
+    seen = _lerobot_read(exported, [first + 1, last], tmp_path)
+    assert seen["lerobot"].startswith("0.7.") and seen["len"] == last + 1
+    assert seen["num_episodes"] == len(shipped) and seen["fps"] == 50
+    assert set(LEROBOT_FEATURES) <= set(seen["features"])
+    one, end = seen["frames"]
+    assert (one["episode_index"], one["frame_index"], one["index"]) == (1, 1, first + 1)
+    np.testing.assert_allclose(one["action"][:3], shipped[1].theta_m[1], atol=1e-6)
+    np.testing.assert_allclose(one["observation.state"][:3], shipped[1].theta_s[1], atol=1e-6)
+    assert one["task"] == TASK and one["timestamp"] == pytest.approx(1 / 50)
+    assert (end["episode_index"], end["frame_index"]) == (len(shipped) - 1, len(shipped[-1]) - 1)
+    np.testing.assert_allclose(end["action"][:3], shipped[-1].theta_m[-1], atol=1e-6)
