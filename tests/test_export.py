@@ -9,7 +9,10 @@ course pins 2.13, so it is usually absent and that check is skipped with the rea
 
 import json
 import os
+import signal
 import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -173,6 +176,42 @@ def test_an_interrupted_export_leaves_nothing_and_a_rerun_works(existing, tmp_pa
     assert sorted(p.name for p in tmp_path.iterdir()) == ["lerobot"]
     assert (out / "meta" / "info.json").is_file() and (out / "meta" / "tasks.parquet").is_file()
     assert oct(out.stat().st_mode & 0o777) == "0o755"
+
+
+HOLD = """
+import sys, time
+import lettersim.data.export as export
+from lettersim.data import Dataset
+from lettersim.paths import data_path
+export._tasks_table = lambda pa: time.sleep(600)  # held after the frames and episodes, before the tasks
+export.export_lerobot(Dataset.load(data_path("demos", "demos_20ms")), sys.argv[1])
+"""
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_an_export_killed_half_way_leaves_nothing_once_rerun(sig, tmp_path, capsys):
+    """A real process stopped by a signal: SIGTERM removes its temporary folder at once; after SIGKILL
+    the rerun removes it (a temporary folder of a live process stays), and the rerun is whole."""
+    out = tmp_path / "lerobot"
+    child = subprocess.Popen([sys.executable, "-c", HOLD, str(out)])
+    try:
+        deadline = time.monotonic() + 300
+        while not list(tmp_path.glob(".lerobot.*/meta/episodes/chunk-000/*.parquet")):
+            assert child.poll() is None and time.monotonic() < deadline, "the export never reached its episodes"
+            time.sleep(0.05)
+        child.send_signal(sig)
+        rc = child.wait(timeout=60)
+    finally:
+        child.kill()
+    if sig == signal.SIGTERM:
+        assert rc == 128 + signal.SIGTERM and list(tmp_path.iterdir()) == []
+    else:
+        assert rc == -signal.SIGKILL and [p.name.split(".")[2] for p in tmp_path.iterdir()] == [str(child.pid)]
+    live = tmp_path / f".lerobot.{os.getpid()}.busy.tmp"  # another export, still running
+    live.mkdir()
+    assert main(["export", "--format", "lerobot", "--out", str(out)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, "lerobot"])
+    assert (out / "meta" / "tasks.parquet").is_file()
 
 
 ROOT = Path(__file__).resolve().parents[1]

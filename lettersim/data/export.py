@@ -24,10 +24,15 @@ Needs ``pyarrow`` (``pip install lettersim[export]``); LeRobot itself is not nee
 
 from __future__ import annotations
 
+import glob
 import json
 import os
 import shutil
+import signal
 import tempfile
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -163,7 +168,8 @@ def export_lerobot(dataset: Dataset, out_dir: str | Path) -> Path:
     """Write ``dataset`` to ``out_dir`` in the LeRobot v3.0 layout (see the module docstring); return it.
 
     ``out_dir`` must be empty or absent. Everything is written into a temporary folder beside it,
-    renamed onto ``out_dir`` when complete: an interrupted export leaves nothing, and a rerun works.
+    renamed onto ``out_dir`` when complete: an export stopped by Ctrl-C or SIGTERM leaves nothing, one
+    killed outright leaves its temporary folder, which the next export to ``out_dir`` removes.
     Raises ``ValueError`` when 1 / period_s is not a whole number of frames per second (LeRobot
     stores fps as an integer).
     """
@@ -176,17 +182,57 @@ def export_lerobot(dataset: Dataset, out_dir: str | Path) -> Path:
         raise ValueError(f"period_s = {dataset.period_s} s is not 1/fps for a whole fps; resample the dataset first")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
+        _remove_stale(out)
+        tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.{os.getpid()}.", suffix=".tmp"))
     except OSError as err:
         raise NotWritableError(err.errno, err.strerror or str(err), str(out)) from err
     try:
-        _write_lerobot(pa, pq, dataset, fps, tmp)
-        tmp.chmod(0o755)  # mkdtemp makes it private; the export is for reading
-        os.replace(tmp, out)  # onto an empty folder too: the export appears whole or not at all
+        with _terminate_as_exit():
+            _write_lerobot(pa, pq, dataset, fps, tmp)
+            tmp.chmod(0o755)  # mkdtemp makes it private; the export is for reading
+            os.replace(tmp, out)  # onto an empty folder too: the export appears whole or not at all
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out
+
+
+def _remove_stale(out: Path) -> None:
+    """Remove the temporary folders beside ``out`` left by exports whose process is gone (SIGKILL,
+    power loss): each is named ``.<out>.<pid>.<random>.tmp``; one of a live process stays."""
+    for tmp in out.parent.glob(f".{glob.escape(out.name)}.*.tmp"):
+        pid = tmp.name[len(out.name) + 2 :].split(".")[0]
+        if tmp.is_dir() and pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs on this machine."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+@contextmanager
+def _terminate_as_exit() -> Iterator[None]:
+    """Inside it SIGTERM raises ``SystemExit(143)``, so the temporary folder is removed as on Ctrl-C
+    (main thread only: elsewhere signals cannot be handled)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, frame):
+        raise SystemExit(128 + signal.SIGTERM)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _write_lerobot(pa, pq, dataset: Dataset, fps: int, out: Path) -> None:
