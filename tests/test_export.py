@@ -8,6 +8,12 @@ course pins 2.13, so it is usually absent and that check is skipped with the rea
 """
 
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -172,25 +178,73 @@ def test_an_interrupted_export_leaves_nothing_and_a_rerun_works(existing, tmp_pa
     assert oct(out.stat().st_mode & 0o777) == "0o755"
 
 
-def _lerobot_dataset_class():
-    modules = ("lerobot.datasets.lerobot_dataset", "lerobot.common.datasets.lerobot_dataset")
-    modules += ("ledataset.datasets.lerobot_dataset",)  # the standalone lerobot-dataset package
-    for module in modules:
-        try:
-            return __import__(module, fromlist=["LeRobotDataset"]).LeRobotDataset
-        except Exception as err:  # absent, or present but broken (it pulls in torchvision, av, datasets)
-            reason = f"{module}: {type(err).__name__}: {err}"
-    return reason
+HOLD = """
+import sys, time
+import lettersim.data.export as export
+from lettersim.data import Dataset
+from lettersim.paths import data_path
+export._tasks_table = lambda pa: time.sleep(600)  # held after the frames and episodes, before the tasks
+export.export_lerobot(Dataset.load(data_path("demos", "demos_20ms")), sys.argv[1])
+"""
 
 
-def test_lerobot_reads_it(exported, shipped):
-    cls = _lerobot_dataset_class()
-    if isinstance(cls, str):
-        print(f"LeRobot not importable, skipped: {cls}")
-        pytest.skip(f"LeRobot is not importable here (test-only dependency; it pins torch < 2.11): {cls}")
-    ds = cls("local/lettersim", root=exported)
-    assert len(ds) == sum(len(d) for d in shipped) and ds.num_episodes == len(shipped) and ds.fps == 50
-    item = ds[len(shipped[0]) + 1]  # episode 1, frame 1
-    assert int(item["episode_index"]) == 1 and int(item["frame_index"]) == 1
-    np.testing.assert_allclose(item["action"].numpy()[:3], shipped[1].theta_m[1], atol=1e-6)
-    assert item["task"] == TASK
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_an_export_killed_half_way_leaves_nothing_once_rerun(sig, tmp_path, capsys):
+    """A real process stopped by a signal: SIGTERM removes its temporary folder at once; after SIGKILL
+    the rerun removes it (a temporary folder of a live process stays), and the rerun is whole."""
+    out = tmp_path / "lerobot"
+    child = subprocess.Popen([sys.executable, "-c", HOLD, str(out)])
+    try:
+        deadline = time.monotonic() + 300
+        while not list(tmp_path.glob(".lerobot.*/meta/episodes/chunk-000/*.parquet")):
+            assert child.poll() is None and time.monotonic() < deadline, "the export never reached its episodes"
+            time.sleep(0.05)
+        child.send_signal(sig)
+        rc = child.wait(timeout=60)
+    finally:
+        child.kill()
+    if sig == signal.SIGTERM:
+        assert rc == 128 + signal.SIGTERM and list(tmp_path.iterdir()) == []
+    else:
+        assert rc == -signal.SIGKILL and [p.name.split(".")[2] for p in tmp_path.iterdir()] == [str(child.pid)]
+    live = tmp_path / f".lerobot.{os.getpid()}.busy.tmp"  # another export, still running
+    live.mkdir()
+    assert main(["export", "--format", "lerobot", "--out", str(out)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, "lerobot"])
+    assert (out / "meta" / "tasks.parquet").is_file()
+
+
+ROOT = Path(__file__).resolve().parents[1]
+LEROBOT_PYTHON = Path(os.environ.get("LETTERSIM_LEROBOT_PYTHON", ROOT / ".venv-lerobot" / "bin" / "python"))
+MAKE_LEROBOT_ENV = "python3.12 -m venv .venv-lerobot && .venv-lerobot/bin/pip install -r requirements-lerobot.txt"
+
+
+def _lerobot_read(root: Path, indices: list[int], tmp_path: Path) -> dict:
+    """LeRobot's view of the dataset at ``root`` (tests/lerobot_read.py, in the LeRobot environment)."""
+    if not LEROBOT_PYTHON.exists():
+        why = f"{LEROBOT_PYTHON} is missing (LeRobot's own environment; make it with: {MAKE_LEROBOT_ENV})"
+        if os.environ.get("CI"):  # .ci/run makes it: there, its absence is a failure
+            pytest.fail(why)
+        pytest.skip(why)
+    env = os.environ | {"HF_HUB_OFFLINE": "1", "HF_HOME": str(tmp_path / "hf")}  # nothing fetched, no cache in ~
+    script = [str(LEROBOT_PYTHON), str(ROOT / "tests" / "lerobot_read.py"), str(root), *map(str, indices)]
+    done = subprocess.run(script, capture_output=True, text=True, env=env, timeout=600)
+    assert done.returncode == 0, f"LeRobot could not read the export:\n{done.stderr[-3000:]}"
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+def test_lerobot_reads_it(exported, shipped, tmp_path):
+    """LeRobot's ``LeRobotDataset`` opens the export: every frame, the episodes, the rate, the values."""
+    first = len(shipped[0])
+    last = sum(len(d) for d in shipped) - 1
+    seen = _lerobot_read(exported, [first + 1, last], tmp_path)
+    assert seen["lerobot"].startswith("0.7.") and seen["len"] == last + 1
+    assert seen["num_episodes"] == len(shipped) and seen["fps"] == 50
+    assert set(LEROBOT_FEATURES) <= set(seen["features"])
+    one, end = seen["frames"]
+    assert (one["episode_index"], one["frame_index"], one["index"]) == (1, 1, first + 1)
+    np.testing.assert_allclose(one["action"][:3], shipped[1].theta_m[1], atol=1e-6)
+    np.testing.assert_allclose(one["observation.state"][:3], shipped[1].theta_s[1], atol=1e-6)
+    assert one["task"] == TASK and one["timestamp"] == pytest.approx(1 / 50)
+    assert (end["episode_index"], end["frame_index"]) == (len(shipped) - 1, len(shipped[-1]) - 1)
+    np.testing.assert_allclose(end["action"][:3], shipped[-1].theta_m[-1], atol=1e-6)
