@@ -83,3 +83,14 @@ def test_the_claims_table_names_who_stood_where():
     text = claims_table(asked)
     assert text.startswith("Models: CONV-T for CONV, MD-T for MD, PLT-T for PLT.")
     assert "| C3: PLT writes | PLT 25 mm 90% | **partly** (r) |" in text
+
+
+def test_an_ensemble_s_key_keeps_its_count_in_the_table(tmp_path):
+    from lettersim.studies.every_seed import model_label
+
+    assert (model_label("plt-t"), model_label("plt-t x3"), model_label("md")) == ("PLT-T", "PLT-T x3", "MD")
+    path = _protocol(tmp_path, {10: [15] * 5, 40: [15] * 5, 70: [15] * 5})
+    data = json.loads(path.read_text())
+    data["models"] = {"plt-t x3": data["models"]["plt"]}
+    path.write_text(json.dumps(data))
+    assert "| e | PLT-T x3 | 100% [" in goal_table(goal_rows(path, "e"))

@@ -24,6 +24,7 @@ __all__ = [
     "goal_rows",
     "claims_table",
     "goal_table",
+    "model_label",
     "page_tables",
     "rate_text",
     "update_page",
@@ -48,10 +49,16 @@ def goal_rows(path: str | Path, candidate: str) -> list[dict]:
             trained.rate >= GOAL["trained"]
             and trained.lo >= GOAL["trained_lo"]
             and min(seeds) >= GOAL["every_seed"]
-            and all(at[h].rate >= GOAL["between"] for h in BETWEEN_MM)
+            and all(h in at and at[h].rate >= GOAL["between"] for h in BETWEEN_MM)
         )
         out.append({"candidate": candidate, "model": model, "trained": trained, "seeds": seeds, "at": at, "met": met})
     return out
+
+
+def model_label(key: str) -> str:
+    """A protocol file's model key as the tables name it: ``plt-t`` -> PLT-T, ``plt-t x3`` -> PLT-T x3."""
+    name, _, rest = key.partition(" ")
+    return name.upper() + (f" {rest}" if rest else "")
 
 
 def rate_text(r) -> str:
@@ -70,7 +77,7 @@ def goal_table(rows: list[dict]) -> str:
         seeds = " / ".join(f"{s:.0%}" for s in r["seeds"])
         met = "**met**" if r["met"] else "not met"
         lines.append(
-            f"| {r['candidate']} | {r['model'].upper()} | {rate_text(r['trained'])} | {seeds} | "
+            f"| {r['candidate']} | {model_label(r['model'])} | {rate_text(r['trained'])} | {seeds} | "
             + " | ".join(cells)
             + f" | {met} |"
         )
@@ -102,6 +109,10 @@ PROTOCOL_FILES = (
     ("shipped (the paper's nine inputs)", ("results", "claims.json")),
     ("clock (tenth input: the time in the letter)", ("results", "every_seed", "clock_protocol.json")),
     ("DART (pushes on the slave while collecting)", ("results", "every_seed", "dart_protocol.json")),
+    (
+        "ensemble (the mean of three clock trainings; a unit is one ensemble)",
+        ("results", "every_seed", "ensemble_protocol.json"),
+    ),
 )
 CLAIMS_FILE = ("results", "every_seed", "clock_claims.json")
 CHECK_FOLDERS = (("results", "recipes"), ("results", "every_seed", "checks"))
