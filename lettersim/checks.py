@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-__all__ = ["check_cutoff", "check_range", "check_size", "period_steps"]
+__all__ = ["check_cutoff", "check_range", "check_size", "from_preset", "period_steps"]
 
 
 def check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:
@@ -19,6 +19,16 @@ def check_size(name: str, value: int, lo: int, hi: int) -> None:
     """Raise ``ValueError`` unless ``value`` is an int in [lo, hi]."""
     if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
         raise ValueError(f"{name} = {value!r} is out of range; allowed: whole numbers in [{lo}, {hi}]")
+
+
+def from_preset(name: str, value, config_type: type, presets: dict):
+    """``value`` itself if it is a ``config_type``, else the preset of that name in ``presets``;
+    ``ValueError`` naming the allowed presets otherwise."""
+    if isinstance(value, config_type):
+        return value
+    if value not in presets:
+        raise ValueError(f"{name} = {value!r}; allowed: a {config_type.__name__} or one of {sorted(presets)}")
+    return presets[value]
 
 
 def check_cutoff(name: str, cutoff_rad_s: float, period_s: float) -> None:

@@ -11,7 +11,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from lettersim.checks import check_range
+from lettersim.checks import check_range, from_preset
 
 __all__ = [
     "ArmParams",
@@ -253,8 +253,4 @@ DEVICE_PRESETS = {"ideal": DeviceConfig(), "touch": TOUCH_DEVICE}
 
 def as_device(device: DeviceConfig | str) -> DeviceConfig:
     """A ``DeviceConfig`` as given, or the preset of that name (one of ``DEVICE_PRESETS``)."""
-    if isinstance(device, DeviceConfig):
-        return device
-    if device not in DEVICE_PRESETS:
-        raise ValueError(f"device = {device!r}; allowed: a DeviceConfig or one of {sorted(DEVICE_PRESETS)}")
-    return DEVICE_PRESETS[device]
+    return from_preset("device", device, DeviceConfig, DEVICE_PRESETS)

@@ -20,6 +20,10 @@ def test_checkers_accept_and_reject():
     assert checks.period_steps("p", 0.4, 0.02) == 20
     with pytest.raises(ValueError, match="whole multiple of the 0.02 s model period"):
         checks.period_steps("p", 0.03, 0.02)
+    presets = {"a": 1.5, "b": 2.5}
+    assert checks.from_preset("x", 3.5, float, presets) == 3.5 and checks.from_preset("x", "b", float, presets) == 2.5
+    with pytest.raises(ValueError, match=r"x = 'c'; allowed: a float or one of \['a', 'b'\]"):
+        checks.from_preset("x", "c", float, presets)
 
 
 def test_old_homes_reexport_the_same_functions():

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lettersim.checks import check_range
+from lettersim.checks import check_range, from_preset
 from lettersim.operator.letters import DESCEND, HOLD, LETTER_A, LIFT, MOVE, WRITE, Letter
 
 __all__ = ["CONTACT_BY", "HUMAN_PRESETS", "HumanConfig", "Operator", "TrialVariation", "human_config"]
@@ -129,11 +129,7 @@ HUMAN_PRESETS: dict[str, HumanConfig] = {
 
 def human_config(operator: str | HumanConfig) -> HumanConfig:
     """A ``HumanConfig`` from a preset's name (``HUMAN_PRESETS``) or the config itself."""
-    if isinstance(operator, HumanConfig):
-        return operator
-    if operator not in HUMAN_PRESETS:
-        raise ValueError(f"operator = {operator!r}; allowed: a HumanConfig or one of {sorted(HUMAN_PRESETS)}")
-    return HUMAN_PRESETS[operator]
+    return from_preset("operator", operator, HumanConfig, HUMAN_PRESETS)
 
 
 @dataclass(frozen=True)
