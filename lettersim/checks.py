@@ -1,4 +1,5 @@
-"""Argument checkers shared by every layer: each raises ``ValueError`` naming the allowed range."""
+"""Argument checkers shared by every layer: each raises ``ValueError`` naming the allowed range; and
+``Diverged``, the error of a run that left its plausible range."""
 
 from __future__ import annotations
 
@@ -6,7 +7,15 @@ import math
 
 import numpy as np
 
-__all__ = ["check_cutoff", "check_range", "check_size", "from_preset", "period_steps"]
+__all__ = ["Diverged", "check_cutoff", "check_range", "check_size", "from_preset", "period_steps"]
+
+
+class Diverged(RuntimeError):
+    """A batched run left its plausible range; ``world`` and ``t_s`` name where and when (None: unknown)."""
+
+    def __init__(self, message: str, world: int | None = None, t_s: float | None = None) -> None:
+        super().__init__(message)
+        self.world, self.t_s = world, t_s
 
 
 def check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:

@@ -31,3 +31,18 @@ def test_old_homes_reexport_the_same_functions():
     assert filters.check_cutoff is checks.check_cutoff
     assert net.check_size is checks.check_size
     assert multirate.period_steps is checks.period_steps
+
+
+def test_the_two_divergences_name_where_and_when_and_stay_apart():
+    from lettersim.control import ControlDiverged
+    from lettersim.sim import SimulationDiverged
+
+    for kind in (ControlDiverged, SimulationDiverged):
+        err = kind("left the range", world=2, t_s=0.5)
+        assert isinstance(err, checks.Diverged) and (err.world, err.t_s, str(err)) == (
+            2,
+            0.5,
+            "left the range",
+        )
+        assert kind("no place").world is None and kind("no place").t_s is None
+    assert not issubclass(ControlDiverged, SimulationDiverged) and not issubclass(SimulationDiverged, ControlDiverged)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lettersim.checks import check_cutoff
+from lettersim.checks import Diverged, check_cutoff
 from lettersim.control.filters import PseudoDerivative
 from lettersim.control.observers import (
     DisturbanceObserver,
@@ -40,12 +40,8 @@ __all__ = [
 MAX_DTHETA_RAD_S = 6.0  # writing stays below 1 rad/s, a quick flick below 5: beyond, the loop is unstable
 
 
-class ControlDiverged(RuntimeError):
+class ControlDiverged(Diverged):
     """The estimated joint speed left the plausible range: the loop is unstable (in ``world``, at ``t_s``)."""
-
-    def __init__(self, message: str, world: int | None = None, t_s: float | None = None) -> None:
-        super().__init__(message)
-        self.world, self.t_s = world, t_s
 
 
 @dataclass(frozen=True)

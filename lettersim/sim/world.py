@@ -16,7 +16,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from lettersim.checks import check_range
+from lettersim.checks import Diverged, check_range
 from lettersim.params import (
     INK_THRESHOLD_N,
     TRUE_MASTER,
@@ -44,12 +44,8 @@ _NOISE_BLOCK = 1000  # encoder-noise samples drawn per world at a time
 _LOG_CHUNK = 4096  # steps of (force, pen position) kept per allocation
 
 
-class SimulationDiverged(RuntimeError):
+class SimulationDiverged(Diverged):
     """The state became non-finite or implausibly fast; names the world and the time (``world``, ``t_s``)."""
-
-    def __init__(self, message: str, world: int | None = None, t_s: float | None = None) -> None:
-        super().__init__(message)
-        self.world, self.t_s = world, t_s
 
 
 @dataclass(frozen=True)
