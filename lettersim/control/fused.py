@@ -67,6 +67,17 @@ def _first_order(p, k: int, u: float, u_prev: float, y_prev: float) -> float:
     return p[k] * u + p[k + 1] * u_prev - p[k + 2] * y_prev
 
 
+def _observer(s, p, i: int, j: int, dth: float, jg: int, f: int, u_col: int, y_col: int) -> float:
+    """DisturbanceObserver.step (DOB or RFOB) on joint j of world i: low-passed (tau_cmd + Jg dth) less Jg dth,
+    in NumPy's order; ``jg`` and ``f`` index its gains and filter in ``p``, its filter's last input and
+    output are kept in the state's columns ``u_col`` and ``y_col``."""
+    jgd = p[jg + j] * dth
+    u = s[i, TAU_CMD + j] + jgd
+    y = _first_order(p, f, u, s[i, u_col + j], s[i, y_col + j])
+    s[i, u_col + j], s[i, y_col + j] = u, y
+    return y - jgd
+
+
 def _kernel(qpos, qvel, ctrl, sensor, noise, nk, chunk, kc, s, p, qs, flags):
     """One 1 ms step on (N, ...) arrays in place; returns 0, or what diverged (nothing after it is done)."""
     n = s.shape[0]
@@ -108,18 +119,10 @@ def _sense(s, p) -> bool:
             th = s[i, TH + j]
             dth = _first_order(p, P_PD, th, s[i, PD_U + j], s[i, PD_Y + j])
             s[i, PD_U + j], s[i, PD_Y + j], s[i, DTH + j] = th, dth, dth
-            jgd = p[P_JG_DOB + j] * dth
-            u = s[i, TAU_CMD + j] + jgd
-            y = _first_order(p, P_DOB, u, s[i, DOB_U + j], s[i, DOB_Y + j])
-            s[i, DOB_U + j], s[i, DOB_Y + j] = u, y
-            dis = y - jgd
+            dis = _observer(s, p, i, j, dth, P_JG_DOB, P_DOB, DOB_U, DOB_Y)
             s[i, TAU_DIS + j] = dis
             if p[P_SHARED] == 0.0:
-                jgd = p[P_JG_RF + j] * dth
-                u = s[i, TAU_CMD + j] + jgd
-                y = _first_order(p, P_RF, u, s[i, RF_U + j], s[i, RF_Y + j])
-                s[i, RF_U + j], s[i, RF_Y + j] = u, y
-                dis = y - jgd
+                dis = _observer(s, p, i, j, dth, P_JG_RF, P_RF, RF_U, RF_Y)
             s[i, TAU_RES + j] = dis
             if not abs(dth) <= p[P_MAX_DTHETA]:  # NaN fails too
                 too_fast = True
@@ -161,7 +164,7 @@ if numba is not None:
         _jit(_trig)
     except RuntimeError:  # no writable cache folder: compile in every process
         _jit = numba.njit(cache=False, fastmath=False, error_model="numpy")
-    _min, _max, _first_order = _jit(_min), _jit(_max), _jit(_first_order)
+    _min, _max, _first_order, _observer = _jit(_min), _jit(_max), _jit(_first_order), _jit(_observer)
     _sense, _act, _kernel, _trig = _jit(_sense), _jit(_act), _jit(_kernel), _jit(_trig)
 
 
