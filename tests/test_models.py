@@ -416,6 +416,25 @@ def test_clock_models_take_the_time_since_the_letter_began(small, name):
     assert np.abs(later.cell_step(x[:2, 0]) - out[:, 0]).max() > 1e-4
 
 
+def test_the_step_clock_is_the_sequence_clock_one_row_at_a_time():
+    from lettersim.models import MDConfig, MultiRateConfig, with_clock
+    from lettersim.models.net import StepClock, check_step_input
+
+    x = np.random.default_rng(0).normal(size=(3, 40, 9))
+    for config in (MultiRateConfig(clock=True, letter_s=1.5), MDConfig(clock=True, letter_s=1.5)):
+        whole, clock = with_clock(x, config.model_period_s, config.letter_s), StepClock(config)
+        rows = np.stack([clock.append(x[:, k], k) for k in range(x.shape[1])], axis=1)
+        assert rows.shape == (3, 40, 10) and np.array_equal(rows[..., :9], x)
+        np.testing.assert_allclose(rows[..., 9], whole[..., 9], rtol=1e-14, atol=0)
+        assert rows[0, 30, 9] == pytest.approx(30 * 0.02 / 1.5)
+    first = x[:, 0]
+    assert StepClock(MultiRateConfig()).append(first, 7) is first  # no clock: the input as it is
+    with pytest.raises(ValueError, match="call reset"):
+        check_step_input(x[:, 0], 0)
+    with pytest.raises(ValueError, match=r"shape \(3, 8\); expected \(3, 9\) after reset\(3\)"):
+        check_step_input(x[:, 0, :8], 3)
+
+
 def test_clock_model_checkpoint_round_trip(small, tmp_path):
     from lettersim.models import load_checkpoint, save_checkpoint
 

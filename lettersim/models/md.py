@@ -38,13 +38,14 @@ from lettersim.checks import check_cutoff, check_size, period_steps
 from lettersim.control.filters import LowPass
 from lettersim.data.preprocess import MinMax, band_split
 from lettersim.data.windows import gather
-from lettersim.models.multirate import check_step_input
 from lettersim.models.net import (
     N_FEATURES,
     CellNet,
     LSTMNet,
     SeqModel,
+    StepClock,
     check_net_config,
+    check_step_input,
     to_float32,
     to_tensor,
     with_clock,
@@ -245,7 +246,7 @@ class MDStepper:
         self.norm = model.require_normaliser()
         self.cfg = model.config
         self.high, self.low = CellNet(model.rnn_high), CellNet(model.rnn_low)
-        self.clock_step = self.cfg.model_period_s / self.cfg.letter_s if self.cfg.clock else None
+        self.clock = StepClock(self.cfg)
         self.n = 0
         self.k = 0
 
@@ -276,9 +277,7 @@ class MDStepper:
 
     def _input(self, xn: np.ndarray) -> np.ndarray:
         """A normalised (n, 9) sample as the RNN's float32 input, with the clock of step k if any."""
-        if self.clock_step is not None:
-            xn = np.concatenate([xn, np.full((self.n, 1), self.k * self.clock_step)], axis=1)
-        return to_float32(xn)
+        return to_float32(self.clock.append(xn, self.k))
 
     def step(self, theta_s: np.ndarray, dtheta_s: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
         return self.cell_step(np.concatenate([theta_s, dtheta_s, tau_s], axis=1))

@@ -35,8 +35,10 @@ from lettersim.models.net import (
     CellNet,
     LSTMNet,
     SeqModel,
+    StepClock,
     check_net_config,
     check_size,
+    check_step_input,
     to_float32,
     to_tensor,
     with_clock,
@@ -169,7 +171,7 @@ class MultiRateStepper:
         norm = model.require_normaliser()
         self.x_mm, self.y_mm = norm["x"], norm["y"]
         self.periods = model.config.periods_steps
-        self.clock_step = model.config.model_period_s / model.config.letter_s if model.config.clock else None
+        self.clock = StepClock(model.config)
         self.net = CellNet(model.net)
         self.n = 0
         self.k = 0
@@ -186,22 +188,9 @@ class MultiRateStepper:
         for cols, p in zip(GROUPS.values(), self.periods, strict=True):
             if self.k % p == 0:
                 self.held[:, cols] = x[:, cols]
-        xn = self.x_mm(self.held)
-        if self.clock_step is not None:
-            xn = np.concatenate([xn, np.full((self.n, 1), self.k * self.clock_step)], axis=1)
-        y = self.net.step(to_float32(xn))
+        y = self.net.step(to_float32(self.clock.append(self.x_mm(self.held), self.k)))
         self.k += 1
         return self.y_mm.inverse(y)
 
     def step(self, theta_s: np.ndarray, dtheta_s: np.ndarray, tau_s: np.ndarray) -> np.ndarray:
         return self.cell_step(np.concatenate([theta_s, dtheta_s, tau_s], axis=1))
-
-
-def check_step_input(x, n: int) -> np.ndarray:
-    """One closed-loop step's input as floats, shape (n, 9); ``ValueError`` before reset or on a wrong shape."""
-    if n == 0:
-        raise ValueError("call reset(n) before the first step")
-    x = np.asarray(x, dtype=float)
-    if x.shape != (n, N_FEATURES):
-        raise ValueError(f"step input has shape {x.shape}; expected ({n}, {N_FEATURES}) after reset({n})")
-    return x

@@ -23,8 +23,10 @@ __all__ = [
     "LSTMNet",
     "N_FEATURES",
     "SeqModel",
+    "StepClock",
     "check_net_config",
     "check_size",
+    "check_step_input",
     "slave_master_arrays",
     "with_clock",
 ]
@@ -67,6 +69,31 @@ def with_clock(x: np.ndarray, step_s: float, letter_s: float, k0: int = 0) -> np
     x = np.asarray(x)
     t = (k0 + np.arange(x.shape[1])) * step_s / letter_s
     return np.concatenate([x, np.broadcast_to(t[None, :, None], (*x.shape[:2], 1)).astype(x.dtype)], axis=-1)
+
+
+def check_step_input(x, n: int) -> np.ndarray:
+    """One closed-loop step's input as floats, shape (n, 9); ``ValueError`` before reset or on a wrong shape."""
+    if n == 0:
+        raise ValueError("call reset(n) before the first step")
+    x = np.asarray(x, dtype=float)
+    if x.shape != (n, N_FEATURES):
+        raise ValueError(f"step input has shape {x.shape}; expected ({n}, {N_FEATURES}) after reset({n})")
+    return x
+
+
+class StepClock:
+    """``with_clock``'s column one model step at a time, for a stepper: at step k (from the letter's
+    start) the time k * model_period_s / letter_s; a config without the clock adds nothing."""
+
+    def __init__(self, config) -> None:
+        """``config``: a model's config with ``clock``, ``model_period_s`` [s] and ``letter_s`` [s]."""
+        self.step = config.model_period_s / config.letter_s if config.clock else None
+
+    def append(self, xn: np.ndarray, k: int) -> np.ndarray:
+        """xn (n, F) with the clock of step ``k`` as one more column (n, F + 1); xn itself without the clock."""
+        if self.step is None:
+            return xn
+        return np.concatenate([xn, np.full((len(xn), 1), k * self.step)], axis=1)
 
 
 class LSTMNet(nn.Module):
