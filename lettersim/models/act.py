@@ -41,7 +41,7 @@ from lettersim.checks import check_range, check_size
 from lettersim.data.preprocess import MinMax
 from lettersim.data.windows import gather
 from lettersim.models.act_numpy import TransformerNumpy
-from lettersim.models.net import N_FEATURES, SeqModel, to_tensor, with_seed
+from lettersim.models.net import N_FEATURES, SeqModel, check_step_input, to_tensor, with_seed
 from lettersim.params import LETTER_S, MODEL_PERIOD_S
 
 __all__ = ["ACTConfig", "ACTModel", "ACTStepper", "ensemble_weights", "temporal_ensemble"]
@@ -302,11 +302,7 @@ class ACTStepper:
 
     def cell_step(self, x: np.ndarray) -> np.ndarray:
         """x (n, 9) raw slave -> (n, 9) raw master 20 ms ahead."""
-        if self.n == 0:
-            raise ValueError("call reset(n) before the first step")
-        x = np.asarray(x, dtype=float)
-        if x.shape != (self.n, N_FEATURES):
-            raise ValueError(f"step input has shape {x.shape}; expected ({self.n}, {N_FEATURES}) after reset({self.n})")
+        x = check_step_input(x, self.n)
         xn = self.x_mm(x).astype(np.float32)
         if self.t == 0:
             self.hist[:] = xn[:, None]

@@ -36,7 +36,16 @@ from torch import nn
 from lettersim.checks import check_range, check_size
 from lettersim.data.preprocess import MinMax
 from lettersim.data.windows import gather
-from lettersim.models.net import GROUPS, N_FEATURES, CellNet, SeqModel, to_float32, to_tensor, with_seed
+from lettersim.models.net import (
+    GROUPS,
+    N_FEATURES,
+    CellNet,
+    SeqModel,
+    check_step_input,
+    to_float32,
+    to_tensor,
+    with_seed,
+)
 from lettersim.params import MODEL_PERIOD_S
 
 __all__ = ["ARConfig", "ARModel", "ARNet", "ARStepper", "copy_slave"]
@@ -175,11 +184,7 @@ class ARStepper:
         self.net.reset(n)
 
     def cell_step(self, x: np.ndarray) -> np.ndarray:
-        if self.n == 0:
-            raise ValueError("call reset(n) before the first step")
-        x = np.asarray(x, dtype=float)
-        if x.shape != (self.n, N_FEATURES):
-            raise ValueError(f"step input has shape {x.shape}; expected ({self.n}, {N_FEATURES}) after reset({self.n})")
+        x = check_step_input(x, self.n)
         if self.fb is None:
             self.fb = to_float32(self.y_mm(copy_slave(x)))
         out = self.net.step(np.concatenate([to_float32(self.x_mm(x)), self.fb], axis=1))
