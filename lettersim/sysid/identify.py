@@ -164,6 +164,18 @@ def _check_window(rec: Recording, a: int, b: int, what: str, change: str) -> Non
         )
 
 
+def _windows(recs: Sequence[Recording], arm: str, saturated: str, what: str, short: str):
+    """(rec, theta, tau, a, b) for every analysis window [a, b) of every recording, in order, each checked
+    first: a recording that saturated the motors is refused saying ``saturated``, a window shorter than
+    MIN_WINDOW_S saying ``what`` and ``short`` (``_check_window``)."""
+    for rec in recs:
+        check_saturation(rec, arm, saturated)
+        theta, tau = rec.arm(arm)
+        for a, b in rec.windows:
+            _check_window(rec, a, b, what, short)
+            yield rec, theta, tau, a, b
+
+
 def identify_gravity(recs: Sequence[Recording], arm: str) -> tuple[tuple[float, float, float], list[Fit]]:
     """gc1, gc2, gc3 [N m] from the hold windows of the gravity recordings (eqs. 6-7).
 
@@ -172,19 +184,16 @@ def identify_gravity(recs: Sequence[Recording], arm: str) -> tuple[tuple[float, 
     """
     hint = "use GravityExperiment with more, more widely spread poses"
     rows_theta, rows_tau = [], []
-    for rec in recs:
-        check_saturation(rec, arm, "lower the poses' demands or raise the motors' limits")
-        theta, tau = rec.arm(arm)
-        for a, b in rec.windows:
-            _check_window(rec, a, b, "gravity: hold", "lengthen hold_s - settle_s (GravityExperiment)")
-            drift = float(np.abs(theta[b - 1] - theta[a]).max())
-            if drift > 5e-3:
-                raise ValueError(
-                    f"gravity: the arm is still moving in a hold window of '{rec.name}' (it drifts {drift:.4f} rad); "
-                    "lengthen settle_s so that the arm comes to rest (GravityExperiment)"
-                )
-            rows_theta.append(theta[a:b].mean(axis=0))
-            rows_tau.append(tau[a:b].mean(axis=0))
+    saturated, short = "lower the poses' demands or raise the motors' limits", "lengthen hold_s - settle_s"
+    for rec, theta, tau, a, b in _windows(recs, arm, saturated, "gravity: hold", f"{short} (GravityExperiment)"):
+        drift = float(np.abs(theta[b - 1] - theta[a]).max())
+        if drift > 5e-3:
+            raise ValueError(
+                f"gravity: the arm is still moving in a hold window of '{rec.name}' (it drifts {drift:.4f} rad); "
+                "lengthen settle_s so that the arm comes to rest (GravityExperiment)"
+            )
+        rows_theta.append(theta[a:b].mean(axis=0))
+        rows_tau.append(tau[a:b].mean(axis=0))
     if len(rows_theta) < 3:
         raise ValueError(f"gravity: {len(rows_theta)} poses for 3 coefficients; need at least 3 ({hint})")
     th, tq = np.array(rows_theta), np.array(rows_tau)
@@ -214,15 +223,12 @@ def identify_friction(recs: Sequence[Recording], arm: str) -> tuple[float, Fit]:
     """
     hint = "use FrictionExperiment with longer runs or more speeds"
     speeds, torques = [], []
-    for rec in recs:
-        check_saturation(rec, arm, "lower the speeds (FrictionExperiment)")
-        theta, tau = rec.arm(arm)
-        for a, b in rec.windows:
-            _check_window(rec, a, b, "friction: cruise", "lengthen travel_rad or lower the speed (FrictionExperiment)")
-            t = np.arange(b - a) * rec.period_s
-            slope = np.polyfit(t, theta[a:b, 0], 1)[0]
-            speeds.append(slope)
-            torques.append(tau[a:b, 0].mean())
+    saturated, short = "lower the speeds (FrictionExperiment)", "lengthen travel_rad or lower the speed"
+    for rec, theta, tau, a, b in _windows(recs, arm, saturated, "friction: cruise", f"{short} (FrictionExperiment)"):
+        t = np.arange(b - a) * rec.period_s
+        slope = np.polyfit(t, theta[a:b, 0], 1)[0]
+        speeds.append(slope)
+        torques.append(tau[a:b, 0].mean())
     w, tq = np.array(speeds), np.array(torques)
     if len(w) < 2 or np.abs(w).max() < 0.05:
         raise ValueError(
