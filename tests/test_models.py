@@ -418,7 +418,8 @@ def test_clock_models_take_the_time_since_the_letter_began(small, name):
 
 def test_the_step_clock_is_the_sequence_clock_one_row_at_a_time():
     from lettersim.models import MDConfig, MultiRateConfig, with_clock
-    from lettersim.models.net import StepClock, check_step_input
+    from lettersim.models.clock import StepClock
+    from lettersim.models.net import check_step_input
 
     x = np.random.default_rng(0).normal(size=(3, 40, 9))
     for config in (MultiRateConfig(clock=True, letter_s=1.5), MDConfig(clock=True, letter_s=1.5)):

@@ -38,17 +38,16 @@ from lettersim.checks import check_cutoff, check_size, period_steps
 from lettersim.control.filters import LowPass
 from lettersim.data.preprocess import MinMax, band_split
 from lettersim.data.windows import gather
+from lettersim.models.clock import StepClock, with_clock
 from lettersim.models.net import (
     N_FEATURES,
     CellNet,
     LSTMNet,
     SeqModel,
-    StepClock,
     check_net_config,
     check_step_input,
     to_float32,
     to_tensor,
-    with_clock,
     with_seed,
 )
 from lettersim.params import LETTER_S, LONG_PERIOD_S, MODEL_PERIOD_S

@@ -29,19 +29,18 @@ import torch.nn.functional as F
 from lettersim.checks import period_steps
 from lettersim.data.preprocess import MinMax
 from lettersim.data.windows import gather, hold_index
+from lettersim.models.clock import StepClock, with_clock
 from lettersim.models.net import (
     GROUPS,
     N_FEATURES,
     CellNet,
     LSTMNet,
     SeqModel,
-    StepClock,
     check_net_config,
     check_size,
     check_step_input,
     to_float32,
     to_tensor,
-    with_clock,
     with_seed,
 )
 from lettersim.params import LETTER_S, LONG_PERIOD_S, MODEL_PERIOD_S
