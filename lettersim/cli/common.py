@@ -1,20 +1,23 @@
-"""What every command shares: the recipe flags, the exit codes, one line for a file error."""
+"""What every command shares: the shared flags, the output file's checks, the exit codes, one line for a file error."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from lettersim._io import NotWritableError
+from lettersim._io import NotWritableError, refuse_shipped, writable_dir
 
 __all__ = [
     "HELP",
     "INTERRUPTED",
     "RECIPE_FLAGS",
     "RESULTS",
+    "add_fast",
+    "add_json",
     "add_overwrite",
     "add_recipe_flags",
     "os_error",
+    "output_file",
     "recipe_of",
 ]
 
@@ -61,6 +64,25 @@ def add_overwrite(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="replace files the project ships (in lettersim.data_dir() or tracked by git); else refused",
     )
+
+
+def add_fast(p: argparse.ArgumentParser) -> None:
+    """``--fast``: the small sizes CI runs."""
+    p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+
+
+def add_json(p: argparse.ArgumentParser, bar: bool = True) -> None:
+    """``--json``: one JSON line on stdout (and, where the command has one, ``bar``: no progress bar)."""
+    p.add_argument("--json", action="store_true", help="print one JSON line" + (", no progress bar" if bar else ""))
+
+
+def output_file(out: str | Path, overwrite: bool) -> Path:
+    """``out`` as a Path, refused where it is a shipped file (unless ``overwrite``) and where its folder
+    cannot be written: checked before any work, so a long run never ends in an unwritable path."""
+    out = Path(out)
+    refuse_shipped([out], overwrite)
+    writable_dir(out.parent)
+    return out
 
 
 def recipe_of(args: argparse.Namespace) -> dict:

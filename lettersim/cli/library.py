@@ -10,7 +10,16 @@ from pathlib import Path
 
 from lettersim._io import atomic_write_text, refuse_shipped, writable_dir
 from lettersim.bench import BENCHES
-from lettersim.cli.common import HELP, RESULTS, add_overwrite, add_recipe_flags, recipe_of
+from lettersim.cli.common import (
+    HELP,
+    RESULTS,
+    add_fast,
+    add_json,
+    add_overwrite,
+    add_recipe_flags,
+    output_file,
+    recipe_of,
+)
 from lettersim.collect import check_collect, collect
 from lettersim.course import grade_notebook, write_student_versions
 from lettersim.course.classroom import grade_class, summary_table, write_csv
@@ -204,8 +213,7 @@ def _protocol(args: argparse.Namespace) -> int:
     args.heights_mm = list(PROTOCOL_HEIGHTS_MM) if args.heights_mm is None else args.heights_mm
     out = Path(args.out) if args.out is not None else RESULTS / "protocol.json"
     protocol = Protocol(tuple(args.heights_mm), args.eval_seeds, args.duration_s, args.device)  # before any folder
-    refuse_shipped([out], args.overwrite)
-    writable_dir(out.parent)
+    out = output_file(out, args.overwrite)
     ckpts = seed_checkpoints(args.models, args.seeds, args.seeds_dir)
     result = evaluate_seeds(ckpts, protocol, cache=out.parent / f"{out.stem}_cache", progress=not args.json)
     atomic_write_text(out, json.dumps(result.to_dict(), indent=1) + "\n")
@@ -249,9 +257,7 @@ def _export(args: argparse.Namespace) -> int:
 def _sysid(args: argparse.Namespace) -> int:
     if args.seed < 0:  # run_sysid's own check would come after the folder
         raise ValueError(f"seed = {args.seed!r} must be a non-negative integer")
-    args.out = Path(args.out) if args.out is not None else RESULTS / "identified_params.json"
-    refuse_shipped([args.out], args.overwrite)
-    writable_dir(args.out.parent)
+    args.out = output_file(args.out if args.out is not None else RESULTS / "identified_params.json", args.overwrite)
     report = run_sysid(seed=args.seed, fast=args.fast)
     result = report.to_json()
     extra = None
@@ -335,7 +341,7 @@ def _seeds(args: argparse.Namespace) -> int:
 def add_bench(sub) -> None:
     p = sub.add_parser("bench", help=HELP["bench"])
     p.add_argument("name", choices=sorted(BENCHES))
-    p.add_argument("--json", action="store_true", help="print one JSON line")
+    add_json(p, bar=False)
     p.add_argument("--worlds", type=int, default=None, help="number of worlds in lockstep")
     p.add_argument(
         "--steps",
@@ -379,7 +385,7 @@ def add_collect(sub) -> None:
     p.add_argument(
         "--push-hold-s", type=float, default=Disturbance().hold_s, help="DART: each push lasts this long [s]"
     )
-    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_json(p)
     add_overwrite(p)
     p.set_defaults(func=_collect)
 
@@ -433,7 +439,7 @@ def add_evaluate(sub) -> None:
     p.add_argument(
         "--device", choices=sorted(DEVICE_PRESETS), default="ideal", help="the simulated hardware (default: ideal)"
     )
-    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_json(p)
     add_overwrite(p)
     p.set_defaults(func=_evaluate)
 
@@ -449,7 +455,7 @@ def add_export(sub) -> None:
 def add_reproduce(sub) -> None:
     p = sub.add_parser("reproduce", help=HELP["reproduce"])
     p.add_argument("--out", default="results", help="output folder (default: results/)")
-    p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+    add_fast(p)
     p.add_argument("--retrain", action="store_true", help="train CONV, MD and PLT afresh instead of the shipped ones")
     add_overwrite(p)
     p.set_defaults(func=_reproduce)
@@ -458,16 +464,16 @@ def add_reproduce(sub) -> None:
 def add_score(sub) -> None:
     p = sub.add_parser("score", help=HELP["score"])
     p.add_argument("path", help="a .npz with ink_xy_mm, ink_t_s, reference_strokes_mm, or a folder of them")
-    p.add_argument("--json", action="store_true", help="print one JSON line")
+    add_json(p, bar=False)
     p.set_defaults(func=_score)
 
 
 def add_sysid(sub) -> None:
     p = sub.add_parser("sysid", help=HELP["sysid"])
-    p.add_argument("--json", action="store_true", help="print one JSON line")
+    add_json(p, bar=False)
     p.add_argument("--out", default=None, help="params file (default: results/identified_params.json)")
     p.add_argument("--seed", type=int, default=0, help="encoder noise and excitation seed")
-    p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+    add_fast(p)
     p.add_argument("--peer", action="store_true", help="also fit with mujoco.sysid (about 10 s more)")
     add_overwrite(p)
     p.set_defaults(func=_sysid)
@@ -495,7 +501,7 @@ def add_train(sub) -> None:
         help="std of the Gaussian noise on the normalised inputs (default 0.3; 0: the paper's plain recipe)",
     )
     add_recipe_flags(p)
-    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_json(p)
     add_overwrite(p)
     p.set_defaults(func=_train)
 

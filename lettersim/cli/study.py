@@ -12,8 +12,17 @@ import json
 import sys
 from pathlib import Path
 
-from lettersim._io import atomic_write, atomic_write_text, refuse_shipped, writable_dir
-from lettersim.cli.common import HELP, INTERRUPTED, add_overwrite, add_recipe_flags, recipe_of
+from lettersim._io import atomic_write, atomic_write_text, refuse_shipped
+from lettersim.cli.common import (
+    HELP,
+    INTERRUPTED,
+    add_fast,
+    add_json,
+    add_overwrite,
+    add_recipe_flags,
+    output_file,
+    recipe_of,
+)
 from lettersim.models import MODELS
 from lettersim.params import DEVICE_PRESETS
 from lettersim.studies.benchmark import BENCHMARK_MODELS, benchmark_table, measure_benchmark, verdicts
@@ -230,9 +239,7 @@ def _wider(args: argparse.Namespace, out: Path) -> int:
 
 
 def _claims(args: argparse.Namespace) -> int:
-    out = Path(args.out)
-    refuse_shipped([out], args.overwrite)
-    writable_dir(out.parent)
+    out = output_file(args.out, args.overwrite)
     cache = out.parent / f"{out.stem}_cache"
     if args.models is not None:
         claims = measure_model_claims(args.models, args.seeds_dir, cache, args.fast, progress=not args.json)
@@ -251,9 +258,7 @@ def _claims(args: argparse.Namespace) -> int:
 
 
 def _benchmark(args: argparse.Namespace) -> int:
-    out = Path(args.out)
-    refuse_shipped([out], args.overwrite)
-    writable_dir(out.parent)
+    out = output_file(args.out, args.overwrite)
     try:
         bench = measure_benchmark(
             args.fast, args.seeds_dir, out.parent / f"{out.stem}_cache", args.models, progress=not args.json
@@ -279,7 +284,7 @@ def add_study(top) -> None:
     sub = study.add_subparsers(dest="study", required=True, metavar="{" + ",".join(STUDIES) + "}")
     p = sub.add_parser("claims", help=HELP["claims"])
     p.add_argument("--out", default="results/claims.json", help="JSON file (a _cache folder goes beside it)")
-    p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+    add_fast(p)
     p.add_argument("--seeds-dir", default=None, help="training seeds (default: models/seeds/ in lettersim.data_dir())")
     p.add_argument(
         "--models",
@@ -288,15 +293,15 @@ def add_study(top) -> None:
         default=None,
         help="C1-C3 only, of three models in CONV's, MD's and PLT's places (e.g. conv-t md-t plt-t)",
     )
-    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_json(p)
     add_overwrite(p)
     p.set_defaults(func=_claims)
     p = sub.add_parser("benchmark", help=HELP["benchmark"])
     p.add_argument("--out", default="results/benchmark.json", help="JSON file (a _cache folder goes beside it)")
-    p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+    add_fast(p)
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=list(BENCHMARK_MODELS))
     p.add_argument("--seeds-dir", default=None, help="training seeds (default: models/seeds/ in lettersim.data_dir())")
-    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_json(p)
     add_overwrite(p)
     p.set_defaults(func=_benchmark)
     p = sub.add_parser("conditions", help=HELP["conditions"])
@@ -314,7 +319,7 @@ def add_study(top) -> None:
     p.add_argument(
         "--no-table", action="store_true", help="train and record only; leave conditions.json/.md/.png as they are"
     )
-    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_json(p)
     add_overwrite(p)
     p.set_defaults(func=_conditions)
     p = sub.add_parser("extrapolation", help=HELP["extrapolation"])
@@ -326,7 +331,7 @@ def add_study(top) -> None:
         "--duration-s", type=float, default=None, help="each letter trial [s] (default 15), with --wider each run (45)"
     )
     p.add_argument("--demo-trials", type=int, default=15, help="the conditions' demonstrations per trained height")
-    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_json(p)
     p.add_argument(
         "--wider",
         action="store_true",
@@ -356,7 +361,7 @@ def add_study(top) -> None:
         default=0,
         help="keep the weights every N updates and choose by rollouts at 10/40/70 mm (seeds from 1000); 0: the last",
     )
-    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_json(p)
     add_overwrite(p)
     p.set_defaults(func=_recipe_check)
     p = sub.add_parser("sweep", help=HELP["sweep"])
@@ -387,7 +392,7 @@ def add_study(top) -> None:
     p.add_argument("--backend", choices=list(BACKENDS), default=None, help="default: joblib")
     p.add_argument("--jobs", type=int, default=2, help="cells at once (joblib; dask without --scheduler)")
     p.add_argument("--scheduler", default=None, help="a Dask scheduler address, e.g. tcp://host:8786")
-    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_json(p)
     add_overwrite(p)
     p.set_defaults(func=_sweep)
 
