@@ -75,7 +75,7 @@ def test_measure_benchmark_end_to_end_on_tiny_seeds(tmp_path, monkeypatch):
     the letters go to the protocol's cache, one file per checkpoint."""
     train_seeds(("plt", "act"), range(5), tmp_path / "seeds", epochs=2, progress=False)
     tiny = {"heights_mm": (40.0,), "eval_seeds": 1, "duration_s": 5.0}
-    monkeypatch.setattr("lettersim.studies.benchmark.FAST_PROTOCOL", tiny)
+    monkeypatch.setattr("lettersim.studies.protocol.FAST_PROTOCOL", tiny)
     bench = measure_benchmark(True, tmp_path / "seeds", tmp_path / "cache", ("plt", "act"))
     assert set(bench["groups"]["act"]) == {"trained"} and bench["groups"]["act"]["trained"]["n"] > 0
     assert bench["protocol"]["n_training_seeds"] == {"plt": 5, "act": 5}

@@ -105,6 +105,12 @@ def test_protocol_rejects_bad_values(kw, match):
         Protocol(**kw)
 
 
+def test_a_study_runs_the_full_protocol_or_ci_sizes():
+    assert Protocol.sized(False) == Protocol() and Protocol().eval_seeds == 5 and Protocol().duration_s == 45.0
+    fast = Protocol.sized(True)
+    assert (fast.heights_mm, fast.eval_seeds, fast.duration_s) == ((25.0, 55.0, 85.0, 100.0), 1, 15.0)
+
+
 def test_an_act_seed_resumes_with_its_own_recipe(tmp_path):
     """ACT trains with its own input noise, 0.1, not the LSTMs' 0.3 (its train_config_changes): the resume
     check must use that recipe."""

@@ -24,14 +24,7 @@ import numpy as np
 from lettersim.experiments import height_change
 from lettersim.metrics import permutation_test, t_interval
 from lettersim.params import TRAINED_HEIGHTS_MM
-from lettersim.studies.protocol import (
-    FAST_PROTOCOL,
-    TRAINING_SEEDS,
-    Protocol,
-    ProtocolResult,
-    evaluate_seeds,
-    seed_checkpoints,
-)
+from lettersim.studies.protocol import TRAINING_SEEDS, Protocol, ProtocolResult, evaluate_seeds, seed_checkpoints
 from lettersim.studies.verdicts import FAILS_HI, P_SIGNIFICANT, WRITES_LO, WRITES_RATE, verdict
 
 __all__ = [
@@ -119,7 +112,7 @@ def measure_benchmark(
     one evaluation seed, one 15 s letter) and one height-change seed. Raises FileNotFoundError naming
     the missing training seed (and the command that makes it)."""
     ckpts = seed_checkpoints(models, TRAINING_SEEDS, seeds_dir)
-    protocol = Protocol(**FAST_PROTOCOL) if fast else Protocol()
+    protocol = Protocol.sized(fast)
     result = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress)
     n_eval = 1 if fast else 5
     return {

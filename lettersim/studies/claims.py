@@ -26,14 +26,7 @@ from lettersim.experiments import height_change
 from lettersim.metrics import permutation_test, t_interval
 from lettersim.params import ABOVE_MM, INTERPOLATED_MM, LONG_PERIOD_S, PAPER_MASTER, PAPER_SLAVE
 from lettersim.paths import data_path
-from lettersim.studies.protocol import (
-    FAST_PROTOCOL,
-    TRAINING_SEEDS,
-    Protocol,
-    ProtocolResult,
-    evaluate_seeds,
-    seed_checkpoints,
-)
+from lettersim.studies.protocol import TRAINING_SEEDS, Protocol, ProtocolResult, evaluate_seeds, seed_checkpoints
 from lettersim.studies.verdicts import FAILS_HI, P_SIGNIFICANT, WRITES_LO, WRITES_RATE, fails, writes
 from lettersim.sysid import run_sysid
 
@@ -81,6 +74,11 @@ def _fails(r) -> bool:
     return fails(r)
 
 
+def _both(first: bool, second: bool) -> str:
+    """The verdict of a claim in two parts: reproduced where both hold, partly where one does."""
+    return "reproduced" if first and second else ("partly" if first or second else "not reproduced")
+
+
 def _fmt(r) -> str:
     return f"{r.rate:.0%} [{r.lo:.0%}, {r.hi:.0%}] of {r.n} letters"
 
@@ -126,7 +124,7 @@ def claim_c2(result, heights_mm=INTERPOLATED_MM) -> Claim:
     p_short = permutation_test(rate["md"], rate["plt"])
     captures = p_capture < P_SIGNIFICANT and f1["md"].mean() > f1["conv"].mean()
     imperfect = rate["md"].mean() < WRITES_RATE or (p_short < P_SIGNIFICANT and rate["md"].mean() < rate["plt"].mean())
-    verdict = "reproduced" if captures and imperfect else ("partly" if captures or imperfect else "not reproduced")
+    verdict = _both(captures, imperfect)
     return Claim(
         "C2",
         "MD captures the characteristics of the letter, though not perfectly (Sec. V-B, Fig. 8)",
@@ -175,7 +173,7 @@ def claim_c4(theta_share: np.ndarray, tau_share: np.ndarray, cutoff_rad_s: float
     th, ta = theta_share.mean(axis=0), tau_share.mean(axis=0)
     low = bool((np.percentile(theta_share, 2.5, axis=0) >= 0.9).all())
     broader = bool((ta < th).all())
-    verdict = "reproduced" if low and broader else ("partly" if low or broader else "not reproduced")
+    verdict = _both(low, broader)
     worst = int(np.argmin(th))
     return Claim(
         "C4",
@@ -200,7 +198,7 @@ def claim_c5(dtheta2_rad: np.ndarray, dtau2_rel: np.ndarray, n_eval_seeds: int, 
     ci_th, ci_ta = t_interval(dth), t_interval(dta)
     angle = bool(np.isfinite(ci_th).all() and (ci_th[0] > 0 or ci_th[1] < 0))
     scarcely = bool(np.isfinite(ci_ta).all() and ci_ta[1] < SCARCELY)
-    verdict = "reproduced" if angle and scarcely else ("partly" if angle or scarcely else "not reproduced")
+    verdict = _both(angle, scarcely)
     return Claim(
         "C5",
         "after a sudden change of the paper's height the output angle changes, the torque scarcely (Sec. V-B, Fig. 11)",
@@ -258,7 +256,7 @@ def measure_model_claims(
         raise ValueError(f"models = {list(models)}: give three, in the places of CONV, MD and PLT")
     places = dict(zip(("conv", "md", "plt"), models, strict=True))
     ckpts = seed_checkpoints(tuple(models), TRAINING_SEEDS, seeds_dir)
-    protocol = Protocol(**FAST_PROTOCOL) if fast else Protocol()
+    protocol = Protocol.sized(fast)
     got = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress)
     asked = ProtocolResult(
         protocol,
@@ -290,7 +288,7 @@ def measure_claims(fast: bool = False, seeds_dir=None, cache=None, progress: boo
         ckpts = None
         missing.append(f"C1, C2, C3, C5 not measured: {err}")
     if ckpts is not None:
-        protocol = Protocol(**FAST_PROTOCOL) if fast else Protocol()
+        protocol = Protocol.sized(fast)
         result = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress)
         protocol_dict = result.to_dict()
         claims += [claim_c1(result), claim_c2(result), claim_c3(result)]

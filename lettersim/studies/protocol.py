@@ -201,6 +201,11 @@ class Protocol:
         check_size("eval_seeds", self.eval_seeds, 1, 1000)
         check_range("duration_s", self.duration_s, 1.0, 600.0, "s")
 
+    @classmethod
+    def sized(cls, fast: bool) -> Protocol:
+        """The protocol a study runs: the full one, or with ``fast`` CI's sizes (``FAST_PROTOCOL``)."""
+        return cls(**FAST_PROTOCOL) if fast else cls()
+
 
 def _evaluate_one(path: Path, protocol: Protocol, cache: Path | None) -> tuple[dict, dict | None]:
     """{height: [(letters_ok, n_letters, f1) per eval seed]} of one checkpoint, from the cache if it
