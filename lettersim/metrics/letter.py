@@ -124,21 +124,26 @@ def register_letter(
     samples = stroke_samples(strokes, 1.0)
     tree = cKDTree(ink)  # strokes to ink: the nearest ink point, ~7x faster than the full distance matrix
 
+    limits = astuple(bounds)[3:]  # the allowed range, carried by every fitted transform
+
     def transform(p: np.ndarray) -> Registration:
-        shift = (float(p[0]), float(p[1]))
-        return Registration(shift, float(p[2]), float(p[3]), *astuple(bounds)[3:])
+        return Registration((float(p[0]), float(p[1])), float(p[2]), float(p[3]), *limits)
 
     def cost(p: np.ndarray) -> float:
-        reg = transform(p)
-        to_strokes = np.minimum(point_to_segments_mm(ink, reg.apply(strokes)), clip_mm)
-        moved = samples * p[2] @ _rot(p[3]).T + p[:2]
-        to_ink = np.minimum(tree.query(moved)[0], clip_mm)
+        # Registration.apply's arithmetic on the strokes and their samples, without building one per call
+        to_strokes = np.minimum(point_to_segments_mm(ink, _similarity(strokes, p)), clip_mm)
+        to_ink = np.minimum(tree.query(_similarity(samples, p))[0], clip_mm)
         return float((to_strokes**2).mean() + (to_ink**2).mean())
 
     m = bounds.max_shift_mm
     box = [(-m, m), (-m, m), bounds.scale_range, (-bounds.max_rotation_rad, bounds.max_rotation_rad)]
     res = minimize(cost, np.array([0.0, 0.0, 1.0, 0.0]), method="Powell", bounds=box, options={"xtol": 1e-3})
     return transform(res.x)
+
+
+def _similarity(x: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Points or strokes (..., 2) [mm] scaled by p[2], rotated by p[3] [rad], shifted by p[:2] [mm]."""
+    return x * p[2] @ _rot(p[3]).T + p[:2]
 
 
 def _rot(r: float) -> np.ndarray:
