@@ -79,18 +79,23 @@ class CountingPolicy:
         return out
 
 
-def test_warm_up_holds_the_start_pose_and_letters_restart_the_policy(demo40):
-    pol = CountingPolicy(demo40.theta_s[0])
-    (tr,) = run_autonomous(
-        pol,
+def _two_letters(policy, demo, warmup_s: float):
+    """Two 1 s letters at 40 mm from the demonstration's start pose, with a warm-up of ``warmup_s``."""
+    return run_autonomous(
+        policy,
         [40.0],
         2.0,
-        theta0=demo40.theta_s[0],
-        reference_strokes_mm=demo40.reference_strokes_mm,
+        theta0=demo.theta_s[0],
+        reference_strokes_mm=demo.reference_strokes_mm,
         letter_s=1.0,
-        warmup_s=0.2,
+        warmup_s=warmup_s,
         progress=False,
     )
+
+
+def test_warm_up_holds_the_start_pose_and_letters_restart_the_policy(demo40):
+    pol = CountingPolicy(demo40.theta_s[0])
+    (tr,) = _two_letters(pol, demo40, warmup_s=0.2)
     assert pol.resets == 2 and pol.steps == 100  # one reset per letter; stepped in the warm-up too
     np.testing.assert_array_equal(tr.reference[:10, :3], np.repeat(tr.slave[:1, :3], 10, axis=0))
     np.testing.assert_array_equal(tr.reference[:10, 3:], 0.0)
@@ -101,16 +106,7 @@ def test_warm_up_holds_the_start_pose_and_letters_restart_the_policy(demo40):
 
 def test_warm_up_longer_than_a_letter_is_a_clear_error(demo40):
     with pytest.raises(ValueError, match="warmup_s = 2.0 s must be shorter than letter_s = 1.0 s"):
-        run_autonomous(
-            CountingPolicy(demo40.theta_s[0]),
-            [40.0],
-            2.0,
-            theta0=demo40.theta_s[0],
-            reference_strokes_mm=demo40.reference_strokes_mm,
-            letter_s=1.0,
-            warmup_s=2.0,
-            progress=False,
-        )
+        _two_letters(CountingPolicy(demo40.theta_s[0]), demo40, warmup_s=2.0)
 
 
 MODELS = data_path("models")

@@ -4,11 +4,9 @@
 import numpy as np
 import pytest
 import torch
+from support import write_a
 
-from lettersim.autonomy import run_autonomous
-from lettersim.experiments import start_pose
 from lettersim.models import CellNet, LSTMNet, load_checkpoint
-from lettersim.operator import LETTER_A
 from lettersim.paths import data_path
 
 MODELS = data_path("models")
@@ -27,17 +25,7 @@ def test_cellnet_rows_do_not_depend_on_the_batch():
 
 
 def _write(model, heights_mm, world_ids, device="ideal"):
-    heights = np.asarray(heights_mm, dtype=float)
-    return run_autonomous(
-        model.stepper(),
-        heights,
-        DURATION_S,
-        theta0=start_pose(heights),
-        reference_strokes_mm=LETTER_A.strokes_mm,
-        world_ids=world_ids,
-        progress=False,
-        device=device,
-    )
+    return write_a(model.stepper(), heights_mm, DURATION_S, world_ids=world_ids, device=device)
 
 
 @pytest.mark.parametrize("name, device", [("plt", "ideal"), ("md", "ideal"), ("plt", "touch")])

@@ -9,6 +9,7 @@
 
 import numpy as np
 import pytest
+from support import assert_error_names
 
 from lettersim.control import BilateralController, ControlDiverged, common_inertia, four_channel_law
 from lettersim.metrics import teleop_report
@@ -71,10 +72,7 @@ def test_an_unstable_gain_stops_with_an_error_naming_it():
     ],
 )
 def test_bad_gains_are_clear_errors(gains, words):
-    with pytest.raises(ValueError) as err:
-        gains()
-    for w in words:
-        assert w in str(err.value)
+    assert_error_names(gains, words)
 
 
 def test_cutoff_above_nyquist_is_a_clear_error():

@@ -292,24 +292,26 @@ def test_collect_with_the_varied_operator_records_it_in_the_sidecar(tmp_path, ca
 
     from lettersim.operator import HUMAN_PRESETS
 
-    args = ["collect", "--out", str(tmp_path), "--heights-mm", "40", "--trials", "1", "--duration-s", "1"]
-    assert main([*args, "--period-ms", "0", "--operator", "varied", "--json"]) == 0
-    meta = json.loads((tmp_path / "demos_1ms.json").read_text())
-    assert meta["operator"] == {"preset": "varied", "config": asdict(HUMAN_PRESETS["varied"])}
-    with pytest.raises(SystemExit) as bad:
-        main([*args, "--operator", "sloppy"])
-    assert bad.value.code == 2 and "invalid choice: 'sloppy'" in capsys.readouterr().err
+    operator = _collect_operator(tmp_path, capsys, "--operator", "varied", refused="sloppy")
+    assert operator == {"preset": "varied", "config": asdict(HUMAN_PRESETS["varied"])}
 
 
 def test_collect_with_the_operator_who_watches_the_ink_records_it(tmp_path, capsys):
+    operator = _collect_operator(tmp_path, capsys, "--contact-by", "sight", refused="smell")
+    assert operator["preset"] is None  # today's preset with another way to find the paper
+    assert operator["config"]["contact_by"] == "sight" and operator["config"]["sight_delay_s"] == 0.2
+
+
+def _collect_operator(tmp_path, capsys, flag: str, value: str, refused: str) -> dict:
+    """The sidecar's operator after ``collect`` of one 1 s letter at 40 mm with ``flag value``; that
+    ``flag refused`` is an invalid choice (exit 2) is checked on the way."""
     args = ["collect", "--out", str(tmp_path), "--heights-mm", "40", "--trials", "1", "--duration-s", "1"]
-    assert main([*args, "--period-ms", "0", "--contact-by", "sight", "--json"]) == 0
+    assert main([*args, "--period-ms", "0", flag, value, "--json"]) == 0
     meta = json.loads((tmp_path / "demos_1ms.json").read_text())
-    assert meta["operator"]["preset"] is None  # today's preset with another way to find the paper
-    assert meta["operator"]["config"]["contact_by"] == "sight" and meta["operator"]["config"]["sight_delay_s"] == 0.2
     with pytest.raises(SystemExit) as bad:
-        main([*args, "--contact-by", "smell"])
-    assert bad.value.code == 2 and "invalid choice: 'smell'" in capsys.readouterr().err
+        main([*args, flag, refused])
+    assert bad.value.code == 2 and f"invalid choice: '{refused}'" in capsys.readouterr().err
+    return meta["operator"]
 
 
 def test_collect_and_evaluate_take_the_device(tmp_path, capsys):

@@ -3,13 +3,12 @@ NumPy reference writes, and fails with the same messages."""
 
 import numpy as np
 import pytest
+from support import write_a
 
 from lettersim.autonomy import run_autonomous
 from lettersim.control import ControlDiverged
 from lettersim.control.fused import jit_enabled, trig_matches_numpy
-from lettersim.experiments import start_pose
 from lettersim.models import load_checkpoint
-from lettersim.operator import LETTER_A
 from lettersim.params import EncoderConfig, Gains
 from lettersim.paths import data_path
 
@@ -27,16 +26,7 @@ def _both_ways(policy_for, duration_s, **kwargs):
     heights = np.asarray(kwargs.pop("heights_mm", HEIGHTS_MM))
     runs = {}
     for jit in (False, True):
-        runs[jit] = run_autonomous(
-            policy_for(),
-            heights,
-            duration_s,
-            theta0=start_pose(heights),
-            reference_strokes_mm=LETTER_A.strokes_mm,
-            progress=False,
-            jit=jit,
-            **kwargs,
-        )
+        runs[jit] = write_a(policy_for(), heights, duration_s, jit=jit, **kwargs)
     return runs[False], runs[True]
 
 

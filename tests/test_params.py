@@ -2,6 +2,7 @@ import ast
 from pathlib import Path
 
 import pytest
+from support import assert_error_names
 
 import lettersim
 from lettersim.params import PAPER_MASTER, PAPER_SLAVE, TRUE_MASTER, TRUE_SLAVE, ArmParams, EncoderConfig, Gains, Timing
@@ -38,10 +39,7 @@ def test_true_params_within_20_percent_of_table_ii(true, paper):
     ],
 )
 def test_bad_configs_name_value_unit_and_range(make, words):
-    with pytest.raises(ValueError) as err:
-        make()
-    for word in words:
-        assert word in str(err.value)
+    assert_error_names(make, words)
 
 
 def test_arm_params_round_trip():

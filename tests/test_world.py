@@ -3,6 +3,7 @@
 import mujoco
 import numpy as np
 import pytest
+from support import assert_error_names
 
 from lettersim.control.observers import friction_gravity
 from lettersim.params import EncoderConfig
@@ -127,10 +128,7 @@ def test_torques_saturate_at_the_motor_limits():
     ],
 )
 def test_bad_input_is_a_clear_error(make, words):
-    with pytest.raises(ValueError) as err:
-        make()
-    for word in words:
-        assert word in str(err.value)
+    assert_error_names(make, words)
 
 
 def test_nan_torque_names_the_world_and_time():
