@@ -167,6 +167,7 @@ def evaluate_model(
     timing: Timing = Timing(),
     device: DeviceConfig | str = DeviceConfig(),
     first_seed: int = 0,
+    whole_run: bool = True,
 ):
     """Let a checkpoint (a path, or a trained model) write alone at every height x seed (one batch); score each letter.
 
@@ -176,6 +177,9 @@ def evaluate_model(
     gains, timing: the slave controller's (Table I's cut-offs, the 1 kHz control period) and the
     model's period (20 ms), as ``run_autonomous`` takes them; the defaults are the paper's.
     device: the simulated hardware (``DeviceConfig`` or a preset's name; ``run_autonomous``).
+    whole_run: also the older whole-run scores (``TrialScore.f1_whole``, ``f1_unregistered``; one more
+    registration per run, about as long as the strict score's); False leaves them NaN, for callers that
+    read the strict score only (the protocol, the checkpoint selection).
     Returns the scores, or (scores, trials) with ``return_trials``. Where the model drives the slave
     loop unstable (``ControlDiverged``, ``SimulationDiverged``), that run stops: its letters fail,
     its score says when (``diverged_at_s``), its trial is None, and a warning names it.
@@ -223,7 +227,7 @@ def evaluate_model(
     scores = [
         _diverged_score(str(name), h, s, diverged[i], duration_s)
         if i in diverged
-        else score_trial(trials[i], str(name), s, lo, hi)
+        else score_trial(trials[i], str(name), s, lo, hi, whole_run=whole_run)
         for i, (h, s) in enumerate(zip(grid_h, grid_s, strict=True))
     ]
     if save_trials is not None:
@@ -258,15 +262,24 @@ def theta_range(model) -> tuple[np.ndarray, np.ndarray]:
 
 
 def score_trial(
-    trial, model: str, seed: int, theta_lo=None, theta_hi=None, criteria: Criteria = Criteria()
+    trial,
+    model: str,
+    seed: int,
+    theta_lo=None,
+    theta_hi=None,
+    criteria: Criteria = Criteria(),
+    *,
+    whole_run: bool = True,
 ) -> TrialScore:
     """The strict per-letter score, the older whole-run scores, writing force and strokes of one
     autonomous run; with the training range of the angles, the share of ticks outside it by more
-    than 5 %."""
+    than 5 %. ``whole_run=False``: the whole-run scores are left NaN (not computed)."""
     dt = float(trial.t_s[1] - trial.t_s[0]) if len(trial.t_s) > 1 else MODEL_PERIOD_S
     run = score_run(trial.ink_xy_mm, trial.ink_t_s, trial.reference_strokes_mm, len(trial.t_s) * dt, criteria)
-    whole, _ = registered_letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
-    raw = letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)
+    f1_whole = f1_raw = float("nan")
+    if whole_run:
+        f1_whole = registered_letter_score(trial.ink_xy_mm, trial.reference_strokes_mm)[0].f1
+        f1_raw = letter_score(trial.ink_xy_mm, trial.reference_strokes_mm).f1
     edge = min(0.1, 0.25 * len(trial.t_s) * dt)
     force = writing_force(trial.contact_force_n, dt, window_s=MODEL_PERIOD_S, edge_s=edge)
     letters = tuple({k: d[k] for k in _LETTER_KEYS} for d in (v.to_dict() for v in run.letters))
@@ -279,8 +292,8 @@ def score_trial(
         float(np.mean([v.precision for v in run.letters])),
         run.n_success,
         run.n_letters,
-        whole.f1,
-        raw.f1,
+        f1_whole,
+        f1_raw,
         force.mean_n,
         _strokes(trial),
         _outside(trial.slave[:, :3], theta_lo, theta_hi),

@@ -145,6 +145,21 @@ def test_evaluate_runs_a_checkpoint_and_saves_trials(tmp_path):
     assert not np.array_equal(*starts)  # the seeds start the pen in different places
 
 
+def test_the_strict_score_alone_is_the_full_scores_strict_part():
+    """whole_run=False (the protocol's evaluation) leaves out only the whole-run scores: every
+    strict figure, force and stroke is the full score's to the bit."""
+    from dataclasses import replace
+
+    path = DATA / "models" / "plt.pt"
+    full = evaluate_model(path, [25.0, 55.0], seeds=1, duration_s=3.0, progress=False)
+    strict = evaluate_model(path, [25.0, 55.0], seeds=1, duration_s=3.0, progress=False, whole_run=False)
+    assert all(np.isnan(s.f1_whole) and np.isnan(s.f1_unregistered) for s in strict)
+    assert all(np.isfinite(s.f1_whole) and np.isfinite(s.f1_unregistered) for s in full)
+    assert [replace(s, f1_whole=0.0, f1_unregistered=0.0) for s in strict] == [
+        replace(s, f1_whole=0.0, f1_unregistered=0.0) for s in full
+    ]
+
+
 def test_evaluate_cli_prints_one_json_line(capsys):
     args = [
         "evaluate",

@@ -50,7 +50,8 @@ def test_selection_scores_every_candidate_on_its_own_seeds_and_takes_the_best(mo
         n_letters: int
         f1: float
 
-    def fake_evaluate(model, heights, seeds, duration_s, progress, first_seed):
+    def fake_evaluate(model, heights, seeds, duration_s, progress, first_seed, whole_run):
+        assert whole_run is False  # the choice reads the strict score only
         calls.append((tuple(heights), seeds, duration_s, first_seed))
         return [Score(*model) for _ in heights]
 

@@ -226,8 +226,9 @@ def _evaluate_one(path: Path, protocol: Protocol, cache: Path | None) -> tuple[d
             stored, diverged = {}, {}
     todo = [h for h in protocol.heights_mm if f"{h:g}" not in stored]
     if todo:
+        strict_only = {"whole_run": False}  # the cache keeps nothing of the whole-run scores
         scores = evaluate_model(
-            path, todo, protocol.eval_seeds, protocol.duration_s, progress=False, device=protocol.device
+            path, todo, protocol.eval_seeds, protocol.duration_s, progress=False, device=protocol.device, **strict_only
         )
         for h in todo:
             rows = sorted((s for s in scores if s.height_mm == h), key=lambda s: s.seed)

@@ -62,6 +62,7 @@ class Selection:
                 self.duration_s,
                 progress=self.progress,
                 first_seed=FIRST_SELECTION_SEED,
+                whole_run=False,  # the choice reads the strict score only
             )
             ok = sum(s.letters_ok for s in scores)
             n = sum(s.n_letters for s in scores)
