@@ -29,6 +29,7 @@ import numpy as np
 from lettersim.autonomy import run_autonomous
 from lettersim.checks import check_range, check_size
 from lettersim.control import ControlDiverged
+from lettersim.data.dataset import file_sha256
 from lettersim.metrics import (
     Criteria,
     check_ink,
@@ -56,6 +57,7 @@ __all__ = [
     "check_evaluation",
     "evaluate_model",
     "height_change",
+    "height_change_once",
     "height_sweep",
     "load_scored",
     "score_files",
@@ -606,3 +608,16 @@ def height_change(
         )
     cols = [np.array(c) for c in zip(*rows, strict=True)]
     return HeightChange(float(from_mm), float(to_mm), float(at_s), float(window_s), moved, unmoved, *cols)
+
+
+_HEIGHT_CHANGES: dict = {}  # (checkpoint sha256, seeds) -> HeightChange, for this process
+
+
+def height_change_once(model_path: str | Path, seeds: int, progress: bool = False) -> HeightChange:
+    """``height_change`` with its defaults (55 -> 40 mm at 7 s) and ``seeds`` evaluation seeds, run once
+    per process for the same checkpoint bytes and ``seeds``: a run is a function of those alone, so the
+    studies that read the same checkpoint's height change (claim C5, the benchmark) share its runs."""
+    key = (file_sha256(Path(model_path)), int(seeds))
+    if key not in _HEIGHT_CHANGES:
+        _HEIGHT_CHANGES[key] = height_change(model_path, seeds=seeds, progress=progress)
+    return _HEIGHT_CHANGES[key]

@@ -160,6 +160,30 @@ def test_the_strict_score_alone_is_the_full_scores_strict_part():
     ]
 
 
+def test_a_checkpoints_height_change_runs_once_per_process(tmp_path, monkeypatch):
+    """height_change_once: the same checkpoint bytes and seeds (wherever the file lies) give the runs
+    of the first call; other seeds or other bytes run afresh."""
+    from lettersim import experiments
+
+    calls = []
+
+    def counting(path, seeds, progress):
+        calls.append((path.name, seeds))
+        return ("change", path.name, seeds)
+
+    monkeypatch.setattr(experiments, "height_change", counting)
+    unique = np.random.default_rng().bytes(32)  # bytes no other test's checkpoint has
+    a, same, other = tmp_path / "a.pt", tmp_path / "same.pt", tmp_path / "other.pt"
+    a.write_bytes(unique)
+    same.write_bytes(unique)
+    other.write_bytes(unique + b"!")
+    first = experiments.height_change_once(a, 2)
+    assert experiments.height_change_once(same, 2) is first and calls == [("a.pt", 2)]
+    experiments.height_change_once(a, 3)
+    experiments.height_change_once(other, 2)
+    assert calls == [("a.pt", 2), ("a.pt", 3), ("other.pt", 2)]
+
+
 def test_evaluate_cli_prints_one_json_line(capsys):
     args = [
         "evaluate",

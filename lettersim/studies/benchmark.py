@@ -21,7 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from lettersim.experiments import height_change
+from lettersim.experiments import height_change_once
 from lettersim.metrics import permutation_test, t_interval
 from lettersim.params import TRAINED_HEIGHTS_MM
 from lettersim.studies.protocol import TRAINING_SEEDS, Protocol, ProtocolResult, evaluate_seeds, seed_checkpoints
@@ -84,7 +84,7 @@ def _change(paths: Sequence, n_eval: int, progress: bool) -> dict:
     where C5 takes |mean of change / writing torque|."""
     dth, dta, writing = [], [], 0
     for p in paths:
-        c = height_change(p, seeds=n_eval, progress=progress)
+        c = height_change_once(p, n_eval, progress)
         ok = c.both_writing_s >= 0.2
         if ok.any():
             writing += 1
