@@ -12,6 +12,7 @@ __all__ = [
     "INTERRUPTED",
     "RECIPE_FLAGS",
     "RESULTS",
+    "add_command",
     "add_fast",
     "add_json",
     "add_overwrite",
@@ -64,6 +65,13 @@ def add_overwrite(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="replace files the project ships (in lettersim.data_dir() or tracked by git); else refused",
     )
+
+
+def add_command(sub, name: str, func) -> argparse.ArgumentParser:
+    """The command ``name`` under the subparsers ``sub``: its one line of ``HELP``, run by ``func(args)``."""
+    p = sub.add_parser(name, help=HELP[name])
+    p.set_defaults(func=func)
+    return p
 
 
 def add_fast(p: argparse.ArgumentParser) -> None:

@@ -11,8 +11,8 @@ from pathlib import Path
 from lettersim._io import atomic_write_text, refuse_shipped, writable_dir
 from lettersim.bench import BENCHES
 from lettersim.cli.common import (
-    HELP,
     RESULTS,
+    add_command,
     add_fast,
     add_json,
     add_overwrite,
@@ -339,7 +339,7 @@ def _seeds(args: argparse.Namespace) -> int:
 
 
 def add_bench(sub) -> None:
-    p = sub.add_parser("bench", help=HELP["bench"])
+    p = add_command(sub, "bench", _bench)
     p.add_argument("name", choices=sorted(BENCHES))
     add_json(p, bar=False)
     p.add_argument("--worlds", type=int, default=None, help="number of worlds in lockstep")
@@ -350,11 +350,10 @@ def add_bench(sub) -> None:
         help="steps per measured block (sim, teleop, rollout: 1 ms steps; train: updates)",
     )
     p.add_argument("--model", default=None, help="rollout: the checkpoint (default: the shipped models/plt.pt)")
-    p.set_defaults(func=_bench)
 
 
 def add_collect(sub) -> None:
-    p = sub.add_parser("collect", help=HELP["collect"])
+    p = add_command(sub, "collect", _collect)
     p.add_argument("--out", default=None, help="output folder (default: results/demos)")
     p.add_argument("--heights-mm", type=float, nargs="+", default=list(TRAINED_HEIGHTS_MM))
     p.add_argument("--trials", type=int, default=15, help="trials per height (default 15)")
@@ -387,11 +386,10 @@ def add_collect(sub) -> None:
     )
     add_json(p)
     add_overwrite(p)
-    p.set_defaults(func=_collect)
 
 
 def add_course(sub) -> None:
-    p = sub.add_parser("course", help=HELP["course"])
+    p = add_command(sub, "course", _course)
     p.add_argument("action", choices=["student", "grade"])
     p.add_argument(
         "notebooks",
@@ -413,11 +411,10 @@ def add_course(sub) -> None:
     p.add_argument("--jobs", type=int, default=1, help="grade: notebooks graded at a time (a class; default: 1)")
     p.add_argument("--json", action="store_true", help="grade: print one JSON line")
     add_overwrite(p)
-    p.set_defaults(func=_course)
 
 
 def add_evaluate(sub) -> None:
-    p = sub.add_parser("evaluate", help=HELP["evaluate"])
+    p = add_command(sub, "evaluate", _evaluate)
     p.add_argument("--model", default=None, help="a checkpoint, e.g. data/models/plt.pt")
     p.add_argument("--protocol", action="store_true", help="every training seed of --models, pooled with intervals")
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=None, help="--protocol: default conv md plt")
@@ -441,46 +438,41 @@ def add_evaluate(sub) -> None:
     )
     add_json(p)
     add_overwrite(p)
-    p.set_defaults(func=_evaluate)
 
 
 def add_export(sub) -> None:
-    p = sub.add_parser("export", help=HELP["export"])
+    p = add_command(sub, "export", _export)
     p.add_argument("--format", required=True, choices=["lerobot"])
     p.add_argument("--out", required=True, help="a new, empty folder")
     p.add_argument("--data", default=None, help="a dataset to export (default: the shipped demos/demos_20ms)")
-    p.set_defaults(func=_export)
 
 
 def add_reproduce(sub) -> None:
-    p = sub.add_parser("reproduce", help=HELP["reproduce"])
+    p = add_command(sub, "reproduce", _reproduce)
     p.add_argument("--out", default="results", help="output folder (default: results/)")
     add_fast(p)
     p.add_argument("--retrain", action="store_true", help="train CONV, MD and PLT afresh instead of the shipped ones")
     add_overwrite(p)
-    p.set_defaults(func=_reproduce)
 
 
 def add_score(sub) -> None:
-    p = sub.add_parser("score", help=HELP["score"])
+    p = add_command(sub, "score", _score)
     p.add_argument("path", help="a .npz with ink_xy_mm, ink_t_s, reference_strokes_mm, or a folder of them")
     add_json(p, bar=False)
-    p.set_defaults(func=_score)
 
 
 def add_sysid(sub) -> None:
-    p = sub.add_parser("sysid", help=HELP["sysid"])
+    p = add_command(sub, "sysid", _sysid)
     add_json(p, bar=False)
     p.add_argument("--out", default=None, help="params file (default: results/identified_params.json)")
     p.add_argument("--seed", type=int, default=0, help="encoder noise and excitation seed")
     add_fast(p)
     p.add_argument("--peer", action="store_true", help="also fit with mujoco.sysid (about 10 s more)")
     add_overwrite(p)
-    p.set_defaults(func=_sysid)
 
 
 def add_train(sub) -> None:
-    p = sub.add_parser("train", help=HELP["train"])
+    p = add_command(sub, "train", _train)
     p.add_argument("--model", default=None, choices=list(MODELS), help="one model")
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=None, help="with --seeds (default conv md plt)")
     p.add_argument(
@@ -503,7 +495,6 @@ def add_train(sub) -> None:
     add_recipe_flags(p)
     add_json(p)
     add_overwrite(p)
-    p.set_defaults(func=_train)
 
 
 COMMANDS = {

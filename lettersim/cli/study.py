@@ -16,6 +16,7 @@ from lettersim._io import atomic_write, atomic_write_text, refuse_shipped
 from lettersim.cli.common import (
     HELP,
     INTERRUPTED,
+    add_command,
     add_fast,
     add_json,
     add_overwrite,
@@ -282,7 +283,7 @@ def add_study(top) -> None:
     """``study {claims,benchmark,conditions,extrapolation,recipe,sweep}`` under the top-level parser ``top``."""
     study = top.add_parser("study", help=HELP["study"])
     sub = study.add_subparsers(dest="study", required=True, metavar="{" + ",".join(STUDIES) + "}")
-    p = sub.add_parser("claims", help=HELP["claims"])
+    p = add_command(sub, "claims", _claims)
     p.add_argument("--out", default="results/claims.json", help="JSON file (a _cache folder goes beside it)")
     add_fast(p)
     p.add_argument("--seeds-dir", default=None, help="training seeds (default: models/seeds/ in lettersim.data_dir())")
@@ -295,16 +296,14 @@ def add_study(top) -> None:
     )
     add_json(p)
     add_overwrite(p)
-    p.set_defaults(func=_claims)
-    p = sub.add_parser("benchmark", help=HELP["benchmark"])
+    p = add_command(sub, "benchmark", _benchmark)
     p.add_argument("--out", default="results/benchmark.json", help="JSON file (a _cache folder goes beside it)")
     add_fast(p)
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=list(BENCHMARK_MODELS))
     p.add_argument("--seeds-dir", default=None, help="training seeds (default: models/seeds/ in lettersim.data_dir())")
     add_json(p)
     add_overwrite(p)
-    p.set_defaults(func=_benchmark)
-    p = sub.add_parser("conditions", help=HELP["conditions"])
+    p = add_command(sub, "conditions", _conditions)
     p.add_argument("--conditions", nargs="+", choices=list(CONDITIONS), default=list(CONDITIONS))
     p.add_argument("--noises", type=float, nargs="+", default=list(NOISES), help="input noises (default 0 0.3)")
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=["conv", "md", "plt"])
@@ -321,8 +320,7 @@ def add_study(top) -> None:
     )
     add_json(p)
     add_overwrite(p)
-    p.set_defaults(func=_conditions)
-    p = sub.add_parser("extrapolation", help=HELP["extrapolation"])
+    p = add_command(sub, "extrapolation", _extrapolation)
     p.add_argument("--conditions", nargs="+", choices=list(CONDITIONS), default=list(CONDITIONS))
     p.add_argument("--out", default="results/conditions", help="the conditions' folder (their demos, conditions.json)")
     p.add_argument("--heights-mm", type=float, nargs="+", default=None, help="default: the protocol's, 10-100 mm")
@@ -342,8 +340,7 @@ def add_study(top) -> None:
     p.add_argument("--epochs", type=int, default=None, help="with --wider: mini-batch updates (the recipe's 2000)")
     p.add_argument("--eval-seeds", type=int, default=5, help="with --wider: evaluation seeds (default 5)")
     add_overwrite(p)
-    p.set_defaults(func=_extrapolation)
-    p = sub.add_parser("recipe", help=HELP["recipe"])
+    p = add_command(sub, "recipe", _recipe_check)
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=["plt"])
     p.add_argument("--seeds", type=int, nargs="+", default=list(TRAINING_SEEDS), help="training seeds")
     p.add_argument("--out", default="results/recipes", help="folder: one subfolder per recipe")
@@ -363,8 +360,7 @@ def add_study(top) -> None:
     )
     add_json(p)
     add_overwrite(p)
-    p.set_defaults(func=_recipe_check)
-    p = sub.add_parser("sweep", help=HELP["sweep"])
+    p = add_command(sub, "sweep", _sweep)
     p.add_argument("--out", default="results/sweep", help="output folder, one JSON per cell (default: results/sweep)")
     p.add_argument("--data", default=None, help="dataset folder holding demos_20ms (default: the shipped demos/)")
     p.add_argument("--theta-periods-ms", type=float, nargs="+", default=[p * 1e3 for p in SWEEP.theta_periods_s])
@@ -394,7 +390,6 @@ def add_study(top) -> None:
     p.add_argument("--scheduler", default=None, help="a Dask scheduler address, e.g. tcp://host:8786")
     add_json(p)
     add_overwrite(p)
-    p.set_defaults(func=_sweep)
 
 
 COMMANDS = {"study": add_study}
