@@ -1,4 +1,5 @@
-"""Argument checkers shared by every layer: each raises ``ValueError`` naming the allowed range."""
+"""Argument checkers shared by every layer: each raises ``ValueError`` naming the allowed range; and
+``Diverged``, the error of a run that left its plausible range."""
 
 from __future__ import annotations
 
@@ -6,7 +7,15 @@ import math
 
 import numpy as np
 
-__all__ = ["check_cutoff", "check_range", "check_size", "period_steps"]
+__all__ = ["Diverged", "check_cutoff", "check_range", "check_size", "from_preset", "period_steps"]
+
+
+class Diverged(RuntimeError):
+    """A batched run left its plausible range; ``world`` and ``t_s`` name where and when (None: unknown)."""
+
+    def __init__(self, message: str, world: int | None = None, t_s: float | None = None) -> None:
+        super().__init__(message)
+        self.world, self.t_s = world, t_s
 
 
 def check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:
@@ -19,6 +28,16 @@ def check_size(name: str, value: int, lo: int, hi: int) -> None:
     """Raise ``ValueError`` unless ``value`` is an int in [lo, hi]."""
     if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
         raise ValueError(f"{name} = {value!r} is out of range; allowed: whole numbers in [{lo}, {hi}]")
+
+
+def from_preset(name: str, value, config_type: type, presets: dict):
+    """``value`` itself if it is a ``config_type``, else the preset of that name in ``presets``;
+    ``ValueError`` naming the allowed presets otherwise."""
+    if isinstance(value, config_type):
+        return value
+    if value not in presets:
+        raise ValueError(f"{name} = {value!r}; allowed: a {config_type.__name__} or one of {sorted(presets)}")
+    return presets[value]
 
 
 def check_cutoff(name: str, cutoff_rad_s: float, period_s: float) -> None:

@@ -10,7 +10,16 @@ from pathlib import Path
 
 from lettersim._io import atomic_write_text, refuse_shipped, writable_dir
 from lettersim.bench import BENCHES
-from lettersim.cli.common import HELP, RESULTS, add_overwrite, add_recipe_flags, recipe_of
+from lettersim.cli.common import (
+    RESULTS,
+    add_command,
+    add_fast,
+    add_json,
+    add_overwrite,
+    add_recipe_flags,
+    output_file,
+    recipe_of,
+)
 from lettersim.collect import check_collect, collect
 from lettersim.course import grade_notebook, write_student_versions
 from lettersim.course.classroom import grade_class, summary_table, write_csv
@@ -210,8 +219,7 @@ def _protocol(args: argparse.Namespace) -> int:
         ckpts = {f"{m} x{args.ensemble}": ensembles(ps, args.ensemble, args.cyclic) for m, ps in ckpts.items()}
     elif args.cyclic:
         raise ValueError("--cyclic goes with --ensemble K")
-    refuse_shipped([out], args.overwrite)
-    writable_dir(out.parent)
+    out = output_file(out, args.overwrite)
     result = evaluate_seeds(ckpts, protocol, cache=out.parent / f"{out.stem}_cache", progress=not args.json)
     atomic_write_text(out, json.dumps(result.to_dict(), indent=1) + "\n")
     if args.json:
@@ -254,9 +262,7 @@ def _export(args: argparse.Namespace) -> int:
 def _sysid(args: argparse.Namespace) -> int:
     if args.seed < 0:  # run_sysid's own check would come after the folder
         raise ValueError(f"seed = {args.seed!r} must be a non-negative integer")
-    args.out = Path(args.out) if args.out is not None else RESULTS / "identified_params.json"
-    refuse_shipped([args.out], args.overwrite)
-    writable_dir(args.out.parent)
+    args.out = output_file(args.out if args.out is not None else RESULTS / "identified_params.json", args.overwrite)
     report = run_sysid(seed=args.seed, fast=args.fast)
     result = report.to_json()
     extra = None
@@ -338,9 +344,9 @@ def _seeds(args: argparse.Namespace) -> int:
 
 
 def add_bench(sub) -> None:
-    p = sub.add_parser("bench", help=HELP["bench"])
+    p = add_command(sub, "bench", _bench)
     p.add_argument("name", choices=sorted(BENCHES))
-    p.add_argument("--json", action="store_true", help="print one JSON line")
+    add_json(p, bar=False)
     p.add_argument("--worlds", type=int, default=None, help="number of worlds in lockstep")
     p.add_argument(
         "--steps",
@@ -349,11 +355,10 @@ def add_bench(sub) -> None:
         help="steps per measured block (sim, teleop, rollout: 1 ms steps; train: updates)",
     )
     p.add_argument("--model", default=None, help="rollout: the checkpoint (default: the shipped models/plt.pt)")
-    p.set_defaults(func=_bench)
 
 
 def add_collect(sub) -> None:
-    p = sub.add_parser("collect", help=HELP["collect"])
+    p = add_command(sub, "collect", _collect)
     p.add_argument("--out", default=None, help="output folder (default: results/demos)")
     p.add_argument("--heights-mm", type=float, nargs="+", default=list(TRAINED_HEIGHTS_MM))
     p.add_argument("--trials", type=int, default=15, help="trials per height (default 15)")
@@ -384,13 +389,12 @@ def add_collect(sub) -> None:
     p.add_argument(
         "--push-hold-s", type=float, default=Disturbance().hold_s, help="DART: each push lasts this long [s]"
     )
-    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_json(p)
     add_overwrite(p)
-    p.set_defaults(func=_collect)
 
 
 def add_course(sub) -> None:
-    p = sub.add_parser("course", help=HELP["course"])
+    p = add_command(sub, "course", _course)
     p.add_argument("action", choices=["student", "grade"])
     p.add_argument(
         "notebooks",
@@ -412,11 +416,10 @@ def add_course(sub) -> None:
     p.add_argument("--jobs", type=int, default=1, help="grade: notebooks graded at a time (a class; default: 1)")
     p.add_argument("--json", action="store_true", help="grade: print one JSON line")
     add_overwrite(p)
-    p.set_defaults(func=_course)
 
 
 def add_evaluate(sub) -> None:
-    p = sub.add_parser("evaluate", help=HELP["evaluate"])
+    p = add_command(sub, "evaluate", _evaluate)
     p.add_argument("--model", default=None, help="a checkpoint, e.g. data/models/plt.pt")
     p.add_argument("--protocol", action="store_true", help="every training seed of --models, pooled with intervals")
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=None, help="--protocol: default conv md plt")
@@ -447,48 +450,43 @@ def add_evaluate(sub) -> None:
     p.add_argument(
         "--device", choices=sorted(DEVICE_PRESETS), default="ideal", help="the simulated hardware (default: ideal)"
     )
-    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_json(p)
     add_overwrite(p)
-    p.set_defaults(func=_evaluate)
 
 
 def add_export(sub) -> None:
-    p = sub.add_parser("export", help=HELP["export"])
+    p = add_command(sub, "export", _export)
     p.add_argument("--format", required=True, choices=["lerobot"])
     p.add_argument("--out", required=True, help="a new, empty folder")
     p.add_argument("--data", default=None, help="a dataset to export (default: the shipped demos/demos_20ms)")
-    p.set_defaults(func=_export)
 
 
 def add_reproduce(sub) -> None:
-    p = sub.add_parser("reproduce", help=HELP["reproduce"])
+    p = add_command(sub, "reproduce", _reproduce)
     p.add_argument("--out", default="results", help="output folder (default: results/)")
-    p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+    add_fast(p)
     p.add_argument("--retrain", action="store_true", help="train CONV, MD and PLT afresh instead of the shipped ones")
     add_overwrite(p)
-    p.set_defaults(func=_reproduce)
 
 
 def add_score(sub) -> None:
-    p = sub.add_parser("score", help=HELP["score"])
+    p = add_command(sub, "score", _score)
     p.add_argument("path", help="a .npz with ink_xy_mm, ink_t_s, reference_strokes_mm, or a folder of them")
-    p.add_argument("--json", action="store_true", help="print one JSON line")
-    p.set_defaults(func=_score)
+    add_json(p, bar=False)
 
 
 def add_sysid(sub) -> None:
-    p = sub.add_parser("sysid", help=HELP["sysid"])
-    p.add_argument("--json", action="store_true", help="print one JSON line")
+    p = add_command(sub, "sysid", _sysid)
+    add_json(p, bar=False)
     p.add_argument("--out", default=None, help="params file (default: results/identified_params.json)")
     p.add_argument("--seed", type=int, default=0, help="encoder noise and excitation seed")
-    p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
+    add_fast(p)
     p.add_argument("--peer", action="store_true", help="also fit with mujoco.sysid (about 10 s more)")
     add_overwrite(p)
-    p.set_defaults(func=_sysid)
 
 
 def add_train(sub) -> None:
-    p = sub.add_parser("train", help=HELP["train"])
+    p = add_command(sub, "train", _train)
     p.add_argument("--model", default=None, choices=list(MODELS), help="one model")
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=None, help="with --seeds (default conv md plt)")
     p.add_argument(
@@ -509,9 +507,8 @@ def add_train(sub) -> None:
         help="std of the Gaussian noise on the normalised inputs (default 0.3; 0: the paper's plain recipe)",
     )
     add_recipe_flags(p)
-    p.add_argument("--json", action="store_true", help="print one JSON line, no progress bar")
+    add_json(p)
     add_overwrite(p)
-    p.set_defaults(func=_train)
 
 
 COMMANDS = {

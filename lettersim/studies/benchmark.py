@@ -21,17 +21,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from lettersim.experiments import height_change
+from lettersim.experiments import height_change_once
 from lettersim.metrics import permutation_test, t_interval
 from lettersim.params import TRAINED_HEIGHTS_MM
-from lettersim.studies.protocol import (
-    FAST_PROTOCOL,
-    TRAINING_SEEDS,
-    Protocol,
-    ProtocolResult,
-    evaluate_seeds,
-    seed_checkpoints,
-)
+from lettersim.studies.protocol import TRAINING_SEEDS, Protocol, ProtocolResult, evaluate_seeds, seed_checkpoints
 from lettersim.studies.verdicts import FAILS_HI, P_SIGNIFICANT, WRITES_LO, WRITES_RATE, verdict
 
 __all__ = [
@@ -91,7 +84,7 @@ def _change(paths: Sequence, n_eval: int, progress: bool) -> dict:
     where C5 takes |mean of change / writing torque|."""
     dth, dta, writing = [], [], 0
     for p in paths:
-        c = height_change(p, seeds=n_eval, progress=progress)
+        c = height_change_once(p, n_eval, progress)
         ok = c.both_writing_s >= 0.2
         if ok.any():
             writing += 1
@@ -119,7 +112,7 @@ def measure_benchmark(
     one evaluation seed, one 15 s letter) and one height-change seed. Raises FileNotFoundError naming
     the missing training seed (and the command that makes it)."""
     ckpts = seed_checkpoints(models, TRAINING_SEEDS, seeds_dir)
-    protocol = Protocol(**FAST_PROTOCOL) if fast else Protocol()
+    protocol = Protocol.sized(fast)
     result = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress)
     n_eval = 1 if fast else 5
     return {

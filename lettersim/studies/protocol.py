@@ -204,6 +204,11 @@ class Protocol:
         check_size("eval_seeds", self.eval_seeds, 1, 1000)
         check_range("duration_s", self.duration_s, 1.0, 600.0, "s")
 
+    @classmethod
+    def sized(cls, fast: bool) -> Protocol:
+        """The protocol a study runs: the full one, or with ``fast`` CI's sizes (``FAST_PROTOCOL``)."""
+        return cls(**FAST_PROTOCOL) if fast else cls()
+
 
 def ensembles(paths: Sequence[str | Path], size: int, cyclic: bool = False) -> list[tuple[Path, ...]]:
     """Ensembles of ``size`` of ``paths``, each one "training seed" of the protocol.
@@ -258,8 +263,9 @@ def _evaluate_one(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path
             stored, diverged = {}, {}
     todo = [h for h in protocol.heights_mm if f"{h:g}" not in stored]
     if todo:
+        strict_only = {"whole_run": False}  # the cache keeps nothing of the whole-run scores
         scores = evaluate_model(
-            model, todo, protocol.eval_seeds, protocol.duration_s, progress=False, device=protocol.device
+            model, todo, protocol.eval_seeds, protocol.duration_s, progress=False, device=protocol.device, **strict_only
         )
         for h in todo:
             rows = sorted((s for s in scores if s.height_mm == h), key=lambda s: s.seed)
