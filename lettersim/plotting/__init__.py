@@ -8,6 +8,7 @@ from __future__ import annotations
 from lettersim.plotting.autonomy import closed_loop_envelope, height_change, ink_grid, sweep_f1
 from lettersim.plotting.claims import claims_table, conditions_success, extrapolation, protocol_success
 from lettersim.plotting.common import channel_label
+from lettersim.plotting.cutoffs import spectra_beside, traces_beside
 from lettersim.plotting.explorer import ink_against_letter, period_panel, sweep_heatmap
 from lettersim.plotting.seeds import ink_in_time, loss_vs_success
 from lettersim.plotting.spectra import band_split_view, energy_bars, spectra
@@ -65,6 +66,7 @@ __all__ = [
     "period_panel",
     "protocol_success",
     "spectra",
+    "spectra_beside",
     "sweep_f1",
     "sweep_heatmap",
     "sync_traces",
@@ -73,6 +75,7 @@ __all__ = [
     "sysid_recording",
     "sysid_residuals",
     "torque_traces",
+    "traces_beside",
     "training_losses",
     "workspace_ranges",
     "yours_vs_library",
