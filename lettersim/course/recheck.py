@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 from lettersim.course.answers import read_answers
+from lettersim.course.verdict import Verdict
 
 __all__ = ["check_call", "recheck", "student_functions", "vet"]
 
@@ -136,8 +137,6 @@ def _namespace(source: str) -> dict:
 
 
 def _refused_verdict(refused: dict[str, str], names: list[str], max_points: float):
-    from lettersim.course.verdict import Verdict
-
     bad = [(n, refused[n]) for n in names if n in refused]
     if not bad:
         return None
