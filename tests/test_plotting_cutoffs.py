@@ -90,3 +90,15 @@ def test_spectra_beside_rejects_a_cutoff_at_or_below_zero():
     with pytest.raises(ValueError, match=r"yours_cutoff_rad_s = -1.0 rad/s; expected a cut-off above 0"):
         plotting.spectra_beside(w, w, w, -1.0, 5.0)
     plt.close("all")
+
+
+def test_traces_beside_draws_the_truth_and_one_label_per_column():
+    truth = np.stack([T_S, -T_S], axis=1)
+    axes = plotting.traces_beside(T_S, YOURS, NOTEBOOKS, truth=truth, ylabel=["a [N]", "b [rad]"])
+    for j, ax in enumerate(axes):
+        lines = {ln.get_label(): ln for ln in ax.get_lines()}
+        np.testing.assert_array_equal(lines["true"].get_ydata(), truth[:, j])
+    assert [ax.get_ylabel() for ax in axes] == ["a [N]", "b [rad]"]
+    with pytest.raises(ValueError, match="ylabel has 3 labels; expected 1 or 2"):
+        plotting.traces_beside(T_S, YOURS, NOTEBOOKS, ylabel=["a", "b", "c"])
+    plt.close("all")

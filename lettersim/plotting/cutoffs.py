@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -37,8 +39,9 @@ def traces_beside(
     notebooks,
     window=None,
     labels: tuple[str, str] = ("yours", "the notebook's"),
-    ylabel: str = "",
+    ylabel: str | Sequence[str] = "",
     window_label: str = "compared",
+    truth=None,
     axes=None,
     title: str | None = None,
 ):
@@ -46,10 +49,17 @@ def traces_beside(
 
     ``yours``, ``notebooks``: (T,) or (T, C); ``yours`` None (not run yet) draws the notebook's alone
     and says so. ``window``: what the check compares, shaded: (start_s, end_s) or a (T,) mask.
+    ``ylabel``: one label, or one per column; ``truth``: (T,) or (T, C), drawn in grey beneath.
     """
     t_s = np.asarray(t_s, dtype=float).reshape(-1)
     ref = _columns(notebooks, "notebooks", len(t_s))
     mine = None if yours is None else _columns(yours, "yours", len(t_s))
+    true = None if truth is None else _columns(truth, "truth", len(t_s))
+    if true is not None and true.shape[1] != ref.shape[1]:
+        raise ValueError(f"truth has {true.shape[1]} columns, the notebook's {ref.shape[1]}: give the same channels")
+    ylabels = [ylabel] * ref.shape[1] if isinstance(ylabel, str) else list(ylabel)
+    if len(ylabels) != ref.shape[1]:
+        raise ValueError(f"ylabel has {len(ylabels)} labels; expected 1 or {ref.shape[1]}, one per column")
     if mine is not None and mine.shape[1] != ref.shape[1]:
         raise ValueError(f"yours has {mine.shape[1]} columns, the notebook's {ref.shape[1]}: give the same channels")
     if axes is None:
@@ -59,10 +69,12 @@ def traces_beside(
         raise ValueError(f"axes has {len(axes)} axes; expected {ref.shape[1]}, one per column")
     for j, ax in enumerate(axes):
         _shade(ax, t_s, window, label=window_label if j == 0 else None)
+        if true is not None:
+            ax.plot(t_s, true[:, j], color="0.7", lw=2.5, label="true")
         ax.plot(t_s, ref[:, j], color=NOTEBOOKS, lw=1.2, label=labels[1])
         if mine is not None:
             ax.plot(t_s, mine[:, j], "--", color=YOURS, lw=1.2, label=labels[0])
-        ax.set_ylabel(ylabel.format(j=j + 1))
+        ax.set_ylabel(ylabels[j].format(j=j + 1))
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time [s]")
     note = "" if mine is not None else f" ({labels[0]}: not run yet)"
