@@ -124,7 +124,11 @@ def test_softer_dob_check(softer_runs):
     for key in right:
         wrong = dict(right, **{key: next(c for c in checks.CHOICES if c != right[key])})
         v = checks.check_softer_dob(wrong, low, ref, gains)
-        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message and "your measurement is right" in v.message
+        assert " mrad" not in v.message and "%" not in v.message  # the measured figures are not said
+    other = checks.check_softer_dob(right, low, ref, ls_gains(gains, kp=200.0))  # more than g_DOB changed
+    assert not other.passed and other.points == 1.0 and "change only g_dob_rad_s" in other.message
+    assert "your prediction is right (1 point)" in other.message
     half = {"sync_contact": "larger", "action_reaction": None}
     assert checks.check_softer_dob(half, low, ref, gains).message.startswith(NOT_DONE)
     assert checks.check_softer_dob(right, ref, ref, ls.Gains()).message.startswith(NOT_DONE)  # not run at 15 rad/s
@@ -133,34 +137,58 @@ def test_softer_dob_check(softer_runs):
 
 @pytest.fixture(scope="module")
 def rfob_runs():
-    return checks.run_rfob_cutoffs([40.0, 20.0, 10.0, 7.0], duration_s=8.0)
+    return checks.run_rfob_cutoffs([40.0, 20.0, 10.0, 8.0, 7.5], duration_s=8.0)
+
+
+def test_rfob_cutoff_is_set_by_the_loop_not_the_estimate(rfob_runs):
+    corr = checks.rfob_correlations(rfob_runs)
+    assert rfob_runs[7.5] is None and rfob_runs[8.0] is not None  # the loop diverges between 8 and 7.5 rad/s
+    assert all(c + 2 * se >= checks.RFOB_CORR_MIN for c, se in (corr[g] for g in (40.0, 20.0, 10.0, 8.0)))
+    assert checks.rfob_gives_out_first() == ("loop", 7.5)
 
 
 def test_rfob_cutoff_check(rfob_runs):
-    assert rfob_runs[7.0] is None  # diverges: the force channel fed too late
-    right = checks.check_rfob_cutoff(10.0, rfob_runs, 20.0)
-    assert right.passed and right.points == 2.0
-    too_high = checks.check_rfob_cutoff(40.0, rfob_runs, 20.0)
-    assert not too_high.passed and "narrow it down" in too_high.message
-    diverged = checks.check_rfob_cutoff(7.0, rfob_runs, 20.0)
-    assert not diverged.passed and "diverged" in diverged.message
-    assert "not among your runs" in checks.check_rfob_cutoff(12.0, rfob_runs, 20.0).message
-    assert checks.check_rfob_cutoff(10.0, rfob_runs, None).message.startswith(NOT_DONE)  # no prediction
-    assert checks.check_rfob_cutoff(None, rfob_runs, 20.0).message.startswith(NOT_DONE)
+    tried = list(rfob_runs)
+    right = checks.check_rfob_cutoff("loop", 8.0, tried)
+    assert right.passed and right.points == 2.0 and "diverges at 7.5 rad/s" in right.message
+    wrong_guess = checks.check_rfob_cutoff("estimate", 8.0, tried)
+    assert wrong_guess.points == 1.0 and "your measurement is right" in wrong_guess.message
+    assert "7.5" not in wrong_guess.message and "diverges" not in wrong_guess.message  # not answered
+    too_high = checks.check_rfob_cutoff("loop", 10.0, [40.0, 10.0, 7.0])
+    assert too_high.points == 1.0 and "narrow it down" in too_high.message
+    assert "7.5" not in too_high.message  # a right guess with a wrong measurement is not told the edge
+    lower = checks.check_rfob_cutoff("loop", 10.0, tried)
+    assert lower.points == 1.0 and "8 rad/s also runs" in lower.message
+    diverged = checks.check_rfob_cutoff("estimate", 7.5, tried)
+    assert diverged.points == 0.0 and "the loop diverges at 7.5 rad/s" in diverged.message
+    assert "not among your runs" in checks.check_rfob_cutoff("loop", 12.0, tried).message
+    assert checks.check_rfob_cutoff(None, 8.0, tried).message.startswith(NOT_DONE)  # no prediction
+    assert checks.check_rfob_cutoff("loop", None, tried).message.startswith(NOT_DONE)
+    assert "must be one of" in checks.check_rfob_cutoff(20.0, 8.0, tried).message
+    assert "g_rfob_tried must be cut-offs in (0, 3000] rad/s" in checks.check_rfob_cutoff("loop", 8.0, [-1.0]).message
 
 
-def test_the_checks_grade_their_own_runs_of_the_students_setting(softer_runs, rfob_runs):
+def test_the_checks_grade_their_own_runs_of_the_students_setting(softer_runs):
     """A run the student's code made up is not read: the check runs the setting again."""
     ref, low, gains = softer_runs
     tied = {"sync_contact": "same", "action_reaction": "same"}  # true of the Table I run against itself
-    assert not checks.check_softer_dob(tied, ref, ref, gains).passed
+    assert checks.check_softer_dob(tied, ref, ref, gains).points == 1.0  # the run's point only
     assert checks.check_softer_dob(_measured(ref, low), ref, ref, gains).passed  # graded on its own runs
-    v = checks.check_softer_dob(_measured(ref, low), low, ref, ls_gains(gains, kp=200.0))
-    assert not v.passed and "change only g_dob_rad_s" in v.message
-    made_up = {g: rfob_runs[40.0] for g in (40.0, 20.0, 10.0, 7.0, 5.0)}  # every cut-off "as good as" 40 rad/s
-    made_up[4.0] = None  # and a "diverged" one just below: read as they are, 5 rad/s would pass
-    v = checks.check_rfob_cutoff(5.0, made_up, 20.0)
-    assert not v.passed and "5 rad/s: diverged" in v.message, v.message
+
+
+def test_the_exercise_figures_draw_the_students_run_beside_the_notebooks(softer_runs, rfob_runs):
+    ref, low, _ = softer_runs
+    fig = checks.softer_dob_beside(low, ref)
+    np.testing.assert_array_equal(fig["yours"][:, 0], (low.theta_m - low.theta_s)[:, 1] * 1e3)
+    np.testing.assert_array_equal(fig["notebooks"][:, 1], (ref.tau_res_m + ref.tau_res_s)[:, 1] * 1e3)
+    np.testing.assert_array_equal(fig["window"], low.f_contact_n > 1e-6)
+    assert checks.softer_dob_beside(None, ref)["yours"] is None
+    fig = checks.rfob_beside(rfob_runs, 8.0)
+    est = ls.control.observers.tip_force_estimate(rfob_runs[8.0].theta_s, rfob_runs[8.0].tau_res_s, ls.TRUE_SLAVE)
+    np.testing.assert_array_equal(fig["yours"], est[:, 2])
+    np.testing.assert_array_equal(fig["truth"], rfob_runs[40.0].f_contact_n)
+    assert not np.allclose(fig["yours"], fig["notebooks"])
+    assert checks.rfob_beside(rfob_runs, None)["yours"] is None
 
 
 def _tustin(tau_cmd, dtheta, state, j_n, g_rad_s, period_s):
@@ -274,15 +302,14 @@ def test_no_answer_appears_in_the_student_version_before_its_exercise(graded_stu
         assert f'"sync_contact": "{answer["sync_contact"]}"' not in before
         assert f"{fig['sync_contact'].mean():.1f} mrad" not in before
         assert f"{fig['action_reaction'].mean() * 100:.1f}%" not in before
-        # exercise 2: the lowest cut-off that passes, and its correlation
-        passing = [g for g in rfob_runs if checks.check_rfob_cutoff(g, rfob_runs, 0.0).passed]
-        assert passing == [10.0]
+        # exercise 2: what gives out first, and the lowest cut-off that runs
+        passing = [g for g in rfob_runs if checks.check_rfob_cutoff("loop", g, list(rfob_runs)).passed]
+        assert passing == [8.0]
         before = text_before(nb, at["rfob_cutoff"])
-        corr = checks.rfob_correlations(rfob_runs)
+        assert 'gives_out_first = "loop"' not in before
         for g in passing:
             for s in (f"{g:g} rad/s", f"{g:.1f} rad/s", f"g_rfob_rad_s={g:g}", f"lowest_g_rfob = {g:g}"):
                 assert s not in before, s
-            assert f"{corr[g][0]:.3f}" not in before
         # exercise 3: the Tustin coefficients and the update
         before = text_before(nb, at["dob_step"])
         for s in ("(a - 2) / (a + 2)", "a / (2 + a)", "b0 * (u + u_prev)"):

@@ -16,7 +16,14 @@ import numpy as np
 
 from lettersim.control import ControlDiverged, DisturbanceObserver, common_inertia, four_channel_law
 from lettersim.control.observers import tip_force_estimate
-from lettersim.course.verdict import Verdict, borrowed, compare_within_spread, not_done
+from lettersim.course.verdict import (
+    Verdict,
+    borrowed,
+    compare_within_spread,
+    not_done,
+    predicted_and_measured,
+    prediction_verdict,
+)
 from lettersim.operator import teleoperate
 from lettersim.params import TRUE_MASTER, TRUE_SLAVE, Gains
 
@@ -24,15 +31,20 @@ __all__ = [
     "dob_step_beside",
     "CHOICES",
     "POINTS",
+    "GIVES_OUT",
     "RFOB_CORR_MIN",
+    "RFOB_GRID",
     "check_dob_step",
     "check_four_channel",
     "check_rfob_cutoff",
     "check_softer_dob",
     "four_channel_inputs",
     "reference_dob",
+    "rfob_beside",
     "rfob_correlations",
+    "rfob_gives_out_first",
     "run_rfob_cutoffs",
+    "softer_dob_beside",
     "softer_dob_figures",
 ]
 
@@ -45,7 +57,10 @@ POINTS = {
 CHOICES = ("larger", "same", "smaller")
 RFOB_CORR_MIN = 0.9  # notebook 02's target for the RFOB's pen-force estimate
 N_BLOCKS = 8  # a run is cut into this many consecutive blocks to measure its spread
-RESOLUTION = 1.5  # exercise 2: a failing cut-off must lie within this factor below the answer
+RESOLUTION = 1.1  # exercise 2: a diverging cut-off must lie less than this factor below the answer
+RFOB_GRID = (40.0, 20.0, 10.0, 9.0, 8.0, 7.5, 7.0)  # exercise 2: the check's own sweep, rad/s, high to low
+GIVES_OUT = ("estimate", "loop")  # exercise 2: what fails first as g_RFOB is lowered
+G_RFOB_MAX = 3000.0  # rad/s: below the RFOB's discrete limit pi/T at 1 ms
 LETTER_MM, LETTER_S, LETTER_SEED = 40.0, 15.0, 0  # exercise 1: the notebook's letter
 RFOB_S = 8.0  # exercise 2: each cut-off's run, as the notebook's sweep
 
@@ -85,12 +100,13 @@ _UNITS = {"sync_contact": (1.0, "{:.1f} mrad"), "action_reaction": (100.0, "{:.1
 
 
 def check_softer_dob(prediction, demo_low, demo_ref, gains_low, g_dob_rad_s: float = 15.0) -> Verdict:
-    """Exercise 1: lowering g_DOB to ``g_dob_rad_s``, which figures grow, stay or shrink?
+    """Exercise 1: lowering g_DOB to ``g_dob_rad_s``, which figures grow, stay or shrink? The
+    prediction and the run earn half the points each.
 
     ``prediction``: {"sync_contact": choice, "action_reaction": choice}, each one of ``CHOICES``;
-    ``gains_low``: the student's gains, Table I's but g_DOB; ``demo_low``: the student's run with
-    them (its being there says the student ran it: the check runs the letter again with
-    ``gains_low`` and with Table I's, and reads neither ``demo_low`` nor ``demo_ref``).
+    ``gains_low``: the student's gains, Table I's but g_DOB (the run's part); ``demo_low``: the
+    student's run with them (its being there says the student ran it: the check runs the letter
+    again at ``g_dob_rad_s`` and with Table I's, and reads neither ``demo_low`` nor ``demo_ref``).
     """
     pts = POINTS["softer_dob"]
     if not isinstance(prediction, dict) or any(prediction.get(k) is None for k in _NAMES):
@@ -101,10 +117,8 @@ def check_softer_dob(prediction, demo_low, demo_ref, gains_low, g_dob_rad_s: flo
     if demo_low is None or gains_low is None or abs(gains_low.g_dob_rad_s - g_dob_rad_s) > 1e-9:
         used = None if gains_low is None else gains_low.g_dob_rad_s
         return not_done(f"run the letter with g_dob_rad_s={g_dob_rad_s:g} (your gains have {used})", pts)
-    if not isinstance(gains_low, Gains) or replace(gains_low, g_dob_rad_s=Gains().g_dob_rad_s) != Gains():
-        return Verdict(False, f"not quite: change only g_dob_rad_s from Table I's gains; yours are {gains_low}", pts)
-    low, ref = _own_letter_figures(gains_low), _own_letter_figures(Gains())
-    lines, wrong = [], []
+    low, ref = _own_letter_figures(Gains(g_dob_rad_s=g_dob_rad_s)), _own_letter_figures(Gains())
+    lines, right = [], True
     for key in _NAMES:
         scale, fmt = _UNITS[key]
         measured = compare_within_spread(low[key], ref[key])
@@ -113,21 +127,38 @@ def check_softer_dob(prediction, demo_low, demo_ref, gains_low, g_dob_rad_s: flo
             f"{_NAMES[key]}: {fmt.format(ref[key].mean() * scale)} -> {fmt.format(low[key].mean() * scale)} "
             f"(+- {fmt.format(se)} between blocks): {measured}"
         )
-        if prediction[key] != measured:
-            wrong.append(key)
-    if not wrong:
-        return Verdict(True, "correct: " + "; ".join(lines), pts)
-    hints = {
-        "sync_contact": "the DOB rejects friction and the paper's drag only below g_DOB: what is left, "
-        "the position loop (J Kp / 2) has to hold",
-        "action_reaction": "the force channel drives tau_res_m + tau_res_s to zero through the DOB's "
-        "acceleration control, so g_DOB also sets how fast that sum is driven: compare the change with its spread",
-    }
-    return Verdict(
-        False,
-        "not quite: " + "; ".join(lines) + ". Hint: " + "; ".join(hints[k] for k in wrong),
-        pts,
+        right = right and prediction[key] == measured
+    if not isinstance(gains_low, Gains) or replace(gains_low, g_dob_rad_s=Gains().g_dob_rad_s) != Gains():
+        run = Verdict(False, f"not quite: change only g_dob_rad_s from Table I's gains; yours are {gains_low}", pts)
+    else:
+        run = Verdict(True, f"your run at g_DOB = {g_dob_rad_s:g} rad/s, Table I's other gains", pts)
+    hint = (
+        "the DOB rejects friction and the paper's drag only below g_DOB: what is left, the position loop "
+        "(J Kp / 2) has to hold; and the force channel drives tau_res_m + tau_res_s to zero through the DOB's "
+        "acceleration control, so g_DOB also sets how fast that sum is driven: compare each change with its spread"
     )
+    return predicted_and_measured(run, right, "; ".join(lines), hint)
+
+
+def softer_dob_beside(demo_low, demo_ref) -> dict:
+    """The notebook's figure of exercise 1, as ``plotting.traces_beside``'s arguments: joint 2's
+    theta_m - theta_s [mrad] and tau_res_m + tau_res_s [mN m] in the student's run (None while
+    there is none) beside Table I's, the pen-on-paper rows of the student's run shaded."""
+    mine = None if demo_low is None or len(demo_low.t_s) != len(demo_ref.t_s) else demo_low
+
+    def figures(demo) -> np.ndarray:
+        return np.stack([(demo.theta_m - demo.theta_s)[:, 1], (demo.tau_res_m + demo.tau_res_s)[:, 1]], axis=1) * 1e3
+
+    return {
+        "t_s": demo_ref.t_s,
+        "yours": None if mine is None else figures(mine),
+        "notebooks": figures(demo_ref),
+        "window": _contact_masks(mine if mine is not None else demo_ref)[0],
+        "labels": ("your gains", "Table I"),
+        "ylabel": [r"$\theta_{m,2} - \theta_{s,2}$ [mrad]", r"$\tau^{res}_{m,2} + \tau^{res}_{s,2}$ [mN m]"],
+        "window_label": "pen on the paper",
+        "title": "a softer DOB: the position error and the action-reaction error of joint 2",
+    }
 
 
 # -- exercise 2: how slow may the RFOB be? -----------------------------------------------------
@@ -169,56 +200,120 @@ def rfob_correlations(runs: dict) -> dict[float, tuple[float, float] | None]:
     return out
 
 
-def check_rfob_cutoff(answer_rad_s, runs: dict | None, predicted_rad_s=None) -> Verdict:
-    """Exercise 2: the lowest g_RFOB [rad/s] among the student's runs whose pen-force estimate
-    still correlates >= 0.9 with the true force, within two standard errors; no lower run
-    passes beyond them, and one that fails beyond them (or diverges) lies less than
-    ``RESOLUTION`` times below it. ``runs``: the student's {cut-off: run}; the check runs each
-    cut-off again (the notebook's 8 s letter) and reads its own runs, never the student's."""
-    pts = POINTS["rfob_cutoff"]
-    if predicted_rad_s is None:
-        return not_done("write your prediction (predicted_g_rfob) before you run the sweep", pts)
-    if answer_rad_s is None or not runs:
-        return not_done("run the sweep, then give the lowest cut-off that still passes (lowest_g_rfob)", pts)
+def _rfob_fails(g: float) -> str | None:
+    """What gives out at cut-off ``g`` in the check's own run: "loop" (it diverged), "estimate"
+    (the correlation is below 0.9 beyond two standard errors), or None (neither)."""
+    corr = _own_rfob_correlation(g)
+    if corr is None:
+        return "loop"
+    return "estimate" if corr[0] + 2 * corr[1] < RFOB_CORR_MIN else None
+
+
+@functools.lru_cache(maxsize=1)
+def rfob_gives_out_first() -> tuple[str, float]:
+    """(what gives out first as g_RFOB is lowered along ``RFOB_GRID``: "estimate" or "loop", the
+    first cut-off where it does [rad/s]), from the check's own runs."""
+    for g in RFOB_GRID:
+        if (what := _rfob_fails(g)) is not None:
+            return what, g
+    raise RuntimeError(f"neither the estimate nor the loop gives out down to {RFOB_GRID[-1]:g} rad/s")
+
+
+def _cutoffs(tried) -> list[float] | None:
     try:
-        corr = {g: _own_rfob_correlation(g) for g in sorted({float(g) for g in runs})}
+        out = sorted({float(g) for g in tried})
     except (TypeError, ValueError):
-        return Verdict(False, "not quite: rfob_runs must map the cut-offs you tried [rad/s] to their runs", pts)
-    answer = float(answer_rad_s)
-    if answer not in corr:
-        return Verdict(False, f"not quite: {answer:g} rad/s is not among your runs {sorted(corr)}: add it and run", pts)
+        return None
+    return out if out and all(0 < g <= G_RFOB_MAX for g in out) else None
 
-    def passes(g, clearly=False):  # clearly: beyond the spread, not just within it
-        if corr[g] is None:
-            return False
-        c, se = corr[g]
-        return c - 2 * se >= RFOB_CORR_MIN if clearly else c + 2 * se >= RFOB_CORR_MIN
 
-    def show(g):
-        return f"{g:g} rad/s: " + ("diverged" if corr[g] is None else f"{corr[g][0]:.3f} +- {corr[g][1]:.3f}")
+def check_rfob_cutoff(gives_out_first, lowest_g_rfob, g_rfob_tried) -> Verdict:
+    """Exercise 2, a prediction and a measurement (half the points each).
 
-    table = "; ".join(show(g) for g in sorted(corr))
-    if not passes(answer):
-        return Verdict(False, f"not quite: at {show(answer)} the estimate misses 0.9. Your runs: {table}", pts)
-    lower_pass = [g for g in corr if g < answer and passes(g, clearly=True)]
-    if lower_pass:
-        lower = show(max(lower_pass))
-        return Verdict(False, f"not quite: {lower} also passes, and it is lower. Your runs: {table}", pts)
-    near_fail = [g for g in corr if answer / RESOLUTION <= g < answer and not passes(g)]
-    if not near_fail:
-        return Verdict(
+    ``gives_out_first``: what fails first as g_RFOB is lowered from Table I's 40 rad/s, one of
+    ``GIVES_OUT`` ("estimate": the pen-force estimate's correlation with the true force drops
+    below 0.9 while the loop still runs; "loop": the loop diverges while the estimate still
+    correlates >= 0.9 within the spread); ``lowest_g_rfob``: the lowest of the student's cut-offs
+    ``g_rfob_tried`` [rad/s] at which the notebook's 8 s letter runs without diverging, where a
+    cut-off they tried less than ``RESOLUTION`` times below it diverges. The check runs each
+    cut-off again and never reads the student's runs.
+    """
+    pts = POINTS["rfob_cutoff"]
+    if (v := prediction_verdict(gives_out_first, GIVES_OUT, "what gives out first (gives_out_first)", pts)) is not None:
+        return v
+    if lowest_g_rfob is None or not g_rfob_tried:
+        return not_done("run the sweep, then give the lowest cut-off that still runs (lowest_g_rfob)", pts)
+    tried = _cutoffs(g_rfob_tried)
+    if tried is None:
+        return Verdict(False, f"not quite: g_rfob_tried must be cut-offs in (0, {G_RFOB_MAX:g}] rad/s", pts)
+    try:
+        answer = float(lowest_g_rfob)
+    except (TypeError, ValueError):
+        return Verdict(False, f"not quite: lowest_g_rfob must be a cut-off in rad/s, got {lowest_g_rfob!r}", pts)
+    runs = {g: _own_rfob_correlation(g) is not None for g in tried}
+
+    def show(g: float) -> str:
+        return f"{g:g} rad/s " + ("runs" if runs[g] else "diverges")
+
+    table = "; ".join(show(g) for g in tried)
+    if answer not in runs:
+        measured = Verdict(False, f"not quite: {answer:g} rad/s is not among your runs ({table}): add it", pts)
+    elif not runs[answer]:
+        measured = Verdict(False, f"not quite: the loop diverges at {answer:g} rad/s. Your runs: {table}", pts)
+    elif lower := [g for g in tried if g < answer and runs[g]]:
+        measured = Verdict(
+            False, f"not quite: {max(lower):g} rad/s also runs, and it is lower. Your runs: {table}", pts
+        )
+    elif not [g for g in tried if answer / RESOLUTION <= g < answer and not runs[g]]:
+        measured = Verdict(
             False,
-            f"not quite: nothing you ran between {answer / RESOLUTION:.3g} and {answer:g} rad/s fails beyond the "
-            "spread; narrow it down (hint: the RFOB's estimate feeds the force channel: a slow one feeds it late). "
-            f"Your runs: {table}",
+            f"not quite: nothing you ran between {answer / RESOLUTION:.3g} and {answer:g} rad/s diverges: narrow it "
+            f"down (less than {RESOLUTION:g} times apart). Your runs: {table}",
             pts,
         )
-    return Verdict(
-        True,
-        f"correct: {show(answer)}, and {max(near_fail):g} rad/s fails (you predicted {float(predicted_rad_s):g} "
-        f"rad/s). Within the spread the estimate ties with 0.9 over a wide band; the edge is the loop. Runs: {table}",
-        pts,
+    else:
+        edge = max(g for g in tried if g < answer)
+        measured = Verdict(True, f"the loop runs at {answer:g} rad/s and diverges at {edge:g} rad/s", pts)
+    what, at = rfob_gives_out_first()
+    above = _own_rfob_correlation(min((g for g in RFOB_GRID if g > at), default=RFOB_GRID[0]))
+    if what == "loop":
+        outcome = "the loop gives out first: it diverges while the estimate still correlates about 0.9"
+        detail = f"the check's sweep: {at:g} rad/s diverges, one step above the estimate's correlation is "
+        detail += f"{above[0]:.3f} +- {above[1]:.3f}"
+    else:
+        outcome = "the estimate gives out first: its correlation drops below 0.9 while the loop still runs"
+        detail = f"the check's sweep: below 0.9 at {at:g} rad/s"
+    hint = (
+        "the RFOB's estimate is the force channel's feedback: a slower estimate is a lag inside the loop, and "
+        "a lag in a feedback loop costs phase margin before it costs accuracy"
     )
+    return predicted_and_measured(measured, gives_out_first == what, outcome, hint, detail)
+
+
+def rfob_beside(runs: dict, lowest_g_rfob, reference_rad_s: float = 40.0) -> dict:
+    """The notebook's figure of exercise 2, as ``plotting.traces_beside``'s arguments: the slave's
+    pen-force estimate [N] in the student's run at ``lowest_g_rfob`` (None while there is none)
+    beside the run at ``reference_rad_s``, the true force drawn too, the pen-on-paper rows shaded."""
+    ref = runs.get(reference_rad_s) if isinstance(runs, dict) else None
+    ref = ref if ref is not None else run_rfob_cutoffs([reference_rad_s], RFOB_S)[reference_rad_s]
+    mine = runs.get(float(lowest_g_rfob)) if isinstance(runs, dict) and lowest_g_rfob is not None else None
+
+    def estimate(demo) -> np.ndarray:
+        return tip_force_estimate(demo.theta_s, demo.tau_res_s, TRUE_SLAVE)[:, 2]
+
+    yours = None if mine is None or len(mine.t_s) != len(ref.t_s) else estimate(mine)
+    g = "none yet" if yours is None else f"{float(lowest_g_rfob):g} rad/s"
+    return {
+        "t_s": ref.t_s,
+        "yours": yours,
+        "notebooks": estimate(ref),
+        "truth": ref.f_contact_n,
+        "window": ref.f_contact_n > 1e-6,
+        "labels": (f"g_RFOB = {g} (yours)", f"g_RFOB = {reference_rad_s:g} rad/s (Table I)"),
+        "ylabel": "pen force [N]",
+        "window_label": "pen on the paper",
+        "title": "the slave's RFOB estimate of the pen force",
+    }
 
 
 # -- exercise 3: build one DOB step ------------------------------------------------------------
