@@ -146,6 +146,17 @@ def test_velocity_noise_is_graded_on_the_students_own_log(still):
     assert not checks.check_velocity_noise(3, other, still[1] * 1.3).passed
 
 
+def test_velocity_noise_figure_draws_the_estimate_at_both_cutoffs_over_the_whole_log(still):
+    theta, rms, _ = still
+    fig = checks.velocity_noise_beside(theta, 120.0, rms)
+    np.testing.assert_array_equal(fig["yours"], checks.reference_pseudo_derivative(theta, 1e-3, 120.0))
+    np.testing.assert_array_equal(fig["notebooks"], checks.reference_pseudo_derivative(theta, 1e-3, 40.0))
+    assert fig["window"] == (0.0, (len(theta) - 1) * 1e-3) and f"{rms[0] * 1e3:.1f}" in fig["title"]
+    assert "your RMS" not in checks.velocity_noise_beside(theta, 120.0, None)["title"]
+    with pytest.raises(ValueError, match=r"theta_still has shape \(5,\); expected \(T, 3\)"):
+        checks.velocity_noise_beside(np.zeros(5))
+
+
 # -- exercise 3: the highest paper height with the whole sheet in reach -------------------------------
 
 

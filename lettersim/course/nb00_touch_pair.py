@@ -31,6 +31,7 @@ __all__ = [
     "free_swing",
     "reach_table",
     "reference_pseudo_derivative",
+    "velocity_noise_beside",
     "velocity_rms",
 ]
 
@@ -241,6 +242,32 @@ def check_velocity_noise(grows_by, theta_still, rms_high, cutoff_rad_s: float = 
     detail = f"{ratio:.2f}x the {np.round(ref_40 * 1e3, 2).tolist()} mrad/s at 40 rad/s"
     hint = "at high frequencies g s / (s + g) -> g: white encoder noise comes out multiplied by about g"
     return predicted_and_measured(measured, abs(predicted - right) <= 1e-9, outcome, hint, detail)
+
+
+def velocity_noise_beside(theta_still, cutoff_rad_s: float = NOISE_CUTOFF_RAD_S, rms_high=None) -> dict:
+    """The notebook's figure of exercise 2, as ``plotting.traces_beside``'s arguments: the velocity
+    estimate of ``theta_still`` at ``cutoff_rad_s`` beside Table I's 40 rad/s [rad/s], per joint,
+    the whole log shaded (the RMS is taken over it); the student's ``rms_high`` in the title."""
+    theta = _as_matrix(theta_still)
+    if theta is None:
+        raise ValueError(f"theta_still has shape {np.shape(theta_still)}; expected (T, 3) encoder angles [rad]")
+    t_s = np.arange(len(theta)) * CONTROL_PERIOD_S
+    g40 = Gains().g_pd_rad_s
+    try:
+        said = f": your RMS {np.round(np.asarray(rms_high, dtype=float) * 1e3, 1).tolist()} mrad/s"
+    except (TypeError, ValueError):  # not numbers: the check cell says so
+        said = ""
+    said = "" if rms_high is None else said
+    return {
+        "t_s": t_s,
+        "yours": reference_pseudo_derivative(theta, CONTROL_PERIOD_S, cutoff_rad_s),
+        "notebooks": reference_pseudo_derivative(theta, CONTROL_PERIOD_S, g40),
+        "window": (float(t_s[0]), float(t_s[-1])),
+        "labels": (f"g = {cutoff_rad_s:g} rad/s", f"g = {g40:g} rad/s (Table I)"),
+        "ylabel": r"$\dot\theta_{j}$ [rad/s]",
+        "window_label": "the RMS's window",
+        "title": "the velocity estimate of the encoder at rest" + said,
+    }
 
 
 # -- exercise 3: how high may the paper go? ----------------------------------------------------
