@@ -1,5 +1,7 @@
 """The course machinery on notebook 01: student version, grading, each check, no leaked answers."""
 
+import dataclasses
+
 import nbformat
 import numpy as np
 import pytest
@@ -25,15 +27,31 @@ def test_lpf_setting_check(noisy):
     right = checks.check_lpf_setting("lower", sysid.Preprocess(cutoff_rad_s=60.0, decimation=10), noisy)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
     default = checks.check_lpf_setting("lower", sysid.Preprocess(), noisy)  # 150 rad/s: ~7 % low
-    assert not default.passed and default.points == 0.0 and "above 2%" in default.message and "Hint:" in default.message
+    assert not default.passed and default.points == 1.0 and "above 2%" in default.message and "Hint:" in default.message
+    assert "your prediction is right (1 point): a lower cut-off helps" in default.message
     backwards = checks.check_lpf_setting("higher", sysid.Preprocess(cutoff_rad_s=60.0, decimation=10), noisy)
-    assert not backwards.passed and "your prediction (higher)" in backwards.message
+    assert not backwards.passed and backwards.points == 1.0 and "your measurement is right" in backwards.message
+    assert "lower" not in backwards.message and "default 150" not in backwards.message  # the outcome unsaid
+    both = checks.check_lpf_setting("higher", sysid.Preprocess(), noisy)
+    assert both.points == 0.0 and "lower" not in both.message and "default 150" not in both.message
     refused = checks.check_lpf_setting("lower", sysid.Preprocess(cutoff_rad_s=15.0, decimation=100), noisy)
     assert not refused.passed and "refuses your setting" in refused.message and "too short" in refused.message
     assert checks.check_lpf_setting(None, None, noisy).message.startswith(NOT_DONE)
     assert checks.check_lpf_setting("lower", None, noisy).message.startswith(NOT_DONE)
     assert "must be one of" in checks.check_lpf_setting("down", sysid.Preprocess(), noisy).message
     assert "must be a sysid.Preprocess" in checks.check_lpf_setting("lower", 60.0, noisy).message
+
+
+def test_lpf_setting_figure_draws_the_acceleration_at_the_students_cutoff_and_the_default(noisy):
+    mine = sysid.Preprocess(cutoff_rad_s=60.0, decimation=10)
+    fig = checks.lpf_setting_beside(mine, noisy)
+    theta, period = noisy[0].arm("slave")[0][:, 0], noisy[0].period_s
+    for key, pre in (("yours", mine), ("notebooks", sysid.Preprocess())):
+        accel = sysid.identify.derivatives(sysid.lowpass(theta, pre.cutoff_rad_s, period, pre.order), period)[1]
+        np.testing.assert_array_equal(fig[key], accel)
+    rows = sysid.identify.window_rows(noisy[0].windows[0], mine, period)
+    assert fig["window"] == (rows[0] * period, rows[-1] * period)
+    assert checks.lpf_setting_beside(None, noisy)["yours"] is None
 
 
 def test_lpf_setting_errors_shrink_with_the_cutoff(noisy):
@@ -104,12 +122,26 @@ def test_md_mid_noise_check(md_mid):
     for key in right:
         wrong = dict(right, **{key: next(c for c in checks.CHOICES if c != right[key])})
         v = checks.check_md_mid_noise(wrong, md_mid)
-        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message and "your measurement is right" in v.message
+        assert "MD smaller" not in v.message and "MD same" not in v.message and "%" not in v.message
     assert checks.check_md_mid_noise({"D": "smaller", "J": None}, md_mid).message.startswith(NOT_DONE)
     assert checks.check_md_mid_noise(right, None).message.startswith(NOT_DONE)
     loud = sysid.md_demo(sysid.MDDemoConfig(n_worlds=1, duration_s=13.0), seed=0)  # 20x: not the asked noise
     assert checks.check_md_mid_noise(right, loud).message.startswith(NOT_DONE)
     assert "must be one of" in checks.check_md_mid_noise(dict(right, D="less"), md_mid).message
+
+
+def test_md_mid_noise_is_graded_on_the_checks_own_run(md_mid):
+    """A demo whose errors were made up is not read: the check runs the configuration again."""
+    forged = dataclasses.replace(md_mid, ls=[f.joined for f in md_mid.md])  # "LS" is MD: every figure ties
+    assert _md_measured(forged) == {"D": "same", "J": "same"} != _md_measured(md_mid)
+    assert checks.check_md_mid_noise(_md_measured(forged), forged).points == 1.0  # the run's point only
+    short = sysid.md_demo(
+        sysid.MDDemoConfig(n_worlds=2, noise_std_rad=checks.MID_NOISE_RAD, duration_s=13.0), seed=0
+    )  # another setting than the notebook's: the run's point is lost, the prediction still judged
+    v = checks.check_md_mid_noise(_md_measured(md_mid), short)
+    assert v.points == 1.0 and "change nothing else" in v.message and "your prediction is right" in v.message
+    assert checks.check_md_mid_noise(_md_measured(md_mid), forged).passed
 
 
 # -- no answer shows before its exercise ---------------------------------------------------------

@@ -7,14 +7,23 @@ are accepted. A missing answer gives ``not done yet`` and no points, never an er
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 import lettersim
-from lettersim.course.verdict import Verdict, borrowed, compare_within_spread, not_done, standard_error
+from lettersim.course.verdict import (
+    Verdict,
+    borrowed,
+    compare_within_spread,
+    not_done,
+    predicted_and_measured,
+    standard_error,
+)
 from lettersim.params import EncoderConfig
 from lettersim.sysid.experiments import InertiaExperiment, inertia_plans, run_plans
 from lettersim.sysid.identify import Preprocess, derivatives, identify_inertia, lowpass, window_rows
-from lettersim.sysid.multidecimation import fit_joint1
+from lettersim.sysid.multidecimation import MDDemoConfig, fit_joint1, md_demo
 from lettersim.sysid.pipeline import true_params
 
 __all__ = [
@@ -29,6 +38,7 @@ __all__ = [
     "check_ls_fit",
     "check_md_mid_noise",
     "j1_errors",
+    "lpf_setting_beside",
     "md_mid_figures",
     "noisy_j1_recordings",
 ]
@@ -71,8 +81,8 @@ def _mean_abs(e: np.ndarray) -> tuple[float, float]:
 def check_lpf_setting(prediction, pre, recs=None) -> Verdict:
     """Exercise 1: ``prediction`` ("lower" or "higher": which cut-off than the default 150 rad/s
     helps) and ``pre`` (a ``Preprocess``) that identifies J1 within 2 % (both arms, mean over
-    noise draws, within two standard errors) at 20x the encoder noise. ``recs``: the
-    recordings to use (default: run them now)."""
+    noise draws, within two standard errors) at 20x the encoder noise, a point each. ``recs``:
+    the recordings to use (default: run them now)."""
     pts = POINTS["lpf_setting"]
     if prediction is None:
         return not_done("predict whether a lower or a higher cut-off helps (prediction_cutoff)", pts)
@@ -85,25 +95,51 @@ def check_lpf_setting(prediction, pre, recs=None) -> Verdict:
     recs = noisy_j1_recordings() if recs is None else recs
     default = Preprocess()
     e_def, se_def = _mean_abs(j1_errors(default, recs))
-    try:
-        e, se = _mean_abs(j1_errors(pre, recs))
-    except ValueError as err:
-        return Verdict(False, f"not quite: the fit refuses your setting: {err}", pts)
-    setting = f"{pre.cutoff_rad_s:g} rad/s, every {pre.decimation} ms"
-    mine = f"J1 error {e:.1%} +- {se:.1%} at {setting} (default 150 rad/s: {e_def:.1%} +- {se_def:.1%})"
     # which direction helps: the default against a cut-off half as high (same decimation where it fits)
     half = Preprocess(default.cutoff_rad_s / 2, default.order, default.decimation)
     e_half, se_half = _mean_abs(j1_errors(half, recs))
     helps = "lower" if e_half < e_def else "higher"
-    hint = (
-        "Hint: noise differentiated twice grows as w^2; the multisine lines end at 60 rad/s, and the LPF acts on "
-        "both sides of the regression"
-    )
-    if prediction != helps:
-        return Verdict(False, f"not quite: your prediction ({prediction}) is not what helps. {mine}. {hint}", pts)
-    if e - 2 * se > J_TOLERANCE:
-        return Verdict(False, f"not quite: {mine}, above {J_TOLERANCE:.0%}. {hint}", pts)
-    return Verdict(True, f"correct: a {helps} cut-off helps; {mine}", pts)
+    setting = f"{pre.cutoff_rad_s:g} rad/s, every {pre.decimation} ms"
+    try:
+        e, se = _mean_abs(j1_errors(pre, recs))
+    except ValueError as err:
+        measured = Verdict(False, f"not quite: the fit refuses your setting: {err}", pts)
+    else:
+        mine = f"J1 error {e:.1%} +- {se:.1%} at {setting}"
+        if e - 2 * se > J_TOLERANCE:
+            hint = "Hint: noise differentiated twice grows as w^2; the multisine lines end at 60 rad/s"
+            measured = Verdict(False, f"not quite: {mine}, above {J_TOLERANCE:.0%}. {hint}", pts)
+        else:
+            measured = Verdict(True, mine, pts)
+    hint = "noise differentiated twice grows as w^2, and the LPF acts on both sides of the regression"
+    detail = f"default 150 rad/s: {e_def:.1%} +- {se_def:.1%}; 75 rad/s: {e_half:.1%} +- {se_half:.1%}"
+    return predicted_and_measured(measured, prediction == helps, f"a {helps} cut-off helps", hint, detail)
+
+
+def lpf_setting_beside(pre, recs=None) -> dict:
+    """The notebook's figure of exercise 1, as ``plotting.traces_beside``'s arguments: joint 1's
+    acceleration [rad/s^2] of the slave in the first noisy J1 recording, filtered at the student's
+    setting ``pre`` (None while there is none) beside the default 150 rad/s, the fit's rows shaded."""
+    rec = (noisy_j1_recordings(1) if recs is None else recs)[0]
+    theta = rec.arm("slave")[0][:, 0]
+    default = Preprocess()
+
+    def accel(p: Preprocess) -> np.ndarray:
+        return derivatives(lowpass(theta, p.cutoff_rad_s, rec.period_s, p.order), rec.period_s)[1]
+
+    mine = pre if isinstance(pre, Preprocess) else None
+    rows = window_rows(rec.windows[0], mine or default, rec.period_s)
+    setting = "none yet" if mine is None else f"{mine.cutoff_rad_s:g} rad/s, every {mine.decimation} ms"
+    return {
+        "t_s": rec.t_s,
+        "yours": None if mine is None else accel(mine),
+        "notebooks": accel(default),
+        "window": (float(rows[0] * rec.period_s), float(rows[-1] * rec.period_s)),
+        "labels": (f"your setting ({setting})", "150 rad/s, every 5 ms"),
+        "ylabel": r"$\ddot\theta_1$ [rad/s$^2$]",
+        "window_label": "the fit's rows",
+        "title": "the acceleration the J1 fit regresses on, 20x the encoder noise",
+    }
 
 
 # -- exercise 2: the least squares, built by hand ----------------------------------------------
@@ -216,27 +252,38 @@ def md_mid_figures(demo) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 
 def check_md_mid_noise(prediction, demo, noise_std_rad: float = MID_NOISE_RAD) -> Verdict:
     """Exercise 3: at ``noise_std_rad`` is MD's error of D and of J1 larger, the same (within two
-    standard errors over the arm-runs) or smaller than single-decimation least squares'?"""
+    standard errors over the arm-runs) or smaller than single-decimation least squares'? The
+    prediction and the run (``demo``'s configuration: the notebook's at ``noise_std_rad``) earn half
+    the points each; the check runs the demo itself and reads only ``demo.config``."""
     pts = POINTS["md_mid_noise"]
     if not isinstance(prediction, dict) or any(prediction.get(k) is None for k in ("D", "J")):
         return not_done(f'predict {{"D": ..., "J": ...}}, each one of {list(CHOICES)}', pts)
     bad = {k: v for k, v in prediction.items() if k in ("D", "J") and v not in CHOICES}
     if bad:
         return Verdict(False, f"{bad}: each prediction must be one of {list(CHOICES)}", pts)
-    used = None if demo is None else demo.config.noise_std_rad
+    used = getattr(getattr(demo, "config", None), "noise_std_rad", None)
     if used is None or abs(used - noise_std_rad) > 1e-12:
         return not_done(f"run md_demo with noise_std_rad={noise_std_rad:g} (yours has {used})", pts)
-    figs = md_mid_figures(demo)
-    lines, wrong = [], []
+    cfg = demo.config
+    notebooks = MDDemoConfig(n_worlds=cfg.n_worlds if cfg.n_worlds in (2, 4) else 4, noise_std_rad=noise_std_rad)
+    if cfg != notebooks:
+        run = Verdict(False, "not quite: give the 20x demo's configuration 5x the noise and change nothing else", pts)
+    else:
+        run = Verdict(True, f"your run at {noise_std_rad:g} rad noise, {cfg.n_worlds} worlds", pts)
+    figs = md_mid_figures(_own_md_demo(notebooks))
+    lines, right = [], True
     for p, (ls_abs, md_abs) in figs.items():
         measured = compare_within_spread(md_abs, ls_abs)
         lines.append(f"{p}: LS {ls_abs.mean():.3%}, MD {md_abs.mean():.3%} over {len(ls_abs)} arm-runs: MD {measured}")
-        if prediction[p] != measured:
-            wrong.append(p)
-    if not wrong:
-        return Verdict(True, "correct: " + "; ".join(lines), pts)
-    hints = {
-        "D": "D is fitted where D dtheta matters (below D/J1 ~ 3 rad/s): which method filters that band alone?",
-        "J": "which band does MD take J from, and what pre-processing does the single fit use?",
-    }
-    return Verdict(False, "not quite: " + "; ".join(lines) + ". Hint: " + " ".join(hints[k] for k in wrong), pts)
+        right = right and prediction[p] == measured
+    hint = (
+        "D is fitted where D dtheta matters (below D/J1 ~ 3 rad/s): which method filters that band alone? And "
+        "which band does MD take J from, and what pre-processing does the single fit use?"
+    )
+    return predicted_and_measured(run, right, "; ".join(lines), hint)
+
+
+@functools.lru_cache(maxsize=2)
+def _own_md_demo(cfg: MDDemoConfig):
+    """The check's own MD demo with ``cfg`` (seed 0, as the notebook's)."""
+    return md_demo(cfg, seed=0)
