@@ -224,3 +224,18 @@ def test_band_split_explorer_says_where_it_splits():
         assert f"splits at the cut-off slider's {split_at}" in label.value, (label.value, split_at)
         assert label.value.startswith("Nyquist of 600 ms: 5.24 rad/s")
     plt.close("all")
+
+
+def test_glow_share_figure_shades_below_the_students_and_the_notebooks_cutoff():
+    from lettersim.course.shipped import demos, stack
+    from lettersim.spectrum import psd
+
+    figs = checks.spectra_beside(("theta_s", "tau_res_s"), g_low_rad_s(0.6))
+    for fig, name in zip(figs, ("theta_s", "tau_res_s"), strict=True):
+        spec = psd(stack(name), demos().period_s)
+        np.testing.assert_allclose(fig["notebooks"], spec.power[1])
+        np.testing.assert_allclose(fig["omega_rad_s"], spec.omega_rad_s)
+        assert fig["yours_cutoff_rad_s"] == g_low_rad_s(0.6) and fig["notebooks_cutoff_rad_s"] == g_low_rad_s(0.4)
+    assert checks.spectra_beside(("tau_res_s",), None)[0]["yours_cutoff_rad_s"] is None
+    with pytest.raises(ValueError, match="joint = 3 is out of range"):
+        checks.spectra_beside(("tau_res_s",), 1.0, joint=3)

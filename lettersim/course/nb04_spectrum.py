@@ -41,6 +41,7 @@ __all__ = [
     "kept_share",
     "per_trial_share",
     "reference_band_split",
+    "spectra_beside",
 ]
 
 POINTS = {"glow_share": 2.0, "hold_period": 2.0, "band_split": 3.0}  # per exercise, as in the notebook's metadata
@@ -144,6 +145,40 @@ def _glow_measured(g_low, tau_share_below, right_g: float, pts: float) -> Verdic
             hint = "that is the angle's share; the question is the torque's (tau_res_s)"
         return Verdict(False, f"not quite: your shares {np.round(share, 4).tolist()} per joint. Hint: {hint}", pts)
     return Verdict(True, f"g_LOW = {right_g:.2f} rad/s and your torque shares below it are right", pts)
+
+
+_UNITS = {"theta_s": "rad", "dtheta_s": "rad/s", "tau_res_s": "N m"}
+
+
+def spectra_beside(names, g_low, joint: int = 1, notebooks_rad_s: float | None = None) -> list[dict]:
+    """A g_LOW exercise's figure, one ``plotting.spectra_beside``'s arguments per channel of
+    ``names``: the channel's spectrum (Welch over the shipped trials, joint ``joint``) with the band
+    below the student's ``g_low`` (None while there is none) shaded beside the band below the
+    notebook's (default: eq. 10 for 400 ms)."""
+    if joint not in (0, 1, 2):
+        raise ValueError(f"joint = {joint!r} is out of range; allowed: 0, 1, 2 (0-based: 1 is joint 2)")
+    ref = g_low_rad_s(LONG_PERIOD_S) if notebooks_rad_s is None else float(notebooks_rad_s)
+    try:
+        g = float(g_low)
+    except (TypeError, ValueError):  # not computed yet, or not a number: the check cell says so
+        g = None
+    g = g if g is not None and math.isfinite(g) and g > 0 else None
+    out = []
+    for name in names:
+        spec = _spectra(name)[0]
+        out.append(
+            {
+                "omega_rad_s": spec.omega_rad_s,
+                "yours": spec.power[joint],
+                "notebooks": spec.power[joint],
+                "yours_cutoff_rad_s": g,
+                "notebooks_cutoff_rad_s": ref,
+                "labels": ("your g_LOW", f"g_LOW at {LONG_PERIOD_S * 1e3:g} ms"),
+                "ylabel": f"PSD [{_UNITS.get(name, '')}$^2$/(rad/s)]",
+                "title": f"{name}, joint {joint + 1}",
+            }
+        )
+    return out
 
 
 # -- exercise 2: how long may the torque be held? ----------------------------------------------
