@@ -62,9 +62,15 @@ def prediction_verdict(prediction, choices, what: str, max_points: float) -> Ver
 
 
 def predicted_and_measured(
-    measured: Verdict, predicted_right: bool, outcome: str, hint: str, detail: str = ""
+    measured: Verdict,
+    predicted_right: bool,
+    outcome: str,
+    hint: str,
+    detail: str = "",
+    prediction_points: float | None = None,
 ) -> Verdict:
-    """An exercise that scores a prediction and a measurement apart, half its points each.
+    """An exercise that scores a prediction and a measurement apart, half its points each
+    (``prediction_points`` for the prediction, the rest for the measurement, when given).
 
     ``measured``: the verdict on the measurement alone (its figures are said only when the
     prediction is right too; a hint when it is wrong, never the prediction's outcome);
@@ -73,17 +79,23 @@ def predicted_and_measured(
     verdict); ``hint``: said when it is wrong; ``detail``: the check's own figures, said only when
     both parts are right.
     """
-    half = measured.max_points / 2
-    each = f"{half:g} point" + ("" if half == 1 else "s")
+    guess = measured.max_points / 2 if prediction_points is None else float(prediction_points)
+    if not 0 < guess < measured.max_points:
+        raise ValueError(f"prediction_points = {guess:g}; allowed: (0, {measured.max_points:g}), the exercise's points")
+    run = measured.max_points - guess
+
+    def points(n: float) -> str:
+        return f"{n:g} point" + ("" if n == 1 else "s")
+
     what = measured.message.removeprefix("correct: ").removeprefix("not quite: ")
     if measured.passed and predicted_right:
         return Verdict(True, f"correct: {what}; {outcome}" + (f" ({detail})" if detail else ""), measured.max_points)
-    said = [f"your measurement is right ({each})" if measured.passed else what]
+    said = [f"your measurement is right ({points(run)})" if measured.passed else what]
     if predicted_right:
-        said.append(f"your prediction is right ({each}): {outcome}")
+        said.append(f"your prediction is right ({points(guess)}): {outcome}")
     else:
-        said.append(f"your prediction is not what the check finds (0 of {each}). Hint: {hint}")
-    earned = half * (measured.passed + predicted_right)
+        said.append(f"your prediction is not what the check finds (0 of {points(guess)}). Hint: {hint}")
+    earned = run * measured.passed + guess * predicted_right
     message = f"not quite ({earned:g} of {measured.max_points:g} points): " + "; ".join(said)
     return Verdict(False, message, measured.max_points, earned=earned)
 

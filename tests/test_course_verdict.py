@@ -1,0 +1,27 @@
+"""lettersim.course.verdict: a prediction and a measurement scored apart."""
+
+import pytest
+
+from lettersim.course.verdict import Verdict, predicted_and_measured
+
+RIGHT, WRONG = Verdict(True, "your run", 3.0), Verdict(False, "not quite: your run. Hint: look again", 3.0)
+
+
+@pytest.mark.parametrize(
+    ("measured", "guessed", "points"),
+    [(RIGHT, True, 3.0), (RIGHT, False, 2.0), (WRONG, True, 1.0), (WRONG, False, 0.0)],
+)
+def test_each_part_earns_its_own_points(measured, guessed, points):
+    v = predicted_and_measured(measured, guessed, "it grows", "think again", "figures", prediction_points=1.0)
+    assert v.points == points and v.passed == (points == 3.0)
+    assert ("it grows" in v.message) == guessed and ("figures" in v.message) == (points == 3.0)
+
+
+def test_without_prediction_points_each_part_is_half():
+    assert predicted_and_measured(RIGHT, False, "it grows", "think again").points == 1.5
+
+
+@pytest.mark.parametrize("bad", [0.0, 3.0, -1.0])
+def test_prediction_points_must_leave_the_measurement_some(bad):
+    with pytest.raises(ValueError, match=rf"prediction_points = {bad:g}; allowed: \(0, 3\)"):
+        predicted_and_measured(RIGHT, True, "it grows", "think again", prediction_points=bad)
