@@ -36,9 +36,12 @@ def test_glow_cutoff_check(shares_300):
     assert checks.least_below(g) == [["dtheta_s"]] * 3  # the velocity keeps the least, beyond the spread
     right = checks.check_glow_cutoff("dtheta_s", g, shares)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
-    for wrong in ("theta_s", "tau_res_s"):
+    for wrong in ("theta_s", "tau_res_s"):  # the measurement's point, and not a word of the outcome
         v = checks.check_glow_cutoff(wrong, g, shares)
-        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message and "your measurement is right" in v.message
+        assert "dtheta_s" not in v.message and " %" not in v.message
+    v = checks.check_glow_cutoff("dtheta_s", 2 * g, shares)  # the prediction's point; the cut-off unsaid
+    assert v.points == 1.0 and f"{g:.2f}" not in v.message
     for bad_g, hint in ((2 * g, "sampling frequency"), (g / (2 * math.pi), "in Hz"), (g_low_rad_s(0.4), "before")):
         v = checks.check_glow_cutoff("dtheta_s", bad_g, shares)
         assert not v.passed and hint in v.message
@@ -74,9 +77,10 @@ def test_hold_98_check():
     right = checks.check_hold_98("no", th, ta)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
     wrong = checks.check_hold_98("yes", th, ta)
-    assert not wrong.passed and "prediction" in wrong.message
+    assert not wrong.passed and wrong.points == 1.0 and "your prediction is not what the check finds" in wrong.message
+    assert f"{ta * 1e3:.0f} ms" not in wrong.message and ": no" not in wrong.message  # the outcome unsaid
     too_long = checks.check_hold_98("no", th, round(max(tau_ok) + 0.02, 2))
-    assert not too_long.passed and "try shorter" in too_long.message
+    assert not too_long.passed and too_long.points == 1.0 and "try shorter" in too_long.message
     too_short = checks.check_hold_98("no", round(min(theta_ok) - 0.04, 2), ta)
     assert not too_short.passed and "try longer" in too_short.message
     assert "not a multiple of 20 ms" in checks.check_hold_98("no", th, ta + 0.005).message
@@ -128,12 +132,14 @@ def test_live_sweep_check_reads_the_students_own_run(tmp_path):
     worse = _write_sweep(tmp_path / "worse", [[0.80, 0.82, 0.81], [0.30, 0.32, 0.31]])  # 1 s: far below, tight
     diff = 0.31 - 0.81
     right = checks.check_live_sweep("worse", _small(seeds=(0, 1, 2)), worse, diff, "worse")
-    assert right.passed and right.points == 3.0 and "as you predicted" in right.message
+    assert right.passed and right.points == 3.0 and right.message.startswith("correct")
     other = checks.check_live_sweep("same", _small(seeds=(0, 1, 2)), worse, round(diff, 2), "worse")
-    assert other.passed and "you had predicted 'same'" in other.message  # the prediction is reported, not graded
+    assert other.points == 2.0 and "your measurement is right (2 points)" in other.message  # the reading's 2
+    assert "0 of 1 point" in other.message and "worse" not in other.message  # the outcome unsaid
     for reading in ("same", "better"):
         v = checks.check_live_sweep("worse", _small(seeds=(0, 1, 2)), worse, diff, reading)
-        assert not v.passed and v.points == 0.0 and "standard errors" in v.message
+        assert not v.passed and v.points == 1.0 and "standard errors" in v.message
+        assert "your prediction is right (1 point): your run bears it out" in v.message
     assert "the sign" in checks.check_live_sweep("worse", _small(seeds=(0, 1, 2)), worse, -diff, "worse").message
     assert "Hint" in checks.check_live_sweep("worse", _small(seeds=(0, 1, 2)), worse, diff + 0.05, "worse").message
     overlap = _write_sweep(tmp_path / "overlap", [[0.8, 0.4], [0.5, 0.6]])  # lower on average, seeds overlap
@@ -141,6 +147,7 @@ def test_live_sweep_check_reads_the_students_own_run(tmp_path):
     assert not checks.check_live_sweep("worse", _small(), overlap, -0.05, "worse").passed
     zeros = _write_sweep(tmp_path / "zeros", [[0.0, 0.0], [0.0, 0.0]])  # FAST-sized runs may write nothing
     assert checks.check_live_sweep("same", _small(), zeros, 0.0, "same").passed
+    assert checks.check_live_sweep("better", _small(), zeros, 0.0, "same").points == 2.0
 
 
 def test_live_sweep_check_wants_the_asked_sweep(tmp_path):
@@ -199,9 +206,10 @@ def test_best_cells_check_on_a_synthetic_grid():
     best = [(400, 20), (20, 200), (800, 200)]
     right = checks.check_best_cells("yes", best, grid)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
-    assert not checks.check_best_cells("no", best, grid).passed  # PLT's cell is the best here
+    no = checks.check_best_cells("no", best, grid)  # PLT's cell is the best here
+    assert no.points == 1.0 and "your measurement is right" in no.message and "among the best" not in no.message
     alone = checks.check_best_cells("yes", [(400, 20)], grid)
-    assert not alone.passed and "alone" in alone.message
+    assert not alone.passed and alone.points == 1.0 and "alone" in alone.message
     extra = checks.check_best_cells("yes", [*best, (20, 20)], grid)
     assert not extra.passed and "more than two standard errors below" in extra.message
     missing = checks.check_best_cells("yes", best[:2], grid)

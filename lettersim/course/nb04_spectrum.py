@@ -41,6 +41,7 @@ __all__ = [
     "kept_share",
     "per_trial_share",
     "reference_band_split",
+    "shares_measured",
     "spectra_beside",
 ]
 
@@ -115,36 +116,52 @@ def check_glow_share(prediction, g_low, tau_share_below, st_d_s: float = ST_D_S)
     return predicted_and_measured(measured, predicted_right, f"more per joint: {outcome}", hint, detail)
 
 
+_SAID = {"theta_s": "the angle", "dtheta_s": "the velocity", "tau_res_s": "the torque"}
+
+
 def _glow_measured(g_low, tau_share_below, right_g: float, pts: float) -> Verdict:
     """The verdict on exercise 1's measurement alone: g_LOW by eq. 10, then the torque's shares below it."""
+    return shares_measured(g_low, {"tau_res_s": tau_share_below}, right_g, pts, (LONG_PERIOD_S,))
+
+
+def shares_measured(g_low, shares: dict, right_g: float, pts: float, shown_periods_s=(LONG_PERIOD_S,)) -> Verdict:
+    """The verdict on a g_LOW measurement alone: ``g_low`` [rad/s] is eq. 10's ``right_g``, then
+    each channel's ``shares[name]`` (3,) below it ties with the library's within the spread.
+    ``shown_periods_s``: long periods the course showed before (their cut-off gets its own hint)."""
     try:
         g = float(g_low)
     except (TypeError, ValueError):
         return Verdict(False, f"not quite: g_low must be a number in rad/s, got {g_low!r}", pts)
     if not abs(g - right_g) <= 1e-6 * right_g:
         hint = "eq. 10 gives the cut-off in rad/s from the long period in seconds"
+        shown = [t for t in shown_periods_s if abs(g - g_low_rad_s(t)) <= 1e-6 * g]
         if abs(g - 2 * right_g) <= 1e-6 * right_g:
             hint = "2 pi / st_d is the sampling frequency; the band split cuts at the Nyquist frequency, half of it"
         elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
             hint = "that is in Hz; the library's cut-offs are in rad/s"
-        elif abs(g - g_low_rad_s(LONG_PERIOD_S)) <= 1e-6:
-            hint = "that is the cut-off for 400 ms; this exercise's st_d is another one"
+        elif shown:
+            hint = f"that is the cut-off for {shown[0] * 1e3:g} ms, shown before; this exercise's st_d is another one"
         return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
-    share = _as_array(tau_share_below)
-    if share is None:
-        return Verdict(False, "not quite: tau_share_below must hold three finite shares, one per joint", pts)
-    ref, se = kept_share("tau_res_s", right_g)
-    tol = np.maximum(N_SE * se, FLOOR)
-    if not (np.abs(share - ref) <= tol).all():
-        hint = "spectrum.energy_below(shipped.stack('tau_res_s'), shipped.period_s, g_low) gives one share per joint"
+    for name, value in shares.items():
+        share = _as_array(value)
+        if share is None:
+            return Verdict(False, f"not quite: {name}'s shares must be three finite shares, one per joint", pts)
+        ref, se = kept_share(name, right_g)
+        tol = np.maximum(N_SE * se, FLOOR)
+        if (np.abs(share - ref) <= tol).all():
+            continue
+        hint = f"spectrum.energy_below(shipped.stack({name!r}), shipped.period_s, g_low) gives one share per joint"
+        other = [o for o in _SAID if o != name and (np.abs(share - kept_share(o, right_g)[0]) <= tol).all()]
         if (share > 1.5).any():
             hint = "give shares in [0, 1], not percent"
         elif (np.abs(1 - share - ref) <= tol).all():
             hint = "that is the share above g_low; the question is the share below it"
-        elif (np.abs(share - kept_share("theta_s", right_g)[0]) <= tol).all():
-            hint = "that is the angle's share; the question is the torque's (tau_res_s)"
-        return Verdict(False, f"not quite: your shares {np.round(share, 4).tolist()} per joint. Hint: {hint}", pts)
-    return Verdict(True, f"g_LOW = {right_g:.2f} rad/s and your torque shares below it are right", pts)
+        elif other:
+            hint = f"that is {_SAID[other[0]]}'s share, another channel's; the question is {_SAID[name]}'s ({name})"
+        return Verdict(
+            False, f"not quite: your {name} shares {np.round(share, 4).tolist()} per joint. Hint: {hint}", pts
+        )
+    return Verdict(True, f"g_LOW = {right_g:.2f} rad/s and your shares below it are right", pts)
 
 
 _UNITS = {"theta_s": "rad", "dtheta_s": "rad/s", "tau_res_s": "N m"}

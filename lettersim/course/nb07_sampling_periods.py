@@ -14,9 +14,15 @@ import math
 
 import numpy as np
 
-from lettersim.course.nb04_spectrum import FLOOR, N_SE, STEP_S, kept_share, per_trial_share
+from lettersim.course.nb04_spectrum import N_SE, STEP_S, kept_share, per_trial_share, shares_measured, spectra_beside
 from lettersim.course.shipped import demos, stack
-from lettersim.course.verdict import Verdict, compare_within_spread, not_done, standard_error
+from lettersim.course.verdict import (
+    Verdict,
+    compare_within_spread,
+    not_done,
+    predicted_and_measured,
+    standard_error,
+)
 from lettersim.data.preprocess import g_low_rad_s
 from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
 from lettersim.paths import data_path
@@ -41,6 +47,7 @@ __all__ = [
     "least_below",
     "live_outcome",
     "shipped_sweep",
+    "spectra_beside",
     "tied_with_best",
 ]
 
@@ -110,48 +117,18 @@ def check_glow_cutoff(least, g_low, shares, st_d_s: float = ST_D_S) -> Verdict:
         return Verdict(False, f"{least!r}: the prediction must be one of {list(CHANNELS)}", pts)
     if g_low is None or shares is None:
         return not_done(f"compute g_low for st_d = {st_d_s * 1e3:g} ms and each channel's share below it", pts)
-    right_g = g_low_rad_s(st_d_s)
-    g = _number(g_low)
-    if g is None:
-        return Verdict(False, f"not quite: g_low must be a number in rad/s, got {g_low!r}", pts)
-    if not abs(g - right_g) <= 1e-6 * right_g:
-        hint = "eq. 10 gives the cut-off in rad/s from the long period st_d in seconds"
-        if abs(g - 2 * right_g) <= 1e-6 * right_g:
-            hint = "2 pi / st_d is the sampling frequency; the band split cuts at the Nyquist frequency, half of it"
-        elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
-            hint = "that is in Hz; the library's cut-offs are in rad/s"
-        elif any(abs(g - g_low_rad_s(t)) <= 1e-6 * g for t in (LONG_PERIOD_S, 0.6)):
-            hint = "that is the cut-off of a period the course showed before; this exercise's st_d is another one"
-        return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
     if not isinstance(shares, dict) or set(shares) != set(CHANNELS):
         return Verdict(False, f"not quite: shares must be a dict with the keys {list(CHANNELS)}", pts)
-    for c in CHANNELS:
-        share = _as_array(shares[c])
-        if share is None:
-            return Verdict(False, f"not quite: shares[{c!r}] must hold three finite shares, one per joint", pts)
-        ref, se = kept_share(c, right_g)
-        tol = np.maximum(N_SE * se, FLOOR)
-        if not (np.abs(share - ref) <= tol).all():
-            hint = f"spectrum.energy_below(shipped.stack({c!r}), shipped.period_s, g_low) gives one share per joint"
-            if (share > 1.5).any():
-                hint = "give shares in [0, 1], not percent"
-            elif (np.abs(1 - share - ref) <= tol).all():
-                hint = "that is the share above g_low; the question is the share below it"
-            elif any((np.abs(share - kept_share(o, right_g)[0]) <= FLOOR).all() for o in CHANNELS if o != c):
-                hint = "that is another channel's share: check which signal you stacked"
-            return Verdict(False, f"not quite: shares[{c!r}] = {np.round(share, 4).tolist()}. Hint: {hint}", pts)
+    right_g = g_low_rad_s(st_d_s)
+    measured = shares_measured(g_low, {c: shares[c] for c in CHANNELS}, right_g, pts, (LONG_PERIOD_S, 0.6))
     tied = least_below(right_g)
-    line = f"g_LOW = {right_g:.2f} rad/s; " + "; ".join(
-        f"{c} keeps {np.round(kept_share(c, right_g)[0] * 100, 1).tolist()} %" for c in CHANNELS
+    line = "; ".join(f"{c} keeps {np.round(kept_share(c, right_g)[0] * 100, 1).tolist()} %" for c in CHANNELS)
+    hint = (
+        "the velocity is the angle's derivative: d/dt multiplies each frequency's amplitude by omega; "
+        "where does that move the energy?"
     )
-    if not all(least in t for t in tied):
-        return Verdict(
-            False,
-            f"not quite: your prediction {least!r}; {line} per joint. Hint: the velocity is the angle's "
-            "derivative: d/dt multiplies each frequency's amplitude by omega; where does that move the energy?",
-            pts,
-        )
-    return Verdict(True, f"correct: {line} per joint (least per joint, within the spread: {tied})", pts)
+    outcome = f"per joint the least, within the spread: {tied}"
+    return predicted_and_measured(measured, all(least in t for t in tied), outcome, hint, f"{line} per joint")
 
 
 # -- exercise 2: the longest hold of each group that keeps 98 % ------------------------------------
@@ -220,22 +197,18 @@ def check_hold_98(reaches_plt, theta_hold_s, tau_hold_s) -> Verdict:
         return Verdict(False, f"{reaches_plt!r}: the prediction must be 'yes' or 'no'", pts)
     if theta_hold_s is None or tau_hold_s is None:
         return not_done("give theta_hold_s and tau_hold_s, the longest holds keeping 98 %", pts)
-    for name, value in (("theta_s", theta_hold_s), ("tau_res_s", tau_hold_s)):
-        wrong = _hold_verdict(name, value, pts)
-        if wrong is not None:
-            return wrong
+    holds = (("theta_s", theta_hold_s), ("tau_res_s", tau_hold_s))
+    wrong = [v for v in (_hold_verdict(name, value, pts) for name, value in holds) if v is not None]
+    if wrong:
+        measured = wrong[0]
+    else:
+        held = f"theta held {float(theta_hold_s) * 1e3:.0f} ms, tau {float(tau_hold_s) * 1e3:.0f} ms"
+        measured = Verdict(True, f"{held} keep 98 % on every joint", pts)
     tau_ok = accepted_holds("tau_res_s")[0]
     outcome = {"yes" if t >= PLT_THETA_S - 1e-9 else "no" for t in tau_ok}
-    line = (
-        f"theta held {float(theta_hold_s) * 1e3:.0f} ms, tau {float(tau_hold_s) * 1e3:.0f} ms keep 98 % on every joint"
-    )
-    if reaches_plt not in outcome:
-        return Verdict(
-            False,
-            f"not quite: {line}, but your prediction {reaches_plt!r} does not fit them (PLT holds theta 400 ms)",
-            pts,
-        )
-    return Verdict(True, f"correct: {line}; the torque may be held as long as 400 ms: {reaches_plt}", pts)
+    said = f"the torque may be held as long as PLT's 400 ms: {' or '.join(sorted(outcome))}"
+    hint = "compare the torque's spectrum with the angle's: which one still has energy above pi / 400 ms?"
+    return predicted_and_measured(measured, reaches_plt in outcome, said, hint)
 
 
 # -- exercise 3: a small sweep of your own -------------------------------------------------------
@@ -274,12 +247,57 @@ def _config_problem(cfg) -> str | None:
     return None
 
 
+def _live_measured(small, live_dir, f1_diff, longer_hold, pts: float) -> tuple[Verdict, SweepGrid | None]:
+    """Exercise 3's measurement alone: the sweep ``small`` run into ``live_dir`` and read right;
+    with the grid once it is the finished run of ``small`` (else None)."""
+    if small is None:
+        return not_done("build the SweepConfig `small` and run it", pts), None
+    problem = _config_problem(small)
+    if problem is not None:
+        return Verdict(False, f"not quite: {problem}", pts), None
+    try:
+        grid = load_sweep(live_dir)
+    except (FileNotFoundError, TypeError, ValueError):
+        return not_done(f"run your sweep into live_dir ({live_dir!r} holds none)", pts), None
+    axes = (tuple(np.round(grid.theta_periods_s, 6)), tuple(np.round(grid.tau_periods_s, 6)))
+    if axes != (tuple(sorted(np.round(small.theta_periods_s, 6))), (MODEL_PERIOD_S,)) or grid.f1_seeds.shape[2] != len(
+        small.seeds
+    ):
+        return Verdict(
+            False, "not quite: live_dir holds another sweep than `small`; run `small` into a new folder", pts
+        ), None
+    if np.isnan(grid.f1_seeds).any():
+        return not_done("your sweep is not finished: run it again to finish the missing cells", pts), None
+    if f1_diff is None or longer_hold is None:
+        return not_done("read your grid: f1_diff and longer_hold", pts), grid
+    diff, accepted, new, ref = live_outcome(grid)
+    mine = _number(f1_diff)
+    seeds = f"1 s: {np.round(new, 2).tolist()}, 20 ms: {np.round(ref, 2).tolist()} per seed"
+    if mine is None:
+        return Verdict(False, f"not quite: f1_diff must be a number, got {f1_diff!r}", pts), grid
+    if not abs(mine - diff) <= F1_TOL + 1e-9:
+        hint = "the mean over your seeds of the 1 s cell minus that of the 20 ms cell (live.f1_seeds)"
+        if abs(mine + diff) <= F1_TOL + 1e-9:
+            hint = "the sign: the 1 s cell minus the 20 ms cell"
+        return Verdict(False, f"not quite: f1_diff = {mine:.3f}. Hint: {hint}", pts), grid
+    if longer_hold not in LIVE_CHOICES:
+        return Verdict(False, f"{longer_hold!r}: longer_hold must be one of {list(LIVE_CHOICES)}", pts), grid
+    if longer_hold not in accepted:
+        return Verdict(
+            False,
+            f"not quite: {longer_hold!r} ({seeds}). Hint: is the difference of the means larger than two "
+            "standard errors, sqrt(s1^2 / n + s2^2 / n) with s the standard deviation over your n seeds?",
+            pts,
+        ), grid
+    return Verdict(True, f"{longer_hold} ({seeds}; difference {diff:+.3f})", pts), grid
+
+
 def check_live_sweep(prediction, small, live_dir, f1_diff, longer_hold) -> Verdict:
     """Exercise 3: the student's small sweep ``small`` (a ``SweepConfig``: theta 20 ms and 1 s,
     tau 20 ms, two seeds or more, one height) run into ``live_dir``; ``f1_diff``: the mean F1 of
     the 1 s hold minus the 20 ms one, over the seeds; ``longer_hold``: "better", "same" or
-    "worse" within two standard errors over the seeds. Graded against the student's own run;
-    the prediction (made before the run) is required and reported, not graded."""
+    "worse" within two standard errors over the seeds. Graded against the student's own run:
+    the prediction (made before the run) earns 1 point when the run bears it out, the reading 2."""
     pts = POINTS["live_sweep"]
     if prediction is None:
         return not_done(
@@ -287,47 +305,16 @@ def check_live_sweep(prediction, small, live_dir, f1_diff, longer_hold) -> Verdi
         )
     if prediction not in LIVE_CHOICES:
         return Verdict(False, f"{prediction!r}: the prediction must be one of {list(LIVE_CHOICES)}", pts)
-    if small is None:
-        return not_done("build the SweepConfig `small` and run it", pts)
-    problem = _config_problem(small)
-    if problem is not None:
-        return Verdict(False, f"not quite: {problem}", pts)
-    try:
-        grid = load_sweep(live_dir)
-    except (FileNotFoundError, TypeError, ValueError):
-        return not_done(f"run your sweep into live_dir ({live_dir!r} holds none)", pts)
-    axes = (tuple(np.round(grid.theta_periods_s, 6)), tuple(np.round(grid.tau_periods_s, 6)))
-    if axes != (tuple(sorted(np.round(small.theta_periods_s, 6))), (MODEL_PERIOD_S,)) or grid.f1_seeds.shape[2] != len(
-        small.seeds
-    ):
-        return Verdict(
-            False, "not quite: live_dir holds another sweep than `small`; run `small` into a new folder", pts
-        )
-    if np.isnan(grid.f1_seeds).any():
-        return not_done("your sweep is not finished: run it again to finish the missing cells", pts)
-    if f1_diff is None or longer_hold is None:
-        return not_done("read your grid: f1_diff and longer_hold", pts)
-    diff, accepted, new, ref = live_outcome(grid)
-    mine = _number(f1_diff)
-    seeds = f"1 s: {np.round(new, 2).tolist()}, 20 ms: {np.round(ref, 2).tolist()} per seed"
-    if mine is None:
-        return Verdict(False, f"not quite: f1_diff must be a number, got {f1_diff!r}", pts)
-    if not abs(mine - diff) <= F1_TOL + 1e-9:
-        hint = "the mean over your seeds of the 1 s cell minus that of the 20 ms cell (live.f1_seeds)"
-        if abs(mine + diff) <= F1_TOL + 1e-9:
-            hint = "the sign: the 1 s cell minus the 20 ms cell"
-        return Verdict(False, f"not quite: f1_diff = {mine:.3f}. Hint: {hint}", pts)
-    if longer_hold not in LIVE_CHOICES:
-        return Verdict(False, f"{longer_hold!r}: longer_hold must be one of {list(LIVE_CHOICES)}", pts)
-    if longer_hold not in accepted:
-        return Verdict(
-            False,
-            f"not quite: {longer_hold!r} ({seeds}). Hint: is the difference of the means larger than two "
-            "standard errors, sqrt(s1^2 / n + s2^2 / n) with s the standard deviation over your n seeds?",
-            pts,
-        )
-    said = "as you predicted" if prediction in accepted else f"you had predicted {prediction!r}"
-    return Verdict(True, f"correct: {longer_hold} ({seeds}; difference {diff:+.3f}); {said}", pts)
+    measured, grid = _live_measured(small, live_dir, f1_diff, longer_hold, pts)
+    if not measured.done:
+        return measured
+    accepted = live_outcome(grid)[1] if grid is not None else set()
+    hint = (
+        "a 1 s hold sees the angle 50 times less often: what happens to a stroke shorter than that, and can "
+        "the torque at 20 ms make up for it?"
+    )
+    outcome = "your run bears it out"
+    return predicted_and_measured(measured, prediction in accepted, outcome, hint, prediction_points=1.0)
 
 
 # -- exercise 4: the best cells of the shipped sweep ---------------------------------------------
@@ -385,18 +372,8 @@ def _cells(value) -> set[tuple[float, float]] | None:
     return cells if cells and all(math.isfinite(a) and math.isfinite(b) for a, b in cells) else None
 
 
-def check_best_cells(plt_among_best, best_cells_ms, grid: SweepGrid | None = None) -> Verdict:
-    """Exercise 4: every cell (theta ms, tau ms) of the shipped sweep whose mean F1 ties with the
-    best one's within two standard errors over the seeds, and the prediction ``plt_among_best``
-    ("yes"/"no"): is PLT's cell (400 ms, 20 ms) one of them? ``grid``: the sweep (default: shipped)."""
-    pts = POINTS["best_cells"]
-    if plt_among_best is None:
-        return not_done("predict whether PLT's cell (theta 400 ms, tau 20 ms) is among the best: 'yes' or 'no'", pts)
-    if plt_among_best not in YES_NO:
-        return Verdict(False, f"{plt_among_best!r}: the prediction must be 'yes' or 'no'", pts)
-    if best_cells_ms is None:
-        return not_done("list the cells that tie with the best, as (theta ms, tau ms)", pts)
-    grid = shipped_sweep() if grid is None else grid
+def _best_measured(best_cells_ms, grid: SweepGrid, pts: float) -> Verdict:
+    """Exercise 4's measurement alone: the cells that tie with the best."""
     strict, loose, tight = (tied_with_best(grid, N_SE * k) for k in (1.0, 1 + BORDER, 1 - BORDER))
     if strict is None:
         return Verdict(False, "the sweep is not finished: some cells have no score yet", pts)
@@ -417,12 +394,30 @@ def check_best_cells(plt_among_best, best_cells_ms, grid: SweepGrid | None = Non
             hint = f"{len(tight - mine)} cell(s) within two standard errors of the best are missing"
         return Verdict(False, f"not quite: {len(mine)} cell(s). Hint: {hint} (the standard error of a "
                        "difference of two means over n seeds: sqrt(s1^2 / n + s2^2 / n))", pts)  # fmt: skip
+    return Verdict(True, f"{len(strict)} cell(s) tie with the best within two standard errors", pts)
+
+
+def check_best_cells(plt_among_best, best_cells_ms, grid: SweepGrid | None = None) -> Verdict:
+    """Exercise 4: every cell (theta ms, tau ms) of the shipped sweep whose mean F1 ties with the
+    best one's within two standard errors over the seeds, and the prediction ``plt_among_best``
+    ("yes"/"no"): is PLT's cell (400 ms, 20 ms) one of them? A point each. ``grid``: the sweep
+    (default: shipped)."""
+    pts = POINTS["best_cells"]
+    if plt_among_best is None:
+        return not_done("predict whether PLT's cell (theta 400 ms, tau 20 ms) is among the best: 'yes' or 'no'", pts)
+    if plt_among_best not in YES_NO:
+        return Verdict(False, f"{plt_among_best!r}: the prediction must be 'yes' or 'no'", pts)
+    if best_cells_ms is None:
+        return not_done("list the cells that tie with the best, as (theta ms, tau ms)", pts)
+    grid = shipped_sweep() if grid is None else grid
+    measured = _best_measured(best_cells_ms, grid, pts)
+    tight, loose = (tied_with_best(grid, N_SE * k) for k in (1 - BORDER, 1 + BORDER))
+    if tight is None:
+        return measured
     outcome = {"yes" if PLT_CELL_MS in s else "no" for s in (tight, loose)}
-    if plt_among_best not in outcome:
-        return Verdict(False, f"not quite: your cells are right, but PLT's cell is {'not ' * ('no' in outcome)}"
-                       "among them: your prediction does not fit", pts)  # fmt: skip
-    return Verdict(True, f"correct: {len(strict)} cell(s) tie with the best within two standard errors; "
-                   f"PLT's cell among them: {plt_among_best}", pts)  # fmt: skip
+    said = f"PLT's cell is {'not ' * ('no' in outcome)}among the best"
+    hint = "look at the heat map: how far is PLT's cell from the best, counted in standard errors over the seeds?"
+    return predicted_and_measured(measured, plt_among_best in outcome, said, hint)
 
 
 # -- the answers, as a student could find them printed -------------------------------------------
