@@ -16,7 +16,7 @@ from lettersim.course import NOT_DONE, exercises
 from lettersim.course import nb06_heights as checks
 from lettersim.course.notebooks import NOTEBOOKS_DIR
 from lettersim.experiments import evaluate_model
-from lettersim.params import Gains, Timing
+from lettersim.params import INK_THRESHOLD_N, Gains, Timing
 from lettersim.paths import data_path
 
 NB06 = NOTEBOOKS_DIR / "06_height_experiments.ipynb"
@@ -56,8 +56,11 @@ def test_unlearned_height_check(runs):
     assert share == 0.0  # 8 mm above the highest trained height, no letter succeeds
     right = checks.check_unlearned_height("fails", scores, share)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct"), right.message
-    wrong = checks.check_unlearned_height("writes", scores, share)
-    assert not wrong.passed and wrong.points == 0.0 and "Hint:" in wrong.message
+    wrong = checks.check_unlearned_height("writes", scores, share)  # the share's point, the outcome unsaid
+    assert not wrong.passed and wrong.points == 1.0 and "Hint:" in wrong.message and "fails" not in wrong.message
+    assert "letters succeed" not in wrong.message
+    guess_only = checks.check_unlearned_height("fails", scores, 0.5)
+    assert guess_only.points == 1.0 and "your prediction is right (1 point): PLT fails at 78 mm" in guess_only.message
     f1 = float(np.mean([s.f1 for s in scores]))
     assert "mean F1" in checks.check_unlearned_height("fails", scores, f1).message
     assert "not quite" in checks.check_unlearned_height("fails", scores, 0.5).message
@@ -76,7 +79,7 @@ def test_unlearned_height_check(runs):
 def test_unlearned_height_writes_where_most_letters_succeed(runs):
     ok = [dataclasses.replace(s, letters_ok=s.n_letters) for s in runs["78"]]
     assert checks.check_unlearned_height("writes", ok, 1.0).passed
-    assert not checks.check_unlearned_height("fails", ok, 1.0).passed
+    assert checks.check_unlearned_height("fails", ok, 1.0).points == 1.0
     assert "not percent" in checks.check_unlearned_height("writes", ok, 100.0).message
 
 
@@ -89,8 +92,8 @@ def test_model_period_check(runs):
     v = checks.check_model_period(right, base, slow, timing)
     assert v.passed and v.points == 2.0 and v.message.startswith("correct"), v.message
     for wrong in ({"pen_speed": "same", "letter": "not written"}, {"pen_speed": "smaller", "letter": "written"}):
-        v = checks.check_model_period(wrong, base, slow, timing)
-        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+        v = checks.check_model_period(wrong, base, slow, timing)  # the runs' point; the figures unsaid
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message and "mm/s" not in v.message
     assert "your model period is 20 ms" in checks.check_model_period(right, base, slow, Timing()).message
     swapped = checks.check_model_period(right, slow, base, timing)  # the slow run as the baseline
     assert not swapped.passed and "tick every" in swapped.message
@@ -115,8 +118,8 @@ def test_slave_dob_check(runs):
     v = checks.check_slave_dob(right, base, low, gains)
     assert v.passed and v.points == 2.0 and v.message.startswith("correct"), v.message
     for wrong in ({"pen_force": "larger", "letter": "not written"}, {"pen_force": "smaller", "letter": "written"}):
-        v = checks.check_slave_dob(wrong, base, low, gains)
-        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+        v = checks.check_slave_dob(wrong, base, low, gains)  # the runs' point; the figures unsaid
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message and " N " not in v.message
     same = checks.check_slave_dob({"pen_force": "same", "letter": "written"}, base, base, gains)  # no change at all
     assert same.passed, same.message
     assert "yours: 40 rad/s" in checks.check_slave_dob(right, base, low, Gains()).message
@@ -157,3 +160,12 @@ def test_answer_strings_and_no_answer_appears_before_its_exercise(graded_student
             before = text_before(nb, e["cell"])
             leaked = [s for s in strings + literals[e["id"]] if s in before]
             assert not leaked, (e["id"], leaked)
+
+
+def test_slave_dob_figure_draws_the_students_pen_force_beside_table_is(runs):
+    base, low = runs["base"], runs["low"]
+    fig = checks.slave_dob_beside(base, low)
+    np.testing.assert_array_equal(fig["yours"], low[1][0].contact_force_n)
+    np.testing.assert_array_equal(fig["notebooks"], base[1][0].contact_force_n)
+    np.testing.assert_array_equal(fig["window"], low[1][0].contact_force_n > INK_THRESHOLD_N)
+    assert checks.slave_dob_beside(base, None)["yours"] is None

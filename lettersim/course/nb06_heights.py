@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from lettersim.course.verdict import Verdict, compare_within_spread, not_done
+from lettersim.course.verdict import Verdict, compare_within_spread, not_done, predicted_and_measured
 from lettersim.experiments import TrialScore
-from lettersim.params import Gains, Timing
+from lettersim.params import INK_THRESHOLD_N, Gains, Timing
 
 __all__ = [
     "BASE_MM",
@@ -29,6 +29,7 @@ __all__ = [
     "check_unlearned_height",
     "pen_speed_mm_s",
     "run_figures",
+    "slave_dob_beside",
 ]
 
 POINTS = {"unlearned_height": 2.0, "model_period": 2.0, "slave_dob": 2.0}  # as in the notebook's metadata
@@ -150,7 +151,9 @@ def check_unlearned_height(prediction, scores, success_share, height_mm: float =
             hint = "give a share in [0, 1], not percent"
         elif abs(mine - np.mean([s.f1 for s in scores])) <= 1e-6:
             hint = "that is the letters' mean F1; the question is the share of letters that succeed"
-        return Verdict(False, f"not quite: success_share = {mine:.4g}. Hint: {hint}", pts)
+        measured = Verdict(False, f"not quite: success_share = {mine:.4g}. Hint: {hint}", pts)
+    else:
+        measured = Verdict(True, f"your share of letters that succeed at {height_mm:g} mm", pts)
     outcome = "writes" if share >= 0.5 else "fails"
     reasons = [r for s in scores for v in s.letters for r in v["reasons"]]
     f1 = np.array([s.f1 for s in scores])
@@ -158,13 +161,10 @@ def check_unlearned_height(prediction, scores, success_share, height_mm: float =
         f"at {height_mm:g} mm {ok} of {n} letters succeed ({share:.0%}), F1 {f1.mean():.2f} +- {f1.std():.2f} "
         f"over {len(scores)} runs"
     )
-    if prediction != outcome:
-        return Verdict(
-            False,
-            f"not quite: you predicted {prediction!r}, but {line}. Hint: the training data hold 10, 40 and 70 mm; "
-            "how far above 70 mm do the slave's angles still lie inside the range the model was trained on?",
-            pts,
-        )
+    hint = (
+        "the training data hold 10, 40 and 70 mm; how far above 70 mm do the slave's angles still lie inside "
+        "the range the model was trained on?"
+    )
     if outcome == "writes":
         why = "PLT writes above its highest trained height here: the slave's angles stay near its training range"
     else:
@@ -173,7 +173,9 @@ def check_unlearned_height(prediction, scores, success_share, height_mm: float =
             f"only {height_mm - 70:g} mm above the trained 70 mm the letters already break{example}: the slave's "
             "angles leave the range of the training data and the network extrapolates"
         )
-    return Verdict(True, f"correct: {line}; {why}", pts)
+    return predicted_and_measured(
+        measured, prediction == outcome, f"PLT {outcome} at {height_mm:g} mm", hint, f"{line}; {why}"
+    )
 
 
 # -- exercises 2 and 3: one setting of the loop changed, against the paper's -------------------
@@ -190,6 +192,8 @@ def _prediction(prediction, key: str, pts: float):
 
 
 def _compare(prediction, key: str, unit: str, new: dict, ref: dict, what: str, pts: float, hint: str) -> Verdict:
+    """The prediction's point, once the runs are the asked ones (the measurement's point): the
+    direction of ``key`` and whether the letter is written, judged on the runs' figures."""
     field = {"pen_speed": "speed", "pen_force": "force"}[key]
     direction = compare_within_spread(new[field], ref[field], N_SE)
     share = _share(new["ok"], new["n"])
@@ -199,10 +203,9 @@ def _compare(prediction, key: str, unit: str, new: dict, ref: dict, what: str, p
         f"at the paper's setting ({direction}); {int(new['ok'].sum())} of {int(new['n'].sum())} letters succeed "
         f"({share:.0%}; {_share(ref['ok'], ref['n']):.0%} at the paper's setting): {letter}"
     )
-    wrong = [k for k, right in ((key, direction), ("letter", letter)) if prediction[k] != right]
-    if wrong:
-        return Verdict(False, f"not quite: your {' and '.join(wrong)} prediction; {line}. Hint: {hint}", pts)
-    return Verdict(True, f"correct: {line}", pts)
+    right = all(prediction[k] == truth for k, truth in ((key, direction), ("letter", letter)))
+    measured = Verdict(True, f"your runs ({what})", pts)
+    return predicted_and_measured(measured, right, line, hint)
 
 
 def check_model_period(prediction, base, slow, slow_timing, period_s: float = SLOW_PERIOD_S) -> Verdict:
@@ -279,3 +282,22 @@ def check_slave_dob(prediction, base, low, low_gains, g_dob_rad_s: float = DOB_L
         "push-back; above it the slave yields to them"
     )
     return _compare(prediction, "pen_force", "N", low, base, f"g_DOB = {g_dob_rad_s:g} rad/s", pts, hint)
+
+
+def slave_dob_beside(base, low) -> dict:
+    """The notebook's figure of exercise 3, as ``plotting.traces_beside``'s arguments: the true pen
+    force [N] of the first trial in the student's run ``low`` (None while there is none) beside the
+    first of ``base`` (Table I's gains), the writing (pen on the paper) shaded."""
+    ref = base[1][0]
+    got, _ = _as_run(low, "low")
+    mine = None if got is None or len(got[1][0].t_s) != len(ref.t_s) else got[1][0]
+    return {
+        "t_s": np.asarray(ref.t_s),
+        "yours": None if mine is None else np.asarray(mine.contact_force_n),
+        "notebooks": np.asarray(ref.contact_force_n),
+        "window": np.asarray(ref.contact_force_n if mine is None else mine.contact_force_n) > INK_THRESHOLD_N,
+        "labels": (f"g_DOB = {DOB_LOW_RAD_S:g} rad/s (your gains)", "g_DOB = 40 rad/s (Table I)"),
+        "ylabel": "pen force [N]",
+        "window_label": "pen on the paper",
+        "title": f"PLT writing alone at {BASE_MM:g} mm: the slave's pen force",
+    }
