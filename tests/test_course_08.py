@@ -124,8 +124,12 @@ def test_ensemble_weight_check():
     outcome = _outcome(b_old, b_base)
     right = checks.check_ensemble_weight(outcome, old)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
-    for wrong in set(checks.CHOICES) - {outcome}:
-        assert not checks.check_ensemble_weight(wrong, old).passed
+    for wrong in set(checks.CHOICES) - {outcome}:  # the measurement's point, and not a word of the outcome
+        v = checks.check_ensemble_weight(wrong, old)
+        assert not v.passed and v.points == 1.0 and "your measurement is right" in v.message
+        assert outcome not in v.message.replace(wrong, "") and f"{base * 1e3:.2f}" not in v.message
+    guess = checks.check_ensemble_weight(outcome, old * 1.5)  # the prediction's point; the error unsaid
+    assert guess.points == 1.0 and f"{old * 1e3:.2f}" not in guess.message and outcome in guess.message
     if not checks._near(base, old, b_old):
         assert "m = 0.01" in checks.check_ensemble_weight(outcome, base).message
     assert "mrad" in checks.check_ensemble_weight(outcome, old * 1e3).message

@@ -213,7 +213,7 @@ def check_horizon(prediction, theta_rmse_first, theta_rmse_last) -> Verdict:
 
 def check_ensemble_weight(prediction, theta_rmse_old) -> Verdict:
     """Exercise 3: the executed theta error over the held-out trials with m = ``M_OLD`` [rad], and the
-    prediction whether it is "larger", "same" or "smaller" than with ACT's m = ``M_BASE``."""
+    prediction whether it is "larger", "same" or "smaller" than with ACT's m = ``M_BASE``, a point each."""
     pts = POINTS["ensemble_weight"]
     what = f"the error with m = {M_OLD:g} against m = {M_BASE:g}"
     if (bad := prediction_verdict(prediction, CHOICES, what, pts)) is not None:
@@ -230,17 +230,11 @@ def check_ensemble_weight(prediction, theta_rmse_old) -> Verdict:
             hint = f"that is the error with m = {M_BASE:g}; the exercise asks for m = {M_OLD:g}"
         elif _near(got * 1e-3, ref, blocks):
             hint = "give it in rad, not mrad"
-        return Verdict(False, f"not quite: theta_rmse_old = {got:.5g} rad. Hint: {hint}", pts)
+        measured = Verdict(False, f"not quite: theta_rmse_old = {got:.5g} rad. Hint: {hint}", pts)
+    else:
+        measured = Verdict(True, f"executed theta error {ref * 1e3:.2f} mrad with m = {M_OLD:g}", pts)
     outcome = compare_within_spread(blocks, b_base, N_SE)
-    lines = (
-        f"executed theta error {ref * 1e3:.2f} mrad with m = {M_OLD:g}, {base * 1e3:.2f} mrad with m = {M_BASE:g}; "
-        f"against m = {M_BASE:g}: {outcome} (two standard errors over {len(blocks)} blocks)"
-    )
-    if prediction != outcome:
-        return Verdict(
-            False,
-            f"not quite: your prediction {prediction!r}; {lines}. Hint: a larger m trusts the oldest chunks, "
-            "made up to 1 s before the step they predict",
-            pts,
-        )
-    return Verdict(True, f"correct: {lines}", pts)
+    detail = f"{base * 1e3:.2f} mrad with m = {M_BASE:g}; two standard errors over {len(blocks)} blocks"
+    hint = "a larger m trusts the oldest chunks, made up to 1 s before the step they predict"
+    said = f"against m = {M_BASE:g} the error is " + ("the same" if outcome == "same" else outcome)
+    return predicted_and_measured(measured, prediction == outcome, said, hint, detail)
