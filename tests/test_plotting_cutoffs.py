@@ -38,6 +38,7 @@ def test_traces_beside_draws_both_runs_per_column_and_shades_the_window():
         np.testing.assert_array_equal(lines["the notebook's"].get_ydata(), NOTEBOOKS[:, j])
         np.testing.assert_array_equal(lines["yours"].get_xdata(), T_S)
         np.testing.assert_allclose(_span_x(ax), [(0.5, 1.2)])
+        assert ax.get_ylabel() == f"x_{j + 1}"
     plt.close("all")
 
 
@@ -94,11 +95,12 @@ def test_spectra_beside_rejects_a_cutoff_at_or_below_zero():
 
 def test_traces_beside_draws_the_truth_and_one_label_per_column():
     truth = np.stack([T_S, -T_S], axis=1)
-    axes = plotting.traces_beside(T_S, YOURS, NOTEBOOKS, truth=truth, ylabel=["a [N]", "b [rad]"])
+    labels = ["a [N]", r"$\tau^{res}_{m,2}$ [N m]"]  # taken as they are: braces are LaTeX's
+    axes = plotting.traces_beside(T_S, YOURS, NOTEBOOKS, truth=truth, ylabel=labels)
     for j, ax in enumerate(axes):
         lines = {ln.get_label(): ln for ln in ax.get_lines()}
         np.testing.assert_array_equal(lines["true"].get_ydata(), truth[:, j])
-    assert [ax.get_ylabel() for ax in axes] == ["a [N]", "b [rad]"]
+    assert [ax.get_ylabel() for ax in axes] == labels
     with pytest.raises(ValueError, match="ylabel has 3 labels; expected 1 or 2"):
         plotting.traces_beside(T_S, YOURS, NOTEBOOKS, ylabel=["a", "b", "c"])
     plt.close("all")

@@ -57,7 +57,8 @@ def traces_beside(
     true = None if truth is None else _columns(truth, "truth", len(t_s))
     if true is not None and true.shape[1] != ref.shape[1]:
         raise ValueError(f"truth has {true.shape[1]} columns, the notebook's {ref.shape[1]}: give the same channels")
-    ylabels = [ylabel] * ref.shape[1] if isinstance(ylabel, str) else list(ylabel)
+    # one label: a template for each joint ("{j}": 1, 2, ...); a label per column: taken as it is
+    ylabels = [ylabel.format(j=j + 1) for j in range(ref.shape[1])] if isinstance(ylabel, str) else list(ylabel)
     if len(ylabels) != ref.shape[1]:
         raise ValueError(f"ylabel has {len(ylabels)} labels; expected 1 or {ref.shape[1]}, one per column")
     if mine is not None and mine.shape[1] != ref.shape[1]:
@@ -74,7 +75,7 @@ def traces_beside(
         ax.plot(t_s, ref[:, j], color=NOTEBOOKS, lw=1.2, label=labels[1])
         if mine is not None:
             ax.plot(t_s, mine[:, j], "--", color=YOURS, lw=1.2, label=labels[0])
-        ax.set_ylabel(ylabels[j].format(j=j + 1))
+        ax.set_ylabel(ylabels[j])
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time [s]")
     note = "" if mine is not None else f" ({labels[0]}: not run yet)"
