@@ -3,6 +3,7 @@
 - ``band_split_explorer``: the LPF_LOW cut-off and a resampling period over one channel.
 - ``sampling_period_panel``: the per-group hold periods and g_LOW over one demonstration: what
   CONV, PLT (or anything between) and MD would see of it.
+- ``hold_period_slider``: a hold period over a channel's spectrum: what survives below pi / T.
 - ``train_and_try``: train a multi-rate LSTM with chosen hold periods, then let it write alone.
 
 Panels are ``ipywidgets.VBox`` es that carry their controls as attributes (``panel.theta_ms``,
@@ -28,8 +29,16 @@ from lettersim.operator import LETTER_A
 from lettersim.params import INTERPOLATED_MM, LONG_PERIOD_S, MODEL_PERIOD_MS
 from lettersim.sim import SimulationDiverged
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
+from lettersim.spectrum import psd
 
-__all__ = ["TryResult", "band_split_explorer", "period_settings_text", "sampling_period_panel", "train_and_try"]
+__all__ = [
+    "TryResult",
+    "band_split_explorer",
+    "hold_period_slider",
+    "period_settings_text",
+    "sampling_period_panel",
+    "train_and_try",
+]
 
 PERIOD_RANGE_MS = (20, 1000)  # the sliders' range [ms], in 20 ms steps
 PLT_PERIODS_MS = (400, 400, 20)  # Sec. IV-D-2: position (theta, dtheta) every 400 ms, force every 20 ms
@@ -246,6 +255,57 @@ def sampling_period_panel(
 
     for control in (*sliders, cutoff):
         control.observe(draw, "value")
+    draw()
+    return panel
+
+
+# ---------------------------------------------------------------- a hold period and what survives it
+def hold_period_slider(x, period_s: float, joint: int = 1, period_ms: int = 400, energy: float = 0.99):
+    """A slider for a hold period T [ms] (multiples of the data's period) over ``x`` (trials, T, 3):
+    joint ``joint``'s spectrum (Welch over the trials) with the band below pi / T shaded, and a
+    label saying the share of the energy kept below it (``spectrum.energy_below``) against
+    ``energy``. Returns a VBox with attributes ``period_ms`` (the slider), ``label`` (an HTML of
+    class "lettersim-hold"), ``out``, ``figure`` (the last drawn) and ``kept`` (the last share)."""
+    import ipywidgets as w
+    import matplotlib.pyplot as plt
+
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 3 or x.shape[-1] != 3:
+        raise ValueError(f"x has shape {x.shape}; expected (trials, samples, 3 joints)")
+    if joint not in (0, 1, 2):
+        raise ValueError(f"joint = {joint!r} is out of range; allowed: 0, 1, 2 (0-based: 1 is joint 2)")
+    check_range("energy", energy, 0.5, 1.0, "(a share)")
+    step = int(round(period_s * 1e3))
+    if step < 1 or abs(step - period_s * 1e3) > 1e-6:
+        raise ValueError(f"period_s = {period_s!r} s; expected a whole number of ms, at least 1 ms")
+    lo, hi = max(step, PERIOD_RANGE_MS[0]), PERIOD_RANGE_MS[1]
+    if not (isinstance(period_ms, int | np.integer) and lo <= period_ms <= hi and period_ms % step == 0):
+        raise ValueError(f"period_ms = {period_ms!r}; allowed: multiples of {step} ms in [{lo}, {hi}]")
+    spec = psd(x, period_s)
+    slider = w.IntSlider(value=int(period_ms), min=lo, max=hi, step=step, description="T [ms]", continuous_update=False)
+    label = w.HTML()
+    label.add_class("lettersim-hold")
+    out = w.Output()
+    panel = w.VBox([slider, label, out])
+    panel.period_ms, panel.label, panel.out, panel.figure, panel.kept = slider, label, out, None, None
+
+    def draw(*_) -> None:
+        cut = math.pi / (slider.value * 1e-3)
+        kept = float(spec.energy_below(cut)[joint])
+        verdict = "keeps" if kept >= energy else "does not keep"
+        label.value = html.escape(
+            f"T = {slider.value} ms: below pi / T = {cut:.2f} rad/s lies {kept:.2%} of joint {joint + 1}'s energy "
+            f"({verdict} {energy:.0%})"
+        )
+        fig, ax = plt.subplots(figsize=(8, 3.4), layout="constrained")
+        p = spec.power[joint]
+        nyquist = math.pi / period_s
+        labels = (f"T = {slider.value} ms", f"{step} ms (the data)")
+        plotting.spectra_beside(spec.omega_rad_s, p, p, cut, nyquist, labels=labels, ax=ax, title=f"joint {joint + 1}")
+        panel.figure, panel.kept = fig, kept
+        _show(out, fig)
+
+    slider.observe(draw, "value")
     draw()
     return panel
 

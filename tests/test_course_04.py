@@ -84,6 +84,10 @@ def test_hold_period_check(lost_all):
         message = checks.check_hold_period(0.34, lost).message
         assert f"joint {wrong_joint + 1}'s share ([{wrong_joint}])" in message and "2 pi / T" not in message, message
     assert checks.check_hold_period(None, {}).message.startswith(NOT_DONE)
+    assert checks.check_hold_period(0.34, {}).passed  # set with the slider: the recorded value alone
+    assert checks.check_hold_period(0.34, None).passed
+    assert "try shorter" in checks.check_hold_period(0.5, None).message
+    assert "must be a period in s" in checks.check_hold_period("long", None).message
     assert checks.check_hold_period(None, lost_all).message.startswith(NOT_DONE)
 
 
@@ -239,3 +243,14 @@ def test_glow_share_figure_shades_below_the_students_and_the_notebooks_cutoff():
     assert checks.spectra_beside(("tau_res_s",), None)[0]["yours_cutoff_rad_s"] is None
     with pytest.raises(ValueError, match="joint = 3 is out of range"):
         checks.spectra_beside(("tau_res_s",), 1.0, joint=3)
+
+
+def test_hold_period_widget_is_skipped_by_the_grader_and_the_value_is_recorded_in_code():
+    from lettersim.course.notebooks import _is_widget_cell
+
+    nb = nbformat.read(NB04, as_version=4)
+    cells = {c.get("id"): c for c in nb.cells}
+    slider = cells["hold_period-slider"]
+    assert "widgets.hold_period_slider(" in slider.source and _is_widget_cell(slider)
+    answer = cells["hold_period_answer"]
+    assert not _is_widget_cell(answer) and "longest_period_s = " in answer.source

@@ -245,3 +245,39 @@ def test_sweep_heatmap_rejects_bad_input(theta, tau, f1, match):
 def test_sweep_heatmap_rejects_bad_success_f1():
     with pytest.raises(ValueError, match="success_f1"):
         plotting.sweep_heatmap([0.02], [0.02], [[0.5]], success_f1=1.5)
+
+
+@pytest.fixture(scope="module")
+def torque(dataset):
+    return np.stack([d.tau_res_s for d in dataset][:6]), dataset.period_s
+
+
+def test_hold_period_slider_says_the_share_below_pi_over_t(torque):
+    from lettersim.spectrum import energy_below
+
+    x, period_s = torque
+    panel = widgets.hold_period_slider(x, period_s, joint=1, period_ms=400)
+    for ms in (400, 100, 20):
+        panel.period_ms.value = ms
+        kept = energy_below(x, period_s, math.pi / (ms * 1e-3))[1]
+        assert panel.kept == pytest.approx(kept) and f"T = {ms} ms" in panel.label.value
+        assert f"{kept:.2%}" in panel.label.value
+        ax = panel.figure.axes[0]
+        spans = sorted(p.get_path().transformed(p.get_patch_transform()).vertices[:, 0].max() for p in ax.patches)
+        assert spans == pytest.approx(sorted([math.pi / (ms * 1e-3), math.pi / period_s]))
+    plt.close("all")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"period_ms": 410}, r"period_ms = 410; allowed: multiples of 20 ms in \[20, 1000\]"),
+        ({"joint": 3}, "joint = 3 is out of range"),
+        ({"energy": 1.5}, "energy"),
+    ],
+)
+def test_hold_period_slider_rejects_bad_arguments(torque, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        widgets.hold_period_slider(*torque, **kwargs)
+    with pytest.raises(ValueError, match=r"x has shape \(3,\); expected \(trials, samples, 3 joints\)"):
+        widgets.hold_period_slider(np.zeros(3), torque[1])

@@ -224,13 +224,18 @@ def _accepted_periods(name: str = HOLD_CHANNEL, joint: int = HOLD_JOINT, energy:
 
 def check_hold_period(longest_period_s, lost: dict | None) -> Verdict:
     """Exercise 2: ``lost`` = {period [s]: share of joint 2's slave torque energy above the Nyquist
-    frequency pi / period}, as the student measured it; ``longest_period_s``: the longest multiple
-    of 20 ms that keeps >= 99 % below pi / period (ties within the spread over trials accepted)."""
+    frequency pi / period}, as the student measured it (each checked), or empty when they set the
+    period with ``widgets.hold_period_slider``; ``longest_period_s``: the longest multiple of 20 ms
+    that keeps >= 99 % below pi / period (ties within the spread over trials accepted)."""
     pts = POINTS["hold_period"]
-    if not lost:
-        return not_done("measure the share lost for each period you try (lost = {period_s: share})", pts)
+    if not lost and longest_period_s is None:
+        return not_done(
+            "measure the share lost for each period you try (lost = {period_s: share}), or set T with the slider, "
+            "then give longest_period_s",
+            pts,
+        )
     try:
-        mine = {round(float(t), 6): float(v) for t, v in dict(lost).items()}
+        mine = {round(float(t), 6): float(v) for t, v in dict(lost or {}).items()}
     except (TypeError, ValueError):
         return Verdict(False, "not quite: lost must map periods [s] to shares in [0, 1]", pts)
     name, j = HOLD_CHANNEL, HOLD_JOINT
@@ -253,13 +258,16 @@ def check_hold_period(longest_period_s, lost: dict | None) -> Verdict:
             return Verdict(False, f"not quite: at {t * 1e3:g} ms you have {v:.4f} lost. Hint: {hint}", pts)
     if longest_period_s is None:
         return not_done("give the longest period that keeps 99 % (longest_period_s)", pts)
-    answer = round(float(longest_period_s), 6)
+    try:
+        answer = round(float(longest_period_s), 6)
+    except (TypeError, ValueError):
+        return Verdict(False, f"not quite: longest_period_s must be a period in s, got {longest_period_s!r}", pts)
     ok, table = _accepted_periods()
     near = [t for t in table if abs(t - answer) <= 2 * STEP_S + 1e-9]
     show = "; ".join(f"{t * 1e3:g} ms: {table[t][0]:.2%} kept (+- {table[t][1]:.2%})" for t in sorted(near))
     if abs(answer / STEP_S - round(answer / STEP_S)) > 1e-6:
         return Verdict(False, f"not quite: {answer * 1e3:g} ms is not a multiple of 20 ms (the data's period)", pts)
-    if answer not in mine:
+    if mine and answer not in mine:
         return Verdict(False, f"not quite: you did not measure {answer * 1e3:g} ms: add it to your periods", pts)
     if answer in ok:
         return Verdict(True, f"correct: {answer * 1e3:g} ms. {show}", pts)
