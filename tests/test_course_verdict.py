@@ -25,3 +25,13 @@ def test_without_prediction_points_each_part_is_half():
 def test_prediction_points_must_leave_the_measurement_some(bad):
     with pytest.raises(ValueError, match=rf"prediction_points = {bad:g}; allowed: \(0, 3\)"):
         predicted_and_measured(RIGHT, True, "it grows", "think again", prediction_points=bad)
+
+
+def test_finite_number_and_array_take_only_finite_numbers():
+    from lettersim.course.verdict import finite_array, finite_number
+
+    assert finite_number(0.5) == 0.5 and finite_number(2) == 2.0
+    assert [finite_number(v) for v in (True, "0.5", None, float("nan"), float("inf"), [1.0])] == [None] * 6
+    assert finite_array([[0.1], [0.2], [0.3]]).tolist() == [0.1, 0.2, 0.3]
+    assert finite_array([0.1, 0.2]) is None and finite_array([0.1, float("nan"), 0.3]) is None
+    assert finite_array("abc") is None and finite_array([1.0, 2.0], n=2).tolist() == [1.0, 2.0]

@@ -19,6 +19,7 @@ from lettersim.course.shipped import demos, stack
 from lettersim.course.verdict import (
     Verdict,
     borrowed,
+    finite_array,
     not_done,
     predicted_and_measured,
     prediction_verdict,
@@ -72,14 +73,6 @@ def kept_share(name: str, cutoff_rad_s: float) -> tuple[np.ndarray, np.ndarray]:
     notebook; its standard error over trials, from each trial's own share), both (3,)."""
     per_trial = per_trial_share(name, cutoff_rad_s)
     return _spectra(name)[0].energy_below(cutoff_rad_s), standard_error(per_trial)
-
-
-def _as_array(value, n: int = 3) -> np.ndarray | None:
-    try:
-        a = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        return None
-    return a if a.shape == (n,) and np.isfinite(a).all() else None
 
 
 # -- exercise 1: MD's cut-off for another long period ------------------------------------------
@@ -143,7 +136,7 @@ def shares_measured(g_low, shares: dict, right_g: float, pts: float, shown_perio
             hint = f"that is the cut-off for {shown[0] * 1e3:g} ms, shown before; this exercise's st_d is another one"
         return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
     for name, value in shares.items():
-        share = _as_array(value)
+        share = finite_array(value)
         if share is None:
             return Verdict(False, f"not quite: {name}'s shares must be three finite shares, one per joint", pts)
         ref, se = kept_share(name, right_g)

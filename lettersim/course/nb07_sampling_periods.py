@@ -19,6 +19,7 @@ from lettersim.course.shipped import demos, stack
 from lettersim.course.verdict import (
     Verdict,
     compare_within_spread,
+    finite_number,
     not_done,
     predicted_and_measured,
     standard_error,
@@ -66,24 +67,6 @@ BORDER = 0.05  # a difference within 5 % of the two-standard-error line may be r
 YES_NO = ("yes", "no")
 LIVE_CHOICES = ("better", "same", "worse")
 F1_TOL = 0.01  # exercise 3: a difference of means read off printed two-decimal F1s
-
-
-def _as_array(value, n: int = 3) -> np.ndarray | None:
-    try:
-        a = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        return None
-    return a if a.shape == (n,) and np.isfinite(a).all() else None
-
-
-def _number(value) -> float | None:
-    if isinstance(value, bool | str) or value is None:
-        return None
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        return None
-    return x if math.isfinite(x) else None
 
 
 # -- exercise 1: MD's cut-off for st_d = 300 ms and what each channel keeps below it -----------
@@ -164,7 +147,7 @@ def _period_s() -> float:
 
 def _hold_verdict(name: str, value, pts: float) -> Verdict | None:
     """None if ``value`` is an accepted hold for group ``name``; else a verdict with a hint."""
-    t = _number(value)
+    t = finite_number(value)
     if t is None or not t > 0:
         return Verdict(False, f"not quite: the {name} hold must be a positive number in s, got {value!r}", pts)
     t = round(t, 6)
@@ -271,7 +254,7 @@ def _live_measured(small, live_dir, f1_diff, longer_hold, pts: float) -> tuple[V
     if f1_diff is None or longer_hold is None:
         return not_done("read your grid: f1_diff and longer_hold", pts), grid
     diff, accepted, new, ref = live_outcome(grid)
-    mine = _number(f1_diff)
+    mine = finite_number(f1_diff)
     seeds = f"1 s: {np.round(new, 2).tolist()}, 20 ms: {np.round(ref, 2).tolist()} per seed"
     if mine is None:
         return Verdict(False, f"not quite: f1_diff must be a number, got {f1_diff!r}", pts), grid

@@ -20,6 +20,7 @@ from lettersim.course.verdict import (
     block_means,
     borrowed,
     compare_within_spread,
+    finite_number,
     not_done,
     predicted_and_measured,
     prediction_verdict,
@@ -102,14 +103,6 @@ def weight_rmse(coeff: float) -> tuple[float, np.ndarray]:
     return _theta_rmse(temporal_ensemble(chunks.astype(float), coeff)[:, :-1], y[:, 1:, :3])
 
 
-def _number(value) -> float | None:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return None
-    return v if np.isfinite(v) else None
-
-
 def _near(value: float, ref: float, blocks: np.ndarray) -> bool:
     return abs(value - ref) <= max(N_SE * standard_error(blocks), FLOOR)
 
@@ -178,7 +171,7 @@ def check_horizon(prediction, theta_rmse_first, theta_rmse_last) -> Verdict:
     pts = POINTS["horizon"]
     if (bad := prediction_verdict(prediction, CHOICES, "the last step's error against the first's", pts)) is not None:
         return bad
-    first, last = _number(theta_rmse_first), _number(theta_rmse_last)
+    first, last = finite_number(theta_rmse_first), finite_number(theta_rmse_last)
     if theta_rmse_first is None or theta_rmse_last is None:
         return not_done("compute theta_rmse_first and theta_rmse_last [rad]", pts)
     if first is None or last is None:
@@ -220,7 +213,7 @@ def check_ensemble_weight(prediction, theta_rmse_old) -> Verdict:
         return bad
     if theta_rmse_old is None:
         return not_done(f"compute theta_rmse_old [rad], the ensemble's error with m = {M_OLD:g}", pts)
-    got = _number(theta_rmse_old)
+    got = finite_number(theta_rmse_old)
     if got is None:
         return Verdict(False, f"not quite: theta_rmse_old must be a finite number in rad, got {theta_rmse_old!r}", pts)
     (ref, blocks), (base, b_base) = weight_rmse(M_OLD), weight_rmse(M_BASE)

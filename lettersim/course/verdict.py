@@ -18,6 +18,8 @@ __all__ = [
     "block_means",
     "borrowed",
     "compare_within_spread",
+    "finite_array",
+    "finite_number",
     "not_done",
     "predicted_and_measured",
     "prediction_verdict",
@@ -147,3 +149,23 @@ def compare_within_spread(new: np.ndarray, ref: np.ndarray, n_se: float = 2.0) -
     if abs(diff) <= n_se * se:
         return "same"
     return "larger" if diff > 0 else "smaller"
+
+
+def finite_number(value) -> float | None:
+    """``value`` as a finite float, or None (a bool, a string, None or a non-finite number)."""
+    if isinstance(value, bool | str) or value is None:
+        return None
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def finite_array(value, n: int = 3) -> np.ndarray | None:
+    """``value`` as a flat float array of ``n`` finite numbers (one per joint), or None."""
+    try:
+        a = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return None
+    return a if a.shape == (n,) and np.isfinite(a).all() else None
