@@ -191,6 +191,20 @@ def _prediction(prediction, key: str, pts: float):
     return None
 
 
+def _before_runs(prediction, key: str, run, setting: tuple[str, object], kind: type, ask: str, pts: float):
+    """The verdict that stops exercise 2 or 3 before its runs are read, or None: the prediction
+    missing or not one of the choices, the run or its setting missing (``ask``: what to run), or
+    the setting (its name, its value) not a ``kind``."""
+    if (bad := _prediction(prediction, key, pts)) is not None:
+        return bad
+    name, value = setting
+    if run is None or value is None:
+        return not_done(ask, pts)
+    if not isinstance(value, kind):
+        return Verdict(False, f"not quite: {name} must be a lettersim.params.{kind.__name__}, got {value!r}", pts)
+    return None
+
+
 def _compare(prediction, key: str, unit: str, new: dict, ref: dict, what: str, pts: float, hint: str) -> Verdict:
     """The prediction's point, once the runs are the asked ones (the measurement's point): the
     direction of ``key`` and whether the letter is written, judged on the runs' figures."""
@@ -215,13 +229,9 @@ def check_model_period(prediction, base, slow, slow_timing, period_s: float = SL
     runs at 55 mm at 20 ms, ``slow``: the student's with ``slow_timing``, each the (scores, trials)
     of ``evaluate_model(..., return_trials=True)``."""
     pts = POINTS["model_period"]
-    bad = _prediction(prediction, "pen_speed", pts)
-    if bad is not None:
+    ask = f"run PLT at {BASE_MM:g} mm with Timing(model_period_s={period_s:g})"
+    if (bad := _before_runs(prediction, "pen_speed", slow, ("slow_timing", slow_timing), Timing, ask, pts)) is not None:
         return bad
-    if slow is None or slow_timing is None:
-        return not_done(f"run PLT at {BASE_MM:g} mm with Timing(model_period_s={period_s:g})", pts)
-    if not isinstance(slow_timing, Timing):
-        return Verdict(False, f"not quite: slow_timing must be a lettersim.params.Timing, got {slow_timing!r}", pts)
     if abs(slow_timing.model_period_s - period_s) > 1e-9:
         return Verdict(
             False,
@@ -253,13 +263,9 @@ def check_slave_dob(prediction, base, low, low_gains, g_dob_rad_s: float = DOB_L
     ``prediction``: {"pen_force": one of ``CHOICES``, "letter": one of ``LETTER``}; ``low``: the
     student's (scores, trials) at 55 mm with ``low_gains``; ``base``: at Table I's gains."""
     pts = POINTS["slave_dob"]
-    bad = _prediction(prediction, "pen_force", pts)
-    if bad is not None:
+    ask = f"run PLT at {BASE_MM:g} mm with Gains(g_dob_rad_s={g_dob_rad_s:g})"
+    if (bad := _before_runs(prediction, "pen_force", low, ("low_gains", low_gains), Gains, ask, pts)) is not None:
         return bad
-    if low is None or low_gains is None:
-        return not_done(f"run PLT at {BASE_MM:g} mm with Gains(g_dob_rad_s={g_dob_rad_s:g})", pts)
-    if not isinstance(low_gains, Gains):
-        return Verdict(False, f"not quite: low_gains must be a lettersim.params.Gains, got {low_gains!r}", pts)
     changed = {
         k: getattr(low_gains, k)
         for k in vars(Gains())
