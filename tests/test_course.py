@@ -64,8 +64,8 @@ def test_a_partly_done_notebook_gets_the_points_of_what_is_right(tmp_path):
     nbformat.write(nb, path)
     result = grade_notebook(path)
     by_id = {r["id"]: r for r in result["records"]}
-    assert (result["passed"], result["points"]) == (1, 3.0), result["records"]
-    assert by_id["dob_step"]["passed"] and by_id["softer_dob"]["verdict"].startswith("not quite")
+    assert (result["passed"], result["points"]) == (1, 4.0), result["records"]  # softer_dob: the run's point
+    assert by_id["dob_step"]["passed"] and by_id["softer_dob"]["verdict"].startswith("not quite (1 of 2")
     assert "Hint:" in by_id["softer_dob"]["verdict"] and by_id["rfob_cutoff"]["verdict"].startswith(NOT_DONE)
 
 
