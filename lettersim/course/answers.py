@@ -55,10 +55,10 @@ def encode(value, depth: int = 0):
     """``value`` as JSON-able data (run in the student's kernel)."""
     if depth > MAX_DEPTH:
         return {"t": "opaque", "type": "nesting too deep"}
+    if isinstance(value, np.generic):  # before float: np.float64 is a float whose repr names numpy
+        return encode(value.item(), depth)
     if value is None or isinstance(value, bool | int | float | str):
         return {"t": "float", "v": repr(value)} if isinstance(value, float) else {"t": "plain", "v": value}
-    if isinstance(value, np.generic):
-        return encode(value.item(), depth)
     if isinstance(value, np.ndarray):
         return _array(value) if value.dtype != object else {"t": "opaque", "type": "object array"}
     if isinstance(value, PurePath):
