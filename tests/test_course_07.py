@@ -132,14 +132,12 @@ def test_live_sweep_check_reads_the_students_own_run(tmp_path):
     worse = _write_sweep(tmp_path / "worse", [[0.80, 0.82, 0.81], [0.30, 0.32, 0.31]])  # 1 s: far below, tight
     diff = 0.31 - 0.81
     right = checks.check_live_sweep("worse", _small(seeds=(0, 1, 2)), worse, diff, "worse")
-    assert right.passed and right.points == 3.0 and right.message.startswith("correct")
+    assert right.passed and right.points == 3.0 and "as you predicted" in right.message
     other = checks.check_live_sweep("same", _small(seeds=(0, 1, 2)), worse, round(diff, 2), "worse")
-    assert other.points == 2.0 and "your measurement is right (2 points)" in other.message  # the reading's 2
-    assert "0 of 1 point" in other.message and "worse" not in other.message  # the outcome unsaid
+    assert other.passed and "you had predicted 'same'" in other.message  # the prediction is reported, not graded
     for reading in ("same", "better"):
         v = checks.check_live_sweep("worse", _small(seeds=(0, 1, 2)), worse, diff, reading)
-        assert not v.passed and v.points == 1.0 and "standard errors" in v.message
-        assert "your prediction is right (1 point): your run bears it out" in v.message
+        assert not v.passed and v.points == 0.0 and "standard errors" in v.message
     assert "the sign" in checks.check_live_sweep("worse", _small(seeds=(0, 1, 2)), worse, -diff, "worse").message
     assert "Hint" in checks.check_live_sweep("worse", _small(seeds=(0, 1, 2)), worse, diff + 0.05, "worse").message
     overlap = _write_sweep(tmp_path / "overlap", [[0.8, 0.4], [0.5, 0.6]])  # lower on average, seeds overlap
@@ -147,7 +145,6 @@ def test_live_sweep_check_reads_the_students_own_run(tmp_path):
     assert not checks.check_live_sweep("worse", _small(), overlap, -0.05, "worse").passed
     zeros = _write_sweep(tmp_path / "zeros", [[0.0, 0.0], [0.0, 0.0]])  # FAST-sized runs may write nothing
     assert checks.check_live_sweep("same", _small(), zeros, 0.0, "same").passed
-    assert checks.check_live_sweep("better", _small(), zeros, 0.0, "same").points == 2.0
 
 
 def test_live_sweep_check_wants_the_asked_sweep(tmp_path):

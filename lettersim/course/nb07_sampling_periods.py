@@ -279,8 +279,9 @@ def check_live_sweep(prediction, small, live_dir, f1_diff, longer_hold) -> Verdi
     """Exercise 3: the student's small sweep ``small`` (a ``SweepConfig``: theta 20 ms and 1 s,
     tau 20 ms, two seeds or more, one height) run into ``live_dir``; ``f1_diff``: the mean F1 of
     the 1 s hold minus the 20 ms one, over the seeds; ``longer_hold``: "better", "same" or
-    "worse" within two standard errors over the seeds. Graded against the student's own run:
-    the prediction (made before the run) earns 1 point when the run bears it out, the reading 2."""
+    "worse" within two standard errors over the seeds. Graded against the student's own run; the
+    prediction (made before the run) is required and reported, not graded: a run this small (two
+    seeds, a few epochs) cannot decide it."""
     pts = POINTS["live_sweep"]
     if prediction is None:
         return not_done(
@@ -289,15 +290,10 @@ def check_live_sweep(prediction, small, live_dir, f1_diff, longer_hold) -> Verdi
     if prediction not in LIVE_CHOICES:
         return Verdict(False, f"{prediction!r}: the prediction must be one of {list(LIVE_CHOICES)}", pts)
     measured, grid = _live_measured(small, live_dir, f1_diff, longer_hold, pts)
-    if not measured.done:
+    if not measured.passed:
         return measured
-    accepted = live_outcome(grid)[1] if grid is not None else set()
-    hint = (
-        "a 1 s hold sees the angle 50 times less often: what happens to a stroke shorter than that, and can "
-        "the torque at 20 ms make up for it?"
-    )
-    outcome = "your run bears it out"
-    return predicted_and_measured(measured, prediction in accepted, outcome, hint, prediction_points=1.0)
+    said = "as you predicted" if prediction in live_outcome(grid)[1] else f"you had predicted {prediction!r}"
+    return Verdict(True, f"correct: {measured.message}; {said}", pts)
 
 
 # -- exercise 4: the best cells of the shipped sweep ---------------------------------------------
