@@ -75,9 +75,10 @@ def test_the_protocol_evaluates_an_ensemble_as_one_training_seed(members, tmp_pa
     assert cached["checkpoint"] == f"{PLT_T[0]} + {PLT_T[1]}"
     assert result.to_dict()["checkpoints"]["plt-t x2"] == [cached["checkpoint"]]
     single = evaluate_seeds({"plt-t": [PLT_T[0]]}, protocol, cache=tmp_path, progress=False)
-    assert cached["key"]["checkpoint_sha256"] != json.loads((tmp_path / "plt-t_seed0.json").read_text())["key"][
-        "checkpoint_sha256"
-    ]  # an ensemble's cache is never read as a member's
+    assert (
+        cached["key"]["checkpoint_sha256"]
+        != json.loads((tmp_path / "plt-t_seed0.json").read_text())["key"]["checkpoint_sha256"]
+    )  # an ensemble's cache is never read as a member's
     assert single.letters["plt-t"][55.0][0][0][2] == pytest.approx(
         evaluate_model(members[0], [55.0], 1, 2.0, progress=False)[0].f1, abs=1e-4
     )
