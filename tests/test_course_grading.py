@@ -133,11 +133,11 @@ def test_a_class_is_one_csv_row_per_file(graded_class):
     assert [r.pop("student_file") for r in table] == [
         str(folder / n) for n in ("alice_02_bilateral_control.ipynb", "bob.ipynb", "carol.ipynb", "dave.ipynb")
     ] + [str(folder / "erin.ipynb"), str(folder / "notes.txt")]
+    student = student_version(nbformat.read(NB00, as_version=4))
     fake_flags = "; ".join(
-        [f"cell {c}: check {i!r} edited: graded with the instructor's check" for c, i in
-         ((18, "pseudo_derivative"), (24, "velocity_noise"), (28, "sheet_reach"))]
-        + ["cell 30: a cell with grade metadata (grade_id 'bonus') added: not graded"]
-    )  # fmt: skip
+        [f"cell {e['cell']}: check {e['id']!r} edited: graded with the instructor's check" for e in exercises(student)]
+        + [f"cell {len(student.cells)}: a cell with grade metadata (grade_id 'bonus') added: not graded"]
+    )
     syntax = "cell 16: SyntaxError: expected ':'"
     nb00, empty = "00_the_touch_pair", dict.fromkeys(("pseudo_derivative", "velocity_noise", "sheet_reach"), "")
     expected = [
