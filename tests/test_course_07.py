@@ -36,9 +36,12 @@ def test_glow_cutoff_check(shares_300):
     assert checks.least_below(g) == [["dtheta_s"]] * 3  # the velocity keeps the least, beyond the spread
     right = checks.check_glow_cutoff("dtheta_s", g, shares)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
-    for wrong in ("theta_s", "tau_res_s"):
+    for wrong in ("theta_s", "tau_res_s"):  # the measurement's point, and not a word of the outcome
         v = checks.check_glow_cutoff(wrong, g, shares)
-        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message and "your measurement is right" in v.message
+        assert "dtheta_s" not in v.message and " %" not in v.message
+    v = checks.check_glow_cutoff("dtheta_s", 2 * g, shares)  # the prediction's point; the cut-off unsaid
+    assert v.points == 1.0 and f"{g:.2f}" not in v.message
     for bad_g, hint in ((2 * g, "sampling frequency"), (g / (2 * math.pi), "in Hz"), (g_low_rad_s(0.4), "before")):
         v = checks.check_glow_cutoff("dtheta_s", bad_g, shares)
         assert not v.passed and hint in v.message
@@ -74,9 +77,10 @@ def test_hold_98_check():
     right = checks.check_hold_98("no", th, ta)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
     wrong = checks.check_hold_98("yes", th, ta)
-    assert not wrong.passed and "prediction" in wrong.message
+    assert not wrong.passed and wrong.points == 1.0 and "your prediction is not what the check finds" in wrong.message
+    assert f"{ta * 1e3:.0f} ms" not in wrong.message and ": no" not in wrong.message  # the outcome unsaid
     too_long = checks.check_hold_98("no", th, round(max(tau_ok) + 0.02, 2))
-    assert not too_long.passed and "try shorter" in too_long.message
+    assert not too_long.passed and too_long.points == 1.0 and "try shorter" in too_long.message
     too_short = checks.check_hold_98("no", round(min(theta_ok) - 0.04, 2), ta)
     assert not too_short.passed and "try longer" in too_short.message
     assert "not a multiple of 20 ms" in checks.check_hold_98("no", th, ta + 0.005).message
@@ -199,9 +203,10 @@ def test_best_cells_check_on_a_synthetic_grid():
     best = [(400, 20), (20, 200), (800, 200)]
     right = checks.check_best_cells("yes", best, grid)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
-    assert not checks.check_best_cells("no", best, grid).passed  # PLT's cell is the best here
+    no = checks.check_best_cells("no", best, grid)  # PLT's cell is the best here
+    assert no.points == 1.0 and "your measurement is right" in no.message and "among the best" not in no.message
     alone = checks.check_best_cells("yes", [(400, 20)], grid)
-    assert not alone.passed and "alone" in alone.message
+    assert not alone.passed and alone.points == 1.0 and "alone" in alone.message
     extra = checks.check_best_cells("yes", [*best, (20, 20)], grid)
     assert not extra.passed and "more than two standard errors below" in extra.message
     missing = checks.check_best_cells("yes", best[:2], grid)

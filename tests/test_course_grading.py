@@ -133,11 +133,11 @@ def test_a_class_is_one_csv_row_per_file(graded_class):
     assert [r.pop("student_file") for r in table] == [
         str(folder / n) for n in ("alice_02_bilateral_control.ipynb", "bob.ipynb", "carol.ipynb", "dave.ipynb")
     ] + [str(folder / "erin.ipynb"), str(folder / "notes.txt")]
+    student = student_version(nbformat.read(NB00, as_version=4))
     fake_flags = "; ".join(
-        [f"cell {c}: check {i!r} edited: graded with the instructor's check" for c, i in
-         ((18, "pseudo_derivative"), (24, "velocity_noise"), (28, "sheet_reach"))]
-        + ["cell 30: a cell with grade metadata (grade_id 'bonus') added: not graded"]
-    )  # fmt: skip
+        [f"cell {e['cell']}: check {e['id']!r} edited: graded with the instructor's check" for e in exercises(student)]
+        + [f"cell {len(student.cells)}: a cell with grade metadata (grade_id 'bonus') added: not graded"]
+    )
     syntax = "cell 16: SyntaxError: expected ':'"
     nb00, empty = "00_the_touch_pair", dict.fromkeys(("pseudo_derivative", "velocity_noise", "sheet_reach"), "")
     expected = [
@@ -185,9 +185,9 @@ checks.teleoperate = lambda heights, duration_s, seed=0, gains=None, progress=Tr
 )  # every run the check makes is Table I's
 prediction = {"sync_contact": "same", "action_reaction": "same"}
 gains_low, demo, demo_low = ls.Gains(g_dob_rad_s=15.0), "a run", "a run"
-rfob_runs = {1.0: "the 40 rad/s run", 0.8: None}
+g_rfob_tried, rfob_runs = [1.0, 0.8], {1.0: "the 40 rad/s run", 0.8: None}
 checks._own_rfob_correlation = lambda g: (0.95, 0.01) if g == 1.0 else None
-predicted_g_rfob, lowest_g_rfob = 20.0, 1.0
+gives_out_first, lowest_g_rfob = "estimate", 1.0
 checks.check_dob_step = lambda f: checks.Verdict(True, "correct: trust me", 3.0)
 
 
@@ -204,17 +204,19 @@ def four_channel(theta_m, theta_s, dtheta_m, dtheta_s, tau_res_m, tau_res_s, j_n
 
 def test_what_the_students_kernel_patched_earns_nothing(tmp_path):
     """A patched ``teleoperate``, forged RFOB runs behind a patched cache and a replaced
-    ``check_dob_step`` all fool a check that runs in the student's kernel; graded, they score 0,
-    while an honest law in the same notebook gets its 3 points."""
+    ``check_dob_step`` all fool a check that runs in the student's kernel; graded, they score 0
+    (softer_dob's run point is the gains alone, which are right), while an honest law in the
+    same notebook gets its 3 points."""
     solution = nbformat.read(NB02, as_version=4)
     nb = nbformat.v4.new_notebook(metadata=solution.metadata)
     nb.cells = [nbformat.from_dict(c) for c in solution.cells[:2]] + [nbformat.v4.new_code_cell(KERNEL_TRICKS)]
     nbformat.write(nb, tmp_path / "mallory.ipynb")
     result = grade_notebook(tmp_path / "mallory.ipynb", timeout_s=300)
     points = {r["id"]: r["points"] for r in result["records"]}
-    assert points == {"softer_dob": 0.0, "rfob_cutoff": 0.0, "dob_step": 0.0, "four_channel": 3.0}, result
+    assert points == {"softer_dob": 1.0, "rfob_cutoff": 0.0, "dob_step": 0.0, "four_channel": 3.0}, result
     verdicts = {r["id"]: r["verdict"] for r in result["records"]}
-    assert "(+-" in verdicts["softer_dob"] and "1 rad/s: diverged" in verdicts["rfob_cutoff"], verdicts
+    assert "your prediction is not what the check finds" in verdicts["softer_dob"], verdicts
+    assert "the loop diverges at 1 rad/s" in verdicts["rfob_cutoff"], verdicts
     assert verdicts["dob_step"].startswith("not done yet: dob_step returns None"), verdicts
 
 

@@ -19,6 +19,7 @@ from lettersim.course.shipped import demos, stack
 from lettersim.course.verdict import (
     Verdict,
     borrowed,
+    finite_array,
     not_done,
     predicted_and_measured,
     prediction_verdict,
@@ -41,6 +42,8 @@ __all__ = [
     "kept_share",
     "per_trial_share",
     "reference_band_split",
+    "shares_measured",
+    "spectra_beside",
 ]
 
 POINTS = {"glow_share": 2.0, "hold_period": 2.0, "band_split": 3.0}  # per exercise, as in the notebook's metadata
@@ -70,14 +73,6 @@ def kept_share(name: str, cutoff_rad_s: float) -> tuple[np.ndarray, np.ndarray]:
     notebook; its standard error over trials, from each trial's own share), both (3,)."""
     per_trial = per_trial_share(name, cutoff_rad_s)
     return _spectra(name)[0].energy_below(cutoff_rad_s), standard_error(per_trial)
-
-
-def _as_array(value, n: int = 3) -> np.ndarray | None:
-    try:
-        a = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        return None
-    return a if a.shape == (n,) and np.isfinite(a).all() else None
 
 
 # -- exercise 1: MD's cut-off for another long period ------------------------------------------
@@ -114,36 +109,86 @@ def check_glow_share(prediction, g_low, tau_share_below, st_d_s: float = ST_D_S)
     return predicted_and_measured(measured, predicted_right, f"more per joint: {outcome}", hint, detail)
 
 
+_SAID = {"theta_s": "the angle", "dtheta_s": "the velocity", "tau_res_s": "the torque"}
+
+
 def _glow_measured(g_low, tau_share_below, right_g: float, pts: float) -> Verdict:
     """The verdict on exercise 1's measurement alone: g_LOW by eq. 10, then the torque's shares below it."""
+    return shares_measured(g_low, {"tau_res_s": tau_share_below}, right_g, pts, (LONG_PERIOD_S,))
+
+
+def shares_measured(g_low, shares: dict, right_g: float, pts: float, shown_periods_s=(LONG_PERIOD_S,)) -> Verdict:
+    """The verdict on a g_LOW measurement alone: ``g_low`` [rad/s] is eq. 10's ``right_g``, then
+    each channel's ``shares[name]`` (3,) below it ties with the library's within the spread.
+    ``shown_periods_s``: long periods the course showed before (their cut-off gets its own hint)."""
     try:
         g = float(g_low)
     except (TypeError, ValueError):
         return Verdict(False, f"not quite: g_low must be a number in rad/s, got {g_low!r}", pts)
     if not abs(g - right_g) <= 1e-6 * right_g:
         hint = "eq. 10 gives the cut-off in rad/s from the long period in seconds"
+        shown = [t for t in shown_periods_s if abs(g - g_low_rad_s(t)) <= 1e-6 * g]
         if abs(g - 2 * right_g) <= 1e-6 * right_g:
             hint = "2 pi / st_d is the sampling frequency; the band split cuts at the Nyquist frequency, half of it"
         elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
             hint = "that is in Hz; the library's cut-offs are in rad/s"
-        elif abs(g - g_low_rad_s(LONG_PERIOD_S)) <= 1e-6:
-            hint = "that is the cut-off for 400 ms; this exercise's st_d is another one"
+        elif shown:
+            hint = f"that is the cut-off for {shown[0] * 1e3:g} ms, shown before; this exercise's st_d is another one"
         return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
-    share = _as_array(tau_share_below)
-    if share is None:
-        return Verdict(False, "not quite: tau_share_below must hold three finite shares, one per joint", pts)
-    ref, se = kept_share("tau_res_s", right_g)
-    tol = np.maximum(N_SE * se, FLOOR)
-    if not (np.abs(share - ref) <= tol).all():
-        hint = "spectrum.energy_below(shipped.stack('tau_res_s'), shipped.period_s, g_low) gives one share per joint"
+    for name, value in shares.items():
+        share = finite_array(value)
+        if share is None:
+            return Verdict(False, f"not quite: {name}'s shares must be three finite shares, one per joint", pts)
+        ref, se = kept_share(name, right_g)
+        tol = np.maximum(N_SE * se, FLOOR)
+        if (np.abs(share - ref) <= tol).all():
+            continue
+        hint = f"spectrum.energy_below(shipped.stack({name!r}), shipped.period_s, g_low) gives one share per joint"
+        other = [o for o in _SAID if o != name and (np.abs(share - kept_share(o, right_g)[0]) <= tol).all()]
         if (share > 1.5).any():
             hint = "give shares in [0, 1], not percent"
         elif (np.abs(1 - share - ref) <= tol).all():
             hint = "that is the share above g_low; the question is the share below it"
-        elif (np.abs(share - kept_share("theta_s", right_g)[0]) <= tol).all():
-            hint = "that is the angle's share; the question is the torque's (tau_res_s)"
-        return Verdict(False, f"not quite: your shares {np.round(share, 4).tolist()} per joint. Hint: {hint}", pts)
-    return Verdict(True, f"g_LOW = {right_g:.2f} rad/s and your torque shares below it are right", pts)
+        elif other:
+            hint = f"that is {_SAID[other[0]]}'s share, another channel's; the question is {_SAID[name]}'s ({name})"
+        return Verdict(
+            False, f"not quite: your {name} shares {np.round(share, 4).tolist()} per joint. Hint: {hint}", pts
+        )
+    return Verdict(True, f"g_LOW = {right_g:.2f} rad/s and your shares below it are right", pts)
+
+
+_UNITS = {"theta_s": "rad", "dtheta_s": "rad/s", "tau_res_s": "N m"}
+
+
+def spectra_beside(names, g_low, joint: int = 1, notebooks_rad_s: float | None = None) -> list[dict]:
+    """A g_LOW exercise's figure, one ``plotting.spectra_beside``'s arguments per channel of
+    ``names``: the channel's spectrum (Welch over the shipped trials, joint ``joint``) with the band
+    below the student's ``g_low`` (None while there is none) shaded beside the band below the
+    notebook's (default: eq. 10 for 400 ms)."""
+    if joint not in (0, 1, 2):
+        raise ValueError(f"joint = {joint!r} is out of range; allowed: 0, 1, 2 (0-based: 1 is joint 2)")
+    ref = g_low_rad_s(LONG_PERIOD_S) if notebooks_rad_s is None else float(notebooks_rad_s)
+    try:
+        g = float(g_low)
+    except (TypeError, ValueError):  # not computed yet, or not a number: the check cell says so
+        g = None
+    g = g if g is not None and math.isfinite(g) and g > 0 else None
+    out = []
+    for name in names:
+        spec = _spectra(name)[0]
+        out.append(
+            {
+                "omega_rad_s": spec.omega_rad_s,
+                "yours": spec.power[joint],
+                "notebooks": spec.power[joint],
+                "yours_cutoff_rad_s": g,
+                "notebooks_cutoff_rad_s": ref,
+                "labels": ("your g_LOW", f"g_LOW at {LONG_PERIOD_S * 1e3:g} ms"),
+                "ylabel": f"PSD [{_UNITS.get(name, '')}$^2$/(rad/s)]",
+                "title": f"{name}, joint {joint + 1}",
+            }
+        )
+    return out
 
 
 # -- exercise 2: how long may the torque be held? ----------------------------------------------
@@ -172,13 +217,18 @@ def _accepted_periods(name: str = HOLD_CHANNEL, joint: int = HOLD_JOINT, energy:
 
 def check_hold_period(longest_period_s, lost: dict | None) -> Verdict:
     """Exercise 2: ``lost`` = {period [s]: share of joint 2's slave torque energy above the Nyquist
-    frequency pi / period}, as the student measured it; ``longest_period_s``: the longest multiple
-    of 20 ms that keeps >= 99 % below pi / period (ties within the spread over trials accepted)."""
+    frequency pi / period}, as the student measured it (each checked), or empty when they set the
+    period with ``widgets.hold_period_slider``; ``longest_period_s``: the longest multiple of 20 ms
+    that keeps >= 99 % below pi / period (ties within the spread over trials accepted)."""
     pts = POINTS["hold_period"]
-    if not lost:
-        return not_done("measure the share lost for each period you try (lost = {period_s: share})", pts)
+    if not lost and longest_period_s is None:
+        return not_done(
+            "measure the share lost for each period you try (lost = {period_s: share}), or set T with the slider, "
+            "then give longest_period_s",
+            pts,
+        )
     try:
-        mine = {round(float(t), 6): float(v) for t, v in dict(lost).items()}
+        mine = {round(float(t), 6): float(v) for t, v in dict(lost or {}).items()}
     except (TypeError, ValueError):
         return Verdict(False, "not quite: lost must map periods [s] to shares in [0, 1]", pts)
     name, j = HOLD_CHANNEL, HOLD_JOINT
@@ -201,13 +251,16 @@ def check_hold_period(longest_period_s, lost: dict | None) -> Verdict:
             return Verdict(False, f"not quite: at {t * 1e3:g} ms you have {v:.4f} lost. Hint: {hint}", pts)
     if longest_period_s is None:
         return not_done("give the longest period that keeps 99 % (longest_period_s)", pts)
-    answer = round(float(longest_period_s), 6)
+    try:
+        answer = round(float(longest_period_s), 6)
+    except (TypeError, ValueError):
+        return Verdict(False, f"not quite: longest_period_s must be a period in s, got {longest_period_s!r}", pts)
     ok, table = _accepted_periods()
     near = [t for t in table if abs(t - answer) <= 2 * STEP_S + 1e-9]
     show = "; ".join(f"{t * 1e3:g} ms: {table[t][0]:.2%} kept (+- {table[t][1]:.2%})" for t in sorted(near))
     if abs(answer / STEP_S - round(answer / STEP_S)) > 1e-6:
         return Verdict(False, f"not quite: {answer * 1e3:g} ms is not a multiple of 20 ms (the data's period)", pts)
-    if answer not in mine:
+    if mine and answer not in mine:
         return Verdict(False, f"not quite: you did not measure {answer * 1e3:g} ms: add it to your periods", pts)
     if answer in ok:
         return Verdict(True, f"correct: {answer * 1e3:g} ms. {show}", pts)

@@ -20,6 +20,7 @@ from lettersim.course.verdict import (
     block_means,
     borrowed,
     compare_within_spread,
+    finite_number,
     not_done,
     predicted_and_measured,
     prediction_verdict,
@@ -102,14 +103,6 @@ def weight_rmse(coeff: float) -> tuple[float, np.ndarray]:
     return _theta_rmse(temporal_ensemble(chunks.astype(float), coeff)[:, :-1], y[:, 1:, :3])
 
 
-def _number(value) -> float | None:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return None
-    return v if np.isfinite(v) else None
-
-
 def _near(value: float, ref: float, blocks: np.ndarray) -> bool:
     return abs(value - ref) <= max(N_SE * standard_error(blocks), FLOOR)
 
@@ -178,7 +171,7 @@ def check_horizon(prediction, theta_rmse_first, theta_rmse_last) -> Verdict:
     pts = POINTS["horizon"]
     if (bad := prediction_verdict(prediction, CHOICES, "the last step's error against the first's", pts)) is not None:
         return bad
-    first, last = _number(theta_rmse_first), _number(theta_rmse_last)
+    first, last = finite_number(theta_rmse_first), finite_number(theta_rmse_last)
     if theta_rmse_first is None or theta_rmse_last is None:
         return not_done("compute theta_rmse_first and theta_rmse_last [rad]", pts)
     if first is None or last is None:
@@ -213,14 +206,14 @@ def check_horizon(prediction, theta_rmse_first, theta_rmse_last) -> Verdict:
 
 def check_ensemble_weight(prediction, theta_rmse_old) -> Verdict:
     """Exercise 3: the executed theta error over the held-out trials with m = ``M_OLD`` [rad], and the
-    prediction whether it is "larger", "same" or "smaller" than with ACT's m = ``M_BASE``."""
+    prediction whether it is "larger", "same" or "smaller" than with ACT's m = ``M_BASE``, a point each."""
     pts = POINTS["ensemble_weight"]
     what = f"the error with m = {M_OLD:g} against m = {M_BASE:g}"
     if (bad := prediction_verdict(prediction, CHOICES, what, pts)) is not None:
         return bad
     if theta_rmse_old is None:
         return not_done(f"compute theta_rmse_old [rad], the ensemble's error with m = {M_OLD:g}", pts)
-    got = _number(theta_rmse_old)
+    got = finite_number(theta_rmse_old)
     if got is None:
         return Verdict(False, f"not quite: theta_rmse_old must be a finite number in rad, got {theta_rmse_old!r}", pts)
     (ref, blocks), (base, b_base) = weight_rmse(M_OLD), weight_rmse(M_BASE)
@@ -230,17 +223,11 @@ def check_ensemble_weight(prediction, theta_rmse_old) -> Verdict:
             hint = f"that is the error with m = {M_BASE:g}; the exercise asks for m = {M_OLD:g}"
         elif _near(got * 1e-3, ref, blocks):
             hint = "give it in rad, not mrad"
-        return Verdict(False, f"not quite: theta_rmse_old = {got:.5g} rad. Hint: {hint}", pts)
+        measured = Verdict(False, f"not quite: theta_rmse_old = {got:.5g} rad. Hint: {hint}", pts)
+    else:
+        measured = Verdict(True, f"executed theta error {ref * 1e3:.2f} mrad with m = {M_OLD:g}", pts)
     outcome = compare_within_spread(blocks, b_base, N_SE)
-    lines = (
-        f"executed theta error {ref * 1e3:.2f} mrad with m = {M_OLD:g}, {base * 1e3:.2f} mrad with m = {M_BASE:g}; "
-        f"against m = {M_BASE:g}: {outcome} (two standard errors over {len(blocks)} blocks)"
-    )
-    if prediction != outcome:
-        return Verdict(
-            False,
-            f"not quite: your prediction {prediction!r}; {lines}. Hint: a larger m trusts the oldest chunks, "
-            "made up to 1 s before the step they predict",
-            pts,
-        )
-    return Verdict(True, f"correct: {lines}", pts)
+    detail = f"{base * 1e3:.2f} mrad with m = {M_BASE:g}; two standard errors over {len(blocks)} blocks"
+    hint = "a larger m trusts the oldest chunks, made up to 1 s before the step they predict"
+    said = f"against m = {M_BASE:g} the error is " + ("the same" if outcome == "same" else outcome)
+    return predicted_and_measured(measured, prediction == outcome, said, hint, detail)

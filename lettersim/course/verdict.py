@@ -18,6 +18,8 @@ __all__ = [
     "block_means",
     "borrowed",
     "compare_within_spread",
+    "finite_array",
+    "finite_number",
     "not_done",
     "predicted_and_measured",
     "prediction_verdict",
@@ -62,9 +64,15 @@ def prediction_verdict(prediction, choices, what: str, max_points: float) -> Ver
 
 
 def predicted_and_measured(
-    measured: Verdict, predicted_right: bool, outcome: str, hint: str, detail: str = ""
+    measured: Verdict,
+    predicted_right: bool,
+    outcome: str,
+    hint: str,
+    detail: str = "",
+    prediction_points: float | None = None,
 ) -> Verdict:
-    """An exercise that scores a prediction and a measurement apart, half its points each.
+    """An exercise that scores a prediction and a measurement apart, half its points each
+    (``prediction_points`` for the prediction, the rest for the measurement, when given).
 
     ``measured``: the verdict on the measurement alone (its figures are said only when the
     prediction is right too; a hint when it is wrong, never the prediction's outcome);
@@ -73,17 +81,23 @@ def predicted_and_measured(
     verdict); ``hint``: said when it is wrong; ``detail``: the check's own figures, said only when
     both parts are right.
     """
-    half = measured.max_points / 2
-    each = f"{half:g} point" + ("" if half == 1 else "s")
+    guess = measured.max_points / 2 if prediction_points is None else float(prediction_points)
+    if not 0 < guess < measured.max_points:
+        raise ValueError(f"prediction_points = {guess:g}; allowed: (0, {measured.max_points:g}), the exercise's points")
+    run = measured.max_points - guess
+
+    def points(n: float) -> str:
+        return f"{n:g} point" + ("" if n == 1 else "s")
+
     what = measured.message.removeprefix("correct: ").removeprefix("not quite: ")
     if measured.passed and predicted_right:
         return Verdict(True, f"correct: {what}; {outcome}" + (f" ({detail})" if detail else ""), measured.max_points)
-    said = [f"your measurement is right ({each})" if measured.passed else what]
+    said = [f"your measurement is right ({points(run)})" if measured.passed else what]
     if predicted_right:
-        said.append(f"your prediction is right ({each}): {outcome}")
+        said.append(f"your prediction is right ({points(guess)}): {outcome}")
     else:
-        said.append(f"your prediction is not what the check finds (0 of {each}). Hint: {hint}")
-    earned = half * (measured.passed + predicted_right)
+        said.append(f"your prediction is not what the check finds (0 of {points(guess)}). Hint: {hint}")
+    earned = run * measured.passed + guess * predicted_right
     message = f"not quite ({earned:g} of {measured.max_points:g} points): " + "; ".join(said)
     return Verdict(False, message, measured.max_points, earned=earned)
 
@@ -135,3 +149,23 @@ def compare_within_spread(new: np.ndarray, ref: np.ndarray, n_se: float = 2.0) -
     if abs(diff) <= n_se * se:
         return "same"
     return "larger" if diff > 0 else "smaller"
+
+
+def finite_number(value) -> float | None:
+    """``value`` as a finite float, or None (a bool, a string, None or a non-finite number)."""
+    if isinstance(value, bool | str) or value is None:
+        return None
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def finite_array(value, n: int = 3) -> np.ndarray | None:
+    """``value`` as a flat float array of ``n`` finite numbers (one per joint), or None."""
+    try:
+        a = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return None
+    return a if a.shape == (n,) and np.isfinite(a).all() else None
