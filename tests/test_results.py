@@ -207,3 +207,27 @@ def test_the_every_seed_line_comes_from_the_clock_s_protocol_file(tmp_path):
     assert "the trained heights give 93% [" in line and "(every seed >= 93%)" in line
     assert "between them 40% / 80% at 25 / 55 mm" in line and "20% at 85 mm" in line
     assert "against PLT's 34% [28%, 40%] (seeds 0%-100%)" in line  # the shipped claims' PLT
+
+
+def test_the_ensemble_s_figures_join_the_every_seed_line_when_its_file_is_there(tmp_path):
+    for name in ("headline.json", "claims.json", "benchmark.json"):
+        shutil.copy(SHIPPED.with_name(name), tmp_path / name)
+    (tmp_path / "every_seed").mkdir()
+
+    def write(name, key, per):
+        models = {key: {h: {"per_training_seed": [{"successes": k, "n": 15} for k in v]} for h, v in per.items()}}
+        (tmp_path / "every_seed" / name).write_text(json.dumps({"protocol": {}, "models": models}))
+
+    write("clock_protocol.json", "plt-t", {h: [15] * 5 for h in ("10", "40", "70", "25", "55", "85")})
+    line = lambda: next(  # noqa: E731
+        x
+        for x in readme_section(*load_results(tmp_path / "headline.json", SWEEP)).splitlines()
+        if x.startswith("Every training seed")
+    )
+    assert "ensemble" not in line()
+    # 4 ensembles; trained (15 + 15 + 14) x 4 = 176 of 180; 25 mm 60/60; 55 mm 50/60; 85 mm 3/60
+    write("ensemble_protocol.json", "plt-t x3", {"10": [15] * 4, "40": [15] * 4, "70": [14] * 4, "25": [15] * 4,
+                                                "55": [15, 15, 10, 10], "85": [3, 0, 0, 0]})  # fmt: skip
+    got = line()
+    assert "(an ensemble; 4 ensembles of disjoint seeds): 98% [" in got and "(every ensemble >= 98%)" in got
+    assert "100% / 83% at 25 / 55 mm (the goal not met), 5% at 85 mm" in got

@@ -83,7 +83,22 @@ def _every_seed_line(rows: list[dict]) -> str:
         f"(every seed >= {min(clock['seeds']):.0%}) against PLT's {rate_text(plt['trained'])} (seeds "
         f"{min(plt['seeds']):.0%}-{max(plt['seeds']):.0%}); between them {between} at "
         f"{' / '.join(f'{h:g}' for h in BETWEEN_MM)} mm, short of the goal's 85 %; "
-        f"{clock['at'][85.0].rate:.0%} at 85 mm."
+        f"{clock['at'][85.0].rate:.0%} at 85 mm." + (_ensemble_clause(by[ENSEMBLE]) if ENSEMBLE in by else "")
+    )
+
+
+ENSEMBLE = "plt-t x3"  # the ensemble row of the every-seed results: three PLT-T trainings as one
+
+
+def _ensemble_clause(ens: dict) -> str:
+    """The ensemble's figures beside the single PLT-T's, and whether the goal is met."""
+    between = " / ".join(f"{ens['at'][h].rate:.0%}" for h in BETWEEN_MM)
+    goal = "the goal met" if ens["met"] else "the goal not met"
+    return (
+        f" The mean of three PLT-T trainings (an ensemble; {len(ens['seeds'])} ensembles of disjoint seeds): "
+        f"{rate_text(ens['trained'])} at the trained heights (every ensemble >= {min(ens['seeds']):.0%}), "
+        f"{between} at {' / '.join(f'{h:g}' for h in BETWEEN_MM)} mm ({goal}), "
+        f"{ens['at'][85.0].rate:.0%} at 85 mm; it costs three trainings and three networks in the loop."
     )
 
 
@@ -196,7 +211,7 @@ def _split(text: str) -> tuple[str, str, str]:
 def load_results(headline_path: Path, sweep_summary_path: Path | None) -> tuple:
     """The headline, the sweep's summary, the claims and the benchmark (``claims.json``, ``benchmark.json``
     beside the headline) and the every-seed rows (``every_seed/clock_protocol.json`` beside it, with the
-    claims), those that are there."""
+    claims, and ``every_seed/ensemble_protocol.json`` where it is there), those that are there."""
     head = json.loads(Path(headline_path).read_text())
     sweep = None
     if sweep_summary_path is not None and Path(sweep_summary_path).exists():
@@ -204,9 +219,11 @@ def load_results(headline_path: Path, sweep_summary_path: Path | None) -> tuple:
     beside = [Path(headline_path).with_name(n) for n in ("claims.json", "benchmark.json")]
     claims, bench = (json.loads(p.read_text()) if p.exists() else None for p in beside)
     clock = Path(headline_path).with_name("every_seed") / "clock_protocol.json"
+    ensemble = clock.with_name("ensemble_protocol.json")
     rows = None
     if claims is not None and clock.exists():
         rows = goal_rows(beside[0], "shipped") + goal_rows(clock, "clock")
+        rows += goal_rows(ensemble, "ensemble") if ensemble.exists() else []
     return head, sweep, claims, bench, rows
 
 
