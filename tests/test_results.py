@@ -204,8 +204,8 @@ def test_the_every_seed_line_comes_from_the_clock_s_protocol_file(tmp_path):
     text = readme_section(*load_results(tmp_path / "headline.json", SWEEP))
     line = next(x for x in text.splitlines() if x.startswith("Every training seed"))
     # trained: (15 + 15 + 12) x 5 = 210 of 225; the worst seed 42/45; between: 30/75 and 60/75; 85 mm: 15/75
-    assert "the trained heights give 93% [" in line and "(every seed >= 93%)" in line
-    assert "between them 40% / 80% at 25 / 55 mm" in line and "20% at 85 mm" in line
+    assert "writes 93% [" in line and "at the trained heights (every seed >= 93%)" in line
+    assert "; 40% / 80% at 25 / 55 mm (goal 85%: not met), 20% at 85 mm." in line
     assert "against PLT's 34% [28%, 40%] (seeds 0%-100%)" in line  # the shipped claims' PLT
 
 
@@ -229,5 +229,6 @@ def test_the_ensemble_s_figures_join_the_every_seed_line_when_its_file_is_there(
     write("ensemble_protocol.json", "plt-t x3", {"10": [15] * 4, "40": [15] * 4, "70": [14] * 4, "25": [15] * 4,
                                                 "55": [15, 15, 10, 10], "85": [3, 0, 0, 0]})  # fmt: skip
     got = line()
-    assert "(an ensemble; 4 ensembles of disjoint seeds): 98% [" in got and "(every ensemble >= 98%)" in got
-    assert "100% / 83% at 25 / 55 mm (the goal not met), 5% at 85 mm" in got
+    assert "(an ensemble, three times the cost; 4 of disjoint seeds): 98% [" in got
+    assert "(every ensemble >= 98%), 100% / 83% at 25 / 55 mm (goal 85%: not met), 5% at 85 mm;" in got
+    assert got.endswith("; the goal not met.")

@@ -15,7 +15,7 @@ from pathlib import Path
 from lettersim._io import atomic_write_text
 from lettersim.params import MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
 from lettersim.studies.benchmark import against_plt, benchmark_table
-from lettersim.studies.every_seed import BETWEEN_MM, goal_rows, rate_text
+from lettersim.studies.every_seed import BETWEEN_MM, GOAL, goal_rows, rate_text
 
 __all__ = ["BEGIN", "END", "headline", "load_results", "readme_mismatch", "readme_section", "update_readme"]
 
@@ -73,32 +73,38 @@ ONE_SEED = (
 
 
 def _every_seed_line(rows: list[dict]) -> str:
-    """One sentence from ``every_seed.goal_rows`` of the shipped PLT and the clock's PLT-T."""
+    """One sentence from ``every_seed.goal_rows`` of the shipped PLT and the clock's PLT-T (and one more
+    for the ensemble of PLT-T trainings, where its row is there)."""
     by = {r["model"]: r for r in rows}
     plt, clock = by["plt"], by["plt-t"]
-    between = " / ".join(f"{clock['at'][h].rate:.0%}" for h in BETWEEN_MM)
     return (
-        "Every training seed (`docs/every_seed.md`): with the time since the letter began as a tenth input "
-        f"(PLT-T, a departure from the paper's nine inputs) the trained heights give {rate_text(clock['trained'])} "
-        f"(every seed >= {min(clock['seeds']):.0%}) against PLT's {rate_text(plt['trained'])} (seeds "
-        f"{min(plt['seeds']):.0%}-{max(plt['seeds']):.0%}); between them {between} at "
-        f"{' / '.join(f'{h:g}' for h in BETWEEN_MM)} mm, short of the goal's 85 %; "
-        f"{clock['at'][85.0].rate:.0%} at 85 mm." + (_ensemble_clause(by[ENSEMBLE]) if ENSEMBLE in by else "")
+        "Every training seed (`docs/every_seed.md`): PLT-T (the time in the letter as a tenth input, not in the "
+        f"paper) writes {rate_text(clock['trained'])} at the trained heights (every seed >= {min(clock['seeds']):.0%}) "
+        f"against PLT's {rate_text(plt['trained'])} (seeds {min(plt['seeds']):.0%}-{max(plt['seeds']):.0%}); "
+        f"{_between(clock)}." + (_ensemble_clause(by[ENSEMBLE]) if ENSEMBLE in by else "")
     )
 
 
 ENSEMBLE = "plt-t x3"  # the ensemble row of the every-seed results: three PLT-T trainings as one
 
 
-def _ensemble_clause(ens: dict) -> str:
-    """The ensemble's figures beside the single PLT-T's, and whether the goal is met."""
-    between = " / ".join(f"{ens['at'][h].rate:.0%}" for h in BETWEEN_MM)
-    goal = "the goal met" if ens["met"] else "the goal not met"
+def _between(row: dict) -> str:
+    """``67% / 60% at 25 / 55 mm (goal 85 %: not met), 19% at 85 mm``."""
+    rates = " / ".join(f"{row['at'][h].rate:.0%}" for h in BETWEEN_MM)
+    heights = " / ".join(f"{h:g}" for h in BETWEEN_MM)
+    met = all(row["at"][h].rate >= GOAL["between"] for h in BETWEEN_MM)
     return (
-        f" The mean of three PLT-T trainings (an ensemble; {len(ens['seeds'])} ensembles of disjoint seeds): "
-        f"{rate_text(ens['trained'])} at the trained heights (every ensemble >= {min(ens['seeds']):.0%}), "
-        f"{between} at {' / '.join(f'{h:g}' for h in BETWEEN_MM)} mm ({goal}), "
-        f"{ens['at'][85.0].rate:.0%} at 85 mm; it costs three trainings and three networks in the loop."
+        f"{rates} at {heights} mm (goal {GOAL['between']:.0%}: {'met' if met else 'not met'}), "
+        f"{row['at'][85.0].rate:.0%} at 85 mm"
+    )
+
+
+def _ensemble_clause(ens: dict) -> str:
+    """The ensemble's figures, as the single PLT-T's, with whether the whole goal is met."""
+    return (
+        f" Three PLT-T trainings as one (an ensemble, three times the cost; {len(ens['seeds'])} of disjoint seeds): "
+        f"{rate_text(ens['trained'])} (every ensemble >= {min(ens['seeds']):.0%}), {_between(ens)}; "
+        f"the goal {'met' if ens['met'] else 'not met'}."
     )
 
 
