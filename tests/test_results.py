@@ -231,4 +231,4 @@ def test_the_ensemble_s_figures_join_the_every_seed_line_when_its_file_is_there(
     got = line()
     assert "(an ensemble, three times the cost; 4 of disjoint seeds): 98% [" in got
     assert "(every ensemble >= 98%), 100% / 83% at 25 / 55 mm (goal 85%: not met), 5% at 85 mm;" in got
-    assert got.endswith("; the goal not met.")
+    assert got.endswith("; the goal at 10-70 mm not met.")

@@ -109,12 +109,12 @@ PROTOCOL_FILES = (
     ("shipped (the paper's nine inputs)", ("results", "claims.json")),
     ("clock (tenth input: the time in the letter)", ("results", "every_seed", "clock_protocol.json")),
     (
-        "clock, training seeds 5-11 (the ensembles' other members, alone)",
+        "clock, training seeds 5-14 (the ensembles' other members, alone)",
         ("results", "every_seed", "clock_more_protocol.json"),
     ),
     ("DART (pushes on the slave while collecting)", ("results", "every_seed", "dart_protocol.json")),
     (
-        "ensemble: the mean of three clock trainings (seeds 0-2, 3-5, 6-8, 9-11; a unit is one ensemble)",
+        "ensemble: the mean of three clock trainings (seeds 0-2, 3-5, 6-8, 9-11, 12-14; a unit is one ensemble)",
         ("results", "every_seed", "ensemble_protocol.json"),
     ),
 )

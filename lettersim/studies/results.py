@@ -104,7 +104,7 @@ def _ensemble_clause(ens: dict) -> str:
     return (
         f" Three PLT-T trainings as one (an ensemble, three times the cost; {len(ens['seeds'])} of disjoint seeds): "
         f"{rate_text(ens['trained'])} (every ensemble >= {min(ens['seeds']):.0%}), {_between(ens)}; "
-        f"the goal {'met' if ens['met'] else 'not met'}."
+        f"the goal at 10-70 mm {'met' if ens['met'] else 'not met'}."
     )
 
 
