@@ -122,7 +122,6 @@ def _nb05() -> list[str]:
     for mode in ("hold", "interp"):
         rms = m.low_theta_rms(m.ST_D_S, mode)[0]
         out += [f"{rms * 1e3:.1f} mrad", f"{rms * 1e3:.2f} mrad", f"{rms:.4f}"]
-    out += ["(k0 + np.arange(x.shape[1])) * step_s / letter_s"]  # exercise 4's clock, as the solution writes it
     return list(dict.fromkeys(out))
 
 
