@@ -70,7 +70,7 @@ def test_bad_ensembles_are_clear_errors(members):
         Ensemble([members[0], conv])
 
 
-def test_the_protocol_evaluates_an_ensemble_as_one_training_seed(members, tmp_path):
+def test_the_protocol_evaluates_an_ensemble_as_one_training_seed(members, tmp_path, monkeypatch):
     protocol = Protocol(heights_mm=(55.0,), eval_seeds=1, duration_s=2.0)
     unit = tuple(PLT_T[:2])
     result = evaluate_seeds({"plt-t x2": [unit]}, protocol, cache=tmp_path, progress=False)
@@ -79,6 +79,13 @@ def test_the_protocol_evaluates_an_ensemble_as_one_training_seed(members, tmp_pa
     cached = json.loads((tmp_path / "ensemble_plt-t_seed0+plt-t_seed1.json").read_text())
     assert cached["checkpoint"] == f"{PLT_T[0]} + {PLT_T[1]}"
     assert result.to_dict()["checkpoints"]["plt-t x2"] == [cached["checkpoint"]]
+
+    def no_load(paths):
+        raise AssertionError("a cached ensemble is not loaded")
+
+    monkeypatch.setattr(Ensemble, "load", staticmethod(no_load))
+    again = evaluate_seeds({"plt-t x2": [unit]}, protocol, cache=tmp_path, progress=False)
+    assert again.letters == result.letters
     single = evaluate_seeds({"plt-t": [PLT_T[0]]}, protocol, cache=tmp_path, progress=False)
     assert (
         cached["key"]["checkpoint_sha256"]

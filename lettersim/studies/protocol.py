@@ -243,11 +243,9 @@ def _evaluate_one(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path
     checkpoints, a tuple), from the cache if it has them, and the runs whose slave loop diverged,
     {height: [[eval seed, t_s], ...]} (None: a cache made before they were kept holds some of the heights)."""
     if isinstance(unit, tuple):
-        shas = [file_sha256(p) for p in unit]
-        sha = hashlib.sha256(" ".join(shas).encode()).hexdigest()
-        path, stem, model = unit, "ensemble_" + "+".join(p.stem for p in unit), Ensemble.load(unit)
+        sha = hashlib.sha256(" ".join(file_sha256(p) for p in unit).encode()).hexdigest()
+        stem = "ensemble_" + "+".join(p.stem for p in unit)
     else:
-        path = model = unit
         sha, stem = file_sha256(unit), unit.stem
     key = {"checkpoint_sha256": sha, "eval_seeds": protocol.eval_seeds, "duration_s": protocol.duration_s}
     if protocol.device != "ideal":  # the ideal device's key as before, so caches made before stay valid
@@ -264,6 +262,7 @@ def _evaluate_one(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path
     todo = [h for h in protocol.heights_mm if f"{h:g}" not in stored]
     if todo:
         strict_only = {"whole_run": False}  # the cache keeps nothing of the whole-run scores
+        model = Ensemble.load(unit) if isinstance(unit, tuple) else unit  # loaded only when there is work
         scores = evaluate_model(
             model, todo, protocol.eval_seeds, protocol.duration_s, progress=False, device=protocol.device, **strict_only
         )
@@ -274,7 +273,7 @@ def _evaluate_one(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path
             if runs and diverged is not None:
                 diverged[f"{h:g}"] = runs
         if file is not None:
-            got = {"checkpoint": _unit_label(path), "key": key, "heights": stored}
+            got = {"checkpoint": _unit_label(unit), "key": key, "heights": stored}
             atomic_write_text(file, json.dumps(got | ({} if diverged is None else {"diverged": diverged})) + "\n")
     heights = [f"{h:g}" for h in protocol.heights_mm]
     return {h: stored[f"{h:g}"] for h in protocol.heights_mm}, (
