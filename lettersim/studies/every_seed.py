@@ -36,7 +36,7 @@ GOAL = {"trained": 0.90, "trained_lo": 0.85, "every_seed": 0.60, "between": 0.85
 
 def goal_rows(path: str | Path, candidate: str) -> list[dict]:
     """One row per model of a protocol file: the trained heights pooled and per seed, 25, 55, 78 (where
-    evaluated) and 85 mm, and whether the goal is met."""
+    evaluated) and 85 mm, whether the goal is met and whether its part at 25 and 55 mm is."""
     data = json.loads(Path(path).read_text())
     if "models" not in data:  # claims.json: the protocol's result sits under "protocol"
         data = data["protocol"]
@@ -45,13 +45,15 @@ def goal_rows(path: str | Path, candidate: str) -> list[dict]:
         trained = pooled_stored(rows, TRAINED_HEIGHTS_MM)
         seeds = [r for _, _, r, _, _ in trained.per_seed]
         at = {h: pooled_stored(rows, (h,)) for h in (*BETWEEN_MM, 78.0, 85.0) if f"{h:g}" in rows}
+        between_met = all(h in at and at[h].rate >= GOAL["between"] for h in BETWEEN_MM)
         met = (
             trained.rate >= GOAL["trained"]
             and trained.lo >= GOAL["trained_lo"]
             and min(seeds) >= GOAL["every_seed"]
-            and all(h in at and at[h].rate >= GOAL["between"] for h in BETWEEN_MM)
+            and between_met
         )
-        out.append({"candidate": candidate, "model": model, "trained": trained, "seeds": seeds, "at": at, "met": met})
+        row = {"candidate": candidate, "model": model, "trained": trained, "seeds": seeds, "at": at, "met": met}
+        out.append(row | {"between_met": between_met})
     return out
 
 

@@ -92,9 +92,8 @@ def _between(row: dict) -> str:
     """``67% / 60% at 25 / 55 mm (goal 85 %: not met), 19% at 85 mm``."""
     rates = " / ".join(f"{row['at'][h].rate:.0%}" for h in BETWEEN_MM)
     heights = " / ".join(f"{h:g}" for h in BETWEEN_MM)
-    met = all(row["at"][h].rate >= GOAL["between"] for h in BETWEEN_MM)
     return (
-        f"{rates} at {heights} mm (goal {GOAL['between']:.0%}: {'met' if met else 'not met'}), "
+        f"{rates} at {heights} mm (goal {GOAL['between']:.0%}: {'met' if row['between_met'] else 'not met'}), "
         f"{row['at'][85.0].rate:.0%} at 85 mm"
     )
 
