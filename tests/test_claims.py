@@ -111,3 +111,30 @@ def test_claims_asked_of_other_models_put_them_in_conv_md_plt_s_places(monkeypat
     assert by_id["C3"]["verdict"] == "reproduced"  # PLT-T writes at 25, 55, 85 mm and not at 100 mm
     with pytest.raises(ValueError, match="give three"):
         claims_module.measure_model_claims(("plt-t",))
+
+
+def test_claims_of_ensembles_count_ensembles_as_the_units(monkeypatch, capsys):
+    from lettersim.__main__ import main
+    from lettersim.studies import claims as claims_module
+
+    seen = {}
+
+    def fake_eval(ckpts, protocol, cache, progress):
+        seen.update(ckpts)
+        return result({"conv-t": {}, "md-t": {}, "plt-t": {25.0: ALL, 55.0: ALL, 85.0: ALL}})
+
+    def fake_seeds(models, seeds, folder):
+        return {m: [f"{m}_seed{s}.pt" for s in seeds] for m in models}
+
+    monkeypatch.setattr(claims_module, "seed_checkpoints", fake_seeds)
+    monkeypatch.setattr(claims_module, "evaluate_seeds", fake_eval)
+    got = claims_module.measure_model_claims(("conv-t", "md-t", "plt-t"), seeds=range(6), ensemble=3)
+    assert [[p.name for p in u] for u in seen["plt-t"]] == [
+        ["plt-t_seed0.pt", "plt-t_seed1.pt", "plt-t_seed2.pt"],
+        ["plt-t_seed3.pt", "plt-t_seed4.pt", "plt-t_seed5.pt"],
+    ]
+    assert got["ensemble"] == 3 and got["training_seeds"] == [0, 1, 2, 3, 4, 5]
+    with pytest.raises(ValueError, match="do not split into ensembles of size = 4"):
+        claims_module.measure_model_claims(("conv-t", "md-t", "plt-t"), seeds=range(6), ensemble=4)
+    assert main(["study", "claims", "--fast", "--ensemble", "3", "--out", "unused.json"]) == 2
+    assert "--seeds and --ensemble go with --models" in capsys.readouterr().err

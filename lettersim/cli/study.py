@@ -243,7 +243,13 @@ def _claims(args: argparse.Namespace) -> int:
     out = output_file(args.out, args.overwrite)
     cache = out.parent / f"{out.stem}_cache"
     if args.models is not None:
-        claims = measure_model_claims(args.models, args.seeds_dir, cache, args.fast, progress=not args.json)
+        seeds = TRAINING_SEEDS if args.seeds is None else tuple(args.seeds)
+        claims = measure_model_claims(
+            args.models, args.seeds_dir, cache, args.fast, not args.json, seeds=seeds, ensemble=args.ensemble
+        )
+    elif args.seeds is not None or args.ensemble is not None:
+        print("error: --seeds and --ensemble go with --models (C1-C3 of three models)", file=sys.stderr)
+        return 2
     else:
         claims = measure_claims(args.fast, args.seeds_dir, cache=cache, progress=not args.json)
     atomic_write_text(out, json.dumps(claims, indent=1) + "\n")
@@ -293,6 +299,13 @@ def add_study(top) -> None:
         choices=list(MODELS),
         default=None,
         help="C1-C3 only, of three models in CONV's, MD's and PLT's places (e.g. conv-t md-t plt-t)",
+    )
+    p.add_argument("--seeds", type=int, nargs="+", default=None, help="--models: training seeds (default 0-4)")
+    p.add_argument(
+        "--ensemble",
+        type=int,
+        default=None,
+        help="--models: each unit the mean of K training seeds' outputs, --seeds taken K at a time in order",
     )
     add_json(p)
     add_overwrite(p)

@@ -26,7 +26,14 @@ from lettersim.experiments import height_change_once
 from lettersim.metrics import permutation_test, t_interval
 from lettersim.params import ABOVE_MM, INTERPOLATED_MM, LONG_PERIOD_S, PAPER_MASTER, PAPER_SLAVE
 from lettersim.paths import data_path
-from lettersim.studies.protocol import TRAINING_SEEDS, Protocol, ProtocolResult, evaluate_seeds, seed_checkpoints
+from lettersim.studies.protocol import (
+    TRAINING_SEEDS,
+    Protocol,
+    ProtocolResult,
+    ensembles,
+    evaluate_seeds,
+    seed_checkpoints,
+)
 from lettersim.studies.verdicts import FAILS_HI, P_SIGNIFICANT, WRITES_LO, WRITES_RATE, fails, writes
 from lettersim.sysid import run_sysid
 
@@ -247,15 +254,27 @@ def claim_c6(identified: list[dict]) -> Claim:
 
 
 def measure_model_claims(
-    models: Sequence[str], seeds_dir=None, cache=None, fast: bool = False, progress: bool = False
+    models: Sequence[str],
+    seeds_dir=None,
+    cache=None,
+    fast: bool = False,
+    progress: bool = False,
+    seeds: Sequence[int] = TRAINING_SEEDS,
+    ensemble: int | None = None,
 ) -> dict:
     """C1-C3 asked of other models in CONV's, MD's and PLT's places (``models``: three names of
     ``MODELS`` in that order, e.g. the clock variants ``conv-t md-t plt-t``), by the same rules under
-    the same protocol; returns {"models": {paper name: model}, "claims": [...], "protocol": ...}."""
+    the same protocol; returns {"models": {paper name: model}, "claims": [...], "protocol": ...}.
+
+    ``ensemble``: each of the claims' units is a ``models.Ensemble`` of that many of ``seeds``,
+    disjoint and in order (``protocol.ensembles``), so its permutation tests count ensembles.
+    """
     if len(models) != 3:
         raise ValueError(f"models = {list(models)}: give three, in the places of CONV, MD and PLT")
     places = dict(zip(("conv", "md", "plt"), models, strict=True))
-    ckpts = seed_checkpoints(tuple(models), TRAINING_SEEDS, seeds_dir)
+    ckpts = seed_checkpoints(tuple(models), tuple(seeds), seeds_dir)
+    if ensemble is not None:
+        ckpts = {m: ensembles(ps, ensemble) for m, ps in ckpts.items()}
     protocol = Protocol.sized(fast)
     got = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress)
     asked = ProtocolResult(
@@ -268,6 +287,8 @@ def measure_model_claims(
     return {
         "fast": bool(fast),
         "models": places,
+        "training_seeds": list(seeds),
+        "ensemble": ensemble,
         "claims": [c.to_dict() for c in claims],
         "protocol": got.to_dict(),
     }
