@@ -94,3 +94,19 @@ def test_an_ensemble_s_key_keeps_its_count_in_the_table(tmp_path):
     data["models"] = {"plt-t x3": data["models"]["plt"]}
     path.write_text(json.dumps(data))
     assert "| e | PLT-T x3 | 100% [" in goal_table(goal_rows(path, "e"))
+
+
+def test_the_claims_table_of_ensembles_says_which_seeds_make_a_unit():
+    from lettersim.studies.every_seed import claims_table
+
+    asked = {
+        "models": {"conv": "conv-t", "md": "md-t", "plt": "plt-t"},
+        "training_seeds": [0, 1, 2, 3, 4, 5],
+        "ensemble": 3,
+        "claims": [],
+    }
+    text = claims_table(asked)
+    assert text.startswith(
+        "Models: CONV-T x3 for CONV, MD-T x3 for MD, PLT-T x3 for PLT. "
+        "Each unit is the mean of 3 trainings (seeds 0-2, 3-5)."
+    )

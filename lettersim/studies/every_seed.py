@@ -120,7 +120,11 @@ PROTOCOL_FILES = (
         ("results", "every_seed", "ensemble_protocol.json"),
     ),
 )
-CLAIMS_FILE = ("results", "every_seed", "clock_claims.json")
+# C1-C3 asked of other models: (heading, file under data_dir())
+CLAIMS_FILES = (
+    ("The clock variants, one training each", ("results", "every_seed", "clock_claims.json")),
+    ("The clock variants as ensembles of three trainings", ("results", "every_seed", "ensemble_claims.json")),
+)
 CHECK_FOLDERS = (("results", "recipes"), ("results", "every_seed", "checks"))
 MARKERS = {
     "claims": ("<!-- claims:begin -->", "<!-- claims:end -->"),
@@ -143,15 +147,30 @@ def page_tables(root: Path) -> dict[str, str]:
         if folder.is_dir() and any(folder.glob("*.json")):
             checks += load_checks(folder)
     tables = {"goal": goal_table(rows), "checks": checks_table(checks)}
-    claims = root.joinpath(*CLAIMS_FILE)
-    tables["claims"] = claims_table(json.loads(claims.read_text())) if claims.exists() else "(not measured yet)"
+    asked = [(head, root.joinpath(*parts)) for head, parts in CLAIMS_FILES]
+    tables["claims"] = (
+        "\n\n".join(f"{head}:\n\n" + claims_table(json.loads(f.read_text())) for head, f in asked if f.exists())
+        or "(not measured yet)"
+    )
     return tables
 
 
 def claims_table(asked: dict) -> str:
     """C1-C3 asked of other models (``claims.measure_model_claims``): which model stood where, and each verdict."""
-    places = ", ".join(f"{m.upper()} for {p.upper()}" for p, m in asked["models"].items())
-    lines = [f"Models: {places}.", "", "| claim | measured | verdict |", "|---|---|---|"]
+    k = asked.get("ensemble")
+    size = f" x{k}" if k else ""
+    places = ", ".join(f"{m.upper()}{size} for {p.upper()}" for p, m in asked["models"].items())
+    units = ""
+    if k:
+        seeds = asked["training_seeds"]
+        groups = [seeds[i : i + k] for i in range(0, len(seeds), k)]
+        units = (
+            " Each unit is the mean of "
+            + f"{k} trainings (seeds "
+            + ", ".join(f"{g[0]}-{g[-1]}" for g in groups)
+            + ")."
+        )
+    lines = [f"Models: {places}.{units}", "", "| claim | measured | verdict |", "|---|---|---|"]
     for c in asked["claims"]:
         lines.append(f"| {c['id']}: {c['claim']} | {c['measured']} | **{c['verdict']}** ({c['reason']}) |")
     return "\n".join(lines)
