@@ -102,7 +102,7 @@ def test_claims_asked_of_other_models_put_them_in_conv_md_plt_s_places(monkeypat
         f1={"md-t": {h: [0.9] * 5 for h in HEIGHTS}, "conv-t": {h: [0.4] * 5 for h in HEIGHTS}},
     )
     monkeypatch.setattr(claims_module, "seed_checkpoints", lambda models, seeds, folder: {m: ["x"] * 5 for m in models})
-    monkeypatch.setattr(claims_module, "evaluate_seeds", lambda ckpts, protocol, cache, progress: fake)
+    monkeypatch.setattr(claims_module, "evaluate_seeds", lambda ckpts, protocol, cache, progress, jobs: fake)
     got = claims_module.measure_model_claims(("conv-t", "md-t", "plt-t"))
     assert got["models"] == {"conv": "conv-t", "md": "md-t", "plt": "plt-t"}
     by_id = {c["id"]: c for c in got["claims"]}
@@ -119,7 +119,7 @@ def test_claims_of_ensembles_count_ensembles_as_the_units(monkeypatch, capsys):
 
     seen = {}
 
-    def fake_eval(ckpts, protocol, cache, progress):
+    def fake_eval(ckpts, protocol, cache, progress, jobs):
         seen.update(ckpts)
         return result({"conv-t": {}, "md-t": {}, "plt-t": {25.0: ALL, 55.0: ALL, 85.0: ALL}})
 

@@ -183,3 +183,23 @@ def test_pooled_sums_each_seeds_letters_over_the_heights():
         res.pooled("plt", ())
     with pytest.raises(KeyError, match="25.0 mm was not evaluated"):
         res.pooled("plt", (10.0, 25.0))
+
+
+def test_evaluating_in_worker_processes_gives_the_same_letters(seeds, tmp_path):
+    out, _ = seeds
+    ckpts = seed_checkpoints(("plt",), (0, 1), out)
+    short = Protocol((25.0, 55.0), eval_seeds=1, duration_s=4.0)
+    alone = evaluate_seeds(ckpts, short, cache=tmp_path / "one", progress=False)
+    two = evaluate_seeds(ckpts, short, cache=tmp_path / "two", progress=False, jobs=2)
+    assert two.letters == alone.letters and two.diverged == alone.diverged
+    f1 = [[seed[0][2] for seed in alone.letters["plt"][h]] for h in short.heights_mm]
+    assert any(a != b for a, b in f1), "the two seeds write alike: a swap of units would go unseen"
+    # the workers' cache is read back: nothing is evaluated again (a planted count comes back)
+    file = tmp_path / "two" / "plt_seed0.json"
+    cached = json.loads(file.read_text())
+    cached["heights"]["55"][0][0] = 99
+    file.write_text(json.dumps(cached))
+    again = evaluate_seeds(ckpts, short, cache=tmp_path / "two", progress=False, jobs=2)
+    assert again.letters["plt"][55.0][0][0][0] == 99
+    with pytest.raises(ValueError, match="jobs = 0"):
+        evaluate_seeds(ckpts, short, progress=False, jobs=0)

@@ -79,6 +79,14 @@ def add_fast(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fast", action="store_true", help="small sizes, as in CI")
 
 
+def add_eval_jobs(p: argparse.ArgumentParser, default: int | None = 1) -> None:
+    """``--jobs N``: training seeds evaluated at once, in N worker processes (the letters do not change)."""
+    text = "default: one per CPU (--fast: 1)" if default is None else f"default: {default}"
+    p.add_argument(
+        "--jobs", type=int, default=default, help=f"training seeds evaluated at once, one process each ({text})"
+    )
+
+
 def add_json(p: argparse.ArgumentParser, bar: bool = True) -> None:
     """``--json``: one JSON line on stdout (and, where the command has one, ``bar``: no progress bar)."""
     p.add_argument("--json", action="store_true", help="print one JSON line" + (", no progress bar" if bar else ""))

@@ -13,6 +13,7 @@ from lettersim.bench import BENCHES
 from lettersim.cli.common import (
     RESULTS,
     add_command,
+    add_eval_jobs,
     add_fast,
     add_json,
     add_overwrite,
@@ -220,7 +221,8 @@ def _protocol(args: argparse.Namespace) -> int:
     elif args.cyclic:
         raise ValueError("--cyclic goes with --ensemble K")
     out = output_file(out, args.overwrite)
-    result = evaluate_seeds(ckpts, protocol, cache=out.parent / f"{out.stem}_cache", progress=not args.json)
+    cache = out.parent / f"{out.stem}_cache"
+    result = evaluate_seeds(ckpts, protocol, cache=cache, progress=not args.json, jobs=args.jobs)
     atomic_write_text(out, json.dumps(result.to_dict(), indent=1) + "\n")
     if args.json:
         print(json.dumps({"out": str(out)} | result.to_dict()))
@@ -235,7 +237,7 @@ def _protocol(args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     refuse_shipped([Path(args.out) / name for name in OUTPUTS], args.overwrite)
     writable_dir(args.out)
-    summary = reproduce(args.out, fast=args.fast, retrain=args.retrain)
+    summary = reproduce(args.out, fast=args.fast, retrain=args.retrain, jobs=args.jobs)
     print(json.dumps(summary, indent=1))
     return 0
 
@@ -440,6 +442,7 @@ def add_evaluate(sub) -> None:
     p.add_argument(
         "--cyclic", action="store_true", help="--ensemble: unit i holds seeds i..i+K-1 of --seeds (they share members)"
     )
+    add_eval_jobs(p)
     p.add_argument("--eval-seeds", type=int, default=5, help="evaluation seeds per height (default 5)")
     p.add_argument(
         "--heights-mm", type=float, nargs="+", default=None, help="default 25 55 85; --protocol: 10 25 ... 100"
@@ -466,6 +469,7 @@ def add_reproduce(sub) -> None:
     p.add_argument("--out", default="results", help="output folder (default: results/)")
     add_fast(p)
     p.add_argument("--retrain", action="store_true", help="train CONV, MD and PLT afresh instead of the shipped ones")
+    add_eval_jobs(p, default=None)
     add_overwrite(p)
 
 

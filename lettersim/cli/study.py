@@ -17,6 +17,7 @@ from lettersim.cli.common import (
     HELP,
     INTERRUPTED,
     add_command,
+    add_eval_jobs,
     add_fast,
     add_json,
     add_overwrite,
@@ -245,13 +246,13 @@ def _claims(args: argparse.Namespace) -> int:
     if args.models is not None:
         seeds = TRAINING_SEEDS if args.seeds is None else tuple(args.seeds)
         claims = measure_model_claims(
-            args.models, args.seeds_dir, cache, args.fast, not args.json, seeds=seeds, ensemble=args.ensemble
+            args.models, args.seeds_dir, cache, args.fast, not args.json, seeds, args.ensemble, args.jobs
         )
     elif args.seeds is not None or args.ensemble is not None:
         print("error: --seeds and --ensemble go with --models (C1-C3 of three models)", file=sys.stderr)
         return 2
     else:
-        claims = measure_claims(args.fast, args.seeds_dir, cache=cache, progress=not args.json)
+        claims = measure_claims(args.fast, args.seeds_dir, cache=cache, progress=not args.json, jobs=args.jobs)
     atomic_write_text(out, json.dumps(claims, indent=1) + "\n")
     if args.json:
         print(json.dumps({"out": str(out), "verdicts": {c["id"]: c["verdict"] for c in claims["claims"]}}))
@@ -268,7 +269,7 @@ def _benchmark(args: argparse.Namespace) -> int:
     out = output_file(args.out, args.overwrite)
     try:
         bench = measure_benchmark(
-            args.fast, args.seeds_dir, out.parent / f"{out.stem}_cache", args.models, progress=not args.json
+            args.fast, args.seeds_dir, out.parent / f"{out.stem}_cache", args.models, not args.json, args.jobs
         )
     except FileNotFoundError as err:
         print(f"error: {err}", file=sys.stderr)
@@ -307,6 +308,7 @@ def add_study(top) -> None:
         default=None,
         help="--models: each unit the mean of K training seeds' outputs, --seeds taken K at a time in order",
     )
+    add_eval_jobs(p)
     add_json(p)
     add_overwrite(p)
     p = add_command(sub, "benchmark", _benchmark)
@@ -314,6 +316,7 @@ def add_study(top) -> None:
     add_fast(p)
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=list(BENCHMARK_MODELS))
     p.add_argument("--seeds-dir", default=None, help="training seeds (default: models/seeds/ in lettersim.data_dir())")
+    add_eval_jobs(p)
     add_json(p)
     add_overwrite(p)
     p = add_command(sub, "conditions", _conditions)

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 import time
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
@@ -36,6 +35,7 @@ from tqdm.auto import tqdm
 
 from lettersim.checks import check_size
 from lettersim.data.windows import fixed_windows, sample_windows
+from lettersim.machine import available_cpus
 from lettersim.models.act import ACTConfig, ACTModel
 from lettersim.models.ar import ARConfig, ARModel
 from lettersim.models.md import MDConfig, MDModel
@@ -239,10 +239,6 @@ def malloc_tuned() -> bool | None:
     return _MALLOC_TUNED
 
 
-def _cpus() -> int:
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-
-
 @contextmanager
 def training_threads():
     """One intra-op thread per chunk (the chunks are the parallelism); restores torch's settings.
@@ -277,7 +273,7 @@ class Trainer:
         self.params = [p for p in model.parameters() if p.requires_grad]
         self.opt = torch.optim.Adam(self.params, lr=cfg.lr)
         self.updates = 0  # done so far: the step size of the next one is cfg.lr_at(updates)
-        workers = min(cfg.chunks, _cpus()) - 1
+        workers = min(cfg.chunks, available_cpus()) - 1
         self.pool = ThreadPoolExecutor(workers, initializer=torch.set_num_threads, initargs=(1,)) if workers else None
 
     def _chunks(self, fn, trial: torch.Tensor, start: torch.Tensor) -> list:

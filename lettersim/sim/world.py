@@ -17,6 +17,7 @@ import mujoco.batch
 import numpy as np
 
 from lettersim.checks import Diverged, check_range
+from lettersim.machine import available_cpus
 from lettersim.params import (
     INK_THRESHOLD_N,
     TRUE_MASTER,
@@ -78,7 +79,7 @@ def batch_threads(n_worlds: int) -> int:
     worlds 1.3-2x faster than two. Busy CPUs are the 1-minute load average less this process's
     own thread; the results are bit-identical at any thread count, only the speed changes.
     """
-    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    cpus = available_cpus()
     try:
         busy = os.getloadavg()[0]
     except (AttributeError, OSError):  # no load average on this platform: assume idle

@@ -107,13 +107,15 @@ def measure_benchmark(
     cache=None,
     models: Sequence[str] = BENCHMARK_MODELS,
     progress: bool = False,
+    jobs: int = 1,
 ) -> dict:
     """The five-model benchmark as ``reproduce`` runs it; ``fast``: the claims' FAST protocol (25/55/85/100 mm,
     one evaluation seed, one 15 s letter) and one height-change seed. Raises FileNotFoundError naming
-    the missing training seed (and the command that makes it)."""
+    the missing training seed (and the command that makes it). ``jobs``: training seeds evaluated
+    at once (``protocol.evaluate_seeds``)."""
     ckpts = seed_checkpoints(models, TRAINING_SEEDS, seeds_dir)
     protocol = Protocol.sized(fast)
-    result = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress)
+    result = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress, jobs=jobs)
     n_eval = 1 if fast else 5
     return {
         "fast": bool(fast),

@@ -261,6 +261,7 @@ def measure_model_claims(
     progress: bool = False,
     seeds: Sequence[int] = TRAINING_SEEDS,
     ensemble: int | None = None,
+    jobs: int = 1,
 ) -> dict:
     """C1-C3 asked of other models in CONV's, MD's and PLT's places (``models``: three names of
     ``MODELS`` in that order, e.g. the clock variants ``conv-t md-t plt-t``), by the same rules under
@@ -276,7 +277,7 @@ def measure_model_claims(
     if ensemble is not None:
         ckpts = {m: ensembles(ps, ensemble) for m, ps in ckpts.items()}
     protocol = Protocol.sized(fast)
-    got = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress)
+    got = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress, jobs=jobs)
     asked = ProtocolResult(
         protocol,
         {p: got.checkpoints[m] for p, m in places.items()},
@@ -294,13 +295,14 @@ def measure_model_claims(
     }
 
 
-def measure_claims(fast: bool = False, seeds_dir=None, cache=None, progress: bool = False) -> dict:
+def measure_claims(fast: bool = False, seeds_dir=None, cache=None, progress: bool = False, jobs: int = 1) -> dict:
     """Measure C1-C6 as ``reproduce`` does; returns {"claims": [...], "missing": [...], "protocol": ...}.
 
     C1-C3 and C5 need the shipped training seeds (``python -m lettersim train --seeds 0 1 2 3 4 --out
     data/models/seeds``); where they are missing those claims are left out and ``missing`` says why
     and how to make them. ``fast``: the protocol at 25/55/85/100 mm, one evaluation seed, one 15 s
-    letter; one identification seed (else five).
+    letter; one identification seed (else five). ``jobs``: training seeds evaluated at once
+    (``protocol.evaluate_seeds``).
     """
     claims, missing, protocol_dict = [], [], None
     try:
@@ -310,7 +312,7 @@ def measure_claims(fast: bool = False, seeds_dir=None, cache=None, progress: boo
         missing.append(f"C1, C2, C3, C5 not measured: {err}")
     if ckpts is not None:
         protocol = Protocol.sized(fast)
-        result = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress)
+        result = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress, jobs=jobs)
         protocol_dict = result.to_dict()
         claims += [claim_c1(result), claim_c2(result), claim_c3(result)]
     ds = Dataset.load(data_path("demos", "demos_20ms"))

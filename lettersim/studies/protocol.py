@@ -238,10 +238,8 @@ def _unit_label(unit: Path | tuple[Path, ...]) -> str:
     return " + ".join(map(str, unit)) if isinstance(unit, tuple) else str(unit)
 
 
-def _evaluate_one(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path | None) -> tuple[dict, dict | None]:
-    """{height: [(letters_ok, n_letters, f1) per eval seed]} of one checkpoint (or an ensemble of
-    checkpoints, a tuple), from the cache if it has them, and the runs whose slave loop diverged,
-    {height: [[eval seed, t_s], ...]} (None: a cache made before they were kept holds some of the heights)."""
+def _cached(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path | None) -> tuple:
+    """(cache file or None, its key, {height: letters} stored under that key, diverged runs) of one unit."""
     if isinstance(unit, tuple):
         sha = hashlib.sha256(" ".join(file_sha256(p) for p in unit).encode()).hexdigest()
         stem = "ensemble_" + "+".join(p.stem for p in unit)
@@ -259,6 +257,28 @@ def _evaluate_one(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path
                 stored, diverged = got["heights"], got.get("diverged")
         except (OSError, ValueError, KeyError):
             stored, diverged = {}, {}
+    return file, key, stored, diverged
+
+
+def _has_work(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path | None) -> bool:
+    stored = _cached(unit, protocol, cache)[2]
+    return any(f"{h:g}" not in stored for h in protocol.heights_mm)
+
+
+def _evaluate_in_worker(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path | None) -> tuple:
+    """``_evaluate_one`` in a worker process of ``evaluate_seeds(jobs > 1)``: one torch thread per
+    process, since the processes are the parallelism (the letters do not depend on the thread count)."""
+    import torch
+
+    torch.set_num_threads(1)
+    return _evaluate_one(unit, protocol, cache)
+
+
+def _evaluate_one(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path | None) -> tuple[dict, dict | None]:
+    """{height: [(letters_ok, n_letters, f1) per eval seed]} of one checkpoint (or an ensemble of
+    checkpoints, a tuple), from the cache if it has them, and the runs whose slave loop diverged,
+    {height: [[eval seed, t_s], ...]} (None: a cache made before they were kept holds some of the heights)."""
+    file, key, stored, diverged = _cached(unit, protocol, cache)
     todo = [h for h in protocol.heights_mm if f"{h:g}" not in stored]
     if todo:
         strict_only = {"whole_run": False}  # the cache keeps nothing of the whole-run scores
@@ -347,25 +367,37 @@ def evaluate_seeds(
     protocol: Protocol = Protocol(),
     cache: str | Path | None = None,
     progress: bool = True,
+    jobs: int = 1,
 ) -> ProtocolResult:
     """Every checkpoint (model -> one per training seed) at every height x evaluation seed.
 
     A training seed may also be a tuple of checkpoints: their ``models.Ensemble`` writes
     (``ensembles`` makes them). cache: a folder for each checkpoint's letters (keyed by the
     checkpoint's hash, or its members', and the protocol), so that a rerun only evaluates what is
-    new. About 50 s per checkpoint for the full protocol (7 heights x 5 seeds x 45 s) on 2 cores.
+    new. About 50 s per checkpoint for the full protocol (7 heights x 5 seeds x 45 s) on one core.
+    ``jobs``: checkpoints evaluated at once in that many worker processes (joblib's loky), each
+    with one torch thread; the letters are the same as with ``jobs=1``, bit for bit.
     """
     if not checkpoints:
         raise ValueError("checkpoints is empty: give {model: [checkpoint per training seed]}")
+    check_size("jobs", jobs, 1, 256)
     cache = writable_dir(cache) if cache is not None else None
     units = {m: [tuple(map(Path, u)) if isinstance(u, tuple) else Path(u) for u in us] for m, us in checkpoints.items()}
-    jobs = [(m, u) for m, us in units.items() for u in us]
-    for m, u in jobs:
+    todo = [(m, u) for m, us in units.items() for u in us]
+    for m, u in todo:
         for p in u if isinstance(u, tuple) else (u,):
             if not p.exists():
                 raise FileNotFoundError(f"{p} does not exist (a training seed of {m})")
     done = {}
-    for m, u in tqdm(jobs, desc="evaluating training seeds", disable=not progress):
+    pending = [(m, u) for m, u in todo if _has_work(u, protocol, cache)] if jobs > 1 else []
+    if len(pending) > 1:
+        from joblib import Parallel, delayed
+
+        run = Parallel(n_jobs=min(jobs, len(pending)), backend="loky", return_as="generator", batch_size=1)
+        got = run(delayed(_evaluate_in_worker)(u, protocol, cache) for _, u in pending)
+        bar = tqdm(got, total=len(pending), desc=f"evaluating training seeds ({jobs} at once)", disable=not progress)
+        done.update(zip(pending, bar, strict=True))
+    for m, u in tqdm([j for j in todo if j not in done], desc="evaluating training seeds", disable=not progress):
         done[(m, u)] = _evaluate_one(u, protocol, cache)
     letters = {m: {h: [done[(m, u)][0][h] for u in us] for h in protocol.heights_mm} for m, us in units.items()}
     diverged = {m: [done[(m, u)][1] for u in us] for m, us in units.items()}

@@ -27,6 +27,7 @@ from lettersim._io import atomic_write, atomic_write_text
 from lettersim.data import Dataset, g_low_rad_s
 from lettersim.experiments import height_change, height_sweep, table_markdown
 from lettersim.identified import identified_or_nominal
+from lettersim.machine import available_cpus
 from lettersim.metrics import teleop_report
 from lettersim.models.recipe import train_and_save
 from lettersim.operator import teleoperate
@@ -249,8 +250,13 @@ def _autonomy(out: Path, fast: bool, retrain: bool) -> dict:
     }
 
 
-def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = False) -> dict:
-    """Run every stage; write ``out/summary.json``, ``out/table.md`` and figures. Returns the summary."""
+def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = False, jobs: int | None = None) -> dict:
+    """Run every stage; write ``out/summary.json``, ``out/table.md`` and figures. Returns the summary.
+
+    ``jobs``: training seeds the claims and the benchmark evaluate at once (default: one per CPU;
+    with ``fast`` one, as a fast letter costs less than a worker process's start).
+    """
+    jobs = (1 if fast else available_cpus()) if jobs is None else jobs
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     summary = {"fast": bool(fast), "retrain": bool(retrain), "stages": {}}
@@ -260,14 +266,14 @@ def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = F
     summary["stages"]["demonstrations"] = _demonstrations(out)
     summary["stages"]["models"] = _models()
     summary["stages"]["autonomy"] = _autonomy(out, fast, retrain)
-    claims = measure_claims(fast, cache=out / "claims_cache")
+    claims = measure_claims(fast, cache=out / "claims_cache", jobs=jobs)
     summary["stages"]["claims"] = {
         "missing": claims["missing"],
         "verdicts": {c["id"]: c["verdict"] for c in claims["claims"]},
     }
     atomic_write_text(out / "claims.json", json.dumps(claims, indent=1) + "\n")
     try:  # the same cache: CONV, MD and PLT's seeds were evaluated for the claims just now
-        bench = measure_benchmark(fast, cache=out / "claims_cache")
+        bench = measure_benchmark(fast, cache=out / "claims_cache", jobs=jobs)
     except FileNotFoundError as err:
         summary["stages"]["benchmark"] = {"missing": str(err)}
     else:
