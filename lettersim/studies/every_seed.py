@@ -116,8 +116,12 @@ PROTOCOL_FILES = (
     ),
     ("DART (pushes on the slave while collecting)", ("results", "every_seed", "dart_protocol.json")),
     (
-        "ensemble: the mean of three clock trainings (seeds 0-2, 3-5, 6-8, 9-11, 12-14; a unit is one ensemble)",
+        "ensemble: the mean of three clock trainings (disjoint seeds 0-2, 3-5, ...; a unit is one ensemble)",
         ("results", "every_seed", "ensemble_protocol.json"),
+    ),
+    (
+        "ensemble: CONV-T's and MD-T's, as PLT-T's (disjoint seeds 0-2, 3-5, ...)",
+        ("results", "every_seed", "ensemble_cm_protocol.json"),
     ),
 )
 # C1-C3 asked of other models: (heading, file under data_dir())
