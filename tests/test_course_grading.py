@@ -16,6 +16,7 @@ from lettersim.__main__ import main
 from lettersim.course import course_notebooks, exercises, grade_notebook, student_version
 from lettersim.course.classroom import grade_class, write_csv
 from lettersim.course.notebooks import NOTEBOOKS_DIR, _graded_copy, notebook_id
+from lettersim.course.predictions import CHANGED, FIRST, NO_RECORD, prediction_hash
 from lettersim.course.recheck import check_call, student_functions
 
 NB00 = NOTEBOOKS_DIR / "00_the_touch_pair.ipynb"
@@ -121,18 +122,39 @@ def graded_class(tmp_path_factory):
     code.source = "def my_pseudo_derivative(theta, period_s, cutoff_rad_s)\n    return theta\n"
     nbformat.write(broken, folder / "dave.ipynb")
     (folder / "erin.ipynb").write_text('{"cells": [')
+    nbformat.write(_first_prediction_was(solution, "velocity_noise", 9), folder / "frank.ipynb")
+    nbformat.write(_without_records(solution), folder / "gina.ipynb")
     (folder / "notes.txt").write_text("my answers")
     rows, ids = grade_class([folder], timeout_s=300, jobs=2)
     return folder, rows, ids
 
 
+def _first_prediction_was(solution, grade_id: str, value):
+    """``solution`` as if its check ``grade_id`` had first judged the prediction ``value`` (the
+    answer changed after that check): the record its check cell shows says so."""
+    nb = nbformat.from_dict(solution)
+    cell = next(c for c in nb.cells if c.metadata.get("nbgrader", {}).get("grade_id") == grade_id)
+    (out,) = [o for o in cell.outputs if "lettersim" in o.get("metadata", {})]
+    out.metadata["lettersim"]["first_prediction"]["sha256"] = prediction_hash(f"nb00_touch_pair/{grade_id}", value)
+    return nb
+
+
+def _without_records(solution):
+    """``solution`` with its check cells' outputs cleared: no record of any first prediction."""
+    nb = nbformat.from_dict(solution)
+    for e in exercises(nb):
+        nb.cells[e["cell"]].outputs = []
+    return nb
+
+
 def test_a_class_is_one_csv_row_per_file(graded_class):
     folder, rows, ids = graded_class
     table = list(csv.DictReader(io.StringIO(write_csv(rows, ids))))
-    assert [r.pop("seconds") != "" for r in table] == [True] * 6
+    assert [r.pop("seconds") != "" for r in table] == [True] * 8
+    names = ("alice_02_bilateral_control.ipynb", "bob.ipynb", "carol.ipynb", "dave.ipynb", "erin.ipynb")
     assert [r.pop("student_file") for r in table] == [
-        str(folder / n) for n in ("alice_02_bilateral_control.ipynb", "bob.ipynb", "carol.ipynb", "dave.ipynb")
-    ] + [str(folder / "erin.ipynb"), str(folder / "notes.txt")]
+        str(folder / n) for n in (*names, "frank.ipynb", "gina.ipynb", "notes.txt")
+    ]
     student = student_version(nbformat.read(NB00, as_version=4))
     fake_flags = "; ".join(
         [f"cell {e['cell']}: check {e['id']!r} edited: graded with the instructor's check" for e in exercises(student)]
@@ -146,15 +168,31 @@ def test_a_class_is_one_csv_row_per_file(graded_class):
         {"notebook_id": nb00, "pseudo_derivative": "0", "velocity_noise": "0", "sheet_reach": "0", "total": "0"},
         {"notebook_id": nb00, "pseudo_derivative": "0", "velocity_noise": "2", "sheet_reach": "2", "total": "4"},
         {"notebook_id": "", **empty, "total": "", "max_points": "", "error": "not a notebook: broken JSON ("},
+        {"notebook_id": nb00, "pseudo_derivative": "3", "velocity_noise": "1", "sheet_reach": "2", "total": "6"},
+        {"notebook_id": nb00, "pseudo_derivative": "3", "velocity_noise": "2", "sheet_reach": "2", "total": "7"},
         {"notebook_id": "", **empty, "total": "", "max_points": "", "error": "not a notebook: a .txt file"},
     ]
-    for row, want, flags, raised in zip(
-        table, expected, [fake_flags, "", "", "", "", ""], ["", "", "", syntax, "", ""], strict=True
+    predictions = ["", "", "", "", "", f"velocity_noise: {CHANGED}"]
+    predictions += [f"velocity_noise: {NO_RECORD}; sheet_reach: {NO_RECORD}", ""]
+    for row, want, flags, raised, said in zip(
+        table, expected, [fake_flags, *[""] * 7], ["", "", "", syntax, "", "", "", ""], predictions, strict=True
     ):
         want = {"max_points": "7", "error": "", **want}
         assert {k: row[k] for k in want if k != "error"} == {k: v for k, v in want.items() if k != "error"}
         assert row["error"].startswith(want["error"]) and (row["error"] == "") == (want["error"] == ""), row
         assert row["flagged"] == flags and row["exceptions"].startswith(raised), row
+        assert row["predictions"] == said, row
+
+
+def test_a_prediction_changed_after_its_first_check_loses_its_point_and_keeps_the_measurements(graded_class):
+    _, rows, _ = graded_class
+    by_file = {r["student_file"].rsplit("/", 1)[1]: {x["id"]: x for x in r["records"]} for r in rows if r["records"]}
+    frank, bob = by_file["frank.ipynb"]["velocity_noise"], by_file["bob.ipynb"]["velocity_noise"]
+    assert (frank["points"], frank["prediction"]) == (1.0, CHANGED), frank
+    assert frank["verdict"].startswith("not quite (1 of 2 points): your measurement is right (1 point)")
+    assert "changed after its first check" in frank["verdict"] and "in proportion to g" not in frank["verdict"]
+    assert (bob["points"], bob["prediction"]) == (2.0, FIRST) and by_file["bob.ipynb"]["sheet_reach"]["prediction"]
+    assert by_file["bob.ipynb"]["pseudo_derivative"]["prediction"] is None  # no prediction in it
 
 
 def test_the_students_own_exception_is_in_the_record(graded_class):

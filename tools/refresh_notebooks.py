@@ -10,6 +10,10 @@ checked cells' text, keeping every other cell's stored figures and the run-time 
 to what a checked cell prints, not to a figure; the cells must be the same ones as before).
 ``--cells=ID,ID`` runs only the imports and those cells (new cells that read results files).
 
+A check cell keeps the output that records the first prediction it judged
+(``lettersim.course.predictions``): the committed solution is graded on it. The record file
+beside the notebook is removed before the runs, so the record is this run's, not an older one's.
+
 Each notebook's first cell states its run time on a line starting ``**Run time**:``; the refresh
 rewrites that line with the two runs it just timed (kernel start included), so the figure a
 reader sees is the last one measured. ``--no-figures`` leaves the line as it is.
@@ -22,9 +26,12 @@ import os
 import re
 import sys
 import time
+from pathlib import Path
 
 import nbformat
 from nbclient import NotebookClient
+
+from lettersim.course.predictions import RECORD_FILE
 
 
 def _execute(path: str, fast: bool):
@@ -37,13 +44,16 @@ def _execute(path: str, fast: bool):
 
 
 def _figures(outputs) -> list:
-    """The PNG figures of a cell's outputs, and its embedded videos (``lettersim.animation``)."""
+    """The PNG figures of a cell's outputs, its embedded videos (``lettersim.animation``) and the
+    record of a check's first prediction."""
     kept = []
     for o in outputs:
         if o.get("output_type") not in ("display_data", "execute_result"):
             continue
         data = o.get("data", {})
-        if "image/png" in data:
+        if "lettersim" in o.get("metadata", {}):
+            kept.append(nbformat.v4.new_output("display_data", data=dict(data), metadata=dict(o["metadata"])))
+        elif "image/png" in data:
             kept.append(nbformat.v4.new_output("display_data", data={"image/png": data["image/png"]}, metadata={}))
         elif "<video" in data.get("text/html", "") and "data:video/mp4;base64," in data.get("text/html", ""):
             video = {k: data[k] for k in ("text/html", "text/plain") if k in data}
@@ -133,7 +143,13 @@ def refresh_cells(path: str, ids: list[str]) -> None:
     print(f"refreshed cells {', '.join(ids)} of {path}: {time.perf_counter() - t0:.0f} s")
 
 
+def _records(outputs) -> list:
+    """The record of a check's first prediction among a cell's outputs (kept without figures too)."""
+    return [o for o in _figures(outputs) if "lettersim" in o.get("metadata", {})]
+
+
 def refresh(path: str, figures: bool = True) -> None:
+    (Path(path).parent / RECORD_FILE).unlink(missing_ok=True)
     t0 = time.perf_counter()
     nb = _execute(path, fast=True)
     t_fast = time.perf_counter() - t0
@@ -150,7 +166,7 @@ def refresh(path: str, figures: bool = True) -> None:
         if "NBVAL_CHECK_OUTPUT" in cell.source:
             cell.outputs = _checked_text(cell.outputs)
         else:
-            cell.outputs = _figures(full.cells[i].outputs) if full is not None else []
+            cell.outputs = _figures(full.cells[i].outputs) if full is not None else _records(cell.outputs)
     nb.metadata.pop("widgets", None)  # no stored widget state: it goes stale and bloats the file
     if full is not None:
         set_run_time(nb, t_full, t_fast)

@@ -23,6 +23,7 @@ from lettersim.cli.common import (
 from lettersim.collect import check_collect, collect
 from lettersim.course import grade_notebook, write_student_versions
 from lettersim.course.classroom import grade_class, summary_table, write_csv
+from lettersim.course.predictions import FIRST
 from lettersim.data import Dataset
 from lettersim.data.export import export_lerobot
 from lettersim.experiments import check_evaluation, evaluate_model, score_files, summarise
@@ -132,6 +133,8 @@ def _grade_one(args: argparse.Namespace) -> int:
         return 0
     for r in result["records"]:
         print(f"{r['id']:>16}: {r['points']:g}/{r['max_points']:g}  {r['verdict']}")
+        if r.get("prediction") not in (None, FIRST):
+            print(f"{'':>16}  its prediction: {r['prediction']}")
     total = f"{result['points']:g}/{result['max_points']:g} points"
     print(f"{result['passed']} of {result['exercises']} exercises passed, {total}")
     for f in result["flagged"]:

@@ -15,11 +15,12 @@ from pathlib import Path
 
 from lettersim._io import atomic_write_text
 from lettersim.course.notebooks import NotGradable, exercises, grade_notebook, read_notebook, solution_notebooks
+from lettersim.course.predictions import FIRST
 
 __all__ = ["FIXED_COLUMNS", "grade_class", "submissions", "summary_table", "write_csv"]
 
 FIXED_COLUMNS = ("student_file", "notebook_id")  # then one column per exercise, then the totals
-TAIL_COLUMNS = ("total", "max_points", "seconds", "flagged", "exceptions", "error")
+TAIL_COLUMNS = ("total", "max_points", "seconds", "flagged", "predictions", "exceptions", "error")
 
 
 def submissions(paths) -> list[Path]:
@@ -38,7 +39,8 @@ def submissions(paths) -> list[Path]:
 
 def _row(path: Path, result: dict | None, error: str | None, seconds: float) -> dict:
     row = {"student_file": str(path), "notebook_id": "", "points": {}, "total": "", "max_points": ""}
-    row |= {"seconds": round(seconds, 1), "flagged": "", "exceptions": "", "error": error or "", "records": []}
+    row |= {"seconds": round(seconds, 1), "flagged": "", "predictions": "", "exceptions": "", "error": error or ""}
+    row["records"] = []
     if result is None:
         return row
     row["notebook_id"] = result["notebook_id"]
@@ -46,6 +48,9 @@ def _row(path: Path, result: dict | None, error: str | None, seconds: float) -> 
     row["total"], row["max_points"] = result["points"], result["max_points"]
     row["flagged"] = "; ".join(
         f"cell {f['cell']}: {f['why']}" if f["cell"] is not None else f["why"] for f in result["flagged"]
+    )
+    row["predictions"] = "; ".join(
+        f"{r['id']}: {r['prediction']}" for r in result["records"] if r.get("prediction") not in (None, FIRST)
     )
     row["exceptions"] = "; ".join(f"cell {e['cell']}: {e['type']}: {e['message']}" for e in result["cell_errors"])
     row["error"] = result["error"] or ""
@@ -130,6 +135,7 @@ def summary_table(rows: list[dict]) -> str:
         score = f"{_fmt(r['total'])}/{_fmt(r['max_points'])}" if r["notebook_id"] else "-"
         notes = [r["error"]] if r["error"] else []
         notes += [f"flagged: {r['flagged']}"] if r["flagged"] else []
+        notes += [f"predictions: {r['predictions']}"] if r["predictions"] else []
         notes += [f"raised: {r['exceptions']}"] if r["exceptions"] else []
         head = f"{name:<{width}}  {r['notebook_id'] or '-':<30} {score:>7} {r['seconds']:>6.1f} s"
         lines.append(f"{head}  {' | '.join(notes)}".rstrip())

@@ -14,6 +14,7 @@ import numpy as np
 from scipy import signal
 
 from lettersim.control.filters import PseudoDerivative, lowpass_coeffs
+from lettersim.course.predictions import records
 from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured
 from lettersim.params import CONTROL_PERIOD_S, EncoderConfig, Gains
 from lettersim.sim import TouchPairWorld, workspace
@@ -190,6 +191,7 @@ def _nearest_factor(ratio: float) -> float:
     return min(FACTORS, key=lambda f: abs(np.log(f) - np.log(ratio)))
 
 
+@records("grows_by")
 def check_velocity_noise(grows_by, theta_still, rms_high, cutoff_rad_s: float = NOISE_CUTOFF_RAD_S) -> Verdict:
     """Exercise 2: ``grows_by``, the predicted factor (one of ``FACTORS``) by which the velocity noise
     grows from Table I's 40 rad/s to ``cutoff_rad_s``; ``rms_high`` (3,), the RMS of the
@@ -291,6 +293,7 @@ def reach_table() -> tuple[float, str, dict]:
     return float(ws.heights_mm[first - 1]), binds, share
 
 
+@records("binds_first")
 def check_sheet_reach(binds_first, highest_mm) -> Verdict:
     """Exercise 3: ``binds_first``, which joint runs out of range first as the paper rises (one of
     ``JOINTS``), and ``highest_mm``, the highest whole-mm paper height at which the pen still reaches

@@ -12,6 +12,7 @@ import functools
 import numpy as np
 
 import lettersim
+from lettersim.course.predictions import records
 from lettersim.course.verdict import (
     Verdict,
     borrowed,
@@ -78,6 +79,7 @@ def _mean_abs(e: np.ndarray) -> tuple[float, float]:
     return float(a.mean()), float(standard_error(a)) if len(a) > 1 else 0.0
 
 
+@records("prediction")
 def check_lpf_setting(prediction, pre, recs=None) -> Verdict:
     """Exercise 1: ``prediction`` ("lower" or "higher": which cut-off than the default 150 rad/s
     helps) and ``pre`` (a ``Preprocess``) that identifies J1 within 2 % (both arms, mean over
@@ -250,6 +252,7 @@ def md_mid_figures(demo) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return {p: (np.abs(ls_e[p]), np.abs(md_e[p])) for p in ("D", "J")}
 
 
+@records("prediction")
 def check_md_mid_noise(prediction, demo, noise_std_rad: float = MID_NOISE_RAD) -> Verdict:
     """Exercise 3: at ``noise_std_rad`` is MD's error of D and of J1 larger, the same (within two
     standard errors over the arm-runs) or smaller than single-decimation least squares'? The

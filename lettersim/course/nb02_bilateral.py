@@ -16,6 +16,7 @@ import numpy as np
 
 from lettersim.control import ControlDiverged, DisturbanceObserver, common_inertia, four_channel_law
 from lettersim.control.observers import tip_force_estimate
+from lettersim.course.predictions import records
 from lettersim.course.verdict import (
     Verdict,
     borrowed,
@@ -99,6 +100,7 @@ _NAMES = {"sync_contact": "position error while writing (joint 2)", "action_reac
 _UNITS = {"sync_contact": (1.0, "{:.1f} mrad"), "action_reaction": (100.0, "{:.1f}%")}
 
 
+@records("prediction")
 def check_softer_dob(prediction, demo_low, demo_ref, gains_low, g_dob_rad_s: float = 15.0) -> Verdict:
     """Exercise 1: lowering g_DOB to ``g_dob_rad_s``, which figures grow, stay or shrink? The
     prediction and the run earn half the points each.
@@ -227,6 +229,7 @@ def _cutoffs(tried) -> list[float] | None:
     return out if out and all(0 < g <= G_RFOB_MAX for g in out) else None
 
 
+@records("gives_out_first")
 def check_rfob_cutoff(gives_out_first, lowest_g_rfob, g_rfob_tried) -> Verdict:
     """Exercise 2, a prediction and a measurement (half the points each).
 

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from lettersim.course.predictions import records
 from lettersim.course.shipped import demos
 from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured, standard_error
 from lettersim.data import Dataset, MinMax
@@ -165,6 +166,7 @@ def _band(mm: float) -> str:
     return BANDS[0] if mm < 1.0 else (BANDS[1] if mm <= TOL_MM else BANDS[2])
 
 
+@records("prediction")
 def check_hold_pen(prediction, pen_error_mm, period_s: float = HOLD_PERIOD_S) -> Verdict:
     """Exercise 2: ``prediction``, one of ``BANDS`` for the mean RMS distance of the held pen at
     ``period_s``; ``pen_error_mm`` (45,), that distance per shipped trial, in the dataset's order."""
@@ -229,6 +231,7 @@ def hold_limit_table() -> tuple[list[float], dict[float, tuple[float, float]]]:
     return ok, table
 
 
+@records("predicted_ms")
 def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Verdict:
     """Exercise 3: ``pen_error_by_period`` = {period [s]: the mean over the 45 trials of the held
     pen's RMS distance [mm]} as the student measured it; ``longest_period_s``, the longest multiple
@@ -310,6 +313,7 @@ def letter_passes(demo) -> bool:
     return bool(run.letters[0].success)
 
 
+@records("prediction")
 def check_unseen_height(prediction, trials, passed, height_mm: float = UNSEEN_HEIGHT_MM) -> Verdict:
     """Exercise 3: ``trials``, the student's own demonstrations collected at ``height_mm`` (at
     least 3); ``passed``, whether each letter passes the strict score; ``prediction``, how many

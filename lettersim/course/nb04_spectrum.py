@@ -15,6 +15,7 @@ import numpy as np
 from scipy import signal
 
 from lettersim.control.filters import LowPass, lowpass_coeffs
+from lettersim.course.predictions import records
 from lettersim.course.shipped import demos, stack
 from lettersim.course.verdict import (
     Verdict,
@@ -86,6 +87,7 @@ def _which_keeps_more(cutoff_rad_s: float) -> list[str]:
     return ["same" if abs(m) <= N_SE * s else ("theta" if m > 0 else "tau") for m, s in zip(mean, se, strict=True)]
 
 
+@records("prediction")
 def check_glow_share(prediction, g_low, tau_share_below, st_d_s: float = ST_D_S) -> Verdict:
     """Exercise 1: g_LOW for ``st_d_s`` (eq. 10), the share of the slave torque's energy below it
     per joint (Welch over the 45 shipped trials, as ``spectrum.energy_below``), and the prediction

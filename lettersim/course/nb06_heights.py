@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from lettersim.course.predictions import records
 from lettersim.course.verdict import Verdict, compare_within_spread, not_done, predicted_and_measured
 from lettersim.experiments import TrialScore
 from lettersim.params import INK_THRESHOLD_N, Gains, Timing
@@ -114,6 +115,7 @@ def _share(ok: np.ndarray, n: np.ndarray) -> float:
 # -- exercise 1: an unlearned height -----------------------------------------------------------
 
 
+@records("prediction")
 def check_unlearned_height(prediction, scores, success_share, height_mm: float = UNLEARNED_MM) -> Verdict:
     """Exercise 1: does PLT write at ``height_mm`` (one of ``WRITES``: most letters succeed, or
     not)? ``scores``: the student's ``evaluate_model`` scores of the shipped PLT there;
@@ -222,6 +224,7 @@ def _compare(prediction, key: str, unit: str, new: dict, ref: dict, what: str, p
     return predicted_and_measured(measured, right, line, hint)
 
 
+@records("prediction")
 def check_model_period(prediction, base, slow, slow_timing, period_s: float = SLOW_PERIOD_S) -> Verdict:
     """Exercise 2: the model's period doubled to ``period_s``: does the pen move faster, the same or
     slower while writing, and is the letter still written in its 15 s? ``prediction``:
@@ -257,6 +260,7 @@ def check_model_period(prediction, base, slow, slow_timing, period_s: float = SL
     return _compare(prediction, "pen_speed", "mm/s", slow, base, f"model period {period_s * 1e3:g} ms", pts, hint)
 
 
+@records("prediction")
 def check_slave_dob(prediction, base, low, low_gains, g_dob_rad_s: float = DOB_LOW_RAD_S) -> Verdict:
     """Exercise 3: the slave's DOB cut-off lowered to ``g_dob_rad_s`` while PLT writes: is the pen
     force while writing larger, the same or smaller, and is the letter still written?

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from lettersim.course.nb04_spectrum import N_SE, STEP_S, kept_share, per_trial_share, shares_measured, spectra_beside
+from lettersim.course.predictions import records
 from lettersim.course.shipped import demos, stack
 from lettersim.course.verdict import (
     Verdict,
@@ -89,6 +90,7 @@ def least_below(cutoff_rad_s: float) -> list[list[str]]:
     return out
 
 
+@records("least")
 def check_glow_cutoff(least, g_low, shares, st_d_s: float = ST_D_S) -> Verdict:
     """Exercise 1: ``g_low`` for ``st_d_s`` (eq. 10), ``shares`` = {channel: share of its energy below
     g_low per joint (3,)} for the three channels (Welch over the 45 shipped trials, as
@@ -169,6 +171,7 @@ def _hold_verdict(name: str, value, pts: float) -> Verdict | None:
     return Verdict(False, f"not quite: {name} held {t * 1e3:g} ms. Hint: {hint}", pts)
 
 
+@records("reaches_plt")
 def check_hold_98(reaches_plt, theta_hold_s, tau_hold_s) -> Verdict:
     """Exercise 2: the longest hold [s] (a multiple of 20 ms) of the angle group and of the torque
     group whose Nyquist frequency pi / T keeps 98 % of every joint's energy below it, and the
@@ -376,6 +379,7 @@ def _best_measured(best_cells_ms, grid: SweepGrid, pts: float) -> Verdict:
     return Verdict(True, f"{len(strict)} cell(s) tie with the best within two standard errors", pts)
 
 
+@records("plt_among_best")
 def check_best_cells(plt_among_best, best_cells_ms, grid: SweepGrid | None = None) -> Verdict:
     """Exercise 4: every cell (theta ms, tau ms) of the shipped sweep whose mean F1 ties with the
     best one's within two standard errors over the seeds, and the prediction ``plt_among_best``

@@ -14,6 +14,7 @@ import functools
 
 import numpy as np
 
+from lettersim.course.predictions import records
 from lettersim.course.shipped import demos
 from lettersim.course.verdict import (
     Verdict,
@@ -164,6 +165,7 @@ def ensemble_beside(fn, case: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarr
 # -- exercise 2: the chunk's error over its horizon ----------------------------------------------
 
 
+@records("prediction")
 def check_horizon(prediction, theta_rmse_first, theta_rmse_last) -> Verdict:
     """Exercise 2: the shipped ACT's theta error at the chunk's first step (20 ms ahead) and its last
     (k steps ahead) over the held-out trials [rad], and the prediction whether the last is
@@ -204,6 +206,7 @@ def check_horizon(prediction, theta_rmse_first, theta_rmse_last) -> Verdict:
 # -- exercise 3: the ensembling weight -----------------------------------------------------------
 
 
+@records("prediction")
 def check_ensemble_weight(prediction, theta_rmse_old) -> Verdict:
     """Exercise 3: the executed theta error over the held-out trials with m = ``M_OLD`` [rad], and the
     prediction whether it is "larger", "same" or "smaller" than with ACT's m = ``M_BASE``, a point each."""

@@ -38,6 +38,7 @@ from pathlib import Path
 import nbformat
 
 from lettersim._io import atomic_write, atomic_write_text, refuse_shipped
+from lettersim.course.predictions import first_prediction
 from lettersim.course.recheck import check_call, student_functions
 
 __all__ = [
@@ -287,7 +288,9 @@ def grade_notebook(
     Returns {"notebook", "notebook_id", "exercises", "passed", "points", "max_points",
     "seconds", "error", "records", "flagged", "cell_errors"}: a record per exercise (id, points,
     max_points, passed, verdict: the check's message, error: the student's exception that
-    stopped the check, or None), the cells ``_graded_copy`` flagged, and every exception the
+    stopped the check, or None, prediction: what the record of the student's first prediction
+    says, ``predictions.FIRST``, ``CHANGED`` or ``NO_RECORD``, None where the check judged no
+    prediction apart), the cells ``_graded_copy`` flagged, and every exception the
     submission's own cells (not the checks) raised: {"cell" (its index), "type", "message"}.
     """
     if not timeout_s > 0:
@@ -303,6 +306,7 @@ def grade_notebook(
         what = "no notebook id (metadata.lettersim.id)" if nid is None else f"the notebook id {nid!r}"
         raise NotGradable(path, f"{what}, not one of the course's ({known}): start again from the student version")
     solution = read_notebook(sources[nid])
+    firsts = _first_predictions(nb)
     nb, flagged, origin = _graded_copy(nb, solution)
     widgets = {i: c.source for i, c in enumerate(nb.cells) if _is_widget_cell(c)}
     for i in widgets:
@@ -310,7 +314,7 @@ def grade_notebook(
     t0 = time.perf_counter()
     error = None
     with tempfile.TemporaryDirectory(prefix="lettersim-grade-") as tmp:
-        calls = _capture_answers(nb, Path(tmp))
+        calls = _capture_answers(nb, Path(tmp), firsts)
         executor = _timed_execute_class()(timeout=int(timeout_s))
         try:
             executor.preprocess(nb, {"metadata": {"path": str(path.parent.resolve())}})
@@ -321,7 +325,8 @@ def grade_notebook(
             error = f"the notebook ran out of its {timeout_s:g} s: {len(executor.skipped)} code cells after it not run"
         for i, text in widgets.items():
             nb.cells[i].source = text
-        failed = _verdicts_outside(nb, calls, origin, solution, path.parent.resolve(), Path(tmp), timeout_s)
+        cwd = path.parent.resolve()
+        failed, predictions = _verdicts_outside(nb, calls, origin, solution, cwd, Path(tmp), timeout_s)
         error = error or failed
     seconds = time.perf_counter() - t0
     if save_executed is not None:
@@ -330,6 +335,7 @@ def grade_notebook(
     records = score(nb)
     for record, ex in zip(records, exercises(nb), strict=True):
         record["error"] = _cause(cell_errors, ex["cell"], exercises(nb))
+        record["prediction"] = predictions.get(ex["id"])
         if record["error"] is not None and not record["passed"]:
             record["verdict"] = f"the check could not run: {record['error']}" + (
                 f" [{record['verdict']}]" if record["verdict"] else ""
@@ -358,9 +364,22 @@ def _checks_module(solution) -> str:
     raise ValueError("the solution notebook imports no lettersim.course module as checks")
 
 
-def _capture_answers(nb, tmp: Path) -> dict[int, dict]:
+def _first_predictions(nb) -> dict[str, str]:
+    """{grade_id: the hash of the first prediction} that the submission's check cells show
+    (``lettersim.course.predictions``), read before its check cells are replaced."""
+    out: dict[str, str] = {}
+    for cell in nb.cells:
+        gid = _nbgrader(cell).get("grade_id")
+        found = first_prediction(cell) if _nbgrader(cell).get("grade") else None
+        if found is not None and found[0] == gid:
+            out.setdefault(gid, found[1])
+    return out
+
+
+def _capture_answers(nb, tmp: Path, firsts: dict[str, str]) -> dict[int, dict]:
     """Replace each check cell of ``nb`` by one that writes the check's arguments to a file in
-    ``tmp`` (in the student's kernel) and computes nothing: {cell index: the call, its file, its source}."""
+    ``tmp`` (in the student's kernel) and computes nothing: {cell index: the call, its file, its
+    source, the first prediction's hash from ``firsts`` or None}."""
     calls = {}
     for ex in exercises(nb):
         cell = nb.cells[ex["cell"]]
@@ -375,16 +394,17 @@ def _capture_answers(nb, tmp: Path) -> dict[int, dict]:
             f"_lettersim_answers.write_answers({str(answers)!r}, [{', '.join(args)}], {{{keywords}}})"
         )
         calls[ex["cell"]] = {"grade_id": ex["id"], "check": name, "names": args, "answers": answers}
-        calls[ex["cell"]]["max_points"] = ex["max_points"]
+        calls[ex["cell"]] |= {"max_points": ex["max_points"], "first_prediction": firsts.get(ex["id"])}
     return calls
 
 
-def _verdicts_outside(nb, calls, origin, solution, cwd: Path, tmp: Path, timeout_s: float) -> str | None:
+def _verdicts_outside(nb, calls, origin, solution, cwd: Path, tmp: Path, timeout_s: float):
     """Put back each check cell's source and, for each whose answers the kernel wrote, the verdict
     computed by ``lettersim.course.recheck`` in a fresh process as the cell's output (the message
-    printed, the points as its result). Returns the error that stopped the checks, or None."""
+    printed, the points as its result). Returns (the error that stopped the checks or None,
+    {grade_id: what the first prediction's record says} for the checks that judged one)."""
     if not calls:
-        return None
+        return None, {}
     checks_module = _checks_module(solution)
     checks = {e["id"]: solution.cells[e["cell"]].source for e in exercises(solution)}
     todo = []
@@ -400,7 +420,7 @@ def _verdicts_outside(nb, calls, origin, solution, cwd: Path, tmp: Path, timeout
             source, refused = student_functions(above)
             todo.append({**call, "answers": str(call["answers"]), "source": source, "refused": refused, "cell": i})
     if not todo:
-        return None
+        return None, {}
     request = tmp / "request.json"
     items = [{k: v for k, v in t.items() if k != "cell"} for t in todo]
     atomic_write_text(request, json.dumps({"module": checks_module, "checks": items}))
@@ -417,6 +437,7 @@ def _verdicts_outside(nb, calls, origin, solution, cwd: Path, tmp: Path, timeout
         why = None if verdicts is not None else (done.stderr.strip().splitlines() or ["no output"])[-1]
     except subprocess.TimeoutExpired:
         verdicts, why = None, f"the checks ran out of their {timeout_s:g} s"
+    predictions = {v["grade_id"]: v["prediction"] for v in verdicts or [] if v.get("prediction") is not None}
     for t, v in zip(todo, verdicts or [None] * len(todo), strict=True):
         if v is None:
             v = {"message": f"the check could not run: {why}", "points": 0.0}
@@ -426,7 +447,7 @@ def _verdicts_outside(nb, calls, origin, solution, cwd: Path, tmp: Path, timeout
                 "execute_result", data={"text/plain": repr(float(v["points"]))}, execution_count=None
             ),
         ]
-    return None if verdicts is not None else f"the checks could not run: {why}"
+    return (None if verdicts is not None else f"the checks could not run: {why}"), predictions
 
 
 def _cause(cell_errors: list[dict], at: int, checks: list[dict]) -> str | None:

@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 from lettersim.course.answers import read_answers
+from lettersim.course.predictions import graded
 from lettersim.course.verdict import Verdict
 
 __all__ = ["check_call", "recheck", "student_functions", "vet"]
@@ -166,14 +167,17 @@ def recheck(request: dict) -> list[dict]:
             ns = _namespace(item["source"])
             functions = {n: ns[n] for n in item["names"] if callable(ns.get(n)) and n not in item["refused"]}
             args, kwargs = read_answers(item["answers"], item["names"], functions)
-            verdict = _refused_verdict(item["refused"], item["names"], max_points) or check(*args, **kwargs)
+            verdict, prediction = _refused_verdict(item["refused"], item["names"], max_points), None
+            if verdict is None:
+                verdict, prediction = graded(check, args, kwargs, item.get("first_prediction"))
             message, points, passed = str(verdict), float(verdict.points), bool(verdict.passed)
         except Exception as err:  # the check could not read the student's answers: a verdict, 0 points
             message, points, passed = f"not quite: the check could not run on your answers: {err}", 0.0, False
+            prediction = None
         points = min(max(points, 0.0), max_points)
         out.append(
             {"grade_id": item["grade_id"], "message": message, "points": points, "max_points": max_points,
-             "passed": passed and points == max_points}
+             "passed": passed and points == max_points, "prediction": prediction}
         )  # fmt: skip
     return out
 

@@ -6,6 +6,8 @@ A check returns a ``Verdict``; the notebook's check cell prints it and ends with
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
 import types
 from dataclasses import dataclass
@@ -22,6 +24,7 @@ __all__ = [
     "finite_number",
     "not_done",
     "predicted_and_measured",
+    "prediction_changed",
     "prediction_verdict",
     "standard_error",
 ]
@@ -38,6 +41,7 @@ class Verdict:
     max_points: float = 1.0
     done: bool = True  # False: the answer is still None or the stub untouched
     earned: float = 0.0  # when not passed: the points of the parts that are right (``predicted_and_measured``)
+    prediction_points: float = 0.0  # > 0: the verdict judged a prediction worth this much (``predicted_and_measured``)
 
     @property
     def points(self) -> float:
@@ -63,6 +67,21 @@ def prediction_verdict(prediction, choices, what: str, max_points: float) -> Ver
     return None
 
 
+# the first recorded prediction's hash while a check runs on a prediction that differs from it
+_CHANGED: contextvars.ContextVar[str | None] = contextvars.ContextVar("changed_prediction", default=None)
+
+
+@contextlib.contextmanager
+def prediction_changed(first: str | None):
+    """While in this block, ``predicted_and_measured`` gives the prediction no points and says that
+    it differs from the first one checked (``first``: that one's hash); None: judged as it is."""
+    token = _CHANGED.set(first)
+    try:
+        yield
+    finally:
+        _CHANGED.reset(token)
+
+
 def predicted_and_measured(
     measured: Verdict,
     predicted_right: bool,
@@ -79,7 +98,8 @@ def predicted_and_measured(
     ``predicted_right``: whether the prediction is what the check finds; ``outcome``: that finding
     in words, said only when the prediction is right (a wrong one cannot be corrected from the
     verdict); ``hint``: said when it is wrong; ``detail``: the check's own figures, said only when
-    both parts are right.
+    both parts are right. Inside ``prediction_changed(first)`` the prediction earns nothing and the
+    verdict says neither whether it is right nor the outcome.
     """
     guess = measured.max_points / 2 if prediction_points is None else float(prediction_points)
     if not 0 < guess < measured.max_points:
@@ -90,16 +110,23 @@ def predicted_and_measured(
         return f"{n:g} point" + ("" if n == 1 else "s")
 
     what = measured.message.removeprefix("correct: ").removeprefix("not quite: ")
-    if measured.passed and predicted_right:
-        return Verdict(True, f"correct: {what}; {outcome}" + (f" ({detail})" if detail else ""), measured.max_points)
+    first = _CHANGED.get()
+    if measured.passed and predicted_right and first is None:
+        said = f"correct: {what}; {outcome}" + (f" ({detail})" if detail else "")
+        return Verdict(True, said, measured.max_points, prediction_points=guess)
     said = [f"your measurement is right ({points(run)})" if measured.passed else what]
-    if predicted_right:
+    if first is not None:
+        predicted_right = False
+        said.append(
+            f"your prediction changed after its first check (recorded as {first[:12]}): it earns 0 of {points(guess)}"
+        )
+    elif predicted_right:
         said.append(f"your prediction is right ({points(guess)}): {outcome}")
     else:
         said.append(f"your prediction is not what the check finds (0 of {points(guess)}). Hint: {hint}")
     earned = run * measured.passed + guess * predicted_right
     message = f"not quite ({earned:g} of {measured.max_points:g} points): " + "; ".join(said)
-    return Verdict(False, message, measured.max_points, earned=earned)
+    return Verdict(False, message, measured.max_points, earned=earned, prediction_points=guess)
 
 
 def borrowed(fn, references) -> str | None:
