@@ -12,7 +12,7 @@ from lettersim import sysid
 from lettersim.course import NOT_DONE, exercises
 from lettersim.course import nb01_sysid as checks
 
-NB01, graded_student, TestBasics = course_tests("01_system_identification.ipynb", checks, 5, 3, 7.0)
+NB01, graded_student, TestBasics = course_tests("01_system_identification.ipynb", checks, 6, 3, 7.0)
 
 
 # -- the checks, each with its right answer and wrong ones ------------------------------------
@@ -114,34 +114,59 @@ def _md_measured(demo) -> dict:
     return {p: checks.compare_within_spread(md, ls_) for p, (ls_, md) in checks.md_mid_figures(demo).items()}
 
 
+def _errors(demo) -> dict:
+    """What the student reads from their run: each method's mean |relative error| per parameter."""
+    return {m: {p: float(np.abs(demo.rel_errors(m)[p]).mean()) for p in ("D", "J")} for m in ("ls", "md")}
+
+
 def test_md_mid_noise_check(md_mid):
-    right = _md_measured(md_mid)
+    right, errors = _md_measured(md_mid), _errors(md_mid)
     assert right == {"D": "smaller", "J": "same"}  # J comes from the same pre-processing in both
-    v = checks.check_md_mid_noise(right, md_mid)
+    v = checks.check_md_mid_noise(right, md_mid, errors)
     assert v.passed and v.points == 2.0 and v.message.startswith("correct")
     for key in right:
         wrong = dict(right, **{key: next(c for c in checks.CHOICES if c != right[key])})
-        v = checks.check_md_mid_noise(wrong, md_mid)
+        v = checks.check_md_mid_noise(wrong, md_mid, errors)
         assert not v.passed and v.points == 1.0 and "Hint:" in v.message and "your measurement is right" in v.message
         assert "MD smaller" not in v.message and "MD same" not in v.message and "%" not in v.message
-    assert checks.check_md_mid_noise({"D": "smaller", "J": None}, md_mid).message.startswith(NOT_DONE)
-    assert checks.check_md_mid_noise(right, None).message.startswith(NOT_DONE)
+    assert checks.check_md_mid_noise({"D": "smaller", "J": None}, md_mid, errors).message.startswith(NOT_DONE)
+    assert checks.check_md_mid_noise(right, None, errors).message.startswith(NOT_DONE)
+    assert checks.check_md_mid_noise(right, md_mid, None).message.startswith(NOT_DONE)
     loud = sysid.md_demo(sysid.MDDemoConfig(n_worlds=1, duration_s=13.0), seed=0)  # 20x: not the asked noise
-    assert checks.check_md_mid_noise(right, loud).message.startswith(NOT_DONE)
-    assert "must be one of" in checks.check_md_mid_noise(dict(right, D="less"), md_mid).message
+    assert checks.check_md_mid_noise(right, loud, errors).message.startswith(NOT_DONE)
+    assert "must be one of" in checks.check_md_mid_noise(dict(right, D="less"), md_mid, errors).message
+
+
+def test_md_mid_noise_measurement_is_the_students_reading_of_the_run(md_mid):
+    """The right configuration alone does not earn the measurement's point: the errors read must
+    be the check's own run's, with a hint for percent, swapped methods and the 20x run's errors."""
+    right, errors = _md_measured(md_mid), _errors(md_mid)
+    loud = _errors(sysid.md_demo(sysid.MDDemoConfig(n_worlds=2), seed=0))
+    for given, hint in (
+        ({m: {p: 100 * v for p, v in d.items()} for m, d in errors.items()}, "as a fraction, not percent"),
+        ({"ls": errors["md"], "md": errors["ls"]}, "ls and md are swapped"),
+        (loud, "those are the errors at 20x the noise"),
+        ({"ls": {"D": 0.5, "J": 0.5}, "md": {"D": 0.5, "J": 0.5}}, "the mean over the arm-runs"),
+        ({"ls": {"D": 0.5}}, "must be {"),
+    ):
+        v = checks.check_md_mid_noise(right, md_mid, given)
+        assert v.points == 1.0 and hint in v.message and "your prediction is right" in v.message, (hint, v.message)
+    near = {m: {p: v * 1.005 for p, v in d.items()} for m, d in errors.items()}  # within 1 % of the run
+    assert checks.check_md_mid_noise(right, md_mid, near).passed
 
 
 def test_md_mid_noise_is_graded_on_the_checks_own_run(md_mid):
     """A demo whose errors were made up is not read: the check runs the configuration again."""
     forged = dataclasses.replace(md_mid, ls=[f.joined for f in md_mid.md])  # "LS" is MD: every figure ties
     assert _md_measured(forged) == {"D": "same", "J": "same"} != _md_measured(md_mid)
-    assert checks.check_md_mid_noise(_md_measured(forged), forged).points == 1.0  # the run's point only
+    v = checks.check_md_mid_noise(_md_measured(forged), forged, _errors(forged))
+    assert v.points == 0.0  # neither the forged reading nor the prediction it suggests is the check's run
     short = sysid.md_demo(
         sysid.MDDemoConfig(n_worlds=2, noise_std_rad=checks.MID_NOISE_RAD, duration_s=13.0), seed=0
     )  # another setting than the notebook's: the run's point is lost, the prediction still judged
-    v = checks.check_md_mid_noise(_md_measured(md_mid), short)
+    v = checks.check_md_mid_noise(_md_measured(md_mid), short, _errors(short))
     assert v.points == 1.0 and "change nothing else" in v.message and "your prediction is right" in v.message
-    assert checks.check_md_mid_noise(_md_measured(md_mid), forged).passed
+    assert checks.check_md_mid_noise(_md_measured(md_mid), forged, _errors(md_mid)).passed
 
 
 # -- no answer shows before its exercise ---------------------------------------------------------

@@ -17,6 +17,7 @@ from lettersim.course.verdict import (
     Verdict,
     borrowed,
     compare_within_spread,
+    finite_number,
     not_done,
     predicted_and_measured,
     standard_error,
@@ -51,6 +52,7 @@ DEFAULT_NOISE_RAD = EncoderConfig().noise_std_rad
 NOISY_RAD = 20 * DEFAULT_NOISE_RAD  # exercise 1: 20x the encoder noise (as the MD demo)
 MID_NOISE_RAD = 5 * DEFAULT_NOISE_RAD  # exercise 3: a noise the notebook does not show
 J_TOLERANCE = 0.02  # exercise 1: |J1 / true - 1|
+ERROR_TOL = 0.01  # exercise 3: the student's errors against the check's own run of the same configuration, relative
 GRAVITY = (0.135, 0.11, 0.11)  # J1's regression does not use it (motor 1 carries no gravity)
 
 
@@ -252,12 +254,49 @@ def md_mid_figures(demo) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return {p: (np.abs(ls_e[p]), np.abs(md_e[p])) for p in ("D", "J")}
 
 
+def _mean_abs_errors(demo) -> dict[str, dict[str, float]]:
+    """{"ls"|"md": {"D"|"J": mean |relative error| over the arm-runs}} of an ``md_demo`` result."""
+    return {m: {p: float(np.mean(np.abs(demo.rel_errors(m)[p]))) for p in ("D", "J")} for m in ("ls", "md")}
+
+
+def _errors_given(errors) -> dict[str, dict[str, float]] | None:
+    try:
+        got = {m: {p: finite_number(errors[m][p]) for p in ("D", "J")} for m in ("ls", "md")}
+    except (TypeError, KeyError, IndexError):
+        return None
+    return got if all(v is not None for d in got.values() for v in d.values()) else None
+
+
+def _errors_measured(errors, cfg: MDDemoConfig, pts: float) -> Verdict:
+    """The measurement of exercise 3: the student's mean |errors| against the check's own run with ``cfg``."""
+    got = _errors_given(errors)
+    if got is None:
+        return Verdict(False, 'not quite: errors_mid must be {"ls": {"D": ..., "J": ...}, "md": {...}} of numbers', pts)
+    ref = _mean_abs_errors(_own_md_demo(cfg))
+
+    def close(a, b) -> bool:
+        return all(abs(a[m][p] - b[m][p]) <= ERROR_TOL * abs(b[m][p]) for m in ("ls", "md") for p in ("D", "J"))
+
+    if close(got, ref):
+        return Verdict(True, f"your errors at {cfg.noise_std_rad:g} rad noise, {cfg.n_worlds} worlds", pts)
+    hint = "per method, the mean over the arm-runs of |demo_mid.rel_errors(method)[p]|, as a fraction"
+    if close({m: {p: v / 100 for p, v in d.items()} for m, d in got.items()}, ref):
+        hint = "give each error as a fraction, not percent"
+    elif close({"ls": got["md"], "md": got["ls"]}, ref):
+        hint = "ls and md are swapped"
+    elif close(got, _mean_abs_errors(_own_md_demo(MDDemoConfig(n_worlds=cfg.n_worlds)))):
+        hint = "those are the errors at 20x the noise; read your run at 5x"
+    return Verdict(False, f"not quite: your errors_mid differ from your run's. Hint: {hint}", pts)
+
+
 @records("prediction")
-def check_md_mid_noise(prediction, demo, noise_std_rad: float = MID_NOISE_RAD) -> Verdict:
+def check_md_mid_noise(prediction, demo, errors_mid, noise_std_rad: float = MID_NOISE_RAD) -> Verdict:
     """Exercise 3: at ``noise_std_rad`` is MD's error of D and of J1 larger, the same (within two
     standard errors over the arm-runs) or smaller than single-decimation least squares'? The
-    prediction and the run (``demo``'s configuration: the notebook's at ``noise_std_rad``) earn half
-    the points each; the check runs the demo itself and reads only ``demo.config``."""
+    prediction and the measurement earn half the points each. The measurement: ``demo``'s
+    configuration (the notebook's at ``noise_std_rad``; the check reads only ``demo.config`` and runs
+    the demo itself) and ``errors_mid``, the student's reading of their run: {"ls" | "md": {"D" | "J":
+    mean |relative error| over the arm-runs}}, within ``ERROR_TOL`` of the check's own run."""
     pts = POINTS["md_mid_noise"]
     if not isinstance(prediction, dict) or any(prediction.get(k) is None for k in ("D", "J")):
         return not_done(f'predict {{"D": ..., "J": ...}}, each one of {list(CHOICES)}', pts)
@@ -267,12 +306,14 @@ def check_md_mid_noise(prediction, demo, noise_std_rad: float = MID_NOISE_RAD) -
     used = getattr(getattr(demo, "config", None), "noise_std_rad", None)
     if used is None or abs(used - noise_std_rad) > 1e-12:
         return not_done(f"run md_demo with noise_std_rad={noise_std_rad:g} (yours has {used})", pts)
+    if errors_mid is None:
+        return not_done("read your run's errors into errors_mid", pts)
     cfg = demo.config
     notebooks = MDDemoConfig(n_worlds=cfg.n_worlds if cfg.n_worlds in (2, 4) else 4, noise_std_rad=noise_std_rad)
     if cfg != notebooks:
         run = Verdict(False, "not quite: give the 20x demo's configuration 5x the noise and change nothing else", pts)
     else:
-        run = Verdict(True, f"your run at {noise_std_rad:g} rad noise, {cfg.n_worlds} worlds", pts)
+        run = _errors_measured(errors_mid, notebooks, pts)
     figs = md_mid_figures(_own_md_demo(notebooks))
     lines, right = [], True
     for p, (ls_abs, md_abs) in figs.items():
