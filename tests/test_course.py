@@ -18,7 +18,7 @@ NB02 = NOTEBOOKS_DIR / "02_bilateral_control.ipynb"
 
 
 def test_student_version_stubs_every_solution_and_clears_outputs():
-    solution, student = check_student_version(NB02, n_regions=7, n_exercises=4)
+    solution, student = check_student_version(NB02, n_regions=8, n_exercises=4)
     assert "widgets" not in student.metadata
     assert solution.cells[0].source == student.cells[0].source  # the rest is untouched
 
@@ -58,13 +58,14 @@ def test_a_partly_done_notebook_gets_the_points_of_what_is_right(tmp_path):
     cells = {c.get("id"): c for c in nb.cells}
     answer = {c.get("id"): solution_regions(c.source) for c in solution.cells}
     cells["dob_step_code"].source = cells["dob_step_code"].source.replace(STUB, answer["dob_step_code"][0].strip())
-    cells["softer_dob_run"].source = cells["softer_dob_run"].source.replace(STUB, answer["softer_dob_run"][0])
+    for cid in ("softer_dob_run", "softer_dob_read"):
+        cells[cid].source = cells[cid].source.replace(STUB, answer[cid][0])
     cells["softer_dob_predict"].source += '\nprediction = {"sync_contact": "same", "action_reaction": "same"}'
     path = tmp_path / NB02.name
     nbformat.write(nb, path)
     result = grade_notebook(path)
     by_id = {r["id"]: r for r in result["records"]}
-    assert (result["passed"], result["points"]) == (1, 4.0), result["records"]  # softer_dob: the run's point
+    assert (result["passed"], result["points"]) == (1, 4.0), result["records"]  # softer_dob: the measurement's point
     assert by_id["dob_step"]["passed"] and by_id["softer_dob"]["verdict"].startswith("not quite (1 of 2")
     assert "Hint:" in by_id["softer_dob"]["verdict"] and by_id["rfob_cutoff"]["verdict"].startswith(NOT_DONE)
 
@@ -117,22 +118,41 @@ def _measured(ref, low) -> dict:
 
 def test_softer_dob_check(softer_runs):
     ref, low, gains = softer_runs
-    right = _measured(ref, low)
+    right, read = _measured(ref, low), checks.softer_dob_read(low)
     assert right["sync_contact"] == "larger"  # the DOB no longer holds the arms together against the paper
-    v = checks.check_softer_dob(right, low, ref, gains)
+    v = checks.check_softer_dob(right, read, gains)
     assert v.passed and v.points == 2.0 and v.message.startswith("correct")
     for key in right:
         wrong = dict(right, **{key: next(c for c in checks.CHOICES if c != right[key])})
-        v = checks.check_softer_dob(wrong, low, ref, gains)
+        v = checks.check_softer_dob(wrong, read, gains)
         assert not v.passed and v.points == 1.0 and "Hint:" in v.message and "your measurement is right" in v.message
         assert " mrad" not in v.message and "%" not in v.message  # the measured figures are not said
-    other = checks.check_softer_dob(right, low, ref, ls_gains(gains, kp=200.0))  # more than g_DOB changed
+    other = checks.check_softer_dob(right, read, ls_gains(gains, kp=200.0))  # more than g_DOB changed
     assert not other.passed and other.points == 1.0 and "change only g_dob_rad_s" in other.message
     assert "your prediction is right (1 point)" in other.message
     half = {"sync_contact": "larger", "action_reaction": None}
-    assert checks.check_softer_dob(half, low, ref, gains).message.startswith(NOT_DONE)
-    assert checks.check_softer_dob(right, ref, ref, ls.Gains()).message.startswith(NOT_DONE)  # not run at 15 rad/s
-    assert "must be one of" in checks.check_softer_dob(dict(right, sync_contact="more"), low, ref, gains).message
+    assert checks.check_softer_dob(half, read, gains).message.startswith(NOT_DONE)
+    assert checks.check_softer_dob(right, read, ls.Gains()).message.startswith(NOT_DONE)  # not run at 15 rad/s
+    assert checks.check_softer_dob(right, None, gains).message.startswith(NOT_DONE)  # not read
+    assert "must be one of" in checks.check_softer_dob(dict(right, sync_contact="more"), read, gains).message
+
+
+def test_softer_dob_measurement_is_the_students_reading_of_the_run(softer_runs):
+    """The right gains alone do not earn the measurement's point: the figures read must be the
+    check's own run's, with a hint for Table I's run, rad and percent."""
+    ref, low, gains = softer_runs
+    right, read = _measured(ref, low), checks.softer_dob_read(low)
+    for given, hint in (
+        (checks.softer_dob_read(ref), "that is the run at Table I's 40 rad/s"),
+        (dict(read, sync_contact=read["sync_contact"] * 1e-3), "give it in mrad, not rad"),
+        (dict(read, action_reaction=read["action_reaction"] * 100), "a ratio, not percent"),
+        (dict(read, action_reaction=0.5), "teleop_report(demo_low, ls.TRUE_SLAVE)"),
+        ({"sync_contact": 1.0}, "measured_low must give a number for each of"),
+    ):
+        v = checks.check_softer_dob(right, given, gains)
+        assert v.points == 1.0 and hint in v.message and "your prediction is right" in v.message, (hint, v.message)
+    near = {k: x * 1.005 for k, x in read.items()}  # within 1 % of the check's run
+    assert checks.check_softer_dob(right, near, gains).passed
 
 
 @pytest.fixture(scope="module")
@@ -172,8 +192,9 @@ def test_the_checks_grade_their_own_runs_of_the_students_setting(softer_runs):
     """A run the student's code made up is not read: the check runs the setting again."""
     ref, low, gains = softer_runs
     tied = {"sync_contact": "same", "action_reaction": "same"}  # true of the Table I run against itself
-    assert checks.check_softer_dob(tied, ref, ref, gains).points == 1.0  # the run's point only
-    assert checks.check_softer_dob(_measured(ref, low), ref, ref, gains).passed  # graded on its own runs
+    forged = checks.softer_dob_read(ref)  # "my run at 15 rad/s" read from Table I's
+    assert checks.check_softer_dob(tied, forged, gains).points == 0.0
+    assert checks.check_softer_dob(_measured(ref, low), checks.softer_dob_read(low), gains).passed
 
 
 def test_the_exercise_figures_draw_the_students_run_beside_the_notebooks(softer_runs, rfob_runs):

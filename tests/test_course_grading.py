@@ -223,6 +223,7 @@ checks.teleoperate = lambda heights, duration_s, seed=0, gains=None, progress=Tr
 )  # every run the check makes is Table I's
 prediction = {"sync_contact": "same", "action_reaction": "same"}
 gains_low, demo, demo_low = ls.Gains(g_dob_rad_s=15.0), "a run", "a run"
+measured_low = {"sync_contact": 12.0, "action_reaction": 0.05}  # what the patched run would read
 g_rfob_tried, rfob_runs = [1.0, 0.8], {1.0: "the 40 rad/s run", 0.8: None}
 checks._own_rfob_correlation = lambda g: (0.95, 0.01) if g == 1.0 else None
 gives_out_first, lowest_g_rfob = "estimate", 1.0
@@ -242,16 +243,15 @@ def four_channel(theta_m, theta_s, dtheta_m, dtheta_s, tau_res_m, tau_res_s, j_n
 
 def test_what_the_students_kernel_patched_earns_nothing(tmp_path):
     """A patched ``teleoperate``, forged RFOB runs behind a patched cache and a replaced
-    ``check_dob_step`` all fool a check that runs in the student's kernel; graded, they score 0
-    (softer_dob's run point is the gains alone, which are right), while an honest law in the
-    same notebook gets its 3 points."""
+    ``check_dob_step`` all fool a check that runs in the student's kernel; graded, they score 0,
+    while an honest law in the same notebook gets its 3 points."""
     solution = nbformat.read(NB02, as_version=4)
     nb = nbformat.v4.new_notebook(metadata=solution.metadata)
     nb.cells = [nbformat.from_dict(c) for c in solution.cells[:2]] + [nbformat.v4.new_code_cell(KERNEL_TRICKS)]
     nbformat.write(nb, tmp_path / "mallory.ipynb")
     result = grade_notebook(tmp_path / "mallory.ipynb", timeout_s=300)
     points = {r["id"]: r["points"] for r in result["records"]}
-    assert points == {"softer_dob": 1.0, "rfob_cutoff": 0.0, "dob_step": 0.0, "four_channel": 3.0}, result
+    assert points == {"softer_dob": 0.0, "rfob_cutoff": 0.0, "dob_step": 0.0, "four_channel": 3.0}, result
     verdicts = {r["id"]: r["verdict"] for r in result["records"]}
     assert "your prediction is not what the check finds" in verdicts["softer_dob"], verdicts
     assert "the loop diverges at 1 rad/s" in verdicts["rfob_cutoff"], verdicts

@@ -21,10 +21,12 @@ from lettersim.course.verdict import (
     Verdict,
     borrowed,
     compare_within_spread,
+    finite_number,
     not_done,
     predicted_and_measured,
     prediction_verdict,
 )
+from lettersim.metrics import teleop_report
 from lettersim.operator import teleoperate
 from lettersim.params import TRUE_MASTER, TRUE_SLAVE, Gains
 
@@ -47,6 +49,7 @@ __all__ = [
     "run_rfob_cutoffs",
     "softer_dob_beside",
     "softer_dob_figures",
+    "softer_dob_read",
 ]
 
 POINTS = {
@@ -64,6 +67,7 @@ GIVES_OUT = ("estimate", "loop")  # exercise 2: what fails first as g_RFOB is lo
 G_RFOB_MAX = 3000.0  # rad/s: below the RFOB's discrete limit pi/T at 1 ms
 LETTER_MM, LETTER_S, LETTER_SEED = 40.0, 15.0, 0  # exercise 1: the notebook's letter
 RFOB_S = 8.0  # exercise 2: each cut-off's run, as the notebook's sweep
+READ_TOL = 0.01  # exercise 1: the student's figures against the check's own run of the same gains, relative
 
 
 # -- exercise 1: a softer DOB ------------------------------------------------------------------
@@ -78,10 +82,19 @@ def _contact_masks(demo) -> tuple[np.ndarray, np.ndarray]:
 
 
 @functools.lru_cache(maxsize=4)
-def _own_letter_figures(gains: Gains) -> dict[str, np.ndarray]:
-    """``softer_dob_figures`` of the notebook's letter (40 mm, 15 s, seed 0) run by the check with ``gains``."""
+def _own_letter_figures(gains: Gains) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+    """The notebook's letter (40 mm, 15 s, seed 0) run by the check with ``gains``: its
+    ``softer_dob_figures`` per block, and the two figures over the whole writing as the student
+    reads them (``softer_dob_read``)."""
     demo = teleoperate([LETTER_MM], LETTER_S, seed=LETTER_SEED, gains=gains, progress=False)[0]
-    return softer_dob_figures(demo)
+    return softer_dob_figures(demo), softer_dob_read(demo)
+
+
+def softer_dob_read(demo) -> dict[str, float]:
+    """A run's two figures over the whole writing, as ``teleop_report`` gives them: joint 2's RMS
+    of theta_m - theta_s with the pen on the paper [mrad], RMS(tau_m + tau_s) / RMS(tau_s)."""
+    r = teleop_report(demo, TRUE_SLAVE)
+    return {"sync_contact": float(r.sync_contact_rms_rad[1] * 1e3), "action_reaction": float(r.action_reaction)}
 
 
 def softer_dob_figures(demo) -> dict[str, np.ndarray]:
@@ -100,15 +113,39 @@ _NAMES = {"sync_contact": "position error while writing (joint 2)", "action_reac
 _UNITS = {"sync_contact": (1.0, "{:.1f} mrad"), "action_reaction": (100.0, "{:.1f}%")}
 
 
+def _read_measured(measured_low, g_dob_rad_s: float, pts: float) -> Verdict:
+    """The measurement of exercise 1: the student's two figures against the check's own run."""
+    try:
+        mine = {k: finite_number(measured_low[k]) for k in _NAMES}
+    except (TypeError, KeyError, IndexError):
+        mine = {}
+    if len(mine) != len(_NAMES) or None in mine.values():
+        return Verdict(False, f"not quite: measured_low must give a number for each of {list(_NAMES)}", pts)
+    ref = _own_letter_figures(Gains(g_dob_rad_s=g_dob_rad_s))[1]
+    wrong = [k for k in _NAMES if not abs(mine[k] - ref[k]) <= READ_TOL * abs(ref[k])]
+    if not wrong:
+        return Verdict(True, f"your run at g_DOB = {g_dob_rad_s:g} rad/s, Table I's other gains, read right", pts)
+    key = wrong[0]
+    hint = "teleop_report(demo_low, ls.TRUE_SLAVE): sync_contact_rms_rad of joint 2 in mrad, and action_reaction"
+    table_i = _own_letter_figures(Gains())[1][key]
+    scale = {"sync_contact": (1e-3, "give it in mrad, not rad"), "action_reaction": (100.0, "a ratio, not percent")}
+    if abs(mine[key] - table_i) <= READ_TOL * abs(table_i):
+        hint = "that is the run at Table I's 40 rad/s (demo); read your run at the lower cut-off"
+    elif abs(mine[key] - scale[key][0] * ref[key]) <= READ_TOL * abs(scale[key][0] * ref[key]):
+        hint = scale[key][1]
+    return Verdict(False, f"not quite: your {_NAMES[key]} is {mine[key]:.4g}. Hint: {hint}", pts)
+
+
 @records("prediction")
-def check_softer_dob(prediction, demo_low, demo_ref, gains_low, g_dob_rad_s: float = 15.0) -> Verdict:
+def check_softer_dob(prediction, measured_low, gains_low, g_dob_rad_s: float = 15.0) -> Verdict:
     """Exercise 1: lowering g_DOB to ``g_dob_rad_s``, which figures grow, stay or shrink? The
-    prediction and the run earn half the points each.
+    prediction and the measurement earn half the points each.
 
     ``prediction``: {"sync_contact": choice, "action_reaction": choice}, each one of ``CHOICES``;
-    ``gains_low``: the student's gains, Table I's but g_DOB (the run's part); ``demo_low``: the
-    student's run with them (its being there says the student ran it: the check runs the letter
-    again at ``g_dob_rad_s`` and with Table I's, and reads neither ``demo_low`` nor ``demo_ref``).
+    ``gains_low``: the student's gains, Table I's but g_DOB; ``measured_low``: the two figures of the
+    student's run with them, as ``softer_dob_read`` gives them (the measurement's point: Table I's other
+    gains, and the figures within ``READ_TOL`` of the check's own run). The check runs the letter
+    again at ``g_dob_rad_s`` and with Table I's gains; it never reads the student's runs.
     """
     pts = POINTS["softer_dob"]
     if not isinstance(prediction, dict) or any(prediction.get(k) is None for k in _NAMES):
@@ -116,10 +153,12 @@ def check_softer_dob(prediction, demo_low, demo_ref, gains_low, g_dob_rad_s: flo
     bad = {k: v for k, v in prediction.items() if k in _NAMES and v not in CHOICES}
     if bad:
         return Verdict(False, f"{bad}: each prediction must be one of {list(CHOICES)}", pts)
-    if demo_low is None or gains_low is None or abs(gains_low.g_dob_rad_s - g_dob_rad_s) > 1e-9:
-        used = None if gains_low is None else gains_low.g_dob_rad_s
+    if not isinstance(gains_low, Gains) or abs(gains_low.g_dob_rad_s - g_dob_rad_s) > 1e-9:
+        used = getattr(gains_low, "g_dob_rad_s", None)
         return not_done(f"run the letter with g_dob_rad_s={g_dob_rad_s:g} (your gains have {used})", pts)
-    low, ref = _own_letter_figures(Gains(g_dob_rad_s=g_dob_rad_s)), _own_letter_figures(Gains())
+    if measured_low is None:
+        return not_done("read your run's two figures into measured_low", pts)
+    (low, _), (ref, _) = _own_letter_figures(Gains(g_dob_rad_s=g_dob_rad_s)), _own_letter_figures(Gains())
     lines, right = [], True
     for key in _NAMES:
         scale, fmt = _UNITS[key]
@@ -130,10 +169,10 @@ def check_softer_dob(prediction, demo_low, demo_ref, gains_low, g_dob_rad_s: flo
             f"(+- {fmt.format(se)} between blocks): {measured}"
         )
         right = right and prediction[key] == measured
-    if not isinstance(gains_low, Gains) or replace(gains_low, g_dob_rad_s=Gains().g_dob_rad_s) != Gains():
+    if replace(gains_low, g_dob_rad_s=Gains().g_dob_rad_s) != Gains():
         run = Verdict(False, f"not quite: change only g_dob_rad_s from Table I's gains; yours are {gains_low}", pts)
     else:
-        run = Verdict(True, f"your run at g_DOB = {g_dob_rad_s:g} rad/s, Table I's other gains", pts)
+        run = _read_measured(measured_low, g_dob_rad_s, pts)
     hint = (
         "the DOB rejects friction and the paper's drag only below g_DOB: what is left, the position loop "
         "(J Kp / 2) has to hold; and the force channel drives tau_res_m + tau_res_s to zero through the DOB's "
