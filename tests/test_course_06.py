@@ -47,6 +47,10 @@ def runs():
     }
 
 
+def test_the_runs_are_the_notebooks_size_under_fast():
+    assert checks.run_kwargs() == {k: v for k, v in RUN.items() if k != "progress"}
+
+
 # -- exercise 1: PLT at 78 mm -------------------------------------------------------------------
 
 
@@ -54,82 +58,95 @@ def test_unlearned_height_check(runs):
     scores = runs["78"]
     share = sum(s.letters_ok for s in scores) / sum(s.n_letters for s in scores)
     assert share == 0.0  # 8 mm above the highest trained height, no letter succeeds
-    right = checks.check_unlearned_height("fails", scores, share)
+    right = checks.check_unlearned_height("fails", share)
     assert right.passed and right.points == 2.0 and right.message.startswith("correct"), right.message
-    wrong = checks.check_unlearned_height("writes", scores, share)  # the share's point, the outcome unsaid
+    wrong = checks.check_unlearned_height("writes", share)  # the share's point, the outcome unsaid
     assert not wrong.passed and wrong.points == 1.0 and "Hint:" in wrong.message and "fails" not in wrong.message
     assert "letters succeed" not in wrong.message
-    guess_only = checks.check_unlearned_height("fails", scores, 0.5)
+    guess_only = checks.check_unlearned_height("fails", 0.5)
     assert guess_only.points == 1.0 and "your prediction is right (1 point): PLT fails at 78 mm" in guess_only.message
     f1 = float(np.mean([s.f1 for s in scores]))
-    assert "mean F1" in checks.check_unlearned_height("fails", scores, f1).message
-    assert "not quite" in checks.check_unlearned_height("fails", scores, 0.5).message
-    assert "a number" in checks.check_unlearned_height("fails", scores, "none").message
-    md = [dataclasses.replace(s, model="MD") for s in scores]
-    assert "shipped PLT" in checks.check_unlearned_height("fails", md, share).message
-    at_70 = [dataclasses.replace(s, height_mm=70.0) for s in scores]
-    assert "run only 78 mm" in checks.check_unlearned_height("fails", at_70, share).message
-    assert "TrialScores" in checks.check_unlearned_height("fails", [1, 2], share).message
-    assert "must be one of" in checks.check_unlearned_height("maybe", scores, share).message
-    for args in ((None, None, None), ("fails", None, None), ("fails", scores, None)):
+    assert "mean F1" in checks.check_unlearned_height("fails", f1).message
+    assert "a number" in checks.check_unlearned_height("fails", "none").message
+    assert "must be one of" in checks.check_unlearned_height("maybe", share).message
+    for args in ((None, None), ("fails", None)):
         v = checks.check_unlearned_height(*args)
         assert v.message.startswith(NOT_DONE) and v.points == 0.0
 
 
-def test_unlearned_height_writes_where_most_letters_succeed(runs):
-    ok = [dataclasses.replace(s, letters_ok=s.n_letters) for s in runs["78"]]
-    assert checks.check_unlearned_height("writes", ok, 1.0).passed
-    assert checks.check_unlearned_height("fails", ok, 1.0).points == 1.0
-    assert "not percent" in checks.check_unlearned_height("writes", ok, 100.0).message
+def test_unlearned_height_is_judged_on_the_checks_own_run():
+    """The share is the check's run's at the height asked: at 55 mm, where PLT writes, the right
+    share there is what the check finds, and a share of 1 read off another run is not."""
+    scores = checks._own(checks.BASE_MM)[0]
+    share = sum(s.letters_ok for s in scores) / sum(s.n_letters for s in scores)
+    assert share >= 0.5 and checks.check_unlearned_height("writes", share, height_mm=checks.BASE_MM).passed
+    assert "not percent" in checks.check_unlearned_height("writes", 100 * share, height_mm=checks.BASE_MM).message
+    assert checks.check_unlearned_height("fails", 1.0).points == 1.0  # at 78 mm: the prediction's point only
 
 
 # -- exercise 2: the model's period doubled ----------------------------------------------------------
 
 
+def _speed(run) -> float:
+    return float(np.mean([checks.pen_speed_mm_s(t) for t in run[1]]))
+
+
+def _force(run) -> float:
+    return float(np.mean([s.force_mean_n for s in run[0]]))
+
+
 def test_model_period_check(runs):
-    base, slow, timing = runs["base"], runs["slow"], runs["slow_timing"]
+    timing, speed = runs["slow_timing"], _speed(runs["slow"])
     right = {"pen_speed": "smaller", "letter": "not written"}
-    v = checks.check_model_period(right, base, slow, timing)
+    v = checks.check_model_period(right, timing, speed)
     assert v.passed and v.points == 2.0 and v.message.startswith("correct"), v.message
     for wrong in ({"pen_speed": "same", "letter": "not written"}, {"pen_speed": "smaller", "letter": "written"}):
-        v = checks.check_model_period(wrong, base, slow, timing)  # the runs' point; the figures unsaid
+        v = checks.check_model_period(wrong, timing, speed)  # the run's point; the figures unsaid
         assert not v.passed and v.points == 1.0 and "Hint:" in v.message and "mm/s" not in v.message
-    assert "your model period is 20 ms" in checks.check_model_period(right, base, slow, Timing()).message
-    swapped = checks.check_model_period(right, slow, base, timing)  # the slow run as the baseline
-    assert not swapped.passed and "tick every" in swapped.message
-    one = (slow[0][:1], slow[1][:1])
-    assert "at least 2 seeds" in checks.check_model_period(right, base, one, timing).message
-    assert "(scores, trials)" in checks.check_model_period(right, base, slow[1], timing).message
-    assert (
-        "must be one of"
-        in checks.check_model_period({"pen_speed": "up", "letter": "written"}, base, slow, timing).message
-    )
-    for pred, s in (({"pen_speed": None, "letter": None}, slow), (None, slow), (right, None)):
-        v = checks.check_model_period(pred, base, s, timing)
+    assert "your model period is 20 ms" in checks.check_model_period(right, Timing(), speed).message
+    other = checks.check_model_period(right, dataclasses.replace(timing, control_period_s=2e-3), speed)
+    assert "change only model_period_s" in other.message and other.points == 0.0
+    assert "must be a lettersim.params.Timing" in checks.check_model_period(right, 0.04, speed).message
+    up = {"pen_speed": "up", "letter": "written"}
+    assert "must be one of" in checks.check_model_period(up, timing, speed).message
+    missing = ({"pen_speed": None, "letter": None}, timing, speed), (None, timing, speed), (right, None, 1.0)
+    for pred, t, sp in missing:
+        v = checks.check_model_period(pred, t, sp)
         assert v.message.startswith(NOT_DONE) and v.points == 0.0
+    assert checks.check_model_period(right, timing, None).message.startswith(NOT_DONE)
+
+
+def test_model_period_measurement_is_the_students_reading_of_the_checks_run(runs):
+    """The right timing alone does not earn the run's point: the speed read must be the check's
+    own run's (within 1 %), not the paper's setting's; the runs the student made are not read."""
+    timing, speed, right = runs["slow_timing"], _speed(runs["slow"]), {"pen_speed": "smaller", "letter": "not written"}
+    base = checks.check_model_period(right, timing, _speed(runs["base"]))
+    assert base.points == 1.0 and "that is the run at the paper's setting" in base.message
+    off = checks.check_model_period(right, timing, speed * 1.1)
+    assert off.points == 1.0 and "the mean over your runs" in off.message and "your prediction is right" in off.message
+    assert checks.check_model_period(right, timing, speed * 1.005).passed
 
 
 # -- exercise 3: a softer DOB on the slave -------------------------------------------------------------
 
 
 def test_slave_dob_check(runs):
-    base, low, gains = runs["base"], runs["low"], runs["low_gains"]
+    gains, force = runs["low_gains"], _force(runs["low"])
     right = {"pen_force": "smaller", "letter": "not written"}
-    v = checks.check_slave_dob(right, base, low, gains)
+    v = checks.check_slave_dob(right, gains, force)
     assert v.passed and v.points == 2.0 and v.message.startswith("correct"), v.message
     for wrong in ({"pen_force": "larger", "letter": "not written"}, {"pen_force": "smaller", "letter": "written"}):
-        v = checks.check_slave_dob(wrong, base, low, gains)  # the runs' point; the figures unsaid
+        v = checks.check_slave_dob(wrong, gains, force)  # the run's point; the figures unsaid
         assert not v.passed and v.points == 1.0 and "Hint:" in v.message and " N " not in v.message
-    same = checks.check_slave_dob({"pen_force": "same", "letter": "written"}, base, base, gains)  # no change at all
-    assert same.passed, same.message
-    assert "yours: 40 rad/s" in checks.check_slave_dob(right, base, low, Gains()).message
-    both = checks.check_slave_dob(right, base, low, Gains(g_dob_rad_s=5.0, g_rfob_rad_s=10.0))
+    base = checks.check_slave_dob(right, gains, _force(runs["base"]))
+    assert base.points == 1.0 and "that is the run at the paper's setting" in base.message
+    assert checks.check_slave_dob(right, gains, force * 1.005).passed
+    assert "yours: 40 rad/s" in checks.check_slave_dob(right, Gains(), force).message
+    both = checks.check_slave_dob(right, Gains(g_dob_rad_s=5.0, g_rfob_rad_s=10.0), force)
     assert not both.passed and "g_rfob_rad_s" in both.message
-    at_78 = (runs["78"], [dataclasses.replace(t, paper_height_mm=78.0) for t in low[1]])
-    assert "ran at [78.0] mm" in checks.check_slave_dob(right, base, at_78, gains).message
-    assert "Gains" in checks.check_slave_dob(right, base, low, {"g_dob_rad_s": 5.0}).message
-    for pred, lo in (({"pen_force": None, "letter": None}, low), (right, None)):
-        assert checks.check_slave_dob(pred, base, lo, gains).message.startswith(NOT_DONE)
+    assert "Gains" in checks.check_slave_dob(right, {"g_dob_rad_s": 5.0}, force).message
+    for pred, g, f in (({"pen_force": None, "letter": None}, gains, force), (right, None, force), (right, gains, None)):
+        assert checks.check_slave_dob(pred, g, f).message.startswith(NOT_DONE)
 
 
 def test_pen_speed_of_a_known_path():

@@ -1,20 +1,28 @@
 """Checks of notebook 06's exercises (the shipped PLT writing alone, in the closed loop).
 
-Every expected answer is computed here at check time from the student's own runs (the
-``experiments.evaluate_model`` scores or trials the notebook made), judged by the strict letter
-score (``metrics.score_run``); "same" is accepted where the two runs' per-seed figures differ by
-less than two standard errors (``compare_within_spread``). A missing answer gives ``not done
-yet`` and no points, never an error.
+Every expected answer is computed here at check time: the check takes the setting the student
+chose (the model's timing, the slave's gains) as a value and runs the shipped PLT itself with the
+library's ``experiments.evaluate_model`` at the notebook's size (``run_kwargs``), beside the
+paper's setting; the runs the student's code returned are not read. The letters are judged by the
+strict letter score (``metrics.score_run``); "same" is accepted where the two runs' per-seed
+figures differ by less than two standard errors (``compare_within_spread``). The measurement's
+point asks for the student's own reading of their run (a share, a speed, a force), which must be
+the check's run's. A missing answer gives ``not done yet`` and no points, never an error.
 """
 
 from __future__ import annotations
 
+import functools
+from dataclasses import replace
+
 import numpy as np
 
+import lettersim
 from lettersim.course.predictions import records
-from lettersim.course.verdict import Verdict, compare_within_spread, not_done, predicted_and_measured
-from lettersim.experiments import TrialScore
+from lettersim.course.verdict import Verdict, compare_within_spread, finite_number, not_done, predicted_and_measured
+from lettersim.experiments import TrialScore, evaluate_model
 from lettersim.params import INK_THRESHOLD_N, Gains, Timing
+from lettersim.paths import data_path
 
 __all__ = [
     "BASE_MM",
@@ -30,6 +38,7 @@ __all__ = [
     "check_unlearned_height",
     "pen_speed_mm_s",
     "run_figures",
+    "run_kwargs",
     "slave_dob_beside",
 ]
 
@@ -42,6 +51,26 @@ WRITES = ("writes", "fails")  # exercise 1: most letters succeed, or not
 CHOICES = ("larger", "same", "smaller")
 LETTER = ("written", "not written")  # exercises 2 and 3: most letters succeed, or not
 N_SE = 2.0  # "same": within this many standard errors over seeds
+LETTER_S = 15.0  # one letter per run, as the notebook's RUN
+READ_TOL = 0.01  # a speed or force the student read, against the check's own run of the same setting, relative
+
+
+def run_kwargs() -> dict:
+    """The size of every run of the exercises (the notebook's ``RUN``): 2 evaluation seeds under
+    ``lettersim.FAST``, else 4, one 15 s letter each."""
+    return {"seeds": 2 if lettersim.FAST else 4, "duration_s": LETTER_S}
+
+
+@functools.lru_cache(maxsize=8)
+def _own_run(height_mm: float, gains: Gains = Gains(), timing: Timing = Timing(), seeds: int = 2):
+    """The check's own run of the shipped PLT at ``height_mm``: (scores, trials) of ``evaluate_model``."""
+    plt_path = data_path("models", "plt.pt")
+    kw = {**run_kwargs(), "seeds": seeds}
+    return evaluate_model(plt_path, [height_mm], progress=False, return_trials=True, gains=gains, timing=timing, **kw)
+
+
+def _own(height_mm: float, gains: Gains = Gains(), timing: Timing = Timing()):
+    return _own_run(float(height_mm), gains, timing, run_kwargs()["seeds"])
 
 
 def _model_name(score) -> str:
@@ -97,17 +126,6 @@ def _as_run(run, name: str):
     return (scores, trials), None
 
 
-def _runs(pairs, pts: float):
-    """(the figures of each (name, run), None) or (None, a Verdict saying what is missing or wrong)."""
-    out = []
-    for name, run in pairs:
-        got, hint = _as_run(run, name)
-        if got is None:
-            return None, (Verdict(False, f"not quite: {hint}", pts) if hint else not_done(f"run {name}", pts))
-        out.append(run_figures(got))
-    return out, None
-
-
 def _share(ok: np.ndarray, n: np.ndarray) -> float:
     return float(ok.sum() / n.sum())
 
@@ -116,36 +134,23 @@ def _share(ok: np.ndarray, n: np.ndarray) -> float:
 
 
 @records("prediction")
-def check_unlearned_height(prediction, scores, success_share, height_mm: float = UNLEARNED_MM) -> Verdict:
+def check_unlearned_height(prediction, success_share, height_mm: float = UNLEARNED_MM) -> Verdict:
     """Exercise 1: does PLT write at ``height_mm`` (one of ``WRITES``: most letters succeed, or
-    not)? ``scores``: the student's ``evaluate_model`` scores of the shipped PLT there;
-    ``success_share``: the share of its letters that succeed, in [0, 1]."""
+    not)? ``success_share``: the share of the letters that succeed in the student's run of the
+    shipped PLT there, in [0, 1], against the check's own run (``run_kwargs``)."""
     pts = POINTS["unlearned_height"]
     if prediction is None:
         return not_done(f"predict whether PLT writes at {height_mm:g} mm: one of {list(WRITES)}", pts)
     if prediction not in WRITES:
         return Verdict(False, f"{prediction!r}: the prediction must be one of {list(WRITES)}", pts)
-    if scores is None:
-        return not_done(f"run the shipped PLT at {height_mm:g} mm (evaluate_model) into scores", pts)
-    if isinstance(scores, tuple) and len(scores) == 2:
-        scores = scores[0]
-    scores = list(scores) if isinstance(scores, (list, tuple)) else [scores]
-    if not scores or not all(isinstance(s, TrialScore) for s in scores):
-        return Verdict(False, "not quite: scores must be the list that evaluate_model returns (TrialScores)", pts)
-    heights = sorted({s.height_mm for s in scores})
-    if heights != [float(height_mm)]:
-        return Verdict(False, f"not quite: your runs are at {heights} mm; run only {height_mm:g} mm", pts)
-    names = sorted({_model_name(s) for s in scores})
-    if names != ["PLT"]:
-        return Verdict(False, f"not quite: your runs are of {names}; this exercise runs the shipped PLT", pts)
+    if success_share is None:
+        return not_done(f"run the shipped PLT at {height_mm:g} mm and give success_share: its letters' share", pts)
+    scores = _own(height_mm)[0]
     ok = sum(s.letters_ok for s in scores)
     n = sum(s.n_letters for s in scores)
     share = ok / n
-    if success_share is None:
-        return not_done("give success_share: the share of your run's letters that succeed", pts)
-    try:
-        mine = float(success_share)
-    except (TypeError, ValueError):
+    mine = finite_number(success_share)
+    if mine is None:
         return Verdict(False, f"not quite: success_share must be a number in [0, 1], got {success_share!r}", pts)
     if not abs(mine - share) <= 1e-6:
         hint = "sum(s.letters_ok for s in scores) / sum(s.n_letters for s in scores)"
@@ -193,23 +198,23 @@ def _prediction(prediction, key: str, pts: float):
     return None
 
 
-def _before_runs(prediction, key: str, run, setting: tuple[str, object], kind: type, ask: str, pts: float):
-    """The verdict that stops exercise 2 or 3 before its runs are read, or None: the prediction
-    missing or not one of the choices, the run or its setting missing (``ask``: what to run), or
-    the setting (its name, its value) not a ``kind``."""
-    if (bad := _prediction(prediction, key, pts)) is not None:
-        return bad
-    name, value = setting
-    if run is None or value is None:
-        return not_done(ask, pts)
-    if not isinstance(value, kind):
-        return Verdict(False, f"not quite: {name} must be a lettersim.params.{kind.__name__}, got {value!r}", pts)
-    return None
+def _read(value, ref: float, other: float, what: str, unit: str, pts: float) -> Verdict:
+    """The measurement of exercise 2 or 3: ``value``, the student's ``what`` of their runs, against
+    the check's own run's ``ref`` (``other``: the paper's setting's, named in the hint)."""
+    mine = finite_number(value)
+    if mine is None:
+        return Verdict(False, f"not quite: your {what} must be a number in {unit}, got {value!r}", pts)
+    if abs(mine - ref) <= READ_TOL * abs(ref):
+        return Verdict(True, f"your runs, their {what} read right", pts)
+    hint = f"the mean over your runs of each one's {what}"
+    if abs(mine - other) <= READ_TOL * abs(other):
+        hint = "that is the run at the paper's setting (base); read your own runs"
+    return Verdict(False, f"not quite: your {what} is {mine:.4g} {unit}. Hint: {hint}", pts)
 
 
-def _compare(prediction, key: str, unit: str, new: dict, ref: dict, what: str, pts: float, hint: str) -> Verdict:
-    """The prediction's point, once the runs are the asked ones (the measurement's point): the
-    direction of ``key`` and whether the letter is written, judged on the runs' figures."""
+def _compare(prediction, key: str, unit: str, new: dict, ref: dict, what: str, measured: Verdict, hint: str):
+    """The verdict once the setting is the asked one: the prediction (the direction of ``key`` and
+    whether the letter is written, judged on the check's runs' figures) and ``measured``."""
     field = {"pen_speed": "speed", "pen_force": "force"}[key]
     direction = compare_within_spread(new[field], ref[field], N_SE)
     share = _share(new["ok"], new["n"])
@@ -220,56 +225,59 @@ def _compare(prediction, key: str, unit: str, new: dict, ref: dict, what: str, p
         f"({share:.0%}; {_share(ref['ok'], ref['n']):.0%} at the paper's setting): {letter}"
     )
     right = all(prediction[k] == truth for k, truth in ((key, direction), ("letter", letter)))
-    measured = Verdict(True, f"your runs ({what})", pts)
     return predicted_and_measured(measured, right, line, hint)
 
 
 @records("prediction")
-def check_model_period(prediction, base, slow, slow_timing, period_s: float = SLOW_PERIOD_S) -> Verdict:
+def check_model_period(prediction, slow_timing, slow_speed, period_s: float = SLOW_PERIOD_S) -> Verdict:
     """Exercise 2: the model's period doubled to ``period_s``: does the pen move faster, the same or
     slower while writing, and is the letter still written in its 15 s? ``prediction``:
-    {"pen_speed": one of ``CHOICES``, "letter": one of ``LETTER``}; ``base``: the notebook's PLT
-    runs at 55 mm at 20 ms, ``slow``: the student's with ``slow_timing``, each the (scores, trials)
-    of ``evaluate_model(..., return_trials=True)``."""
+    {"pen_speed": one of ``CHOICES``, "letter": one of ``LETTER``}; ``slow_timing``: the student's
+    ``Timing`` (only its model period changed); ``slow_speed``: the mean pen speed [mm/s] of their
+    runs with it (``pen_speed_mm_s`` of each trial). The check runs PLT at 55 mm with
+    ``slow_timing`` and with the paper's timing itself."""
     pts = POINTS["model_period"]
-    ask = f"run PLT at {BASE_MM:g} mm with Timing(model_period_s={period_s:g})"
-    if (bad := _before_runs(prediction, "pen_speed", slow, ("slow_timing", slow_timing), Timing, ask, pts)) is not None:
+    if (bad := _prediction(prediction, "pen_speed", pts)) is not None:
         return bad
+    if slow_timing is None or slow_speed is None:
+        return not_done(f"run PLT at {BASE_MM:g} mm with Timing(model_period_s={period_s:g}), read slow_speed", pts)
+    if not isinstance(slow_timing, Timing):
+        return Verdict(False, f"not quite: slow_timing must be a lettersim.params.Timing, got {slow_timing!r}", pts)
     if abs(slow_timing.model_period_s - period_s) > 1e-9:
         return Verdict(
             False,
             f"not quite: your model period is {slow_timing.model_period_s * 1e3:g} ms; run {period_s * 1e3:g} ms",
             pts,
         )
-    figs, bad = _runs((("base", base), ("slow", slow)), pts)
-    if bad is not None:
-        return bad
-    base, slow = figs
-    if not np.allclose(slow["period"], period_s) or not np.allclose(base["period"], Timing().model_period_s):
+    if replace(slow_timing, model_period_s=Timing().model_period_s) != Timing():
         return Verdict(
-            False,
-            f"not quite: the runs' logs tick every {np.unique(np.round(base['period'] * 1e3, 3)).tolist()} ms "
-            f"(base) and {np.unique(np.round(slow['period'] * 1e3, 3)).tolist()} ms (slow); pass timing=slow_timing "
-            "to the slow run only",
-            pts,
+            False, f"not quite: change only model_period_s from the paper's Timing; yours: {slow_timing}", pts
         )
+    base, slow = run_figures(_own(BASE_MM)), run_figures(_own(BASE_MM, timing=slow_timing))
+    measured = _read(slow_speed, slow["speed"].mean(), base["speed"].mean(), "pen speed", "mm/s", pts)
     hint = (
         "the LSTM's clock is its step count: it learned a letter as some 750 steps of 20 ms, whatever "
         "time the steps really take"
     )
-    return _compare(prediction, "pen_speed", "mm/s", slow, base, f"model period {period_s * 1e3:g} ms", pts, hint)
+    what = f"model period {period_s * 1e3:g} ms"
+    return _compare(prediction, "pen_speed", "mm/s", slow, base, what, measured, hint)
 
 
 @records("prediction")
-def check_slave_dob(prediction, base, low, low_gains, g_dob_rad_s: float = DOB_LOW_RAD_S) -> Verdict:
+def check_slave_dob(prediction, low_gains, low_force, g_dob_rad_s: float = DOB_LOW_RAD_S) -> Verdict:
     """Exercise 3: the slave's DOB cut-off lowered to ``g_dob_rad_s`` while PLT writes: is the pen
     force while writing larger, the same or smaller, and is the letter still written?
-    ``prediction``: {"pen_force": one of ``CHOICES``, "letter": one of ``LETTER``}; ``low``: the
-    student's (scores, trials) at 55 mm with ``low_gains``; ``base``: at Table I's gains."""
+    ``prediction``: {"pen_force": one of ``CHOICES``, "letter": one of ``LETTER``}; ``low_gains``:
+    the student's gains (Table I's but g_DOB); ``low_force``: the mean writing force [N] of their
+    runs with them (each ``TrialScore``'s ``force_mean_n``). The check runs PLT at 55 mm with
+    ``low_gains`` and with Table I's itself."""
     pts = POINTS["slave_dob"]
-    ask = f"run PLT at {BASE_MM:g} mm with Gains(g_dob_rad_s={g_dob_rad_s:g})"
-    if (bad := _before_runs(prediction, "pen_force", low, ("low_gains", low_gains), Gains, ask, pts)) is not None:
+    if (bad := _prediction(prediction, "pen_force", pts)) is not None:
         return bad
+    if low_gains is None or low_force is None:
+        return not_done(f"run PLT at {BASE_MM:g} mm with Gains(g_dob_rad_s={g_dob_rad_s:g}), read low_force", pts)
+    if not isinstance(low_gains, Gains):
+        return Verdict(False, f"not quite: low_gains must be a lettersim.params.Gains, got {low_gains!r}", pts)
     changed = {
         k: getattr(low_gains, k)
         for k in vars(Gains())
@@ -283,15 +291,13 @@ def check_slave_dob(prediction, base, low, low_gains, g_dob_rad_s: float = DOB_L
             + ")",
             pts,
         )
-    figs, bad = _runs((("base", base), ("low", low)), pts)
-    if bad is not None:
-        return bad
-    base, low = figs
+    base, low = run_figures(_own(BASE_MM)), run_figures(_own(BASE_MM, gains=low_gains))
+    measured = _read(low_force, low["force"].mean(), base["force"].mean(), "pen force", "N", pts)
     hint = (
         "the DOB is what makes the slave stiff: below its cut-off it cancels friction, gravity and the paper's "
         "push-back; above it the slave yields to them"
     )
-    return _compare(prediction, "pen_force", "N", low, base, f"g_DOB = {g_dob_rad_s:g} rad/s", pts, hint)
+    return _compare(prediction, "pen_force", "N", low, base, f"g_DOB = {g_dob_rad_s:g} rad/s", measured, hint)
 
 
 def slave_dob_beside(base, low) -> dict:
