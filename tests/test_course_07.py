@@ -4,7 +4,6 @@ The shipped sweep (data/sweep) gets regenerated: every expected answer about it 
 from the grid, as the checks do, never typed in.
 """
 
-import json
 import math
 
 import nbformat
@@ -114,41 +113,47 @@ def _small(**changes) -> SweepConfig:
     return SweepConfig(**{**kw, "duration_s": 15.0, **changes})
 
 
-def _write_sweep(folder, f1_seeds, thetas=(0.02, 1.0)):
-    """A summary.json as run_sweep writes it (what load_sweep reads): one tau column at 20 ms."""
+def _live(f1_seeds, thetas=(0.02, 1.0)) -> SweepGrid:
+    """A small sweep's grid, as ``load_sweep`` gives it: one tau column at 20 ms."""
     f1_seeds = np.asarray(f1_seeds, dtype=float)[:, None, :]  # (n_theta, 1, n_seeds)
-    summary = {
-        "theta_periods_s": list(thetas),
-        "tau_periods_s": [0.02],
-        "f1_mean": f1_seeds.mean(axis=2).tolist(),
-        "f1_seeds": f1_seeds.tolist(),
-    }
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / "summary.json").write_text(json.dumps(summary))
-    return folder
+    return SweepGrid(np.array(thetas), np.array([0.02]), f1_seeds.mean(axis=2), f1_seeds)
 
 
-def test_live_sweep_check_reads_the_students_own_run(tmp_path):
-    worse = _write_sweep(tmp_path / "worse", [[0.80, 0.82, 0.81], [0.30, 0.32, 0.31]])  # 1 s: far below, tight
-    diff = 0.31 - 0.81
-    right = checks.check_live_sweep("worse", _small(seeds=(0, 1, 2)), worse, diff, "worse")
-    assert right.passed and right.points == 3.0 and "as you predicted" in right.message
-    other = checks.check_live_sweep("same", _small(seeds=(0, 1, 2)), worse, round(diff, 2), "worse")
-    assert other.passed and "you had predicted 'same'" in other.message  # the prediction is reported, not graded
+def test_live_sweep_check_grades_the_prediction_and_the_reading_apart():
+    worse = _live([[0.80, 0.82, 0.81], [0.30, 0.32, 0.31]])  # 1 s: far below, tight
+    diff, three = 0.31 - 0.81, _small(seeds=(0, 1, 2))
+    right = checks.check_live_sweep("worse", three, diff, "worse", grid=worse)
+    assert right.passed and right.points == 3.0 and right.message.startswith("correct")
+    guess = checks.check_live_sweep("same", three, round(diff, 2), "worse", grid=worse)
+    assert guess.points == 2.0 and "your prediction is not what the check finds (0 of 1 point)" in guess.message
+    assert "reads worse" not in guess.message  # a wrong prediction is not told the reading
     for reading in ("same", "better"):
-        v = checks.check_live_sweep("worse", _small(seeds=(0, 1, 2)), worse, diff, reading)
-        assert not v.passed and v.points == 0.0 and "standard errors" in v.message
-    assert "the sign" in checks.check_live_sweep("worse", _small(seeds=(0, 1, 2)), worse, -diff, "worse").message
-    assert "Hint" in checks.check_live_sweep("worse", _small(seeds=(0, 1, 2)), worse, diff + 0.05, "worse").message
-    overlap = _write_sweep(tmp_path / "overlap", [[0.8, 0.4], [0.5, 0.6]])  # lower on average, seeds overlap
-    assert checks.check_live_sweep("worse", _small(), overlap, -0.05, "same").passed
-    assert not checks.check_live_sweep("worse", _small(), overlap, -0.05, "worse").passed
-    zeros = _write_sweep(tmp_path / "zeros", [[0.0, 0.0], [0.0, 0.0]])  # FAST-sized runs may write nothing
-    assert checks.check_live_sweep("same", _small(), zeros, 0.0, "same").passed
+        v = checks.check_live_sweep("worse", three, diff, reading, grid=worse)
+        assert not v.passed and v.points == 1.0 and "standard errors" in v.message
+        assert "your prediction is right (1 point): a sweep of 3 seeds and 5 updates reads worse" in v.message
+    assert "the sign" in checks.check_live_sweep("worse", three, -diff, "worse", grid=worse).message
+    assert "Hint" in checks.check_live_sweep("worse", three, diff + 0.05, "worse", grid=worse).message
+    overlap = _live([[0.8, 0.4], [0.5, 0.6]])  # lower on average, seeds overlap
+    assert checks.check_live_sweep("same", _small(), -0.05, "same", grid=overlap).passed
+    assert checks.check_live_sweep("worse", _small(), -0.05, "worse", grid=overlap).points == 0.0
+    zeros = _live([[0.0, 0.0], [0.0, 0.0]])  # FAST-sized runs may write nothing
+    assert checks.check_live_sweep("same", _small(), 0.0, "same", grid=zeros).passed
 
 
-def test_live_sweep_check_wants_the_asked_sweep(tmp_path):
-    run = _write_sweep(tmp_path / "run", [[0.8, 0.4], [0.5, 0.6]])
+def test_live_sweep_check_runs_the_students_sweep_itself():
+    """The grid judged is the check's own run of ``small``: a reading made up for another grid
+    earns nothing, the reading of the run earns its points."""
+    grid = checks.run_small_sweep(_small())
+    diff, accepted, _, _ = checks.live_outcome(grid)
+    reading = sorted(accepted)[0]
+    assert checks.check_live_sweep(reading, _small(), diff, reading).passed
+    v = checks.check_live_sweep(reading, _small(), diff + 0.3, reading)
+    assert v.points == 1.0 and "f1_diff" in v.message
+    assert not any(checks.check_live_sweep(r, _small(), diff, r).points for r in {"better", "worse"} - accepted)
+
+
+def test_live_sweep_check_wants_the_asked_sweep():
+    run = _live([[0.8, 0.4], [0.5, 0.6]])
     for cfg, hint in (
         (_small(theta_periods_s=(0.02, 0.8)), "theta_periods_s"),
         (_small(tau_periods_s=(0.2,)), "tau_periods_s"),
@@ -158,17 +163,14 @@ def test_live_sweep_check_wants_the_asked_sweep(tmp_path):
         (_small(duration_s=45.0), "one letter"),
         ({"theta_periods_s": (0.02, 1.0)}, "SweepConfig"),
     ):
-        v = checks.check_live_sweep("same", cfg, run, -0.05, "same")
+        v = checks.check_live_sweep("same", cfg, -0.05, "same", grid=run)
         assert not v.passed and hint in v.message, v.message
-    three = _write_sweep(tmp_path / "three", [[0.8, 0.4], [0.5, 0.6], [0.5, 0.6]], thetas=(0.02, 0.4, 1.0))
-    assert "another sweep" in checks.check_live_sweep("same", _small(), three, -0.05, "same").message
-    empty = tmp_path / "empty"
-    empty.mkdir()
-    assert checks.check_live_sweep("same", _small(), empty, None, None).message.startswith(NOT_DONE)
-    assert checks.check_live_sweep("same", None, empty, None, None).message.startswith(NOT_DONE)
-    assert checks.check_live_sweep(None, None, empty, None, None).message.startswith(NOT_DONE)
-    assert checks.check_live_sweep("same", _small(), run, None, None).message.startswith(NOT_DONE)
-    assert "must be one of" in checks.check_live_sweep("lower", _small(), run, -0.05, "same").message
+    three = _live([[0.8, 0.4], [0.5, 0.6], [0.5, 0.6]], thetas=(0.02, 0.4, 1.0))
+    assert "another than `small`" in checks.check_live_sweep("same", _small(), -0.05, "same", grid=three).message
+    assert checks.check_live_sweep("same", _small(), None, None).message.startswith(NOT_DONE)
+    assert checks.check_live_sweep("same", None, None, None).message.startswith(NOT_DONE)
+    assert checks.check_live_sweep(None, None, None, None).message.startswith(NOT_DONE)
+    assert "must be one of" in checks.check_live_sweep("lower", _small(), -0.05, "same", grid=run).message
 
 
 # -- exercise 4: the best cells of the shipped sweep -----------------------------------------------------

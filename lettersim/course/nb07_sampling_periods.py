@@ -2,7 +2,7 @@
 
 Every expected answer is computed here at check time: from the shipped demonstrations
 (``lettersim.data_path("demos", "demos_20ms")``, ties within two standard errors over the 45
-trials), from the student's own small sweep, or from the shipped sweep (``data/sweep`` through
+trials), from the student's small sweep run again by the check, or from the shipped sweep (``data/sweep`` through
 ``sweep.load_sweep``, ties within two standard errors over the training seeds). Nothing is typed
 in: a regenerated sweep changes the answers, not this module. A missing answer gives
 ``not done yet`` and no points, never an error.
@@ -10,7 +10,9 @@ in: a regenerated sweep changes the answers, not this module. A missing answer g
 
 from __future__ import annotations
 
+import functools
 import math
+import tempfile
 
 import numpy as np
 
@@ -29,7 +31,7 @@ from lettersim.data.preprocess import g_low_rad_s
 from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
 from lettersim.paths import data_path
 from lettersim.spectrum import suggest_period
-from lettersim.studies.sweep import SweepConfig, SweepGrid, load_sweep
+from lettersim.studies.sweep import SweepConfig, SweepGrid, load_sweep, run_sweep
 
 __all__ = [
     "CHANNELS",
@@ -48,6 +50,7 @@ __all__ = [
     "check_live_sweep",
     "least_below",
     "live_outcome",
+    "run_small_sweep",
     "shipped_sweep",
     "spectra_beside",
     "tied_with_best",
@@ -68,6 +71,7 @@ BORDER = 0.05  # a difference within 5 % of the two-standard-error line may be r
 YES_NO = ("yes", "no")
 LIVE_CHOICES = ("better", "same", "worse")
 F1_TOL = 0.01  # exercise 3: a difference of means read off printed two-decimal F1s
+LIVE_PREDICTION_POINTS = 1.0  # exercise 3: the prediction's share of its 3 points, the reading the rest
 
 
 # -- exercise 1: MD's cut-off for st_d = 300 ms and what each channel keeps below it -----------
@@ -233,70 +237,76 @@ def _config_problem(cfg) -> str | None:
     return None
 
 
-def _live_measured(small, live_dir, f1_diff, longer_hold, pts: float) -> tuple[Verdict, SweepGrid | None]:
-    """Exercise 3's measurement alone: the sweep ``small`` run into ``live_dir`` and read right;
-    with the grid once it is the finished run of ``small`` (else None)."""
-    if small is None:
-        return not_done("build the SweepConfig `small` and run it", pts), None
-    problem = _config_problem(small)
-    if problem is not None:
-        return Verdict(False, f"not quite: {problem}", pts), None
-    try:
-        grid = load_sweep(live_dir)
-    except (FileNotFoundError, TypeError, ValueError):
-        return not_done(f"run your sweep into live_dir ({live_dir!r} holds none)", pts), None
+@functools.lru_cache(maxsize=2)
+def run_small_sweep(cfg: SweepConfig) -> SweepGrid:
+    """The check's own run of a small sweep ``cfg``: every cell trained and written in a folder of
+    its own (serially, one torch thread per cell, on the shipped demonstrations), its grid."""
+    with tempfile.TemporaryDirectory(prefix="lettersim-live-") as out:
+        run_sweep(cfg, out, backend="serial", data=data_path("demos"), progress=False)
+        return load_sweep(out)
+
+
+def _live_measured(small, f1_diff, longer_hold, grid: SweepGrid, pts: float) -> Verdict:
+    """Exercise 3's measurement alone: the student's reading of the grid of their sweep ``small``."""
     axes = (tuple(np.round(grid.theta_periods_s, 6)), tuple(np.round(grid.tau_periods_s, 6)))
-    if axes != (tuple(sorted(np.round(small.theta_periods_s, 6))), (MODEL_PERIOD_S,)) or grid.f1_seeds.shape[2] != len(
-        small.seeds
-    ):
-        return Verdict(
-            False, "not quite: live_dir holds another sweep than `small`; run `small` into a new folder", pts
-        ), None
+    want = (tuple(sorted(np.round(small.theta_periods_s, 6))), (MODEL_PERIOD_S,))
+    if axes != want or grid.f1_seeds.shape[2] != len(small.seeds):
+        return Verdict(False, "not quite: the sweep read is another than `small`", pts)
     if np.isnan(grid.f1_seeds).any():
-        return not_done("your sweep is not finished: run it again to finish the missing cells", pts), None
-    if f1_diff is None or longer_hold is None:
-        return not_done("read your grid: f1_diff and longer_hold", pts), grid
+        return Verdict(False, "not quite: the sweep has cells without a score", pts)
     diff, accepted, new, ref = live_outcome(grid)
     mine = finite_number(f1_diff)
     seeds = f"1 s: {np.round(new, 2).tolist()}, 20 ms: {np.round(ref, 2).tolist()} per seed"
     if mine is None:
-        return Verdict(False, f"not quite: f1_diff must be a number, got {f1_diff!r}", pts), grid
+        return Verdict(False, f"not quite: f1_diff must be a number, got {f1_diff!r}", pts)
     if not abs(mine - diff) <= F1_TOL + 1e-9:
         hint = "the mean over your seeds of the 1 s cell minus that of the 20 ms cell (live.f1_seeds)"
         if abs(mine + diff) <= F1_TOL + 1e-9:
             hint = "the sign: the 1 s cell minus the 20 ms cell"
-        return Verdict(False, f"not quite: f1_diff = {mine:.3f}. Hint: {hint}", pts), grid
+        return Verdict(False, f"not quite: f1_diff = {mine:.3f}. Hint: {hint}", pts)
     if longer_hold not in LIVE_CHOICES:
-        return Verdict(False, f"{longer_hold!r}: longer_hold must be one of {list(LIVE_CHOICES)}", pts), grid
+        return Verdict(False, f"{longer_hold!r}: longer_hold must be one of {list(LIVE_CHOICES)}", pts)
     if longer_hold not in accepted:
         return Verdict(
             False,
             f"not quite: {longer_hold!r} ({seeds}). Hint: is the difference of the means larger than two "
             "standard errors, sqrt(s1^2 / n + s2^2 / n) with s the standard deviation over your n seeds?",
             pts,
-        ), grid
-    return Verdict(True, f"{longer_hold} ({seeds}; difference {diff:+.3f})", pts), grid
+        )
+    return Verdict(True, f"{longer_hold} ({seeds}; difference {diff:+.3f})", pts)
 
 
-def check_live_sweep(prediction, small, live_dir, f1_diff, longer_hold) -> Verdict:
-    """Exercise 3: the student's small sweep ``small`` (a ``SweepConfig``: theta 20 ms and 1 s,
-    tau 20 ms, two seeds or more, one height) run into ``live_dir``; ``f1_diff``: the mean F1 of
-    the 1 s hold minus the 20 ms one, over the seeds; ``longer_hold``: "better", "same" or
-    "worse" within two standard errors over the seeds. Graded against the student's own run; the
-    prediction (made before the run) is required and reported, not graded: a run this small (two
-    seeds, a few epochs) cannot decide it."""
+@records("prediction")
+def check_live_sweep(prediction, small, f1_diff, longer_hold, grid: SweepGrid | None = None) -> Verdict:
+    """Exercise 3: the student's small sweep ``small`` (a ``SweepConfig``: theta 20 ms and 1 s, tau
+    20 ms, two seeds or more, one height, at most ``LIVE_MAX_EPOCHS`` updates); ``prediction``, made
+    before the run: what that sweep reads, the 1 s hold "better", "same" or "worse" than 20 ms within
+    two standard errors over its seeds (``LIVE_PREDICTION_POINTS``); ``f1_diff``: the mean F1 of the
+    1 s hold minus the 20 ms one over the seeds, and ``longer_hold``: the reading (the rest of the
+    points). The check runs ``small`` itself (``run_small_sweep``; ``grid``: a sweep's grid to judge
+    against instead) and never reads the student's folder."""
     pts = POINTS["live_sweep"]
     if prediction is None:
-        return not_done(
-            f"predict, before you run, how a 1 s hold writes against 20 ms: one of {list(LIVE_CHOICES)}", pts
-        )
+        return not_done(f"predict, before you run, what your sweep reads: one of {list(LIVE_CHOICES)}", pts)
     if prediction not in LIVE_CHOICES:
         return Verdict(False, f"{prediction!r}: the prediction must be one of {list(LIVE_CHOICES)}", pts)
-    measured, grid = _live_measured(small, live_dir, f1_diff, longer_hold, pts)
-    if not measured.passed:
-        return measured
-    said = "as you predicted" if prediction in live_outcome(grid)[1] else f"you had predicted {prediction!r}"
-    return Verdict(True, f"correct: {measured.message}; {said}", pts)
+    if small is None:
+        return not_done("build the SweepConfig `small` and run it", pts)
+    if (problem := _config_problem(small)) is not None:
+        return Verdict(False, f"not quite: {problem}", pts)
+    if f1_diff is None or longer_hold is None:
+        return not_done("run your sweep and read its grid: f1_diff and longer_hold", pts)
+    grid = run_small_sweep(small) if grid is None else grid
+    measured = _live_measured(small, f1_diff, longer_hold, grid, pts)
+    _, accepted, _, _ = live_outcome(grid)
+    outcome = f"a sweep of {len(small.seeds)} seeds and {small.epochs} updates reads {' or '.join(sorted(accepted))}"
+    hint = (
+        "how many seeds and updates has your sweep, against the shipped cells' 5 seeds and 2000 updates, and how "
+        "far apart do two seeds of one cell land there?"
+    )
+    return predicted_and_measured(
+        measured, prediction in accepted, outcome, hint, prediction_points=LIVE_PREDICTION_POINTS
+    )
 
 
 # -- exercise 4: the best cells of the shipped sweep ---------------------------------------------
