@@ -38,12 +38,14 @@ def test_hold_counts_check():
     assert not checks.check_hold_counts(model, counts, beyond).passed
     # off by one (the start counted as a change), and the 400 ms PLT's counts
     for wrong in ({"theta": 25, "dtheta": 25, "tau": 250}, {"theta": 37, "dtheta": 37, "tau": 249}):
-        v = checks.check_hold_counts(model, wrong, held)
-        assert not v.passed and v.points == 0.0 and "Hint:" in v.message
+        v = checks.check_hold_counts(model, wrong, held)  # the measurement's point; the counts unsaid
+        assert not v.passed and v.points == 1.0 and "Hint:" in v.message and "your measurement is right" in v.message
+        assert "249" not in v.message and "24," not in v.message
     v = checks.check_hold_counts(model, counts, {"theta": fresh["theta"], "tau": held["tau"]})
-    assert not v.passed and "unheld slave" in v.message
+    assert not v.passed and v.points == 1.0 and "unheld slave" in v.message and "your prediction is right" in v.message
     v = checks.check_hold_counts(model, counts, {g: 1e3 * held[g] for g in ("theta", "tau")})
     assert not v.passed and "mrad" in v.message
+    assert checks.check_hold_counts(model, {"theta": 25, "dtheta": 25, "tau": 250}, beyond).points == 0.0
     v = checks.check_hold_counts(build_model("plt"), counts, held)
     assert not v.passed and "600 ms" in v.message
     v = checks.check_hold_counts(_hold_model(dtheta=0.02), counts, held)
@@ -71,11 +73,13 @@ def test_md_period_check(md_800):
     right = checks.check_md_period(model, g, 19, rms, "interp")
     assert right.passed and right.points == 2.0 and right.message.startswith("correct")
     for wrong in ("hold", "same"):  # interpolation's error grows by the larger factor, beyond the spread
-        v = checks.check_md_period(model, g, 19, rms, wrong)
-        assert not v.passed and v.points == 0.0 and "curvature" in v.message
+        v = checks.check_md_period(model, g, 19, rms, wrong)  # the measurement's point; the figures unsaid
+        assert not v.passed and v.points == 1.0 and "curvature" in v.message and "mrad" not in v.message
+        assert "interpolation's error grows" not in v.message
     for bad_g, hint in ((2 * g, "sampling frequency"), (g / (2 * np.pi), "in Hz"), (3 * g, "eq. 10")):
         v = checks.check_md_period(model, bad_g, 19, rms, "interp")
-        assert not v.passed and hint in v.message
+        assert not v.passed and v.points == 1.0 and hint in v.message and "mrad" not in v.message
+    assert checks.check_md_period(model, 3 * g, 19, rms, "hold").points == 0.0
     for bad_n in (18, 38, 18.75):
         v = checks.check_md_period(model, g, bad_n, rms, "interp")
         assert not v.passed and "low_stream" in v.message

@@ -16,8 +16,9 @@ import math
 import numpy as np
 import torch
 
+from lettersim.course.predictions import records
 from lettersim.course.shipped import demos
-from lettersim.course.verdict import Verdict, borrowed, not_done, standard_error
+from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured, standard_error
 from lettersim.data.preprocess import g_low_rad_s
 from lettersim.data.windows import sample_windows
 from lettersim.models.md import MDConfig, MDModel
@@ -99,6 +100,7 @@ def _as_dict(value, keys) -> dict | None:
         return None
 
 
+@records("predicted_changes")
 def check_hold_counts(model, predicted_changes, measured_copy_rmse) -> Verdict:
     """Exercise 1: ``model`` a ``MultiRateLSTM`` holding (theta, dtheta, tau) for ``HOLD_PERIODS_S``;
     ``predicted_changes`` {group: how often its input changes in one 15 s trial}; ``measured_copy_rmse``
@@ -119,16 +121,6 @@ def check_hold_counts(model, predicted_changes, measured_copy_rmse) -> Verdict:
     if pred is None:
         return Verdict(False, f"not quite: predicted_changes must give a number for each of {list(GROUPS)}", pts)
     counts = input_changes(model)
-    wrong = {g: int(pred[g]) for g in GROUPS if pred[g] != counts[g]}
-    if wrong:
-        g = next(iter(wrong))
-        n_samples = _arrays()[0].shape[1]
-        p = model.config.periods_steps[list(GROUPS).index(g)]
-        hint = (
-            f"a trial has {n_samples} samples (15 s); a hold of {p} steps takes a new sample at steps 0, {p}, "
-            f"{2 * p}, ... (the last boundary below {n_samples}); the first one is where the input starts, not a change"
-        )
-        return Verdict(False, f"not quite: your predictions {wrong}. Hint: {hint}", pts)
     if measured_copy_rmse is None:
         return not_done("measure the copy error of the held inputs (copy_rmse_held)", pts)
     mine = _as_dict(measured_copy_rmse, ("theta", "tau"))
@@ -136,6 +128,7 @@ def check_hold_counts(model, predicted_changes, measured_copy_rmse) -> Verdict:
         return Verdict(False, "not quite: copy_rmse_held must give a number for 'theta' and for 'tau'", pts)
     ref, se = copy_rmse(model)
     fresh, _ = copy_rmse(None)
+    measured = Verdict(True, "your copy errors of the held inputs", pts)
     for g in ("theta", "tau"):
         if not abs(mine[g] - ref[g]) <= max(N_SE * se[g], 1e-3 * ref[g]):
             hint = "copy what the model sees (model.hold(x)) at step k, tau as -tau, against the master y at k + 1"
@@ -143,10 +136,17 @@ def check_hold_counts(model, predicted_changes, measured_copy_rmse) -> Verdict:
                 hint = "that is the error of copying the unheld slave; copy what the model sees, model.hold(x)"
             elif abs(mine[g] - 1e3 * ref[g]) <= 1e-3 * 1e3 * ref[g]:
                 hint = "give it in rad and N m, not mrad and mN m"
-            return Verdict(False, f"not quite: your copy error of {g} is {mine[g]:.4g}. Hint: {hint}", pts)
+            measured = Verdict(False, f"not quite: your copy error of {g} is {mine[g]:.4g}. Hint: {hint}", pts)
+            break
     unit = {"theta": ("mrad", 1e3), "tau": ("mN m", 1e3)}
     lines = "; ".join(f"{g}: held {ref[g] * k:.1f} {u} vs fresh {fresh[g] * k:.1f} {u}" for g, (u, k) in unit.items())
-    return Verdict(True, f"correct: input changes per trial {counts}; copy error {lines}", pts)
+    n_samples = _arrays()[0].shape[1]
+    hint = (
+        f"a trial has {n_samples} samples (15 s); a hold of p steps takes a new sample at steps 0, p, 2p, ... "
+        f"(the last boundary below {n_samples}); the first one is where the input starts, not a change"
+    )
+    right = all(pred[g] == counts[g] for g in GROUPS)
+    return predicted_and_measured(measured, right, f"input changes per trial {counts}", hint, f"copy error {lines}")
 
 
 # -- exercise 2: MD at another long period ---------------------------------------------------------
@@ -179,6 +179,7 @@ def _growth(st_d_s: float) -> str:
     return "interp" if diff.mean() > 0 else "hold"
 
 
+@records("grows_more")
 def check_md_period(model, g_low, n_low, theta_rms, grows_more, st_d_s: float = ST_D_S) -> Verdict:
     """Exercise 2: ``model`` an ``MDModel`` with st_d = ``st_d_s``; ``g_low`` its cut-off (eq. 10)
     [rad/s]; ``n_low`` RNN_LOW's inputs in one 15 s trial; ``theta_rms`` {"hold", "interp": RMS
@@ -200,6 +201,23 @@ def check_md_period(model, g_low, n_low, theta_rms, grows_more, st_d_s: float = 
             f"{model.config.g_low_rad_s:.4g} rad/s; set long_period_s = {st_d_s:g} s and leave the cut-off to eq. 10",
             pts,
         )
+    measured = _md_measured(model, g_low, n_low, theta_rms, st_d_s, pts)
+    outcome = _growth(st_d_s)
+    right_g, right_n = g_low_rad_s(st_d_s), len(range(0, _arrays()[0].shape[1], model.config.ratio))
+    table = {m: (low_theta_rms(LONG_PERIOD_S, m)[0], low_theta_rms(st_d_s, m)[0]) for m in ("hold", "interp")}
+    lines = "; ".join(f"{m}: {1e3 * a:.1f} -> {1e3 * b:.1f} mrad (x {b / a:.2f})" for m, (a, b) in table.items())
+    lines = (
+        f"g_LOW = {right_g:.2f} rad/s, {right_n} RNN_LOW inputs per trial; from 400 ms to {st_d_s * 1e3:g} ms, {lines}"
+    )
+    said = {"same": "both errors grow by the same factor", "hold": "the hold's error grows by the larger factor"}
+    said["interp"] = "the interpolation's error grows by the larger factor"
+    hint = "a hold's error grows with the slope times the period; a straight line between two samples misses by the "
+    hint += "curvature times the period squared"
+    return predicted_and_measured(measured, grows_more == outcome, said[outcome], hint, lines)
+
+
+def _md_measured(model, g_low, n_low, theta_rms, st_d_s: float, pts: float) -> Verdict:
+    """Exercise 2's measurement alone: g_LOW, RNN_LOW's inputs per trial and both errors of ``model``."""
     right_g = g_low_rad_s(st_d_s)
     try:
         g = float(g_low)
@@ -235,20 +253,7 @@ def check_md_period(model, g_low, n_low, theta_rms, grows_more, st_d_s: float = 
             elif abs(mine[mode] - 1e3 * ref) <= 1e-3 * 1e3 * ref:
                 hint = "give it in rad, not mrad"
             return Verdict(False, f"not quite: your {mode} error is {mine[mode]:.4g} rad. Hint: {hint}", pts)
-    outcome = _growth(st_d_s)
-    table = {m: (low_theta_rms(LONG_PERIOD_S, m)[0], low_theta_rms(st_d_s, m)[0]) for m in ("hold", "interp")}
-    lines = "; ".join(f"{m}: {1e3 * a:.1f} -> {1e3 * b:.1f} mrad (x {b / a:.2f})" for m, (a, b) in table.items())
-    lines = (
-        f"g_LOW = {right_g:.2f} rad/s, {right_n} RNN_LOW inputs per trial; from 400 ms to {st_d_s * 1e3:g} ms, {lines}"
-    )
-    if grows_more != outcome:
-        return Verdict(
-            False,
-            f"not quite: your prediction {grows_more!r}; {lines}. Hint: a hold's error grows with the slope "
-            "times the period; a straight line between two samples misses by the curvature times the period squared",
-            pts,
-        )
-    return Verdict(True, f"correct: {lines}", pts)
+    return Verdict(True, f"your MD at st_d = {st_d_s * 1e3:g} ms: its cut-off, its inputs and both errors", pts)
 
 
 # -- exercise 3: one training step, built by the student -----------------------------------------
