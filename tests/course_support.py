@@ -13,6 +13,7 @@ import pytest
 
 from lettersim.__main__ import main
 from lettersim.course import NOT_DONE, STUB, course_notebooks, exercises, grade_notebook, student_version
+from lettersim.course.predictions import FIRST
 
 
 def solution_regions(source: str) -> list[str]:
@@ -51,9 +52,11 @@ def check_no_points(result: dict, executed: Path, ids: list[str], max_points: fl
 
 
 def check_full_points(result: dict, n_exercises: int, max_points: float) -> None:
-    """A solution notebook: every exercise passed, every verdict "correct"."""
+    """A solution notebook: every exercise passed, every verdict "correct", every prediction the
+    first one its check judged (the committed notebook carries the record)."""
     assert (result["passed"], result["points"]) == (n_exercises, max_points), result["records"]
     assert all(r["verdict"].startswith("correct") for r in result["records"])
+    assert all(r["prediction"] in (None, FIRST) for r in result["records"]), result["records"]
 
 
 def grade_student_version(path: Path, out: Path) -> tuple[Path, Path, dict]:

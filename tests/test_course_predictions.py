@@ -109,3 +109,14 @@ def test_the_student_version_carries_no_record():
     assert [first_prediction(solution.cells[e["cell"]]) is not None for e in exercises(solution)] == [False, True, True]
     student = student_version(solution)
     assert all(first_prediction(c) is None for c in student.cells)
+
+
+@pytest.mark.parametrize("path", course_notebooks(), ids=lambda p: p.name[:2])
+def test_every_committed_solution_carries_the_record_of_each_prediction(path):
+    """The solution notebooks are graded on their records: ``tools/refresh_notebooks.py`` keeps them."""
+    nb = nbformat.read(path, as_version=4)
+    module = importlib.import_module(_checks_module(nb))
+    for e in exercises(nb):
+        recorded = hasattr(getattr(module, f"check_{e['id']}"), "prediction_arg")
+        found = first_prediction(nb.cells[e["cell"]])
+        assert (found is not None and found[0] == e["id"]) == recorded, (path.name, e["id"], found)
