@@ -400,3 +400,10 @@ def test_the_readme_is_short_and_has_one_line_per_command():
     for line in ("pip install -r requirements.txt", "python -m lettersim reproduce", "jupyter lab notebooks/"):
         assert line in text
     assert "```bash\npython -m pytest\n```" in text
+
+
+def test_reproduce_refuses_a_bad_jobs_count_before_any_stage(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["reproduce", "--fast", "--jobs", "0", "--out", str(out)]) == 2
+    assert "jobs = 0" in capsys.readouterr().err
+    assert not out.exists() or not any(out.iterdir())

@@ -168,12 +168,7 @@ def claims_table(asked: dict) -> str:
     if k:
         seeds = asked["training_seeds"]
         groups = [seeds[i : i + k] for i in range(0, len(seeds), k)]
-        units = (
-            " Each unit is the mean of "
-            + f"{k} trainings (seeds "
-            + ", ".join(f"{g[0]}-{g[-1]}" for g in groups)
-            + ")."
-        )
+        units = f" Each unit is the mean of {k} trainings (seeds {', '.join(f'{g[0]}-{g[-1]}' for g in groups)})."
     lines = [f"Models: {places}.{units}", "", "| claim | measured | verdict |", "|---|---|---|"]
     for c in asked["claims"]:
         lines.append(f"| {c['id']}: {c['claim']} | {c['measured']} | **{c['verdict']}** ({c['reason']}) |")

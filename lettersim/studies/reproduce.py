@@ -24,6 +24,7 @@ import numpy as np
 
 from lettersim import spectrum
 from lettersim._io import atomic_write, atomic_write_text
+from lettersim.checks import check_size
 from lettersim.data import Dataset, g_low_rad_s
 from lettersim.experiments import height_change, height_sweep, table_markdown
 from lettersim.identified import identified_or_nominal
@@ -257,6 +258,7 @@ def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = F
     with ``fast`` one, as a fast letter costs less than a worker process's start).
     """
     jobs = (1 if fast else available_cpus()) if jobs is None else jobs
+    check_size("jobs", jobs, 1, 256)  # before any stage, not minutes later in the claims
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     summary = {"fast": bool(fast), "retrain": bool(retrain), "stages": {}}
