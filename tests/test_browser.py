@@ -343,9 +343,10 @@ def test_explorer_slider_changes_periods_label_and_figure(notebook, browser, lab
         )
     if failure:
         pytest.fail(failure, pytrace=False)
-    with capsys.disabled():
+    with capsys.disabled():  # to stderr: an xdist worker's stdout goes nowhere, its stderr to the terminal
         print(
             f"\nExplorer: {text!r} -> {label.inner_text()!r}; Run All done {t_run:.1f} s after opening, "
-            f"slider steps drawn in {t_change:.1f} s; screenshot: {screenshot_path}"
+            f"slider steps drawn in {t_change:.1f} s; screenshot: {screenshot_path}",
+            file=sys.stderr,
         )
     assert notebook.read_bytes() == saved, "the browser run wrote into the notebook"
