@@ -9,7 +9,8 @@ block with the measured code, so that a noisy shared machine slows both alike.
 - ``train``: one training step of CONV, MD, PLT, ACT and AR against a plain ``nn.LSTM``, and
   each one's whole default training (``training_s``: its epochs x its step).
 - ``score``: the letter registration's nearest-ink search (a KD-tree) against the full distance
-  matrix (the brute-force baseline), on the shipped letters, with a check that every distance is the same.
+  matrix (the brute-force baseline), and its ink-to-strokes distance compiled against NumPy, on the
+  shipped letters, with a check that every distance is the same.
 """
 
 from __future__ import annotations
@@ -28,7 +29,12 @@ from lettersim.control.observers import friction_gravity
 from lettersim.data import Dataset
 from lettersim.data.windows import fixed_windows, sample_windows
 from lettersim.experiments import evaluate_model, start_pose
-from lettersim.metrics.letter import registered_letter_score, stroke_samples
+from lettersim.metrics.letter import (
+    point_to_segments_mm,
+    point_to_segments_numpy,
+    registered_letter_score,
+    stroke_samples,
+)
 from lettersim.models import MODELS, TrainConfig, build_model, load_checkpoint
 from lettersim.models import train as training
 from lettersim.operator import LETTER_A
@@ -432,7 +438,9 @@ def bench_score(steps: int = 45, repeats: int = 5, n_worlds: int | None = None, 
     under ``transforms`` random shifts, scales and rotations to each of the first ``steps`` shipped
     letters' ink: a ``cKDTree`` built per letter (as the registration does) against the full
     (samples x ink) distance matrix (the brute-force baseline). ``identical``: every distance equal to the bit (the
-    scores cannot move). ``registered_letter_score_ms``: the whole registration and score per letter.
+    scores cannot move). The ink-to-strokes distances under as many random placements of the strokes:
+    ``point_to_segments_mm`` (compiled) against ``point_to_segments_numpy`` (``ratio_kernel_to_numpy``,
+    ``segments_identical``). ``registered_letter_score_ms``: the whole registration and score per letter.
     ``n_worlds`` is ignored."""
     from scipy.spatial import cKDTree
 
@@ -464,6 +472,27 @@ def bench_score(steps: int = 45, repeats: int = 5, n_worlds: int | None = None, 
         for la, lb in zip(got["matrix"], got["tree"], strict=True)
         for a, b in zip(la, lb, strict=True)
     )
+    strokes = np.asarray(LETTER_A.strokes_mm, dtype=float)
+    placed = [
+        strokes * k @ np.array([[np.cos(r), np.sin(r)], [-np.sin(r), np.cos(r)]]) + (dx, dy)
+        for (dx, dy), k, r in (
+            (rng.uniform(-6, 6, 2), rng.uniform(0.85, 1.15), rng.uniform(-0.1, 0.1)) for _ in range(transforms)
+        )
+    ]
+    point_to_segments_mm(inks[0], placed[0])  # compiled before the clock starts
+
+    def segments_numpy() -> None:
+        got["numpy"] = [[point_to_segments_numpy(ink, s) for s in placed] for ink in inks]
+
+    def segments_kernel() -> None:
+        got["kernel"] = [[point_to_segments_mm(ink, s) for s in placed] for ink in inks]
+
+    t_numpy, t_kernel, ratio_kernel = _interleaved(segments_numpy, segments_kernel, repeats)
+    same_segments = all(
+        np.array_equal(a, b)
+        for la, lb in zip(got["numpy"], got["kernel"], strict=True)
+        for a, b in zip(la, lb, strict=True)
+    )
     t0 = time.perf_counter()
     for d in list(ds)[:steps]:
         registered_letter_score(d.pen_xy_mm[d.f_contact_n > INK_THRESHOLD_N], LETTER_A.strokes_mm)
@@ -475,6 +504,10 @@ def bench_score(steps: int = 45, repeats: int = 5, n_worlds: int | None = None, 
         "tree_ms_per_letter": round(1e3 * t_tree / len(inks), 3),
         "ratio_tree_to_matrix": round(ratio, 4),
         "identical": bool(same),
+        "segments_numpy_ms_per_letter": round(1e3 * t_numpy / len(inks), 3),
+        "segments_kernel_ms_per_letter": round(1e3 * t_kernel / len(inks), 3),
+        "ratio_kernel_to_numpy": round(ratio_kernel, 4),
+        "segments_identical": bool(same_segments),
         "registered_letter_score_ms": round(1e3 * (time.perf_counter() - t0) / len(inks), 2),
     }
 

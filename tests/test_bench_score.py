@@ -6,7 +6,14 @@ from scipy.optimize import minimize
 
 from lettersim.bench import BENCHES, bench_score
 from lettersim.data import Dataset
-from lettersim.metrics.letter import Registration, point_to_segments_mm, register_letter, stroke_samples
+from lettersim.metrics import letter
+from lettersim.metrics.letter import (
+    Registration,
+    point_to_segments_mm,
+    point_to_segments_numpy,
+    register_letter,
+    stroke_samples,
+)
 from lettersim.operator import LETTER_A
 from lettersim.paths import data_path
 
@@ -44,5 +51,22 @@ def test_score_bench_reports_the_ratio_and_that_the_distances_agree():
     r = bench_score(steps=2, repeats=1, transforms=3)
     assert r["bench"] == "score" and r["letters"] == 2 and r["identical"] is True
     assert r["ratio_tree_to_matrix"] > 0 and r["registered_letter_score_ms"] > 0
+    assert r["segments_identical"] is True and r["ratio_kernel_to_numpy"] > 0
     with pytest.raises(ValueError, match="steps, repeats, transforms = 0, 1, 3"):
         bench_score(steps=0, repeats=1, transforms=3)
+
+
+def test_the_compiled_ink_to_stroke_distances_are_numpys_to_the_bit(monkeypatch):
+    strokes = np.asarray(LETTER_A.strokes_mm, dtype=float)
+    rng = np.random.default_rng(7)
+    inks = [d.pen_xy_mm[d.f_contact_n > 0.05] for d in list(Dataset.load(data_path("demos") / "demos_20ms"))[::9]]
+    inks += [rng.normal(0.0, 25.0, (n, 2)) for n in (1, 2, 7, 333)]
+    placements = [strokes, strokes * 1.1 + (3.0, -2.0), rng.normal(0.0, 20.0, (5, 2, 2)), np.zeros((1, 2, 2))]
+    assert letter.distances_compiled()  # numba is a requirement: the compiled path is the one tested
+    for ink in inks:
+        for segments in placements:
+            got = point_to_segments_mm(ink, segments)
+            assert got.shape == (len(ink),) and np.array_equal(got, point_to_segments_numpy(ink, segments))
+    monkeypatch.setenv("LETTERSIM_NO_JIT", "1")  # the NumPy path on request
+    monkeypatch.setattr(letter, "point_to_segments_numpy", lambda p, s: np.full(len(p), -1.0))
+    assert not letter.distances_compiled() and (point_to_segments_mm(inks[0], strokes) == -1.0).all()

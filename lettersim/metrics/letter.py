@@ -17,7 +17,10 @@ is the stricter per-letter score of ``lettersim.metrics.strict``.
 
 from __future__ import annotations
 
+import math
+import os
 from dataclasses import astuple, dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import minimize
@@ -27,7 +30,9 @@ __all__ = [
     "LetterScore",
     "Registration",
     "letter_score",
+    "distances_compiled",
     "point_to_segments_mm",
+    "point_to_segments_numpy",
     "register_letter",
     "registered_letter_score",
     "stroke_samples",
@@ -35,7 +40,24 @@ __all__ = [
 
 
 def point_to_segments_mm(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    """Distance of each point (P, 2) to the nearest segment (S, 2, 2), shape (P,) [mm]."""
+    """Distance of each point (P, 2) to the nearest segment (S, 2, 2), shape (P,) [mm].
+
+    Compiled (numba) where it can be, else ``point_to_segments_numpy``; the two agree to the bit
+    (the same operations in the same order on each point, no fastmath). ``LETTERSIM_NO_JIT=1``:
+    always NumPy. The registration calls this a few hundred times per letter.
+    """
+    points = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
+    segments = np.ascontiguousarray(segments, dtype=float).reshape(-1, 2, 2)
+    kernel = _distance_kernel() if _jit_allowed() else None
+    if kernel is None or len(segments) == 0:
+        return point_to_segments_numpy(points, segments)
+    out = np.empty(len(points))
+    kernel(points, segments, out)
+    return out
+
+
+def point_to_segments_numpy(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """``point_to_segments_mm`` in NumPy (the reference the compiled kernel is checked against)."""
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     a, b = segments[:, 0], segments[:, 1]  # (S, 2)
     ab = b - a
@@ -43,6 +65,43 @@ def point_to_segments_mm(points: np.ndarray, segments: np.ndarray) -> np.ndarray
     t = np.clip(t, 0.0, 1.0)
     nearest = a[None] + t[..., None] * ab[None]
     return np.sqrt(((points[:, None, :] - nearest) ** 2).sum(-1)).min(axis=1)
+
+
+def distances_compiled() -> bool:
+    """Whether ``point_to_segments_mm`` runs compiled here (numba present, ``LETTERSIM_NO_JIT`` unset)."""
+    return _jit_allowed() and _distance_kernel() is not None
+
+
+def _jit_allowed() -> bool:
+    return os.environ.get("LETTERSIM_NO_JIT", "0") in ("", "0", "false", "False")
+
+
+@lru_cache(maxsize=1)
+def _distance_kernel():
+    """The compiled distance loop, or None without numba."""
+    try:
+        import numba
+    except ImportError:  # numba is a requirement; without it the NumPy path runs
+        return None
+
+    @numba.njit(cache=True)
+    def kernel(points, segments, out):  # pragma: no cover - compiled
+        for i in range(points.shape[0]):
+            px, py = points[i, 0], points[i, 1]
+            best = np.inf
+            for s in range(segments.shape[0]):
+                ax, ay = segments[s, 0, 0], segments[s, 0, 1]
+                abx, aby = segments[s, 1, 0] - ax, segments[s, 1, 1] - ay
+                # NumPy's order: the squares' sum, maximum, then the dot product over (x, y), clip
+                t = ((px - ax) * abx + (py - ay) * aby) / max(abx * abx + aby * aby, 1e-12)
+                t = min(max(t, 0.0), 1.0)
+                dx, dy = px - (ax + t * abx), py - (ay + t * aby)
+                d = math.sqrt(dx * dx + dy * dy)
+                if d < best or d != d:
+                    best = d
+            out[i] = best
+
+    return kernel
 
 
 @dataclass(frozen=True)
