@@ -56,6 +56,7 @@ __all__ = [
     "Written",
     "check_evaluation",
     "evaluate_model",
+    "evaluate_models",
     "height_change",
     "height_change_once",
     "height_sweep",
@@ -170,6 +171,7 @@ def evaluate_model(
     device: DeviceConfig | str = DeviceConfig(),
     first_seed: int = 0,
     whole_run: bool = True,
+    nthread: int | None = None,
 ):
     """Let a checkpoint (a path, a trained model or a models.Ensemble) write alone at every height x seed
     (one batch); score each letter.
@@ -183,6 +185,8 @@ def evaluate_model(
     whole_run: also the older whole-run scores (``TrialScore.f1_whole``, ``f1_unregistered``; one more
     registration per run, about as long as the strict score's); False leaves them NaN, for callers that
     read the strict score only (the protocol, the checkpoint selection).
+    nthread: MuJoCo's threads for the batch (None: ``sim.world.batch_threads``, the idle CPUs; a
+    worker process of a parallel evaluation takes 1). The letters do not depend on it.
     Returns the scores, or (scores, trials) with ``return_trials``. Where the model drives the slave
     loop unstable (``ControlDiverged``, ``SimulationDiverged``), that run stops: its letters fail,
     its score says when (``diverged_at_s``), its trial is None, and a warning names it.
@@ -213,6 +217,7 @@ def evaluate_model(
                 timing=timing,
                 progress=progress,
                 device=device,
+                nthread=nthread,
             )
             break
         except (ControlDiverged, SimulationDiverged) as e:
@@ -475,15 +480,50 @@ def height_sweep(
     seeds: int = 5,
     duration_s: float = 45.0,
     progress: bool = True,
+    jobs: int = 1,
 ) -> tuple[dict[str, dict], dict[str, list]]:
-    """Every model (name -> checkpoint) at every height x seed: (summaries, trials) per model name."""
+    """Every model (name -> checkpoint) at every height x seed: (summaries, trials) per model name.
+
+    ``jobs``: models evaluated at once in that many worker processes (``evaluate_models``)."""
+    runs = evaluate_models(models, heights_mm, seeds, duration_s, progress=progress, jobs=jobs)
+    return {name: summarise(scores) for name, (scores, _) in runs.items()}, {n: t for n, (_, t) in runs.items()}
+
+
+def evaluate_models(
+    models: dict[str, str | Path],
+    heights_mm,
+    seeds: int = 5,
+    duration_s: float = 45.0,
+    progress: bool = True,
+    jobs: int = 1,
+) -> dict[str, tuple[list[TrialScore], list]]:
+    """``evaluate_model`` of every model (name -> checkpoint) with its trials: {name: (scores, trials)}.
+
+    ``jobs`` > 1: the models in that many worker processes (joblib's loky), each with one torch
+    thread and one MuJoCo batch thread, as the processes are the parallelism; the scores and trials
+    are the same as one at a time, bit for bit (a world's run is a function of its own seeds).
+    """
     if not models:
         raise ValueError("models is empty: give {name: checkpoint path}")
-    summaries, trials = {}, {}
-    for name, path in models.items():
-        scores, runs = evaluate_model(path, heights_mm, seeds, duration_s, progress=progress, return_trials=True)
-        summaries[name], trials[name] = summarise(scores), runs
-    return summaries, trials
+    check_size("jobs", jobs, 1, 256)
+    check_evaluation(heights_mm, seeds, duration_s)
+    if jobs == 1 or len(models) == 1:
+        return {
+            name: evaluate_model(path, heights_mm, seeds, duration_s, progress=progress, return_trials=True)
+            for name, path in models.items()
+        }
+    from joblib import Parallel, delayed
+
+    run = Parallel(n_jobs=min(jobs, len(models)), backend="loky", batch_size=1)
+    got = run(delayed(_evaluate_in_worker)(path, heights_mm, seeds, duration_s) for path in models.values())
+    return dict(zip(models, got, strict=True))
+
+
+def _evaluate_in_worker(path, heights_mm, seeds: int, duration_s: float) -> tuple[list[TrialScore], list]:
+    import torch
+
+    torch.set_num_threads(1)
+    return evaluate_model(path, heights_mm, seeds, duration_s, progress=False, return_trials=True, nthread=1)
 
 
 def table_markdown(summaries: dict[str, dict], f1: bool = True) -> str:

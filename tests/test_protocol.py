@@ -2,10 +2,19 @@
 
 import json
 
+import numpy as np
 import pytest
 
-from lettersim.experiments import evaluate_model
-from lettersim.studies.protocol import Protocol, evaluate_seeds, seed_checkpoint, seed_checkpoints, train_seeds
+from lettersim.experiments import evaluate_model, evaluate_models
+from lettersim.studies import protocol as protocol_module
+from lettersim.studies.protocol import (
+    Protocol,
+    evaluate_seeds,
+    seed_checkpoint,
+    seed_checkpoints,
+    store_letters,
+    train_seeds,
+)
 
 TINY = Protocol((40.0,), eval_seeds=2, duration_s=15.0)
 
@@ -203,3 +212,38 @@ def test_evaluating_in_worker_processes_gives_the_same_letters(seeds, tmp_path):
     assert again.letters["plt"][55.0][0][0][0] == 99
     with pytest.raises(ValueError, match="jobs = 0"):
         evaluate_seeds(ckpts, short, progress=False, jobs=0)
+
+
+def test_letters_scored_elsewhere_fill_the_cache_as_the_protocol_would(seeds, tmp_path, monkeypatch):
+    out, _ = seeds
+    unit = seed_checkpoint("plt", 0, out)
+    short = Protocol((25.0, 55.0), eval_seeds=2, duration_s=4.0)
+    own = evaluate_seeds({"plt": [unit]}, short, cache=tmp_path / "own", progress=False)
+    # a height sweep of the same bytes: one height more, the protocol's seeds, the same run length
+    scores = evaluate_model(unit, [25.0, 55.0, 70.0], 2, 4.0, progress=False)
+    assert store_letters(unit, short, scores, tmp_path / "shared", 4.0) == [25.0, 55.0]
+    stored = json.loads((tmp_path / "shared" / unit.name.replace(".pt", ".json")).read_text())
+    assert stored == json.loads((tmp_path / "own" / unit.name.replace(".pt", ".json")).read_text())
+
+    def no_more(*args, **kwargs):
+        raise AssertionError("the protocol wrote letters the cache holds")
+
+    monkeypatch.setattr(protocol_module, "evaluate_model", no_more)
+    assert evaluate_seeds({"plt": [unit]}, short, cache=tmp_path / "shared", progress=False).letters == own.letters
+    # other sizes are other letters: nothing is stored
+    assert store_letters(unit, short, scores, tmp_path / "long", 15.0) == []
+    assert store_letters(unit, Protocol((25.0,), eval_seeds=3, duration_s=4.0), scores, tmp_path / "three", 4.0) == []
+    assert not (tmp_path / "long" / "plt_seed0.json").exists()
+
+
+def test_models_evaluated_in_worker_processes_write_the_same_letters(seeds):
+    out, _ = seeds
+    models = {"a": seed_checkpoint("plt", 0, out), "b": seed_checkpoint("plt", 1, out)}
+    alone = evaluate_models(models, [25.0], 1, 4.0, progress=False)
+    two = evaluate_models(models, [25.0], 1, 4.0, progress=False, jobs=2)
+    assert list(two) == ["a", "b"]
+    for name in models:
+        assert two[name][0] == alone[name][0]
+        (t1,), (t2,) = alone[name][1], two[name][1]
+        assert np.array_equal(t1.ink_xy_mm, t2.ink_xy_mm) and np.array_equal(t1.slave, t2.slave)
+    assert alone["a"][0][0].f1 != alone["b"][0][0].f1, "the two seeds write alike: a swap would go unseen"

@@ -49,6 +49,7 @@ __all__ = [
     "seed_checkpoint",
     "seed_checkpoints",
     "seed_config",
+    "store_letters",
     "train_seeds",
 ]
 
@@ -265,16 +266,56 @@ def _has_work(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path | N
     return any(f"{h:g}" not in stored for h in protocol.heights_mm)
 
 
+def _put(stored: dict, diverged: dict | None, scores, heights_mm) -> None:
+    """The letters of ``scores`` (TrialScores) at ``heights_mm`` into ``stored`` (and their diverged runs)."""
+    for h in heights_mm:
+        rows = sorted((s for s in scores if s.height_mm == h), key=lambda s: s.seed)
+        stored[f"{h:g}"] = [[s.letters_ok, s.n_letters, round(float(s.f1), 4)] for s in rows]
+        runs = [[s.seed, round(s.diverged_at_s, 3)] for s in rows if s.diverged_at_s is not None]
+        if runs and diverged is not None:
+            diverged[f"{h:g}"] = runs
+
+
+def _write_cached(file: Path, unit, key: dict, stored: dict, diverged: dict | None) -> None:
+    got = {"checkpoint": _unit_label(unit), "key": key, "heights": stored}
+    atomic_write_text(file, json.dumps(got | ({} if diverged is None else {"diverged": diverged})) + "\n")
+
+
+def store_letters(unit: str | Path, protocol: Protocol, scores, cache: str | Path, duration_s: float) -> list[float]:
+    """Put a checkpoint's letters that were scored elsewhere into the protocol's cache, so that
+    ``evaluate_seeds`` does not write them again; returns the heights stored [mm].
+
+    ``scores``: ``experiments.evaluate_model``'s TrialScores of ``unit`` (the same checkpoint bytes)
+    for runs of ``duration_s`` on the ideal device, evaluation seeds from 0. Only the protocol's
+    heights where the scores hold exactly its evaluation seeds 0 .. eval_seeds - 1 are stored; other
+    sizes store nothing (the protocol's letters are a function of the checkpoint, the height, the
+    seed and the run's length alone, so these are the letters it would write itself).
+    """
+    if duration_s != protocol.duration_s or protocol.device != "ideal":
+        return []
+    want = list(range(protocol.eval_seeds))
+    heights = [h for h in protocol.heights_mm if sorted(s.seed for s in scores if s.height_mm == h) == want]
+    if not heights:
+        return []
+    file, key, stored, diverged = _cached(Path(unit), protocol, writable_dir(cache))
+    _put(stored, diverged, scores, heights)
+    _write_cached(file, Path(unit), key, stored, diverged)
+    return heights
+
+
 def _evaluate_in_worker(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path | None) -> tuple:
-    """``_evaluate_one`` in a worker process of ``evaluate_seeds(jobs > 1)``: one torch thread per
-    process, since the processes are the parallelism (the letters do not depend on the thread count)."""
+    """``_evaluate_one`` in a worker process of ``evaluate_seeds(jobs > 1)``: one torch thread and one
+    MuJoCo batch thread per process, since the processes are the parallelism (two workers that each
+    start two batch threads on two cores wait for each other; the letters do not depend on the thread count)."""
     import torch
 
     torch.set_num_threads(1)
-    return _evaluate_one(unit, protocol, cache)
+    return _evaluate_one(unit, protocol, cache, nthread=1)
 
 
-def _evaluate_one(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path | None) -> tuple[dict, dict | None]:
+def _evaluate_one(
+    unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path | None, nthread: int | None = None
+) -> tuple[dict, dict | None]:
     """{height: [(letters_ok, n_letters, f1) per eval seed]} of one checkpoint (or an ensemble of
     checkpoints, a tuple), from the cache if it has them, and the runs whose slave loop diverged,
     {height: [[eval seed, t_s], ...]} (None: a cache made before they were kept holds some of the heights)."""
@@ -284,17 +325,18 @@ def _evaluate_one(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path
         strict_only = {"whole_run": False}  # the cache keeps nothing of the whole-run scores
         model = Ensemble.load(unit) if isinstance(unit, tuple) else unit  # loaded only when there is work
         scores = evaluate_model(
-            model, todo, protocol.eval_seeds, protocol.duration_s, progress=False, device=protocol.device, **strict_only
+            model,
+            todo,
+            protocol.eval_seeds,
+            protocol.duration_s,
+            progress=False,
+            device=protocol.device,
+            nthread=nthread,
+            **strict_only,
         )
-        for h in todo:
-            rows = sorted((s for s in scores if s.height_mm == h), key=lambda s: s.seed)
-            stored[f"{h:g}"] = [[s.letters_ok, s.n_letters, round(float(s.f1), 4)] for s in rows]
-            runs = [[s.seed, round(s.diverged_at_s, 3)] for s in rows if s.diverged_at_s is not None]
-            if runs and diverged is not None:
-                diverged[f"{h:g}"] = runs
+        _put(stored, diverged, scores, todo)
         if file is not None:
-            got = {"checkpoint": _unit_label(unit), "key": key, "heights": stored}
-            atomic_write_text(file, json.dumps(got | ({} if diverged is None else {"diverged": diverged})) + "\n")
+            _write_cached(file, unit, key, stored, diverged)
     heights = [f"{h:g}" for h in protocol.heights_mm]
     return {h: stored[f"{h:g}"] for h in protocol.heights_mm}, (
         None if diverged is None else {h: diverged[h] for h in heights if h in diverged}

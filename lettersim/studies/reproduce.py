@@ -26,7 +26,8 @@ from lettersim import spectrum
 from lettersim._io import atomic_write, atomic_write_text
 from lettersim.checks import check_size
 from lettersim.data import Dataset, g_low_rad_s
-from lettersim.experiments import height_change, height_sweep, table_markdown
+from lettersim.data.dataset import file_sha256
+from lettersim.experiments import evaluate_models, height_change_once, summarise, table_markdown
 from lettersim.identified import identified_or_nominal
 from lettersim.machine import available_cpus
 from lettersim.metrics import teleop_report
@@ -37,6 +38,7 @@ from lettersim.paths import data_path
 from lettersim.sim import TouchPairWorld, effective_params, workspace
 from lettersim.studies.benchmark import measure_benchmark, verdicts
 from lettersim.studies.claims import measure_claims
+from lettersim.studies.protocol import Protocol, seed_checkpoint, store_letters
 from lettersim.studies.results import headline
 from lettersim.sysid import run_sysid
 
@@ -204,16 +206,40 @@ def checkpoint_paths(out: Path, fast: bool, retrain: bool) -> dict[str, Path]:
     return paths
 
 
-def _autonomy(out: Path, fast: bool, retrain: bool) -> dict:
+CLAIMS_CACHE = "claims_cache"  # the protocol's letters of the claims and the benchmark, shared by both
+
+
+def _share_with_protocol(
+    paths: dict[str, Path], scores: dict[str, list], fast: bool, cache: Path, duration_s: float
+) -> None:
+    """The shipped checkpoints' letters (model -> path, model -> TrialScores), just written for the
+    height sweep, into the protocol's cache under the training seed whose checkpoint they are (the
+    shipped models are seed 0's, byte for byte): the claims and the benchmark do not write them again."""
+    protocol = Protocol.sized(fast)
+    for model, path in paths.items():
+        unit = seed_checkpoint(model, 0)
+        if unit.exists() and file_sha256(unit) == file_sha256(path):
+            store_letters(unit, protocol, scores[model], cache, duration_s)
+
+
+def _autonomy(out: Path, fast: bool, retrain: bool, jobs: int = 1) -> dict:
     import matplotlib.pyplot as plt
 
     from lettersim import plotting
 
     paths = checkpoint_paths(out, fast, retrain)
     sweep = FAST_SWEEP if fast else FULL_SWEEP
-    names = {"conv": "CONV", "md": "MD", "plt": "PLT"}
-    models = {names[k]: p for k, p in paths.items()} | {SUCCESSORS[k]: p for k, p in successor_paths().items()}
-    summaries, trials = height_sweep(models, progress=False, **sweep)
+    paper = {"conv": "CONV", "md": "MD", "plt": "PLT"}
+    names = paper | SUCCESSORS
+    shipped = dict(paths) | successor_paths()  # model -> checkpoint: the paper's three, then its successors
+    plain_dir = data_path("models", "plain")
+    both = {("shipped", m): p for m, p in shipped.items()} | {("plain", m): plain_dir / f"{m}.pt" for m in paths}
+    runs = evaluate_models(both, sweep["heights_mm"], sweep["seeds"], sweep["duration_s"], progress=False, jobs=jobs)
+    summaries = {names[m]: summarise(runs[("shipped", m)][0]) for m in shipped}
+    trials = {names[m]: runs[("shipped", m)][1] for m in shipped}
+    plain = {names[m]: summarise(runs[("plain", m)][0]) for m in paths}
+    scores = {m: runs[("shipped", m)][0] for m in shipped}
+    _share_with_protocol(shipped, scores, fast, out / CLAIMS_CACHE, sweep["duration_s"])
     atomic_write_text(out / "table.md", table_markdown(summaries))  # the paper's three, then its successors
     rows = len(trials)
     fig, axes = plt.subplots(rows, len(sweep["heights_mm"]), figsize=(2.2 * len(sweep["heights_mm"]), 2.3 * rows))
@@ -225,9 +251,7 @@ def _autonomy(out: Path, fast: bool, retrain: bool) -> dict:
     plotting.sweep_f1(summaries, ax=ax)
     _save_figure(fig, out / "sweep_f1.png")
     plt.close(fig)
-    plain_dir = data_path("models", "plain")
-    plain, _ = height_sweep({names[k]: plain_dir / f"{k}.pt" for k in paths}, progress=False, **sweep)
-    change = height_change(paths["plt"], seeds=1 if fast else 5, progress=False)
+    change = height_change_once(paths["plt"], seeds=1 if fast else 5)  # claim C5 reads the same runs
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     plotting.height_change(change.moved[0], change.at_s, axes=axes)
     _save_figure(fig, out / "height_change.png")
@@ -244,7 +268,7 @@ def _autonomy(out: Path, fast: bool, retrain: bool) -> dict:
 
     return {
         "sweep": dict(sweep),
-        "per_model": per_model(summaries, names.values()),
+        "per_model": per_model(summaries, paper.values()),
         "per_model_successors": per_model(summaries, SUCCESSORS.values()),
         "per_model_plain": per_model(plain),
         "height_change_plt": change.to_dict(),
@@ -267,15 +291,15 @@ def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = F
     summary["stages"]["control"] = _control(out)
     summary["stages"]["demonstrations"] = _demonstrations(out)
     summary["stages"]["models"] = _models()
-    summary["stages"]["autonomy"] = _autonomy(out, fast, retrain)
-    claims = measure_claims(fast, cache=out / "claims_cache", jobs=jobs)
+    summary["stages"]["autonomy"] = _autonomy(out, fast, retrain, jobs)
+    claims = measure_claims(fast, cache=out / CLAIMS_CACHE, jobs=jobs)
     summary["stages"]["claims"] = {
         "missing": claims["missing"],
         "verdicts": {c["id"]: c["verdict"] for c in claims["claims"]},
     }
     atomic_write_text(out / "claims.json", json.dumps(claims, indent=1) + "\n")
     try:  # the same cache: CONV, MD and PLT's seeds were evaluated for the claims just now
-        bench = measure_benchmark(fast, cache=out / "claims_cache", jobs=jobs)
+        bench = measure_benchmark(fast, cache=out / CLAIMS_CACHE, jobs=jobs)
     except FileNotFoundError as err:
         summary["stages"]["benchmark"] = {"missing": str(err)}
     else:
