@@ -232,7 +232,7 @@ def test_checkpoint_round_trip_and_mismatches(trained, small, tmp_path):
     assert checkpoint_module.FORMAT in payload["format"]
 
 
-@pytest.mark.parametrize("content", [b"junk", b"junk\n", b"\x80\x02}q\x00.", b""])
+@pytest.mark.parametrize("content", [b"junk", b"junk\n", b"\x80\x02}q\x00.", b"", b'{"a": 1}'])
 def test_a_file_that_is_no_checkpoint_is_one_line_naming_it(content, tmp_path, capsys):
     from lettersim.__main__ import main
 

@@ -90,8 +90,9 @@ def load_checkpoint(path: str | Path, expect: str | None = None) -> Checkpoint:
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # foreign bytes fail the unpickler in many ways (KeyError, IndexError, ...)
+        first = (str(err).strip().splitlines() or [""])[0]  # torch's weights-only refusal runs to a page of advice
         raise CheckpointError(
-            f"{path}: cannot be read as a checkpoint ({type(err).__name__}: {err}); expected a file written by "
+            f"{path}: cannot be read as a checkpoint ({type(err).__name__}: {first}); expected a file written by "
             "`python -m lettersim train`"
         ) from err
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
