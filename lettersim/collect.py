@@ -18,12 +18,12 @@ from lettersim.operator.teleop import Disturbance, teleoperate
 from lettersim.params import TRAINED_HEIGHTS_MM, DeviceConfig, Gains, Timing, as_device
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
-__all__ = ["collect", "check_collect", "PAPER_HEIGHTS_MM"]
+__all__ = ["collect", "check_collect", "with_scores", "PAPER_HEIGHTS_MM"]
 
 PAPER_HEIGHTS_MM = TRAINED_HEIGHTS_MM  # Sec. V-A
 
 
-def _with_scores(demo: Demo) -> Demo:
+def with_scores(demo: Demo) -> Demo:
     """Record, at 1 kHz and at collection time, how legible the letter is and how hard it pressed."""
     score = letter_score(demo.ink_xy_mm, demo.reference_strokes_mm)
     force = writing_force(demo.f_contact_n, demo.period_s)
@@ -106,7 +106,7 @@ def collect(
         device=device,
         disturbance=disturbance,
     )
-    demos = [_with_scores(d) for d in demos]
+    demos = [with_scores(d) for d in demos]
     meta = {
         "lettersim_version": __version__,
         "seed": seed,

@@ -61,6 +61,7 @@ __all__ = [
     "height_sweep",
     "load_scored",
     "score_files",
+    "start_jitter_mm",
     "start_pose",
     "summarise",
     "table_markdown",
@@ -194,8 +195,7 @@ def evaluate_model(
     name = model.name if hasattr(model, "name") else Path(model_path).stem
     grid_h = np.repeat(heights, seeds)
     grid_s = np.tile(first_seed + np.arange(seeds), len(heights))
-    jitter = np.stack([np.random.default_rng([int(s), 99]).uniform(-2.0, 2.0, 3) * [1, 1, 0] for s in grid_s])
-    theta0 = start_pose(grid_h, jitter_mm=jitter)
+    theta0 = start_pose(grid_h, jitter_mm=start_jitter_mm(grid_s))
     # A model can drive the slave loop unstable in a world: that run stops there, its letters fail,
     # and the batch is run again without it (a world's run is the same in any batch).
     alive, diverged, got = list(range(len(grid_h))), {}, []
@@ -249,6 +249,12 @@ def _diverged_score(model: str, height_mm: float, seed: int, t_s: float, duratio
     return TrialScore(
         model, float(height_mm), int(seed), 0.0, 0.0, 0.0, 0, run.n_letters, 0.0, 0.0, 0.0, 0, 0.0, letters, float(t_s)
     )
+
+
+def start_jitter_mm(seeds) -> np.ndarray:
+    """The start pose's offset (N, 3) [mm, the arm's x forward, y left, z 0] of each evaluation seed:
+    uniform in +-2 mm, the same for a seed at every height and in any batch."""
+    return np.stack([np.random.default_rng([int(s), 99]).uniform(-2.0, 2.0, 3) * [1, 1, 0] for s in seeds])
 
 
 def world_ids(heights_mm, seeds) -> list[int]:
