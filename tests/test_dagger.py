@@ -6,6 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from lettersim.__main__ import main
 from lettersim.autonomy import run_autonomous
 from lettersim.dagger import Dagger, aggregate, collect_dagger, takeover
 from lettersim.data import Dataset
@@ -105,6 +106,55 @@ def test_the_new_letters_name_their_policy_and_handover_and_repeat_from_the_seed
 def test_a_bad_round_is_a_clear_error(kwargs, match):
     with pytest.raises(ValueError, match=match):
         Dagger(**({"models": (PLT,)} | kwargs))
+
+
+SIDECAR = str(data_path("demos", "demos_20ms.json"))
+BAD_CLI = {  # flags after `collect --out DIR`, the one line after "error: "
+    "a protocol seed": (["--dagger-models", PLT, "--dagger-seeds", "3"], "evaluation_seeds[0] = 3 is out of range"),
+    "an unlearned height": (["--dagger-models", PLT, "--heights-mm", "55"], "heights_mm = [55.0] mm: DAgger"),
+    "a late handover": (["--dagger-models", PLT, "--handover-s", "1", "15"], "handover_s[1] = 15.0 s is out of range"),
+    "a short letter": (["--dagger-models", PLT, "--duration-s", "5"], "duration_s = 5 s: DAgger's letters last as"),
+    "DART as well": (["--dagger-models", PLT, "--push-nm", "0.002"], "--push-nm and --dagger-models are two ways"),
+    "trials": (["--dagger-models", PLT, "--trials", "3"], "--trials does not go with --dagger-models"),
+    "no models": (["--dagger-seeds", "2000"], "--dagger-seeds goes with --dagger-models"),
+    "not a checkpoint": (["--dagger-models", SIDECAR], f"{SIDECAR}: cannot be read as a checkpoint"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_CLI))
+def test_collect_refuses_a_bad_dagger_round_before_any_folder(case, tmp_path, capsys):
+    flags, why = BAD_CLI[case]
+    assert main(["collect", "--out", str(tmp_path / "x" / "deep"), *flags]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {why}") and err.count("\n") == 1, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_collect_adds_the_new_letters_to_the_shipped_ones_and_leaves_those_as_they_are(tmp_path, capsys):
+    shipped = data_path("demos", "demos_20ms.npz")
+    before = file_sha256(shipped)
+    out = tmp_path / "dagger"
+    argv = ["collect", "--dagger-models", PLT, "--heights-mm", "10", "--dagger-seeds", "2003", "--out", str(out)]
+    assert main([*argv, "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert (result["demos"], result["new"]) == (46, 1)
+    assert file_sha256(shipped) == before
+    base, new = Dataset.load(data_path("demos", "demos_20ms")), Dataset.load(out / "dagger_1ms")
+    both = Dataset.load(out / "demos_20ms")
+    assert len(both) == 46 and new.period_s == 0.001 and both.period_s == base.period_s
+    for name in ("theta_m", "theta_s", "tau_res_s", "pen_xy_mm"):
+        np.testing.assert_array_equal(both.stack(name)[:45], base.stack(name))
+    assert [d.meta for d in both.demos[:45]] == [d.meta for d in base.demos]
+    assert both[45].meta["dagger"]["policy"]["file"] == PLT
+    record = both.meta["dagger_rounds"][-1]
+    assert (record["n_base"], record["n_new"]) == (45, 1) and record["base"].endswith("demos_20ms")
+    made_here = ("dagger_rounds", "n_demos")
+    assert {k: v for k, v in both.meta.items() if k not in made_here} == {
+        k: base.meta[k] for k in base.meta if k not in made_here
+    }
+    # the shipped folder itself is refused, naming the file, unless told
+    assert main([*argv[:-1], str(data_path("demos"))]) == 2
+    assert "demos_20ms.npz" in capsys.readouterr().err and file_sha256(shipped) == before
 
 
 def test_aggregate_refuses_letters_of_another_length():

@@ -25,6 +25,7 @@ from lettersim.collect import check_collect, collect
 from lettersim.course import grade_notebook, write_student_versions
 from lettersim.course.classroom import grade_class, summary_table, write_csv
 from lettersim.course.predictions import FIRST
+from lettersim.dagger import EVALUATION_SEEDS, HANDOVER_S, Dagger, aggregate, collect_dagger
 from lettersim.data import Dataset
 from lettersim.data.export import export_lerobot
 from lettersim.experiments import check_evaluation, evaluate_model, score_files, summarise
@@ -71,7 +72,68 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _collect_dagger(args: argparse.Namespace) -> int:
+    """``collect --dagger-models``: one DAgger round's letters, added to the base dataset (``lettersim.dagger``)."""
+    if args.push_nm is not None or args.push_hold_s != Disturbance().hold_s:
+        raise ValueError("--push-nm and --dagger-models are two ways of collecting: give one of them")
+    if args.trials is not None:
+        raise ValueError("--trials does not go with --dagger-models: it writes one letter per model, height and seed")
+    cfg = Dagger(
+        tuple(args.dagger_models),
+        tuple(args.dagger_seeds) if args.dagger_seeds else EVALUATION_SEEDS,
+        tuple(args.heights_mm),
+        tuple(args.handover_s) if args.handover_s else HANDOVER_S,
+        args.seed,
+    )
+    for path in cfg.models:  # a file that is no checkpoint fails here, before any folder
+        load_checkpoint(path)
+    base_dir = Path(args.dagger_base) if args.dagger_base is not None else data_path("demos")
+    base = Dataset.load(base_dir / "demos_20ms")
+    base_s = len(base[0]) * base.period_s
+    if abs(args.duration_s - base_s) > 1e-9:
+        raise ValueError(
+            f"duration_s = {args.duration_s:g} s: DAgger's letters last as long as the base's, {base_s:g} s"
+        )
+    if abs(args.period_ms * 1e-3 - base.period_s) > 1e-12:
+        keep = base.period_s * 1e3
+        raise ValueError(f"period = {args.period_ms:g} ms: the aggregated dataset keeps the base's period, {keep:g} ms")
+    out = Path(args.out) if args.out is not None else RESULTS / "dagger"
+    names = ["dagger_1ms", f"demos_{args.period_ms:g}ms"]
+    refuse_shipped([out / f"{n}{ext}" for n in names for ext in (".npz", ".json")], args.overwrite)
+    writable_dir(out)
+    t0 = time.perf_counter()
+    new = collect_dagger(
+        cfg,
+        operator=replace(human_config(args.operator), contact_by=args.contact_by),
+        device=args.device,
+        duration_s=base_s,
+        progress=not args.json,
+    )
+    elapsed = time.perf_counter() - t0
+    written = [str(p) for p in new.save(out / names[0])]
+    written += [str(p) for p in aggregate(base, new, str(base_dir / "demos_20ms")).save(out / names[1])]
+    metas = [d.meta for d in new]
+    result = {
+        "demos": len(base) + len(new),
+        "new": len(new),
+        "taken_over": sum(m["dagger"]["taken_over"] for m in metas),
+        "legible": sum(m["letter"]["legible"] for m in metas),
+        "strict_success": sum(m["strict"]["success"] for m in metas),
+        "lost": len(new.meta["dagger"]["lost"]),
+        "collect_s": round(elapsed, 2),
+        "files": written,
+    }
+    print(json.dumps(result) if args.json else "\n".join(f"{k}: {v}" for k, v in result.items()))
+    return 0
+
+
 def _collect(args: argparse.Namespace) -> int:
+    if args.dagger_models is not None:
+        return _collect_dagger(args)
+    for flag in ("dagger_seeds", "handover_s", "dagger_base"):
+        if getattr(args, flag) is not None:
+            raise ValueError(f"--{flag.replace('_', '-')} goes with --dagger-models")
+    args.trials = 15 if args.trials is None else args.trials
     disturbance = None
     if args.push_nm is not None:
         disturbance = Disturbance((args.push_nm,) * 3, args.push_hold_s, args.seed)
@@ -366,7 +428,7 @@ def add_collect(sub) -> None:
     p = add_command(sub, "collect", _collect)
     p.add_argument("--out", default=None, help="output folder (default: results/demos)")
     p.add_argument("--heights-mm", type=float, nargs="+", default=list(TRAINED_HEIGHTS_MM))
-    p.add_argument("--trials", type=int, default=15, help="trials per height (default 15)")
+    p.add_argument("--trials", type=int, default=None, help="trials per height (default 15)")
     p.add_argument("--duration-s", type=float, default=15.0)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--period-ms", type=float, default=20.0, help="also write a copy resampled to this period")
@@ -393,6 +455,33 @@ def add_collect(sub) -> None:
     )
     p.add_argument(
         "--push-hold-s", type=float, default=Disturbance().hold_s, help="DART: each push lasts this long [s]"
+    )
+    p.add_argument(
+        "--dagger-models",
+        nargs="+",
+        default=None,
+        help="DAgger (HG-DAgger's takeover): checkpoints that write alone until the person takes over and finishes; "
+        "writes dagger_1ms (the new letters) and demos_20ms (the base's and the new; docs/every_seed.md)",
+    )
+    p.add_argument(
+        "--dagger-seeds",
+        type=int,
+        nargs="+",
+        default=None,
+        help="DAgger: the rollouts' evaluation seeds, >= 2000 (default 2000 2001 2002)",
+    )
+    p.add_argument(
+        "--handover-s",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("EARLIEST", "LATEST"),
+        help="DAgger: the person takes the master at a time drawn uniformly in [EARLIEST, LATEST] s (default 0.5 4)",
+    )
+    p.add_argument(
+        "--dagger-base",
+        default=None,
+        help="DAgger: the dataset folder (its demos_20ms) the new letters are added to (default: the shipped demos/)",
     )
     add_json(p)
     add_overwrite(p)
