@@ -10,18 +10,20 @@ height and an evaluation seed; the slave follows the policy's command as in ``ru
 until a handover time drawn for that letter; then the person takes the master where the policy
 left it, with the bilateral law on, and finishes the letter:
 
-1. it looks at the paper: a stroke of the A counts as drawn by the strict score's rule (ink within
-   2 mm of at least 70 % of its length, ``metrics.Criteria``); every other stroke is still to write,
-   whole, in the letter's order (a stroke the policy began is written again from its start);
+1. it looks at the paper and judges the ink so far as the strict score does (``metrics.score_letter``:
+   the A registered to the ink within the person's own range, a stroke drawn when ink lies within
+   2 mm of at least 70 % of it); every other stroke is still to write, whole, in the letter's order
+   (a stroke the policy began is written again from its start);
 2. it lifts the stylus by its pen-up height and carries it to above the first of those strokes
    (a minimum-jerk reach in the letter's lift and pen-up move times, the hand's own spring and
    damper; the one piece of hand motion written here, as the experimenter's placing of the stylus
    is at a demonstration's start);
 3. it writes those strokes with the operator model of every demonstration: the paper found by
    feel, pressure by feel, position by sight. The letter's size, place and slant are on the paper
-   already (the policy's A, where the run's start put it), so the plan of the rest takes them from
-   there and draws none of its own; the rest of the operator's variation (timing, pressure,
-   stiffness, tremor) is drawn as in every demonstration.
+   already, so the plan of the rest takes them from there and draws none of its own: the A that
+   step 1 registered to the drawn strokes, or, with no stroke drawn, the A where the run's start
+   put it. The rest of the operator's variation (timing, pressure, stiffness, tremor) is drawn as
+   in every demonstration; the demonstration's ``reference_strokes_mm`` is the A so planned.
 
 Where every stroke is drawn at the handover the person does not take over and the policy writes on.
 
@@ -53,7 +55,7 @@ from lettersim.data.dataset import Dataset, file_sha256
 from lettersim.data.demo import Demo
 from lettersim.experiments import start_jitter_mm, world_ids
 from lettersim.identified import identified_or_nominal
-from lettersim.metrics import Criteria, letter_score, score_letter
+from lettersim.metrics import Criteria, score_letter
 from lettersim.models import load_checkpoint
 from lettersim.operator.human import HumanConfig, Operator, human_config
 from lettersim.operator.letters import LETTER_A, Letter
@@ -83,14 +85,15 @@ __all__ = [
     "takeover",
 ]
 
-FIRST_DAGGER_SEED = (
-    2000  # the protocol evaluates seeds 0-4, the checkpoint selection 1000-1099: collecting sees neither
-)
+# the protocol evaluates seeds 0-4, the checkpoint selection 1000-1099: collecting sees neither
+FIRST_DAGGER_SEED = 2000
 EVALUATION_SEEDS = (FIRST_DAGGER_SEED, FIRST_DAGGER_SEED + 1, FIRST_DAGGER_SEED + 2)
-HANDOVER_S = (0.5, 4.0)  # from before the first stroke (the choice at the apex, ~1 s) to the first stroke's end:
-# the person needs up to ~12.5 s to write all three strokes itself, reach included
+# from before the first stroke (the choice at the apex, ~1 s) to the first stroke's end: the person
+# needs up to ~12.5 s of the letter's 15 to write all three strokes itself, reach included
+HANDOVER_S = (0.5, 4.0)
 LATEST_HANDOVER_S = LETTER_S - 1.0
-DRAWN = Criteria()  # a stroke is there when the strict score would call it covered (tol_mm, stroke_coverage_min)
+# the person judges a stroke drawn as the strict score would (registered; tol_mm, stroke_coverage_min)
+DRAWN = Criteria()
 FIRST_TRIAL_ID = 100_000  # the person's trial streams: apart from the demonstrations' 0-44
 VARIANT = "HG-DAgger takeover (Kelly et al. 2019): the policy writes alone until a drawn handover, the person finishes"
 
@@ -253,9 +256,8 @@ def takeover(
     g = gains
     people: list[_Person | None] = [None] * n
     taken = np.zeros(n, dtype=bool)
-    record = [
-        {"handover_s": float(h), "taken_over": False, "strokes_drawn": None, "strokes_left": None} for h in hand_s
-    ]
+    blank = {"taken_over": False, "strokes_drawn": None, "strokes_left": None, "placed": None}
+    record = [{"handover_s": float(h)} | blank for h in hand_s]
     buf = np.empty((steps, n, 27))
     refs = np.empty((ticks, n, 9))
     tau_ref = np.zeros((n, 6))
@@ -278,10 +280,15 @@ def takeover(
                 ref = hold
             refs[tick] = ref
         for i in np.flatnonzero((hand_step == k) & ~taken):
-            ink = w.ink(i).xy_mm  # what the person sees on the paper
-            cover = [letter_score(ink, strokes[i, s : s + 1], DRAWN.tol_mm).coverage for s in range(len(strokes[i]))]
-            left = [s for s, c in enumerate(cover) if c < DRAWN.stroke_coverage_min]
-            record[i] |= {"strokes_drawn": [round(c, 4) for c in cover], "strokes_left": left}
+            ink = w.ink(i)  # what the person sees on the paper
+            seen = score_letter(ink.xy_mm, ink.t_s, strokes[i], DRAWN)
+            left = [s for s, c in enumerate(seen.stroke_coverage) if c < DRAWN.stroke_coverage_min]
+            placed = None
+            if len(left) < len(strokes[i]):  # a drawn stroke fixes the A's place, size and slant on the paper
+                strokes[i] = seen.registration.apply(strokes[i])
+                placed = seen.to_dict()["registration"]
+            drawn = [round(float(c), 4) for c in seen.stroke_coverage]
+            record[i] |= {"strokes_drawn": drawn, "strokes_left": left, "placed": placed}
             if left:
                 rest = Letter(
                     f"{letter.name}, the rest",

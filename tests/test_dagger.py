@@ -13,7 +13,9 @@ from lettersim.data import Dataset
 from lettersim.data.dataset import file_sha256
 from lettersim.data.demo import CHANNELS
 from lettersim.experiments import start_jitter_mm, world_ids
+from lettersim.metrics import Registration
 from lettersim.models import load_checkpoint
+from lettersim.operator import LETTER_A
 from lettersim.operator.teleop import start_pose
 from lettersim.paths import data_path
 
@@ -57,6 +59,25 @@ def test_a_takeover_letter_is_the_policys_run_until_the_handover_then_the_person
     meta = letter.meta["dagger"]
     assert meta["evaluation_seed"] == 2000 and meta["handover_s"] == HAND_S and meta["taken_over"] is True
     assert meta["strokes_left"] == [s for s, c in enumerate(meta["strokes_drawn"]) if c < 0.7]
+    # nothing drawn yet: the person writes the A where the run's start put it (the arm's x, y are the paper's y, -x)
+    assert meta["placed"] is None and meta["strokes_left"] == [0, 1, 2]
+    jitter = start_jitter_mm([2000])[0]
+    np.testing.assert_allclose(letter.reference_strokes_mm, LETTER_A.strokes_mm + [-jitter[1], jitter[0]])
+
+
+def test_a_stroke_the_policy_drew_is_not_written_again_and_the_rest_joins_it(plt):
+    late = takeover(plt.stepper(), [40.0], [2000], [3.76], 7.5, progress=False)[0]  # the right leg drawn by then
+    meta = late.meta["dagger"]
+    assert meta["strokes_left"] == [0, 2] and meta["strokes_drawn"][1] >= 0.7
+    reg = meta["placed"]  # the A the drawn leg belongs to, as the strict score registers it
+    jitter = start_jitter_mm([2000])[0]
+    start = LETTER_A.strokes_mm + [-jitter[1], jitter[0]]
+    placed = Registration(tuple(reg["shift_mm"]), reg["scale"], reg["rotation_rad"]).apply(start)
+    np.testing.assert_allclose(late.reference_strokes_mm, placed, atol=1e-9)
+    # the person's first ink lands at the left leg's start (the apex) of that A, not where the policy was
+    after = late.ink_mask & (np.arange(len(late)) >= 3760)
+    first = late.pen_xy_mm[np.flatnonzero(after)[0]]
+    assert np.linalg.norm(first - placed[0, 0]) < 2.0  # mm
 
 
 def test_a_takeover_letter_is_the_same_alone_as_in_a_batch_and_from_the_same_seed(plt, letter):
