@@ -59,6 +59,7 @@ __all__ = [
     "evaluate_models",
     "height_change",
     "height_change_once",
+    "height_changes_at_once",
     "height_sweep",
     "load_scored",
     "score_files",
@@ -614,11 +615,13 @@ def height_change(
     duration_s: float = 15.0,
     window_s: float = 4.0,
     progress: bool = True,
+    nthread: int | None = None,
 ) -> HeightChange:
     """Fig. 11: write at ``from_mm``, move the paper to ``to_mm`` at ``at_s``; compare with no move.
 
     Both runs share the seed (encoder noise and start offset), so until ``at_s`` they are the
-    same run; after it, their difference is the model's answer to the move.
+    same run; after it, their difference is the model's answer to the move. nthread: MuJoCo's batch
+    threads (None: the idle CPUs; the runs do not depend on it).
     """
     for name, v in (("from_mm", from_mm), ("to_mm", to_mm)):
         check_range(name, v, *PAPER_HEIGHT_RANGE_MM, "mm")
@@ -631,6 +634,7 @@ def height_change(
     jitter = np.stack([np.random.default_rng([int(s), 99]).uniform(-2.0, 2.0, 3) * [1, 1, 0] for s in range(seeds)])
     kw = dict(theta0=start_pose(heights, jitter_mm=jitter), reference_strokes_mm=LETTER_A.strokes_mm, seed=0)
     kw["world_ids"] = world_ids(heights, range(seeds))
+    kw["nthread"] = nthread
     moved = run_autonomous(
         ckpt.model.stepper(), heights, duration_s, height_change=(at_s, to_mm), progress=progress, **kw
     )
@@ -668,3 +672,29 @@ def height_change_once(model_path: str | Path, seeds: int, progress: bool = Fals
     if key not in _HEIGHT_CHANGES:
         _HEIGHT_CHANGES[key] = height_change(model_path, seeds=seeds, progress=progress)
     return _HEIGHT_CHANGES[key]
+
+
+def height_changes_at_once(model_paths, seeds: int, jobs: int = 1) -> None:
+    """Run ``height_change_once`` of every checkpoint not yet run in this process, ``jobs`` at a time in
+    worker processes (one torch and one MuJoCo thread each); later ``height_change_once`` calls read them.
+    The runs are the same as in this process, bit for bit (a run is a function of the checkpoint and the seeds)."""
+    check_size("jobs", jobs, 1, 256)
+    todo = {}
+    for p in model_paths:
+        key = (file_sha256(Path(p)), int(seeds))
+        if key not in _HEIGHT_CHANGES:
+            todo.setdefault(key, Path(p))
+    if jobs == 1 or len(todo) < 2:
+        return
+    from joblib import Parallel, delayed
+
+    run = Parallel(n_jobs=min(jobs, len(todo)), backend="loky", batch_size=1)
+    got = run(delayed(_height_change_in_worker)(p, seeds) for p in todo.values())
+    _HEIGHT_CHANGES.update(zip(todo, got, strict=True))
+
+
+def _height_change_in_worker(path: Path, seeds: int) -> HeightChange:
+    import torch
+
+    torch.set_num_threads(1)
+    return height_change(path, seeds=seeds, progress=False, nthread=1)

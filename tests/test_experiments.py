@@ -184,6 +184,23 @@ def test_a_checkpoints_height_change_runs_once_per_process(tmp_path, monkeypatch
     assert calls == [("a.pt", 2), ("a.pt", 3), ("other.pt", 2)]
 
 
+def test_height_changes_run_in_worker_processes_are_the_same_runs(monkeypatch):
+    from lettersim import experiments
+
+    paths = [DATA / "models" / "seeds" / f"{m}_seed1.pt" for m in ("plt", "conv")]
+    experiments.height_changes_at_once(paths, 2, jobs=2)
+    monkeypatch.setattr(experiments, "height_change", None)  # what the workers ran is read, not run again
+    runs = [experiments.height_change_once(p, 2) for p in paths]
+    monkeypatch.undo()
+    for p, got in zip(paths, runs, strict=True):
+        here = height_change(p, seeds=2, progress=False)
+        assert got.to_dict() == here.to_dict()
+        for a, b in zip([*got.moved, *got.unmoved], [*here.moved, *here.unmoved], strict=True):
+            assert np.array_equal(a.slave, b.slave) and np.array_equal(a.ink_xy_mm, b.ink_xy_mm)
+    with pytest.raises(ValueError, match="jobs = 0"):
+        experiments.height_changes_at_once(paths, 2, jobs=0)
+
+
 def test_evaluate_cli_prints_one_json_line(capsys):
     args = [
         "evaluate",

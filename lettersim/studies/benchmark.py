@@ -21,7 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from lettersim.experiments import height_change_once
+from lettersim.experiments import height_change_once, height_changes_at_once
 from lettersim.metrics import permutation_test, t_interval
 from lettersim.params import TRAINED_HEIGHTS_MM
 from lettersim.studies.protocol import TRAINING_SEEDS, Protocol, ProtocolResult, evaluate_seeds, seed_checkpoints
@@ -117,6 +117,7 @@ def measure_benchmark(
     protocol = Protocol.sized(fast)
     result = evaluate_seeds(ckpts, protocol, cache=cache, progress=progress, jobs=jobs)
     n_eval = 1 if fast else 5
+    height_changes_at_once([p for m in models for p in ckpts[m]], n_eval, jobs)
     return {
         "fast": bool(fast),
         "rules": {

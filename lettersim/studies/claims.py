@@ -22,7 +22,7 @@ import numpy as np
 
 from lettersim import spectrum
 from lettersim.data import Dataset, g_low_rad_s
-from lettersim.experiments import height_change_once
+from lettersim.experiments import height_change_once, height_changes_at_once
 from lettersim.metrics import permutation_test, t_interval
 from lettersim.params import ABOVE_MM, INTERPOLATED_MM, LONG_PERIOD_S, PAPER_MASTER, PAPER_SLAVE
 from lettersim.paths import data_path
@@ -324,6 +324,7 @@ def measure_claims(fast: bool = False, seeds_dir=None, cache=None, progress: boo
     claims.append(claim_c4(share["theta_s"], share["tau_res_s"], g))
     if ckpts is not None:
         n_eval = 1 if fast else 5
+        height_changes_at_once(ckpts["plt"], n_eval, jobs)
         changes = [height_change_once(p, n_eval, progress) for p in ckpts["plt"]]
         ok = [c.both_writing_s >= 0.2 for c in changes]
         dth = [float(np.mean(c.dtheta2_rad[k])) for c, k in zip(changes, ok, strict=True) if k.any()]
