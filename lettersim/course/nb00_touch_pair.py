@@ -15,7 +15,7 @@ from scipy import signal
 
 from lettersim.control.filters import PseudoDerivative, lowpass_coeffs
 from lettersim.course.predictions import records
-from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured
+from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured, prediction_verdict
 from lettersim.params import CONTROL_PERIOD_S, EncoderConfig, Gains
 from lettersim.sim import TouchPairWorld, workspace
 
@@ -299,10 +299,8 @@ def check_sheet_reach(binds_first, highest_mm) -> Verdict:
     ``JOINTS``), and ``highest_mm``, the highest whole-mm paper height at which the pen still reaches
     the whole sheet (``sim.workspace``'s grid)."""
     pts = POINTS["sheet_reach"]
-    if binds_first is None:
-        return not_done(f"predict what runs out first as the paper rises: one of {list(JOINTS)}", pts)
-    if binds_first not in JOINTS:
-        return Verdict(False, f"{binds_first!r}: the prediction must be one of {list(JOINTS)}", pts)
+    if (bad := prediction_verdict(binds_first, JOINTS, "what runs out first as the paper rises", pts)) is not None:
+        return bad
     if highest_mm is None:
         return not_done("find highest_mm, the highest paper height whose whole sheet is in reach", pts)
     try:

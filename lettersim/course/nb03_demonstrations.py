@@ -16,7 +16,14 @@ import numpy as np
 
 from lettersim.course.predictions import records
 from lettersim.course.shipped import demos
-from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured, standard_error
+from lettersim.course.verdict import (
+    Verdict,
+    borrowed,
+    not_done,
+    predicted_and_measured,
+    prediction_verdict,
+    standard_error,
+)
 from lettersim.data import Dataset, MinMax
 from lettersim.data.windows import hold_index
 from lettersim.metrics import score_run
@@ -171,10 +178,8 @@ def check_hold_pen(prediction, pen_error_mm, period_s: float = HOLD_PERIOD_S) ->
     """Exercise 2: ``prediction``, one of ``BANDS`` for the mean RMS distance of the held pen at
     ``period_s``; ``pen_error_mm`` (45,), that distance per shipped trial, in the dataset's order."""
     pts = POINTS["hold_pen"]
-    if prediction is None:
-        return not_done(f"predict how far the held pen lies from the pen: one of {list(BANDS)}", pts)
-    if prediction not in BANDS:
-        return Verdict(False, f"{prediction!r}: the prediction must be one of {list(BANDS)}", pts)
+    if (bad := prediction_verdict(prediction, BANDS, "how far the held pen lies from the pen", pts)) is not None:
+        return bad
     if pen_error_mm is None:
         return not_done(f"measure pen_error_mm at {period_s * 1e3:g} ms, one RMS distance per trial", pts)
     ref = held_pen_error_mm(period_s)
@@ -319,10 +324,9 @@ def check_unseen_height(prediction, trials, passed, height_mm: float = UNSEEN_HE
     least 3); ``passed``, whether each letter passes the strict score; ``prediction``, how many
     pass (one of ``CHOICES_25``), given before they were collected."""
     pts = POINTS["unseen_height"]
-    if prediction is None:
-        return not_done(f"predict how many letters pass at {height_mm:g} mm: one of {list(CHOICES_25)}", pts)
-    if prediction not in CHOICES_25:
-        return Verdict(False, f"{prediction!r}: the prediction must be one of {list(CHOICES_25)}", pts)
+    what = f"how many letters pass at {height_mm:g} mm"
+    if (bad := prediction_verdict(prediction, CHOICES_25, what, pts)) is not None:
+        return bad
     if trials is None or passed is None:
         return not_done(f"collect your trials at {height_mm:g} mm and score each (passed)", pts)
     demos = list(trials)

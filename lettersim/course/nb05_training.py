@@ -18,7 +18,14 @@ import torch
 
 from lettersim.course.predictions import records
 from lettersim.course.shipped import demos
-from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured, standard_error
+from lettersim.course.verdict import (
+    Verdict,
+    borrowed,
+    not_done,
+    predicted_and_measured,
+    prediction_verdict,
+    standard_error,
+)
 from lettersim.data.preprocess import g_low_rad_s
 from lettersim.data.windows import sample_windows
 from lettersim.models.md import MDConfig, MDModel
@@ -186,10 +193,8 @@ def check_md_period(model, g_low, n_low, theta_rms, grows_more, st_d_s: float = 
     error on theta of a perfect RNN_LOW at st_d} [rad]; ``grows_more``: which of the two grows by
     the larger factor from 400 ms (one of ``MD_CHOICES``)."""
     pts = POINTS["md_period"]
-    if grows_more is None:
-        return not_done(f"predict which error grows more from 400 ms: one of {list(MD_CHOICES)}", pts)
-    if grows_more not in MD_CHOICES:
-        return Verdict(False, f"{grows_more!r}: the prediction must be one of {list(MD_CHOICES)}", pts)
+    if (bad := prediction_verdict(grows_more, MD_CHOICES, "which error grows more from 400 ms", pts)) is not None:
+        return bad
     if model is None or g_low is None or n_low is None or theta_rms is None:
         return not_done(f"build MD with st_d = {st_d_s * 1e3:g} ms and give g_low, n_low and theta_rms", pts)
     if not isinstance(model, MDModel):

@@ -19,7 +19,14 @@ import numpy as np
 
 import lettersim
 from lettersim.course.predictions import records
-from lettersim.course.verdict import Verdict, compare_within_spread, finite_number, not_done, predicted_and_measured
+from lettersim.course.verdict import (
+    Verdict,
+    compare_within_spread,
+    finite_number,
+    not_done,
+    predicted_and_measured,
+    prediction_verdict,
+)
 from lettersim.experiments import TrialScore, evaluate_model
 from lettersim.params import INK_THRESHOLD_N, Gains, Timing
 from lettersim.paths import data_path
@@ -139,10 +146,9 @@ def check_unlearned_height(prediction, success_share, height_mm: float = UNLEARN
     not)? ``success_share``: the share of the letters that succeed in the student's run of the
     shipped PLT there, in [0, 1], against the check's own run (``run_kwargs``)."""
     pts = POINTS["unlearned_height"]
-    if prediction is None:
-        return not_done(f"predict whether PLT writes at {height_mm:g} mm: one of {list(WRITES)}", pts)
-    if prediction not in WRITES:
-        return Verdict(False, f"{prediction!r}: the prediction must be one of {list(WRITES)}", pts)
+    what = f"whether PLT writes at {height_mm:g} mm"
+    if (bad := prediction_verdict(prediction, WRITES, what, pts)) is not None:
+        return bad
     if success_share is None:
         return not_done(f"run the shipped PLT at {height_mm:g} mm and give success_share: its letters' share", pts)
     scores = _own(height_mm)[0]

@@ -25,6 +25,7 @@ from lettersim.course.verdict import (
     finite_number,
     not_done,
     predicted_and_measured,
+    prediction_verdict,
     standard_error,
 )
 from lettersim.data.preprocess import g_low_rad_s
@@ -100,10 +101,9 @@ def check_glow_cutoff(least, g_low, shares, st_d_s: float = ST_D_S) -> Verdict:
     g_low per joint (3,)} for the three channels (Welch over the 45 shipped trials, as
     ``spectrum.energy_below``), and the prediction ``least``: which channel keeps the least."""
     pts = POINTS["glow_cutoff"]
-    if least is None:
-        return not_done(f"predict which channel keeps the least energy below g_LOW: one of {list(CHANNELS)}", pts)
-    if least not in CHANNELS:
-        return Verdict(False, f"{least!r}: the prediction must be one of {list(CHANNELS)}", pts)
+    what = "which channel keeps the least energy below g_LOW"
+    if (bad := prediction_verdict(least, CHANNELS, what, pts)) is not None:
+        return bad
     if g_low is None or shares is None:
         return not_done(f"compute g_low for st_d = {st_d_s * 1e3:g} ms and each channel's share below it", pts)
     if not isinstance(shares, dict) or set(shares) != set(CHANNELS):
