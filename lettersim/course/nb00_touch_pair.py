@@ -15,7 +15,14 @@ from scipy import signal
 
 from lettersim.control.filters import PseudoDerivative, lowpass_coeffs
 from lettersim.course.predictions import records
-from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured, prediction_verdict
+from lettersim.course.verdict import (
+    Verdict,
+    not_done,
+    own_code_verdict,
+    predicted_and_measured,
+    prediction_verdict,
+    student_call,
+)
 from lettersim.params import CONTROL_PERIOD_S, EncoderConfig, Gains
 from lettersim.sim import TouchPairWorld, workspace
 
@@ -95,20 +102,15 @@ def check_pseudo_derivative(my_pseudo_derivative) -> Verdict:
     """Exercise 1: ``my_pseudo_derivative(theta, period_s, cutoff_rad_s) -> dtheta`` on (T, 3) angles
     against ``reference_pseudo_derivative`` at the cut-offs and periods of ``PD_CASES``."""
     pts = POINTS["pseudo_derivative"]
-    if my_pseudo_derivative is None:
-        return not_done("write my_pseudo_derivative", pts)
-    if (used := borrowed(my_pseudo_derivative, (PseudoDerivative, reference_pseudo_derivative))) is not None:
-        return Verdict(
-            False, f"not quite: my_pseudo_derivative uses the library's {used}; build the filter yourself", pts
-        )
+    name, references = "my_pseudo_derivative", (PseudoDerivative, reference_pseudo_derivative)
+    if (bad := own_code_verdict(my_pseudo_derivative, name, references, "build the filter yourself", pts)) is not None:
+        return bad
     for g, period in PD_CASES:
         theta = _pd_inputs(period)
-        try:
-            mine = my_pseudo_derivative(theta.copy(), period, g)
-        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
-            return Verdict(False, f"not quite: my_pseudo_derivative raised {type(err).__name__}: {err}", pts)
-        if mine is None:
-            return not_done("my_pseudo_derivative returns None: write its body and return dtheta", pts)
+        args = (theta.copy(), period, g)
+        mine, bad = student_call(my_pseudo_derivative, args, name, "write its body and return dtheta", pts)
+        if bad is not None:
+            return bad
         try:
             mine = np.asarray(mine, dtype=float)
         except (TypeError, ValueError):

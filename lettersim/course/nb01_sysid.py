@@ -15,12 +15,13 @@ import lettersim
 from lettersim.course.predictions import records
 from lettersim.course.verdict import (
     Verdict,
-    borrowed,
     compare_within_spread,
     finite_number,
     not_done,
+    own_code_verdict,
     predicted_and_measured,
     standard_error,
+    student_call,
 )
 from lettersim.params import EncoderConfig
 from lettersim.sysid.experiments import InertiaExperiment, inertia_plans, run_plans
@@ -172,29 +173,24 @@ def check_ls_fit(fit) -> Verdict:
     """Exercise 2: the student's ``fit(theta1, tau1, pre, window) -> {"J", "D", "c"}`` against
     ``lettersim.sysid.fit_joint1`` on ``ls_inputs`` at each of ``LS_CASES``."""
     pts = POINTS["ls_fit"]
-    if fit is None:
-        return not_done("write fit_j_d", pts)
-    if (used := borrowed(fit, (fit_joint1, identify_inertia))) is not None:
-        return Verdict(
-            False, f"not quite: fit_j_d uses the library's {used}; build the regressor and solve yourself", pts
-        )
+    yourself = "build the regressor and solve yourself"
+    if (bad := own_code_verdict(fit, "fit_j_d", (fit_joint1, identify_inertia), yourself, pts)) is not None:
+        return bad
     theta, tau, window = ls_inputs()
+    returns = 'write its body and return {"J": ..., "D": ..., "c": ...}'
     for cut, dec in LS_CASES:
         pre = Preprocess(cut, 2, dec)
-        try:
-            mine = fit(theta.copy(), tau.copy(), pre, window)
-        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
-            return Verdict(False, f"not quite: fit_j_d raised {type(err).__name__}: {err}", pts)
-        if mine is None:
-            return not_done('fit_j_d returns None: write its body and return {"J": ..., "D": ..., "c": ...}', pts)
+        mine, bad = student_call(fit, (theta.copy(), tau.copy(), pre, window), "fit_j_d", returns, pts)
+        if bad is not None:
+            return bad
         ref = fit_joint1(theta, tau, pre, window)
         try:
             got = {p: float(mine[p]) for p in ("J", "D")}
         except (KeyError, TypeError, ValueError, IndexError):
             return Verdict(False, 'not quite: return a dict {"J": ..., "D": ..., "c": ...} of floats', pts)
-        bad = [p for p in got if not abs(got[p] - ref[p]) <= 1e-6 * abs(ref[p])]
-        if bad:
-            shown = ", ".join(f"{p} {got[p]:.5g} vs {ref[p]:.5g}" for p in bad)
+        off = [p for p in got if not abs(got[p] - ref[p]) <= 1e-6 * abs(ref[p])]
+        if off:
+            shown = ", ".join(f"{p} {got[p]:.5g} vs {ref[p]:.5g}" for p in off)
             return Verdict(
                 False,
                 f"not quite: at {cut:g} rad/s, every {dec} ms yours gives {shown} (the library's). Hint: "

@@ -19,12 +19,13 @@ from lettersim.control.observers import tip_force_estimate
 from lettersim.course.predictions import records
 from lettersim.course.verdict import (
     Verdict,
-    borrowed,
     compare_within_spread,
     finite_number,
     not_done,
+    own_code_verdict,
     predicted_and_measured,
     prediction_verdict,
+    student_call,
 )
 from lettersim.metrics import teleop_report
 from lettersim.operator import teleoperate
@@ -399,17 +400,14 @@ def check_dob_step(dob_step) -> Verdict:
     """Exercise 3: the student's ``dob_step(tau_cmd, dtheta, state, j_n, g_rad_s, period_s) ->
     (tau_dis_hat, state)`` against ``lettersim.control.DisturbanceObserver`` on given inputs."""
     pts = POINTS["dob_step"]
-    if dob_step is None:
-        return not_done("write dob_step", pts)
-    if (used := borrowed(dob_step, (DisturbanceObserver, reference_dob))) is not None:
-        return Verdict(False, f"not quite: dob_step uses the library's {used}; write the Tustin step yourself", pts)
+    yourself = "write the Tustin step yourself"
+    if (bad := own_code_verdict(dob_step, "dob_step", (DisturbanceObserver, reference_dob), yourself, pts)) is not None:
+        return bad
+    returns = "write its body and return (tau_dis_hat, (u, y))"
     for g, period in CASES:
-        try:
-            mine = _run_student_dob(dob_step, g, period)
-        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
-            return Verdict(False, f"not quite: dob_step raised {type(err).__name__}: {err}", pts)
-        if mine is None:
-            return not_done("dob_step returns None: write its body and return (tau_dis_hat, (u, y))", pts)
+        mine, bad = student_call(_run_student_dob, (dob_step, g, period), "dob_step", returns, pts)
+        if bad is not None:
+            return bad
         ref = reference_dob(g, period)
         err = np.abs(mine - ref).max()
         if not err <= 1e-9 + 1e-6 * np.abs(ref).max():
@@ -497,19 +495,16 @@ def check_four_channel(law) -> Verdict:
     """Exercise 4: ``law(theta_m, theta_s, dtheta_m, dtheta_s, tau_res_m, tau_res_s, j_n, gains) ->
     (tau_ref_m, tau_ref_s)`` against ``lettersim.control.four_channel_law`` at Table I's and two other gains."""
     pts = POINTS["four_channel"]
-    if law is None:
-        return not_done("write four_channel", pts)
-    if (used := borrowed(law, (four_channel_law,))) is not None:
-        return Verdict(False, f"not quite: your law uses the library's {used}; write eqs. 3-4 yourself", pts)
+    yourself = "write eqs. 3-4 yourself"
+    if (bad := own_code_verdict(law, "your law", (four_channel_law,), yourself, pts, write="four_channel")) is not None:
+        return bad
     x = four_channel_inputs()
     j_n = common_inertia(TRUE_MASTER, TRUE_SLAVE)
     for g in FOUR_CHANNEL_GAINS:
-        try:
-            out = law(*(v.copy() for v in x.values()), j_n.copy(), g)
-        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
-            return Verdict(False, f"not quite: your law raised {type(err).__name__}: {err}", pts)
-        if out is None:
-            return not_done("your law returns None: return (tau_ref_m, tau_ref_s)", pts)
+        args = (*(v.copy() for v in x.values()), j_n.copy(), g)
+        out, bad = student_call(law, args, "your law", "return (tau_ref_m, tau_ref_s)", pts)
+        if bad is not None:
+            return bad
         try:
             mine_m, mine_s = (np.asarray(o, dtype=float) for o in out)
         except (TypeError, ValueError):

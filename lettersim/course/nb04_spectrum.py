@@ -19,12 +19,13 @@ from lettersim.course.predictions import records
 from lettersim.course.shipped import demos, stack
 from lettersim.course.verdict import (
     Verdict,
-    borrowed,
     finite_array,
     not_done,
+    own_code_verdict,
     predicted_and_measured,
     prediction_verdict,
     standard_error,
+    student_call,
 )
 from lettersim.data.preprocess import band_split, g_low_rad_s
 from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
@@ -316,18 +317,15 @@ def check_band_split(my_band_split) -> Verdict:
     """Exercise 3: the student's ``my_band_split(x, period_s, cutoff_rad_s) -> (low, high)`` on
     (T, C) inputs against ``lettersim.data.band_split(..., zero_phase=False)``."""
     pts = POINTS["band_split"]
-    if my_band_split is None:
-        return not_done("write my_band_split", pts)
-    if (used := borrowed(my_band_split, (band_split, reference_band_split, LowPass))) is not None:
-        return Verdict(False, f"not quite: my_band_split uses the library's {used}; write the filter yourself", pts)
+    name, references = "my_band_split", (band_split, reference_band_split, LowPass)
+    if (bad := own_code_verdict(my_band_split, name, references, "write the filter yourself", pts)) is not None:
+        return bad
+    returns = "write its body and return (low, high)"
     for g, period in BAND_CASES:
         x = _band_inputs(period)
-        try:
-            result = my_band_split(x.copy(), period, g)
-        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
-            return Verdict(False, f"not quite: my_band_split raised {type(err).__name__}: {err}", pts)
-        if result is None:
-            return not_done("my_band_split returns None: write its body and return (low, high)", pts)
+        result, bad = student_call(my_band_split, (x.copy(), period, g), name, returns, pts)
+        if bad is not None:
+            return bad
         try:
             low, high = (np.asarray(r, dtype=float) for r in result)
         except (TypeError, ValueError):

@@ -20,11 +20,12 @@ from lettersim.course.predictions import records
 from lettersim.course.shipped import demos
 from lettersim.course.verdict import (
     Verdict,
-    borrowed,
     not_done,
+    own_code_verdict,
     predicted_and_measured,
     prediction_verdict,
     standard_error,
+    student_call,
 )
 from lettersim.data.preprocess import g_low_rad_s
 from lettersim.data.windows import sample_windows
@@ -299,20 +300,17 @@ def check_train_step(my_train_step, n_steps: int = N_CHECK_STEPS) -> Verdict:
     lib, mine = copy.deepcopy(base), copy.deepcopy(base)
     optimiser = torch.optim.Adam(mine.parameters(), lr=STEP_CFG.lr)
     gen = torch.Generator().manual_seed(STEP_SEED)
+    returns = "write its body and return the loss"
     with training_threads():
         trainer = Trainer(lib, streams, STEP_CFG)
         try:
             for i in range(n_steps):
                 trial, start = _windows(gen, streams)
                 ref_loss = trainer.step(trial, start)
-                try:
-                    loss = my_train_step(
-                        mine, optimiser, _copy(streams), trial.clone(), start.clone(), STEP_CFG.window_len
-                    )
-                except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
-                    return Verdict(False, f"not quite: my_train_step raised {type(err).__name__}: {err}", pts)
-                if loss is None:
-                    return not_done("my_train_step returns None: write its body and return the loss", pts)
+                args = (mine, optimiser, _copy(streams), trial.clone(), start.clone(), STEP_CFG.window_len)
+                loss, bad = student_call(my_train_step, args, "my_train_step", returns, pts)
+                if bad is not None:
+                    return bad
                 try:
                     loss = float(loss)
                 except (TypeError, ValueError, RuntimeError):
@@ -392,18 +390,15 @@ def check_clock(my_with_clock) -> Verdict:
     """Exercise 4: ``my_with_clock(x, step_s, letter_s, k0) -> x with one more column``, the time since
     the letter began in letters, against ``models.net.with_clock`` at ``CLOCK_CASES``."""
     pts = POINTS["clock"]
-    if my_with_clock is None:
-        return not_done("write my_with_clock", pts)
-    if (used := borrowed(my_with_clock, (with_clock,))) is not None:
-        return Verdict(False, f"not quite: my_with_clock uses the library's {used}; build the column yourself", pts)
+    name, yourself = "my_with_clock", "build the column yourself"
+    if (bad := own_code_verdict(my_with_clock, name, (with_clock,), yourself, pts)) is not None:
+        return bad
+    returns = "write its body and return the inputs with the clock"
     for i, (step_s, k0, _, _) in enumerate(CLOCK_CASES):
         x = _clock_inputs(i)
-        try:
-            mine = my_with_clock(x.copy(), step_s, LETTER_S, k0)
-        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
-            return Verdict(False, f"not quite: my_with_clock raised {type(err).__name__}: {err}", pts)
-        if mine is None:
-            return not_done("my_with_clock returns None: write its body and return the inputs with the clock", pts)
+        mine, bad = student_call(my_with_clock, (x.copy(), step_s, LETTER_S, k0), name, returns, pts)
+        if bad is not None:
+            return bad
         ref = with_clock(x, step_s, LETTER_S, k0)
         mine = np.asarray(mine)
         if mine.shape != ref.shape:

@@ -19,10 +19,10 @@ from lettersim.course.shipped import demos
 from lettersim.course.verdict import (
     Verdict,
     block_means,
-    borrowed,
     compare_within_spread,
     finite_number,
     not_done,
+    own_code_verdict,
     predicted_and_measured,
     prediction_verdict,
     standard_error,
@@ -119,12 +119,9 @@ def check_ensemble(fn) -> Verdict:
     """Exercise 1: ``fn(chunks, coeff)`` (N, T, k, F) -> (N, T, F) against ``temporal_ensemble`` on
     ``ENSEMBLE_CASES`` (a chunk longer than the trial, k = 1, m = 0 among them), to 1e-9."""
     pts = POINTS["ensemble"]
-    if fn is None:
-        return not_done("write my_temporal_ensemble(chunks, coeff)", pts)
-    if (used := borrowed(fn, (temporal_ensemble,))) is not None:
-        return Verdict(
-            False, f"not quite: my_temporal_ensemble uses the library's {used}; write the mean yourself", pts
-        )
+    name, write = "my_temporal_ensemble", "my_temporal_ensemble(chunks, coeff)"
+    if (bad := own_code_verdict(fn, name, (temporal_ensemble,), "write the mean yourself", pts, write)) is not None:
+        return bad
     for n, t, k, f, m in ENSEMBLE_CASES:
         chunks = _inputs(n, t, k, f)
         want = temporal_ensemble(chunks, m)

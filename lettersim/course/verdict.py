@@ -23,10 +23,12 @@ __all__ = [
     "finite_array",
     "finite_number",
     "not_done",
+    "own_code_verdict",
     "predicted_and_measured",
     "prediction_changed",
     "prediction_verdict",
     "standard_error",
+    "student_call",
 ]
 
 NOT_DONE = "not done yet"  # how every check's message starts while the answer is missing
@@ -65,6 +67,33 @@ def prediction_verdict(prediction, choices, what: str, max_points: float) -> Ver
     if prediction not in choices:
         return Verdict(False, f"{prediction!r}: the prediction must be one of {list(choices)}", max_points)
     return None
+
+
+def own_code_verdict(
+    fn, name: str, references, yourself: str, max_points: float, write: str | None = None
+) -> Verdict | None:
+    """The verdict on a build-it-yourself function ``fn`` that is missing ("not done yet: write
+    <write>", ``write`` being ``name`` unless given) or is or calls one of the library's
+    ``references`` ("not quite: <name> uses the library's ...; <yourself>"); None when it is the
+    student's own and the check goes on."""
+    if fn is None:
+        return not_done(f"write {name if write is None else write}", max_points)
+    if (used := borrowed(fn, references)) is not None:
+        return Verdict(False, f"not quite: {name} uses the library's {used}; {yourself}", max_points)
+    return None
+
+
+def student_call(fn, args: tuple, name: str, returns: str, max_points: float) -> tuple[object, Verdict | None]:
+    """``fn(*args)``, a student's function, as (its result, None); or (None, the verdict) where it
+    raises ("not quite: <name> raised ...") or returns None ("not done yet: <name> returns None:
+    <returns>"). A student's bug is a verdict, not a crash of the check cell."""
+    try:
+        result = fn(*args)
+    except Exception as err:
+        return None, Verdict(False, f"not quite: {name} raised {type(err).__name__}: {err}", max_points)
+    if result is None:
+        return None, not_done(f"{name} returns None: {returns}", max_points)
+    return result, None
 
 
 # the first recorded prediction's hash while a check runs on a prediction that differs from it
