@@ -1,5 +1,6 @@
 """lettersim.course.verdict: a prediction and a measurement scored apart."""
 
+import numpy as np
 import pytest
 
 from lettersim.course.verdict import Verdict, predicted_and_measured
@@ -35,3 +36,13 @@ def test_finite_number_and_array_take_only_finite_numbers():
     assert finite_array([[0.1], [0.2], [0.3]]).tolist() == [0.1, 0.2, 0.3]
     assert finite_array([0.1, 0.2]) is None and finite_array([0.1, float("nan"), 0.3]) is None
     assert finite_array("abc") is None and finite_array([1.0, 2.0], n=2).tolist() == [1.0, 2.0]
+
+
+def test_float_arrays_takes_exactly_n_arrays_of_numbers():
+    from lettersim.course.verdict import float_arrays
+
+    low, high = float_arrays(([1, 2], np.zeros(3, dtype=int)), 2)
+    assert low.tolist() == [1.0, 2.0] and high.dtype == float and high.shape == (3,)
+    assert [len(float_arrays(np.zeros((k, 4)), k)) for k in (1, 2)] == [1, 2]  # a stacked array's rows
+    for bad in ((1, 2, 3), ([1.0],), 5, ("a", "b"), ([1, [2]], [3])):
+        assert float_arrays(bad, 2) is None, bad

@@ -21,6 +21,7 @@ from lettersim.course.verdict import (
     Verdict,
     compare_within_spread,
     finite_number,
+    float_arrays,
     not_done,
     own_code_verdict,
     predicted_and_measured,
@@ -505,10 +506,9 @@ def check_four_channel(law) -> Verdict:
         out, bad = student_call(law, args, "your law", "return (tau_ref_m, tau_ref_s)", pts)
         if bad is not None:
             return bad
-        try:
-            mine_m, mine_s = (np.asarray(o, dtype=float) for o in out)
-        except (TypeError, ValueError):
+        if (mine := float_arrays(out, 2)) is None:
             return Verdict(False, "not quite: return two arrays, (tau_ref_m, tau_ref_s), each (N, 3) [N m]", pts)
+        mine_m, mine_s = mine
         ref_m, ref_s = four_channel_law(*x.values(), j_n, g)
         if mine_m.shape != ref_m.shape or mine_s.shape != ref_s.shape:
             return Verdict(

@@ -19,6 +19,7 @@ from lettersim.course.shipped import demos
 from lettersim.course.verdict import (
     Verdict,
     borrowed,
+    float_arrays,
     not_done,
     predicted_and_measured,
     prediction_verdict,
@@ -87,11 +88,7 @@ def minmax_cases() -> list[tuple[str, np.ndarray, np.ndarray]]:
 def _arrays(result, n: int, what: str):
     if result is None:
         return None, f"{what} returns None: write its body"
-    try:
-        out = [np.asarray(r, dtype=float) for r in (result if n > 1 else (result,))]
-    except (TypeError, ValueError):
-        return None, f"{what} must return {n} array(s)"
-    if len(out) != n:
+    if (out := float_arrays(result if n > 1 else (result,), n)) is None:
         return None, f"{what} must return {n} array(s)"
     return out, ""
 

@@ -20,6 +20,7 @@ from lettersim.course.shipped import demos, stack
 from lettersim.course.verdict import (
     Verdict,
     finite_array,
+    float_arrays,
     not_done,
     own_code_verdict,
     predicted_and_measured,
@@ -326,10 +327,9 @@ def check_band_split(my_band_split) -> Verdict:
         result, bad = student_call(my_band_split, (x.copy(), period, g), name, returns, pts)
         if bad is not None:
             return bad
-        try:
-            low, high = (np.asarray(r, dtype=float) for r in result)
-        except (TypeError, ValueError):
+        if (bands := float_arrays(result, 2)) is None:
             return Verdict(False, "not quite: my_band_split must return two arrays (low, high)", pts)
+        low, high = bands
         if low.shape != x.shape or high.shape != x.shape:
             return Verdict(False, f"not quite: low and high must have the input's shape {x.shape}", pts)
         ref_low, ref_high = reference_band_split(g, period)

@@ -22,6 +22,7 @@ __all__ = [
     "compare_within_spread",
     "finite_array",
     "finite_number",
+    "float_arrays",
     "not_done",
     "own_code_verdict",
     "predicted_and_measured",
@@ -225,3 +226,13 @@ def finite_array(value, n: int = 3) -> np.ndarray | None:
     except (TypeError, ValueError):
         return None
     return a if a.shape == (n,) and np.isfinite(a).all() else None
+
+
+def float_arrays(value, n: int) -> tuple[np.ndarray, ...] | None:
+    """``value``, what a student's function returned, as its ``n`` float arrays (``(low, high)``);
+    None where it is not ``n`` things that are arrays of numbers."""
+    try:
+        arrays = tuple(np.asarray(v, dtype=float) for v in value)
+    except (TypeError, ValueError):
+        return None
+    return arrays if len(arrays) == n else None
