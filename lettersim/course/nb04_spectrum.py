@@ -42,6 +42,7 @@ __all__ = [
     "check_band_split",
     "check_glow_share",
     "check_hold_period",
+    "g_low_verdict",
     "kept_share",
     "per_trial_share",
     "reference_band_split",
@@ -121,24 +122,34 @@ def _glow_measured(g_low, tau_share_below, right_g: float, pts: float) -> Verdic
     return shares_measured(g_low, {"tau_res_s": tau_share_below}, right_g, pts, (LONG_PERIOD_S,))
 
 
-def shares_measured(g_low, shares: dict, right_g: float, pts: float, shown_periods_s=(LONG_PERIOD_S,)) -> Verdict:
-    """The verdict on a g_LOW measurement alone: ``g_low`` [rad/s] is eq. 10's ``right_g``, then
-    each channel's ``shares[name]`` (3,) below it ties with the library's within the spread.
-    ``shown_periods_s``: long periods the course showed before (their cut-off gets its own hint)."""
+def g_low_verdict(g_low, right_g: float, pts: float, twice: str, shown_periods_s=()) -> Verdict | None:
+    """The verdict on a ``g_low`` [rad/s] that is not eq. 10's ``right_g``: not a number, or another
+    cut-off with a hint at the usual slip (twice it, ``twice`` being that hint; in Hz; the cut-off of
+    one of ``shown_periods_s``, long periods the course showed before). None when it is right."""
     try:
         g = float(g_low)
     except (TypeError, ValueError):
         return Verdict(False, f"not quite: g_low must be a number in rad/s, got {g_low!r}", pts)
-    if not abs(g - right_g) <= 1e-6 * right_g:
-        hint = "eq. 10 gives the cut-off in rad/s from the long period in seconds"
-        shown = [t for t in shown_periods_s if abs(g - g_low_rad_s(t)) <= 1e-6 * g]
-        if abs(g - 2 * right_g) <= 1e-6 * right_g:
-            hint = "2 pi / st_d is the sampling frequency; the band split cuts at the Nyquist frequency, half of it"
-        elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
-            hint = "that is in Hz; the library's cut-offs are in rad/s"
-        elif shown:
-            hint = f"that is the cut-off for {shown[0] * 1e3:g} ms, shown before; this exercise's st_d is another one"
-        return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
+    if abs(g - right_g) <= 1e-6 * right_g:
+        return None
+    hint = "eq. 10 gives the cut-off in rad/s from the long period in seconds"
+    shown = [t for t in shown_periods_s if abs(g - g_low_rad_s(t)) <= 1e-6 * g]
+    if abs(g - 2 * right_g) <= 1e-6 * right_g:
+        hint = twice
+    elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
+        hint = "that is in Hz; the library's cut-offs are in rad/s"
+    elif shown:
+        hint = f"that is the cut-off for {shown[0] * 1e3:g} ms, shown before; this exercise's st_d is another one"
+    return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
+
+
+def shares_measured(g_low, shares: dict, right_g: float, pts: float, shown_periods_s=(LONG_PERIOD_S,)) -> Verdict:
+    """The verdict on a g_LOW measurement alone: ``g_low`` [rad/s] is eq. 10's ``right_g``, then
+    each channel's ``shares[name]`` (3,) below it ties with the library's within the spread.
+    ``shown_periods_s``: long periods the course showed before (their cut-off gets its own hint)."""
+    twice = "2 pi / st_d is the sampling frequency; the band split cuts at the Nyquist frequency, half of it"
+    if (bad := g_low_verdict(g_low, right_g, pts, twice, shown_periods_s)) is not None:
+        return bad
     for name, value in shares.items():
         share = finite_array(value)
         if share is None:

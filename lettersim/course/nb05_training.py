@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import copy
 import functools
-import math
 
 import numpy as np
 import torch
 
+from lettersim.course.nb04_spectrum import g_low_verdict
 from lettersim.course.predictions import records
 from lettersim.course.shipped import demos
 from lettersim.course.verdict import (
@@ -225,20 +225,12 @@ def check_md_period(model, g_low, n_low, theta_rms, grows_more, st_d_s: float = 
 def _md_measured(model, g_low, n_low, theta_rms, st_d_s: float, pts: float) -> Verdict:
     """Exercise 2's measurement alone: g_LOW, RNN_LOW's inputs per trial and both errors of ``model``."""
     right_g = g_low_rad_s(st_d_s)
-    try:
-        g = float(g_low)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: g_low must be a number in rad/s, got {g_low!r}", pts)
-    if not abs(g - right_g) <= 1e-6 * right_g:
-        hint = "eq. 10 gives the cut-off in rad/s from the long period in seconds"
-        if abs(g - 2 * right_g) <= 1e-6 * right_g:
-            hint = (
-                "that is 2 pi / st_d, the long stream's sampling frequency (and the cut-off for half the period); "
-                "the split cuts at the Nyquist frequency, half of it"
-            )
-        elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
-            hint = "that is in Hz; the library's cut-offs are in rad/s"
-        return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
+    twice = (
+        "that is 2 pi / st_d, the long stream's sampling frequency (and the cut-off for half the period); "
+        "the split cuts at the Nyquist frequency, half of it"
+    )
+    if (bad := g_low_verdict(g_low, right_g, pts, twice)) is not None:
+        return bad
     n_samples = _arrays()[0].shape[1]
     right_n = len(range(0, n_samples, model.config.ratio))
     if n_low != right_n:
