@@ -22,6 +22,7 @@ from lettersim.course.verdict import (
     predicted_and_measured,
     prediction_verdict,
     student_call,
+    student_number,
 )
 from lettersim.params import CONTROL_PERIOD_S, EncoderConfig, Gains
 from lettersim.sim import TouchPairWorld, workspace
@@ -305,10 +306,9 @@ def check_sheet_reach(binds_first, highest_mm) -> Verdict:
         return bad
     if highest_mm is None:
         return not_done("find highest_mm, the highest paper height whose whole sheet is in reach", pts)
-    try:
-        h = float(highest_mm)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: highest_mm must be a height in mm, got {highest_mm!r}", pts)
+    h, bad = student_number(highest_mm, "highest_mm", "a height in mm", pts)
+    if bad is not None:
+        return bad
     answer, binds, share = reach_table()
     if abs(h - answer) > 0.5:
         if h < 0.5:

@@ -27,6 +27,7 @@ from lettersim.course.verdict import (
     predicted_and_measured,
     prediction_verdict,
     student_call,
+    student_number,
 )
 from lettersim.metrics import teleop_report
 from lettersim.operator import teleoperate
@@ -290,10 +291,9 @@ def check_rfob_cutoff(gives_out_first, lowest_g_rfob, g_rfob_tried) -> Verdict:
     tried = _cutoffs(g_rfob_tried)
     if tried is None:
         return Verdict(False, f"not quite: g_rfob_tried must be cut-offs in (0, {G_RFOB_MAX:g}] rad/s", pts)
-    try:
-        answer = float(lowest_g_rfob)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: lowest_g_rfob must be a cut-off in rad/s, got {lowest_g_rfob!r}", pts)
+    answer, v = student_number(lowest_g_rfob, "lowest_g_rfob", "a cut-off in rad/s", pts)
+    if v is not None:
+        return v
     runs = {g: _own_rfob_correlation(g) is not None for g in tried}
 
     def show(g: float) -> str:

@@ -24,6 +24,7 @@ from lettersim.course.verdict import (
     predicted_and_measured,
     prediction_verdict,
     standard_error,
+    student_number,
 )
 from lettersim.data import Dataset, MinMax
 from lettersim.data.windows import hold_index
@@ -243,10 +244,9 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
     pts = POINTS["hold_limit"]
     if predicted_ms is None:
         return not_done("predict the longest period [ms] before you measure (predicted_limit_ms)", pts)
-    try:
-        guess = float(predicted_ms)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: predicted_limit_ms must be a period in ms, got {predicted_ms!r}", pts)
+    guess, bad = student_number(predicted_ms, "predicted_limit_ms", "a period in ms", pts)
+    if bad is not None:
+        return bad
     if not pen_error_by_period:
         return not_done("measure the held pen's distance for each period you try (pen_error_by_period)", pts)
     try:
@@ -281,10 +281,10 @@ def _hold_limit_measured(longest_period_s, mine: dict, ok: list, table: dict, pt
             if abs(v / 1e3 - ref[0]) <= N_SE * ref[1] + 1e-6:
                 hint = "give the distance in mm, not in um"
             return Verdict(False, f"not quite: at {t * 1e3:g} ms you have {v:.3f} mm. Hint: {hint}", pts)
-    try:
-        answer = round(float(longest_period_s), 6)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: longest_hold_s must be a period in s, got {longest_period_s!r}", pts)
+    answer, bad = student_number(longest_period_s, "longest_hold_s", "a period in s", pts)
+    if bad is not None:
+        return bad
+    answer = round(answer, 6)
     if answer > 1.0:
         return Verdict(False, f"not quite: {answer:g} s is long: give the period in s, not in ms", pts)
     if answer not in mine:

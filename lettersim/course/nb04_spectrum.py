@@ -27,6 +27,7 @@ from lettersim.course.verdict import (
     prediction_verdict,
     standard_error,
     student_call,
+    student_number,
 )
 from lettersim.data.preprocess import band_split, g_low_rad_s
 from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
@@ -126,10 +127,9 @@ def g_low_verdict(g_low, right_g: float, pts: float, twice: str, shown_periods_s
     """The verdict on a ``g_low`` [rad/s] that is not eq. 10's ``right_g``: not a number, or another
     cut-off with a hint at the usual slip (twice it, ``twice`` being that hint; in Hz; the cut-off of
     one of ``shown_periods_s``, long periods the course showed before). None when it is right."""
-    try:
-        g = float(g_low)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: g_low must be a number in rad/s, got {g_low!r}", pts)
+    g, bad = student_number(g_low, "g_low", "a number in rad/s", pts)
+    if bad is not None:
+        return bad
     if abs(g - right_g) <= 1e-6 * right_g:
         return None
     hint = "eq. 10 gives the cut-off in rad/s from the long period in seconds"
@@ -266,10 +266,10 @@ def check_hold_period(longest_period_s, lost: dict | None) -> Verdict:
             return Verdict(False, f"not quite: at {t * 1e3:g} ms you have {v:.4f} lost. Hint: {hint}", pts)
     if longest_period_s is None:
         return not_done("give the longest period that keeps 99 % (longest_period_s)", pts)
-    try:
-        answer = round(float(longest_period_s), 6)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: longest_period_s must be a period in s, got {longest_period_s!r}", pts)
+    answer, bad = student_number(longest_period_s, "longest_period_s", "a period in s", pts)
+    if bad is not None:
+        return bad
+    answer = round(answer, 6)
     ok, table = _accepted_periods()
     near = [t for t in table if abs(t - answer) <= 2 * STEP_S + 1e-9]
     show = "; ".join(f"{t * 1e3:g} ms: {table[t][0]:.2%} kept (+- {table[t][1]:.2%})" for t in sorted(near))

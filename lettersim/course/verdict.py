@@ -30,6 +30,7 @@ __all__ = [
     "prediction_verdict",
     "standard_error",
     "student_call",
+    "student_number",
 ]
 
 NOT_DONE = "not done yet"  # how every check's message starts while the answer is missing
@@ -95,6 +96,15 @@ def student_call(fn, args: tuple, name: str, returns: str, max_points: float) ->
     if result is None:
         return None, not_done(f"{name} returns None: {returns}", max_points)
     return result, None
+
+
+def student_number(value, name: str, must_be: str, max_points: float) -> tuple[float | None, Verdict | None]:
+    """A student's answer ``value`` as (a float, None); or (None, the verdict "not quite: <name>
+    must be <must_be>, got ...") where it is not a number."""
+    try:
+        return float(value), None
+    except (TypeError, ValueError):
+        return None, Verdict(False, f"not quite: {name} must be {must_be}, got {value!r}", max_points)
 
 
 # the first recorded prediction's hash while a check runs on a prediction that differs from it
