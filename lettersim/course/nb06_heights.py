@@ -194,13 +194,21 @@ def check_unlearned_height(prediction, success_share, height_mm: float = UNLEARN
 # -- exercises 2 and 3: one setting of the loop changed, against the paper's -------------------
 
 
-def _prediction(prediction, key: str, pts: float):
+def _incomplete(prediction, key: str, setting, reading, kind: type, asked: str, names: tuple, pts: float):
+    """The verdict on exercise 2's or 3's answer while a part is missing or of the wrong kind: the
+    prediction of ``key`` and the letter; ``setting``, the student's ``kind`` (``Timing``, ``Gains``)
+    with ``asked`` (``"field=value"``) changed; ``reading``, their runs' figure; ``names``, the two's
+    names in the notebook. None when all are there and the check goes on."""
     if not isinstance(prediction, dict) or prediction.get(key) is None or prediction.get("letter") is None:
         return not_done(f'predict {{"{key}": one of {list(CHOICES)}, "letter": one of {list(LETTER)}}}', pts)
     if prediction[key] not in CHOICES:
         return Verdict(False, f"{prediction[key]!r}: the {key} prediction must be one of {list(CHOICES)}", pts)
     if prediction["letter"] not in LETTER:
         return Verdict(False, f"{prediction['letter']!r}: the letter prediction must be one of {list(LETTER)}", pts)
+    if setting is None or reading is None:
+        return not_done(f"run PLT at {BASE_MM:g} mm with {kind.__name__}({asked}), read {names[1]}", pts)
+    if not isinstance(setting, kind):
+        return Verdict(False, f"not quite: {names[0]} must be a lettersim.params.{kind.__name__}, got {setting!r}", pts)
     return None
 
 
@@ -243,12 +251,9 @@ def check_model_period(prediction, slow_timing, slow_speed, period_s: float = SL
     runs with it (``pen_speed_mm_s`` of each trial). The check runs PLT at 55 mm with
     ``slow_timing`` and with the paper's timing itself."""
     pts = POINTS["model_period"]
-    if (bad := _prediction(prediction, "pen_speed", pts)) is not None:
+    asked, names = f"model_period_s={period_s:g}", ("slow_timing", "slow_speed")
+    if (bad := _incomplete(prediction, "pen_speed", slow_timing, slow_speed, Timing, asked, names, pts)) is not None:
         return bad
-    if slow_timing is None or slow_speed is None:
-        return not_done(f"run PLT at {BASE_MM:g} mm with Timing(model_period_s={period_s:g}), read slow_speed", pts)
-    if not isinstance(slow_timing, Timing):
-        return Verdict(False, f"not quite: slow_timing must be a lettersim.params.Timing, got {slow_timing!r}", pts)
     if abs(slow_timing.model_period_s - period_s) > 1e-9:
         return Verdict(
             False,
@@ -278,12 +283,9 @@ def check_slave_dob(prediction, low_gains, low_force, g_dob_rad_s: float = DOB_L
     runs with them (each ``TrialScore``'s ``force_mean_n``). The check runs PLT at 55 mm with
     ``low_gains`` and with Table I's itself."""
     pts = POINTS["slave_dob"]
-    if (bad := _prediction(prediction, "pen_force", pts)) is not None:
+    asked, names = f"g_dob_rad_s={g_dob_rad_s:g}", ("low_gains", "low_force")
+    if (bad := _incomplete(prediction, "pen_force", low_gains, low_force, Gains, asked, names, pts)) is not None:
         return bad
-    if low_gains is None or low_force is None:
-        return not_done(f"run PLT at {BASE_MM:g} mm with Gains(g_dob_rad_s={g_dob_rad_s:g}), read low_force", pts)
-    if not isinstance(low_gains, Gains):
-        return Verdict(False, f"not quite: low_gains must be a lettersim.params.Gains, got {low_gains!r}", pts)
     changed = {
         k: getattr(low_gains, k)
         for k in vars(Gains())
