@@ -15,7 +15,15 @@ from scipy import signal
 
 from lettersim.control.filters import PseudoDerivative, lowpass_coeffs
 from lettersim.course.predictions import records
-from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured
+from lettersim.course.verdict import (
+    Verdict,
+    not_done,
+    own_code_verdict,
+    predicted_and_measured,
+    prediction_verdict,
+    student_call,
+    student_number,
+)
 from lettersim.params import CONTROL_PERIOD_S, EncoderConfig, Gains
 from lettersim.sim import TouchPairWorld, workspace
 
@@ -95,20 +103,15 @@ def check_pseudo_derivative(my_pseudo_derivative) -> Verdict:
     """Exercise 1: ``my_pseudo_derivative(theta, period_s, cutoff_rad_s) -> dtheta`` on (T, 3) angles
     against ``reference_pseudo_derivative`` at the cut-offs and periods of ``PD_CASES``."""
     pts = POINTS["pseudo_derivative"]
-    if my_pseudo_derivative is None:
-        return not_done("write my_pseudo_derivative", pts)
-    if (used := borrowed(my_pseudo_derivative, (PseudoDerivative, reference_pseudo_derivative))) is not None:
-        return Verdict(
-            False, f"not quite: my_pseudo_derivative uses the library's {used}; build the filter yourself", pts
-        )
+    name, references = "my_pseudo_derivative", (PseudoDerivative, reference_pseudo_derivative)
+    if (bad := own_code_verdict(my_pseudo_derivative, name, references, "build the filter yourself", pts)) is not None:
+        return bad
     for g, period in PD_CASES:
         theta = _pd_inputs(period)
-        try:
-            mine = my_pseudo_derivative(theta.copy(), period, g)
-        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
-            return Verdict(False, f"not quite: my_pseudo_derivative raised {type(err).__name__}: {err}", pts)
-        if mine is None:
-            return not_done("my_pseudo_derivative returns None: write its body and return dtheta", pts)
+        args = (theta.copy(), period, g)
+        mine, bad = student_call(my_pseudo_derivative, args, name, "write its body and return dtheta", pts)
+        if bad is not None:
+            return bad
         try:
             mine = np.asarray(mine, dtype=float)
         except (TypeError, ValueError):
@@ -299,16 +302,13 @@ def check_sheet_reach(binds_first, highest_mm) -> Verdict:
     ``JOINTS``), and ``highest_mm``, the highest whole-mm paper height at which the pen still reaches
     the whole sheet (``sim.workspace``'s grid)."""
     pts = POINTS["sheet_reach"]
-    if binds_first is None:
-        return not_done(f"predict what runs out first as the paper rises: one of {list(JOINTS)}", pts)
-    if binds_first not in JOINTS:
-        return Verdict(False, f"{binds_first!r}: the prediction must be one of {list(JOINTS)}", pts)
+    if (bad := prediction_verdict(binds_first, JOINTS, "what runs out first as the paper rises", pts)) is not None:
+        return bad
     if highest_mm is None:
         return not_done("find highest_mm, the highest paper height whose whole sheet is in reach", pts)
-    try:
-        h = float(highest_mm)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: highest_mm must be a height in mm, got {highest_mm!r}", pts)
+    h, bad = student_number(highest_mm, "highest_mm", "a height in mm", pts)
+    if bad is not None:
+        return bad
     answer, binds, share = reach_table()
     if abs(h - answer) > 0.5:
         if h < 0.5:

@@ -16,7 +16,16 @@ import numpy as np
 
 from lettersim.course.predictions import records
 from lettersim.course.shipped import demos
-from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured, standard_error
+from lettersim.course.verdict import (
+    Verdict,
+    borrowed,
+    float_arrays,
+    not_done,
+    predicted_and_measured,
+    prediction_verdict,
+    standard_error,
+    student_number,
+)
 from lettersim.data import Dataset, MinMax
 from lettersim.data.windows import hold_index
 from lettersim.metrics import score_run
@@ -80,11 +89,7 @@ def minmax_cases() -> list[tuple[str, np.ndarray, np.ndarray]]:
 def _arrays(result, n: int, what: str):
     if result is None:
         return None, f"{what} returns None: write its body"
-    try:
-        out = [np.asarray(r, dtype=float) for r in (result if n > 1 else (result,))]
-    except (TypeError, ValueError):
-        return None, f"{what} must return {n} array(s)"
-    if len(out) != n:
+    if (out := float_arrays(result if n > 1 else (result,), n)) is None:
         return None, f"{what} must return {n} array(s)"
     return out, ""
 
@@ -171,10 +176,8 @@ def check_hold_pen(prediction, pen_error_mm, period_s: float = HOLD_PERIOD_S) ->
     """Exercise 2: ``prediction``, one of ``BANDS`` for the mean RMS distance of the held pen at
     ``period_s``; ``pen_error_mm`` (45,), that distance per shipped trial, in the dataset's order."""
     pts = POINTS["hold_pen"]
-    if prediction is None:
-        return not_done(f"predict how far the held pen lies from the pen: one of {list(BANDS)}", pts)
-    if prediction not in BANDS:
-        return Verdict(False, f"{prediction!r}: the prediction must be one of {list(BANDS)}", pts)
+    if (bad := prediction_verdict(prediction, BANDS, "how far the held pen lies from the pen", pts)) is not None:
+        return bad
     if pen_error_mm is None:
         return not_done(f"measure pen_error_mm at {period_s * 1e3:g} ms, one RMS distance per trial", pts)
     ref = held_pen_error_mm(period_s)
@@ -241,10 +244,9 @@ def check_hold_limit(predicted_ms, longest_period_s, pen_error_by_period) -> Ver
     pts = POINTS["hold_limit"]
     if predicted_ms is None:
         return not_done("predict the longest period [ms] before you measure (predicted_limit_ms)", pts)
-    try:
-        guess = float(predicted_ms)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: predicted_limit_ms must be a period in ms, got {predicted_ms!r}", pts)
+    guess, bad = student_number(predicted_ms, "predicted_limit_ms", "a period in ms", pts)
+    if bad is not None:
+        return bad
     if not pen_error_by_period:
         return not_done("measure the held pen's distance for each period you try (pen_error_by_period)", pts)
     try:
@@ -279,10 +281,10 @@ def _hold_limit_measured(longest_period_s, mine: dict, ok: list, table: dict, pt
             if abs(v / 1e3 - ref[0]) <= N_SE * ref[1] + 1e-6:
                 hint = "give the distance in mm, not in um"
             return Verdict(False, f"not quite: at {t * 1e3:g} ms you have {v:.3f} mm. Hint: {hint}", pts)
-    try:
-        answer = round(float(longest_period_s), 6)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: longest_hold_s must be a period in s, got {longest_period_s!r}", pts)
+    answer, bad = student_number(longest_period_s, "longest_hold_s", "a period in s", pts)
+    if bad is not None:
+        return bad
+    answer = round(answer, 6)
     if answer > 1.0:
         return Verdict(False, f"not quite: {answer:g} s is long: give the period in s, not in ms", pts)
     if answer not in mine:
@@ -319,10 +321,9 @@ def check_unseen_height(prediction, trials, passed, height_mm: float = UNSEEN_HE
     least 3); ``passed``, whether each letter passes the strict score; ``prediction``, how many
     pass (one of ``CHOICES_25``), given before they were collected."""
     pts = POINTS["unseen_height"]
-    if prediction is None:
-        return not_done(f"predict how many letters pass at {height_mm:g} mm: one of {list(CHOICES_25)}", pts)
-    if prediction not in CHOICES_25:
-        return Verdict(False, f"{prediction!r}: the prediction must be one of {list(CHOICES_25)}", pts)
+    what = f"how many letters pass at {height_mm:g} mm"
+    if (bad := prediction_verdict(prediction, CHOICES_25, what, pts)) is not None:
+        return bad
     if trials is None or passed is None:
         return not_done(f"collect your trials at {height_mm:g} mm and score each (passed)", pts)
     demos = list(trials)

@@ -19,12 +19,15 @@ from lettersim.course.predictions import records
 from lettersim.course.shipped import demos, stack
 from lettersim.course.verdict import (
     Verdict,
-    borrowed,
     finite_array,
+    float_arrays,
     not_done,
+    own_code_verdict,
     predicted_and_measured,
     prediction_verdict,
     standard_error,
+    student_call,
+    student_number,
 )
 from lettersim.data.preprocess import band_split, g_low_rad_s
 from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S
@@ -40,6 +43,7 @@ __all__ = [
     "check_band_split",
     "check_glow_share",
     "check_hold_period",
+    "g_low_verdict",
     "kept_share",
     "per_trial_share",
     "reference_band_split",
@@ -119,24 +123,33 @@ def _glow_measured(g_low, tau_share_below, right_g: float, pts: float) -> Verdic
     return shares_measured(g_low, {"tau_res_s": tau_share_below}, right_g, pts, (LONG_PERIOD_S,))
 
 
+def g_low_verdict(g_low, right_g: float, pts: float, twice: str, shown_periods_s=()) -> Verdict | None:
+    """The verdict on a ``g_low`` [rad/s] that is not eq. 10's ``right_g``: not a number, or another
+    cut-off with a hint at the usual slip (twice it, ``twice`` being that hint; in Hz; the cut-off of
+    one of ``shown_periods_s``, long periods the course showed before). None when it is right."""
+    g, bad = student_number(g_low, "g_low", "a number in rad/s", pts)
+    if bad is not None:
+        return bad
+    if abs(g - right_g) <= 1e-6 * right_g:
+        return None
+    hint = "eq. 10 gives the cut-off in rad/s from the long period in seconds"
+    shown = [t for t in shown_periods_s if abs(g - g_low_rad_s(t)) <= 1e-6 * g]
+    if abs(g - 2 * right_g) <= 1e-6 * right_g:
+        hint = twice
+    elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
+        hint = "that is in Hz; the library's cut-offs are in rad/s"
+    elif shown:
+        hint = f"that is the cut-off for {shown[0] * 1e3:g} ms, shown before; this exercise's st_d is another one"
+    return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
+
+
 def shares_measured(g_low, shares: dict, right_g: float, pts: float, shown_periods_s=(LONG_PERIOD_S,)) -> Verdict:
     """The verdict on a g_LOW measurement alone: ``g_low`` [rad/s] is eq. 10's ``right_g``, then
     each channel's ``shares[name]`` (3,) below it ties with the library's within the spread.
     ``shown_periods_s``: long periods the course showed before (their cut-off gets its own hint)."""
-    try:
-        g = float(g_low)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: g_low must be a number in rad/s, got {g_low!r}", pts)
-    if not abs(g - right_g) <= 1e-6 * right_g:
-        hint = "eq. 10 gives the cut-off in rad/s from the long period in seconds"
-        shown = [t for t in shown_periods_s if abs(g - g_low_rad_s(t)) <= 1e-6 * g]
-        if abs(g - 2 * right_g) <= 1e-6 * right_g:
-            hint = "2 pi / st_d is the sampling frequency; the band split cuts at the Nyquist frequency, half of it"
-        elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
-            hint = "that is in Hz; the library's cut-offs are in rad/s"
-        elif shown:
-            hint = f"that is the cut-off for {shown[0] * 1e3:g} ms, shown before; this exercise's st_d is another one"
-        return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
+    twice = "2 pi / st_d is the sampling frequency; the band split cuts at the Nyquist frequency, half of it"
+    if (bad := g_low_verdict(g_low, right_g, pts, twice, shown_periods_s)) is not None:
+        return bad
     for name, value in shares.items():
         share = finite_array(value)
         if share is None:
@@ -253,10 +266,10 @@ def check_hold_period(longest_period_s, lost: dict | None) -> Verdict:
             return Verdict(False, f"not quite: at {t * 1e3:g} ms you have {v:.4f} lost. Hint: {hint}", pts)
     if longest_period_s is None:
         return not_done("give the longest period that keeps 99 % (longest_period_s)", pts)
-    try:
-        answer = round(float(longest_period_s), 6)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: longest_period_s must be a period in s, got {longest_period_s!r}", pts)
+    answer, bad = student_number(longest_period_s, "longest_period_s", "a period in s", pts)
+    if bad is not None:
+        return bad
+    answer = round(answer, 6)
     ok, table = _accepted_periods()
     near = [t for t in table if abs(t - answer) <= 2 * STEP_S + 1e-9]
     show = "; ".join(f"{t * 1e3:g} ms: {table[t][0]:.2%} kept (+- {table[t][1]:.2%})" for t in sorted(near))
@@ -316,22 +329,18 @@ def check_band_split(my_band_split) -> Verdict:
     """Exercise 3: the student's ``my_band_split(x, period_s, cutoff_rad_s) -> (low, high)`` on
     (T, C) inputs against ``lettersim.data.band_split(..., zero_phase=False)``."""
     pts = POINTS["band_split"]
-    if my_band_split is None:
-        return not_done("write my_band_split", pts)
-    if (used := borrowed(my_band_split, (band_split, reference_band_split, LowPass))) is not None:
-        return Verdict(False, f"not quite: my_band_split uses the library's {used}; write the filter yourself", pts)
+    name, references = "my_band_split", (band_split, reference_band_split, LowPass)
+    if (bad := own_code_verdict(my_band_split, name, references, "write the filter yourself", pts)) is not None:
+        return bad
+    returns = "write its body and return (low, high)"
     for g, period in BAND_CASES:
         x = _band_inputs(period)
-        try:
-            result = my_band_split(x.copy(), period, g)
-        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
-            return Verdict(False, f"not quite: my_band_split raised {type(err).__name__}: {err}", pts)
-        if result is None:
-            return not_done("my_band_split returns None: write its body and return (low, high)", pts)
-        try:
-            low, high = (np.asarray(r, dtype=float) for r in result)
-        except (TypeError, ValueError):
+        result, bad = student_call(my_band_split, (x.copy(), period, g), name, returns, pts)
+        if bad is not None:
+            return bad
+        if (bands := float_arrays(result, 2)) is None:
             return Verdict(False, "not quite: my_band_split must return two arrays (low, high)", pts)
+        low, high = bands
         if low.shape != x.shape or high.shape != x.shape:
             return Verdict(False, f"not quite: low and high must have the input's shape {x.shape}", pts)
         ref_low, ref_high = reference_band_split(g, period)

@@ -11,14 +11,22 @@ from __future__ import annotations
 
 import copy
 import functools
-import math
 
 import numpy as np
 import torch
 
+from lettersim.course.nb04_spectrum import g_low_verdict
 from lettersim.course.predictions import records
 from lettersim.course.shipped import demos
-from lettersim.course.verdict import Verdict, borrowed, not_done, predicted_and_measured, standard_error
+from lettersim.course.verdict import (
+    Verdict,
+    not_done,
+    own_code_verdict,
+    predicted_and_measured,
+    prediction_verdict,
+    standard_error,
+    student_call,
+)
 from lettersim.data.preprocess import g_low_rad_s
 from lettersim.data.windows import sample_windows
 from lettersim.models.md import MDConfig, MDModel
@@ -186,10 +194,8 @@ def check_md_period(model, g_low, n_low, theta_rms, grows_more, st_d_s: float = 
     error on theta of a perfect RNN_LOW at st_d} [rad]; ``grows_more``: which of the two grows by
     the larger factor from 400 ms (one of ``MD_CHOICES``)."""
     pts = POINTS["md_period"]
-    if grows_more is None:
-        return not_done(f"predict which error grows more from 400 ms: one of {list(MD_CHOICES)}", pts)
-    if grows_more not in MD_CHOICES:
-        return Verdict(False, f"{grows_more!r}: the prediction must be one of {list(MD_CHOICES)}", pts)
+    if (bad := prediction_verdict(grows_more, MD_CHOICES, "which error grows more from 400 ms", pts)) is not None:
+        return bad
     if model is None or g_low is None or n_low is None or theta_rms is None:
         return not_done(f"build MD with st_d = {st_d_s * 1e3:g} ms and give g_low, n_low and theta_rms", pts)
     if not isinstance(model, MDModel):
@@ -219,20 +225,12 @@ def check_md_period(model, g_low, n_low, theta_rms, grows_more, st_d_s: float = 
 def _md_measured(model, g_low, n_low, theta_rms, st_d_s: float, pts: float) -> Verdict:
     """Exercise 2's measurement alone: g_LOW, RNN_LOW's inputs per trial and both errors of ``model``."""
     right_g = g_low_rad_s(st_d_s)
-    try:
-        g = float(g_low)
-    except (TypeError, ValueError):
-        return Verdict(False, f"not quite: g_low must be a number in rad/s, got {g_low!r}", pts)
-    if not abs(g - right_g) <= 1e-6 * right_g:
-        hint = "eq. 10 gives the cut-off in rad/s from the long period in seconds"
-        if abs(g - 2 * right_g) <= 1e-6 * right_g:
-            hint = (
-                "that is 2 pi / st_d, the long stream's sampling frequency (and the cut-off for half the period); "
-                "the split cuts at the Nyquist frequency, half of it"
-            )
-        elif abs(g - right_g / (2 * math.pi)) <= 1e-6 * right_g:
-            hint = "that is in Hz; the library's cut-offs are in rad/s"
-        return Verdict(False, f"not quite: g_low = {g:.4g} rad/s. Hint: {hint}", pts)
+    twice = (
+        "that is 2 pi / st_d, the long stream's sampling frequency (and the cut-off for half the period); "
+        "the split cuts at the Nyquist frequency, half of it"
+    )
+    if (bad := g_low_verdict(g_low, right_g, pts, twice)) is not None:
+        return bad
     n_samples = _arrays()[0].shape[1]
     right_n = len(range(0, n_samples, model.config.ratio))
     if n_low != right_n:
@@ -294,20 +292,17 @@ def check_train_step(my_train_step, n_steps: int = N_CHECK_STEPS) -> Verdict:
     lib, mine = copy.deepcopy(base), copy.deepcopy(base)
     optimiser = torch.optim.Adam(mine.parameters(), lr=STEP_CFG.lr)
     gen = torch.Generator().manual_seed(STEP_SEED)
+    returns = "write its body and return the loss"
     with training_threads():
         trainer = Trainer(lib, streams, STEP_CFG)
         try:
             for i in range(n_steps):
                 trial, start = _windows(gen, streams)
                 ref_loss = trainer.step(trial, start)
-                try:
-                    loss = my_train_step(
-                        mine, optimiser, _copy(streams), trial.clone(), start.clone(), STEP_CFG.window_len
-                    )
-                except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
-                    return Verdict(False, f"not quite: my_train_step raised {type(err).__name__}: {err}", pts)
-                if loss is None:
-                    return not_done("my_train_step returns None: write its body and return the loss", pts)
+                args = (mine, optimiser, _copy(streams), trial.clone(), start.clone(), STEP_CFG.window_len)
+                loss, bad = student_call(my_train_step, args, "my_train_step", returns, pts)
+                if bad is not None:
+                    return bad
                 try:
                     loss = float(loss)
                 except (TypeError, ValueError, RuntimeError):
@@ -387,18 +382,15 @@ def check_clock(my_with_clock) -> Verdict:
     """Exercise 4: ``my_with_clock(x, step_s, letter_s, k0) -> x with one more column``, the time since
     the letter began in letters, against ``models.net.with_clock`` at ``CLOCK_CASES``."""
     pts = POINTS["clock"]
-    if my_with_clock is None:
-        return not_done("write my_with_clock", pts)
-    if (used := borrowed(my_with_clock, (with_clock,))) is not None:
-        return Verdict(False, f"not quite: my_with_clock uses the library's {used}; build the column yourself", pts)
+    name, yourself = "my_with_clock", "build the column yourself"
+    if (bad := own_code_verdict(my_with_clock, name, (with_clock,), yourself, pts)) is not None:
+        return bad
+    returns = "write its body and return the inputs with the clock"
     for i, (step_s, k0, _, _) in enumerate(CLOCK_CASES):
         x = _clock_inputs(i)
-        try:
-            mine = my_with_clock(x.copy(), step_s, LETTER_S, k0)
-        except Exception as err:  # a student's bug is a verdict, not a crash of the check cell
-            return Verdict(False, f"not quite: my_with_clock raised {type(err).__name__}: {err}", pts)
-        if mine is None:
-            return not_done("my_with_clock returns None: write its body and return the inputs with the clock", pts)
+        mine, bad = student_call(my_with_clock, (x.copy(), step_s, LETTER_S, k0), name, returns, pts)
+        if bad is not None:
+            return bad
         ref = with_clock(x, step_s, LETTER_S, k0)
         mine = np.asarray(mine)
         if mine.shape != ref.shape:

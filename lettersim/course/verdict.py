@@ -22,11 +22,15 @@ __all__ = [
     "compare_within_spread",
     "finite_array",
     "finite_number",
+    "float_arrays",
     "not_done",
+    "own_code_verdict",
     "predicted_and_measured",
     "prediction_changed",
     "prediction_verdict",
     "standard_error",
+    "student_call",
+    "student_number",
 ]
 
 NOT_DONE = "not done yet"  # how every check's message starts while the answer is missing
@@ -65,6 +69,42 @@ def prediction_verdict(prediction, choices, what: str, max_points: float) -> Ver
     if prediction not in choices:
         return Verdict(False, f"{prediction!r}: the prediction must be one of {list(choices)}", max_points)
     return None
+
+
+def own_code_verdict(
+    fn, name: str, references, yourself: str, max_points: float, write: str | None = None
+) -> Verdict | None:
+    """The verdict on a build-it-yourself function ``fn`` that is missing ("not done yet: write
+    <write>", ``write`` being ``name`` unless given) or is or calls one of the library's
+    ``references`` ("not quite: <name> uses the library's ...; <yourself>"); None when it is the
+    student's own and the check goes on."""
+    if fn is None:
+        return not_done(f"write {name if write is None else write}", max_points)
+    if (used := borrowed(fn, references)) is not None:
+        return Verdict(False, f"not quite: {name} uses the library's {used}; {yourself}", max_points)
+    return None
+
+
+def student_call(fn, args: tuple, name: str, returns: str, max_points: float) -> tuple[object, Verdict | None]:
+    """``fn(*args)``, a student's function, as (its result, None); or (None, the verdict) where it
+    raises ("not quite: <name> raised ...") or returns None ("not done yet: <name> returns None:
+    <returns>"). A student's bug is a verdict, not a crash of the check cell."""
+    try:
+        result = fn(*args)
+    except Exception as err:
+        return None, Verdict(False, f"not quite: {name} raised {type(err).__name__}: {err}", max_points)
+    if result is None:
+        return None, not_done(f"{name} returns None: {returns}", max_points)
+    return result, None
+
+
+def student_number(value, name: str, must_be: str, max_points: float) -> tuple[float | None, Verdict | None]:
+    """A student's answer ``value`` as (a float, None); or (None, the verdict "not quite: <name>
+    must be <must_be>, got ...") where it is not a number."""
+    try:
+        return float(value), None
+    except (TypeError, ValueError):
+        return None, Verdict(False, f"not quite: {name} must be {must_be}, got {value!r}", max_points)
 
 
 # the first recorded prediction's hash while a check runs on a prediction that differs from it
@@ -196,3 +236,13 @@ def finite_array(value, n: int = 3) -> np.ndarray | None:
     except (TypeError, ValueError):
         return None
     return a if a.shape == (n,) and np.isfinite(a).all() else None
+
+
+def float_arrays(value, n: int) -> tuple[np.ndarray, ...] | None:
+    """``value``, what a student's function returned, as its ``n`` float arrays (``(low, high)``);
+    None where it is not ``n`` things that are arrays of numbers."""
+    try:
+        arrays = tuple(np.asarray(v, dtype=float) for v in value)
+    except (TypeError, ValueError):
+        return None
+    return arrays if len(arrays) == n else None
