@@ -11,6 +11,7 @@ the closed loop itself before a learned model is blamed.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -20,6 +21,7 @@ from tqdm.auto import tqdm
 
 from lettersim._io import atomic_write
 from lettersim.checks import check_range
+from lettersim.control import ControlDiverged
 from lettersim.control.bilateral import SlaveController, common_inertia
 from lettersim.control.fused import FusedSlaveLoop, jit_enabled
 from lettersim.control.observers import friction_gravity
@@ -27,9 +29,10 @@ from lettersim.identified import identified_or_nominal
 from lettersim.operator.letters import LETTER_A
 from lettersim.operator.teleop import start_pose
 from lettersim.params import INK_THRESHOLD_N, DeviceConfig, EncoderConfig, Gains, Timing
+from lettersim.sim import SimulationDiverged
 from lettersim.sim.world import TouchPairWorld
 
-__all__ = ["Policy", "ReplayPolicy", "Trial", "run_autonomous"]
+__all__ = ["Policy", "ReplayPolicy", "Trial", "run_autonomous", "run_without_diverged"]
 
 
 class Policy(Protocol):
@@ -218,3 +221,24 @@ def run_autonomous(
             )
         )
     return trials
+
+
+def run_without_diverged(run: Callable[[list[int]], Sequence], n: int, on_diverged=None) -> tuple[dict, dict]:
+    """``run(worlds)`` on worlds 0 .. n-1; where a world's loop diverges (``ControlDiverged``,
+    ``SimulationDiverged`` naming it), that world stops and the batch runs again without it, as a
+    world's run is the same in any batch. Returns ({world: what run gave it}, {world: t_s it diverged}).
+    ``on_diverged(world, t_s)`` is called for each one lost (a warning, a record).
+    """
+    alive, diverged, got = list(range(n)), {}, []
+    while alive:
+        try:
+            got = run(alive)
+            break
+        except (ControlDiverged, SimulationDiverged) as e:
+            if e.world is None:
+                raise
+            i = alive.pop(e.world)
+            diverged[i] = e.t_s
+            if on_diverged is not None:
+                on_diverged(i, e.t_s)
+    return dict(zip(alive, got, strict=True)), diverged

@@ -47,6 +47,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from lettersim._version import __version__
+from lettersim.autonomy import run_without_diverged
 from lettersim.checks import check_range, check_size
 from lettersim.collect import with_scores
 from lettersim.control import ArmEstimator, ControlDiverged, common_inertia, friction_gravity
@@ -59,7 +60,7 @@ from lettersim.metrics import Criteria, score_letter
 from lettersim.models import load_checkpoint
 from lettersim.operator.human import HumanConfig, Operator, human_config
 from lettersim.operator.letters import LETTER_A, Letter
-from lettersim.operator.teleop import start_pose
+from lettersim.operator.teleop import demo_from_log, start_pose
 from lettersim.params import (
     INK_THRESHOLD_N,
     LETTER_S,
@@ -70,7 +71,6 @@ from lettersim.params import (
     Timing,
     as_device,
 )
-from lettersim.sim import SimulationDiverged
 from lettersim.sim.world import TouchPairWorld
 
 __all__ = [
@@ -339,32 +339,13 @@ def takeover(
         told = np.concatenate([hold[i][None], refs[:, i]])  # (ticks + 1, 9): the held start, then output k at k + 1
         rows = np.arange(upto)
         buf[:upto, i, 0:9] = np.stack([np.interp(rows, at, told[:, c]) for c in range(9)], axis=1)
-        log = w.pen_log(i)
-        b = buf[:, i]
-        demos.append(
-            Demo(
-                period_s=dt,
-                paper_height_mm=float(heights[i]),
-                theta_m=b[:, 0:3],
-                dtheta_m=b[:, 3:6],
-                tau_res_m=b[:, 6:9],
-                theta_s=b[:, 9:12],
-                dtheta_s=b[:, 12:15],
-                tau_res_s=b[:, 15:18],
-                tau_cmd_m=b[:, 18:21],
-                tau_cmd_s=b[:, 21:24],
-                f_hand_m=b[:, 24:27],
-                f_contact_n=log[:, 0],
-                pen_xy_mm=w.paper_xy_mm(log[:, 1:4]),
-                reference_strokes_mm=strokes[i],
-                meta={
-                    "seed": seed,
-                    "trial_id": trial_ids[i],
-                    "letter": letter.name,
-                    "dagger": {"evaluation_seed": eval_seeds[i]} | record[i],
-                },
-            )
-        )
+        meta = {
+            "seed": seed,
+            "trial_id": trial_ids[i],
+            "letter": letter.name,
+            "dagger": {"evaluation_seed": eval_seeds[i]} | record[i],
+        }
+        demos.append(demo_from_log(buf[:, i], dt, heights[i], w, i, strokes[i], meta))
     return demos
 
 
@@ -401,27 +382,25 @@ def collect_dagger(
         tids = FIRST_TRIAL_ID + 1000 * m + np.arange(len(grid_h))
         hand = cfg.handovers(tids)
         policy = {"file": str(path), "sha256": file_sha256(path), "model": model.name}
-        alive, got = list(range(len(grid_h))), []
-        while alive:
-            try:
-                got = takeover(
-                    model.stepper(),
-                    grid_h[alive],
-                    grid_s[alive],
-                    hand[alive],
-                    duration_s,
-                    trial_ids=tids[alive],
-                    seed=cfg.seed,
-                    human=human,
-                    device=device,
-                    progress=progress,
-                )
-                break
-            except (ControlDiverged, SimulationDiverged) as e:
-                if e.world is None:
-                    raise
-                i = alive.pop(e.world)
-                lost.append(policy | {"height_mm": float(grid_h[i]), "evaluation_seed": int(grid_s[i]), "t_s": e.t_s})
+
+        def run(alive: list[int], model=model, hand=hand, tids=tids) -> list[Demo]:
+            return takeover(
+                model.stepper(),
+                grid_h[alive],
+                grid_s[alive],
+                hand[alive],
+                duration_s,
+                trial_ids=tids[alive],
+                seed=cfg.seed,
+                human=human,
+                device=device,
+                progress=progress,
+            )
+
+        def note(i: int, t_s: float, policy=policy) -> None:
+            lost.append(policy | {"height_mm": float(grid_h[i]), "evaluation_seed": int(grid_s[i]), "t_s": t_s})
+
+        got = run_without_diverged(run, len(grid_h), note)[0].values()
         for d in got:
             d = with_scores(d)
             meta = dict(d.meta) | {"strict": _strict(d)}

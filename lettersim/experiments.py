@@ -26,9 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lettersim.autonomy import run_autonomous
+from lettersim.autonomy import run_autonomous, run_without_diverged
 from lettersim.checks import check_range, check_size
-from lettersim.control import ControlDiverged
 from lettersim.data.dataset import file_sha256
 from lettersim.metrics import (
     Criteria,
@@ -45,7 +44,6 @@ from lettersim.models import Ensemble, SeqModel, fit, load_checkpoint
 from lettersim.operator.letters import LETTER_A
 from lettersim.operator.teleop import start_pose
 from lettersim.params import MODEL_PERIOD_S, SUCCESS_F1, TRAINED_HEIGHTS_MM, DeviceConfig, Gains, Timing
-from lettersim.sim import SimulationDiverged
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 
 __all__ = [
@@ -201,37 +199,33 @@ def evaluate_model(
     grid_h = np.repeat(heights, seeds)
     grid_s = np.tile(first_seed + np.arange(seeds), len(heights))
     theta0 = start_pose(grid_h, jitter_mm=start_jitter_mm(grid_s))
+
     # A model can drive the slave loop unstable in a world: that run stops there, its letters fail,
     # and the batch is run again without it (a world's run is the same in any batch).
-    alive, diverged, got = list(range(len(grid_h))), {}, []
-    while alive:
-        try:
-            got = run_autonomous(
-                model.stepper(),
-                grid_h[alive],
-                duration_s,
-                theta0=theta0[alive],
-                reference_strokes_mm=LETTER_A.strokes_mm,
-                seed=0,
-                world_ids=world_ids(grid_h[alive], grid_s[alive]),
-                gains=gains,
-                timing=timing,
-                progress=progress,
-                device=device,
-                nthread=nthread,
-            )
-            break
-        except (ControlDiverged, SimulationDiverged) as e:
-            if e.world is None:
-                raise
-            i = alive.pop(e.world)
-            diverged[i] = e.t_s
-            warnings.warn(
-                f"{name}: the slave loop diverged at {grid_h[i]:g} mm, evaluation seed {grid_s[i]}, t = {e.t_s:.2f} s"
-                " (the model's command drove it unstable); that run's letters count as failed",
-                stacklevel=2,
-            )
-    trials = dict(zip(alive, got, strict=True))
+    def run(alive: list[int]) -> list:
+        return run_autonomous(
+            model.stepper(),
+            grid_h[alive],
+            duration_s,
+            theta0=theta0[alive],
+            reference_strokes_mm=LETTER_A.strokes_mm,
+            seed=0,
+            world_ids=world_ids(grid_h[alive], grid_s[alive]),
+            gains=gains,
+            timing=timing,
+            progress=progress,
+            device=device,
+            nthread=nthread,
+        )
+
+    def warn(i: int, t_s: float) -> None:
+        warnings.warn(
+            f"{name}: the slave loop diverged at {grid_h[i]:g} mm, evaluation seed {grid_s[i]}, t = {t_s:.2f} s"
+            " (the model's command drove it unstable); that run's letters count as failed",
+            stacklevel=4,
+        )
+
+    trials, diverged = run_without_diverged(run, len(grid_h), warn)
     lo, hi = theta_range(model)
     scores = [
         _diverged_score(str(name), h, s, diverged[i], duration_s)

@@ -29,7 +29,14 @@ from lettersim.sim.kinematics import inverse_kinematics
 from lettersim.sim.touch import PairLayout
 from lettersim.sim.world import TouchPairWorld
 
-__all__ = ["START_ABOVE_MM", "Disturbance", "Teleop", "start_pose", "teleoperate"]
+__all__ = [
+    "START_ABOVE_MM",
+    "Disturbance",
+    "Teleop",
+    "demo_from_log",
+    "start_pose",
+    "teleoperate",
+]
 
 START_ABOVE_MM = 15.0  # the stylus starts this far above the paper, over the first stroke
 
@@ -196,25 +203,35 @@ def teleoperate(
         row[:, 18:24], row[:, 24:27] = tau, f
     demos = []
     for i in range(n):
-        log = w.pen_log(i)  # row k: the true pen force and position during step k
-        b = buf[:, i]
-        demos.append(
-            Demo(
-                period_s=tele.dt,
-                paper_height_mm=float(tele.heights[i]),
-                theta_m=b[:, 0:3],
-                dtheta_m=b[:, 3:6],
-                tau_res_m=b[:, 6:9],
-                theta_s=b[:, 9:12],
-                dtheta_s=b[:, 12:15],
-                tau_res_s=b[:, 15:18],
-                tau_cmd_m=b[:, 18:21],
-                tau_cmd_s=b[:, 21:24],
-                f_hand_m=b[:, 24:27],
-                f_contact_n=log[:, 0],
-                pen_xy_mm=w.paper_xy_mm(log[:, 1:4]),
-                reference_strokes_mm=tele.operator.strokes_mm[i],
-                meta={"seed": seed, "trial_id": int(tele.trial_ids[i]), "letter": tele.operator.letter.name},
-            )
-        )
+        meta = {"seed": seed, "trial_id": int(tele.trial_ids[i]), "letter": tele.operator.letter.name}
+        demos.append(demo_from_log(buf[:, i], tele.dt, tele.heights[i], w, i, tele.operator.strokes_mm[i], meta))
     return demos
+
+
+def demo_from_log(
+    b: np.ndarray, period_s: float, paper_height_mm: float, world, i: int, strokes_mm: np.ndarray, meta: dict
+) -> Demo:
+    """One world's demonstration from its (steps, 27) log of control periods and world ``i``'s pen log.
+
+    Columns of ``b``: the master's theta, dtheta, tau_res (0-8), the slave's (9-17), the motor
+    commands of both (18-23) and the hand's force (24-26); ``world.pen_log(i)`` row k holds the
+    true pen force and position during step k.
+    """
+    log = world.pen_log(i)
+    return Demo(
+        period_s=period_s,
+        paper_height_mm=float(paper_height_mm),
+        theta_m=b[:, 0:3],
+        dtheta_m=b[:, 3:6],
+        tau_res_m=b[:, 6:9],
+        theta_s=b[:, 9:12],
+        dtheta_s=b[:, 12:15],
+        tau_res_s=b[:, 15:18],
+        tau_cmd_m=b[:, 18:21],
+        tau_cmd_s=b[:, 21:24],
+        f_hand_m=b[:, 24:27],
+        f_contact_n=log[:, 0],
+        pen_xy_mm=world.paper_xy_mm(log[:, 1:4]),
+        reference_strokes_mm=strokes_mm,
+        meta=meta,
+    )
