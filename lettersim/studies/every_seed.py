@@ -116,6 +116,10 @@ PROTOCOL_FILES = (
     ),
     ("DART (pushes on the slave while collecting)", ("results", "every_seed", "dart_protocol.json")),
     (
+        "weights chosen by rollouts at 10/40/70 mm (every 200 updates, seeds from 1000)",
+        ("results", "every_seed", "selection_protocol.json"),
+    ),
+    (
         "ensemble: the mean of three clock trainings (disjoint seeds 0-2, 3-5, ...; a unit is one ensemble)",
         ("results", "every_seed", "ensemble_protocol.json"),
     ),
