@@ -71,6 +71,23 @@ def test_a_claims_file_of_another_protocol_is_not_the_baseline(candidate, tmp_pa
     assert plt["p"] == 1.0 and plt["reaches"] is True
 
 
+def test_a_recipe_on_other_demonstrations_is_named_by_their_folder(tmp_path):
+    import shutil
+
+    from lettersim.paths import data_path
+
+    other = tmp_path / "pushed"
+    other.mkdir()
+    for f in data_path("demos").glob("demos_20ms.*"):
+        shutil.copy(f, other / f.name)
+    claims = _claims(tmp_path, [1])
+    r = check_recipe({}, 2, ("plt",), (0,), tmp_path / "out", TINY, data=other, claims=claims, progress=False)
+    assert r["tag"] == "pushed_epochs2" and r["data"] == {"folder": str(other)}
+    assert (tmp_path / "out" / "pushed_epochs2" / "recipe_check.json").exists()
+    shipped = check_recipe({}, 2, ("plt",), (0,), tmp_path / "out", TINY, claims=claims, progress=False)
+    assert shipped["tag"] == "epochs2" and shipped["data"] is None
+
+
 def test_the_command_names_a_bad_recipe(capsys, tmp_path):
     assert main(["study", "recipe", "--out", str(tmp_path), "--lr-schedule", "step"]) == 2
     assert "lr_schedule = 'step' is not known" in capsys.readouterr().err

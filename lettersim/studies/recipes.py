@@ -26,7 +26,7 @@ import numpy as np
 from lettersim._io import atomic_write_text, writable_dir
 from lettersim.metrics import SuccessRate, permutation_test
 from lettersim.models import CLOCK_MODELS, TrainConfig
-from lettersim.paths import data_dir
+from lettersim.paths import data_dir, data_path
 from lettersim.studies.protocol import (
     TRAINING_SEEDS,
     Protocol,
@@ -94,6 +94,9 @@ def check_recipe(
         tag = f"select{select.every}" if tag == "shipped" else f"select{select.every}_{tag}"
     if any(m in CLOCK_MODELS for m in models):  # the clock is the model's, not the TrainConfig's: say it in the tag
         tag = "clock" if tag == "shipped" else f"clock_{tag}"
+    other_data = data is not None and Path(data).resolve() != data_path("demos").resolve()
+    if other_data:  # other demonstrations (DART's, DAgger's): the data's folder names the candidate
+        tag = Path(data).name if tag == "shipped" else f"{Path(data).name}_{tag}"
     folder = writable_dir(Path(out) / tag)
     trained = train_seeds(models, seeds, folder, data, epochs, progress=progress, recipe=recipe, select=select)
     cand = evaluate_seeds(seed_checkpoints(models, seeds, folder), protocol, folder / "_cache", progress)
@@ -105,6 +108,7 @@ def check_recipe(
         "rule": f"reaches: pooled share >= shipped - {MARGIN:g} and, if lower, permutation p >= {ALPHA:g}; "
         f"fast: mean training <= {TARGET_S:g} s",
         "selection": None if select is None else select.key() | {"rule": select.rule},
+        "data": {"folder": str(data)} if other_data else None,
         "per_seed_training_s": [s["wall_s"] for s in trained],
         "models": {},
     }
