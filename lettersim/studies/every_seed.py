@@ -116,6 +116,10 @@ PROTOCOL_FILES = (
     ),
     ("DART (pushes on the slave while collecting)", ("results", "every_seed", "dart_protocol.json")),
     (
+        "DAgger, one round (HG-DAgger's takeover from the shipped PLT seeds, 45 letters added)",
+        ("results", "every_seed", "dagger_protocol.json"),
+    ),
+    (
         "weights chosen by rollouts at 10/40/70 mm (every 200 updates, seeds from 1000)",
         ("results", "every_seed", "selection_protocol.json"),
     ),
