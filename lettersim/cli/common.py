@@ -81,7 +81,7 @@ def add_fast(p: argparse.ArgumentParser) -> None:
 
 def add_eval_jobs(p: argparse.ArgumentParser, default: int | None = 1) -> None:
     """``--jobs N``: training seeds evaluated at once, in N worker processes (the letters do not change)."""
-    text = "default: one per CPU (--fast: 1)" if default is None else f"default: {default}"
+    text = "default: one per CPU" if default is None else f"default: {default}"
     p.add_argument(
         "--jobs", type=int, default=default, help=f"training seeds evaluated at once, one process each ({text})"
     )

@@ -278,10 +278,10 @@ def _autonomy(out: Path, fast: bool, retrain: bool, jobs: int = 1) -> dict:
 def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = False, jobs: int | None = None) -> dict:
     """Run every stage; write ``out/summary.json``, ``out/table.md`` and figures. Returns the summary.
 
-    ``jobs``: training seeds the claims and the benchmark evaluate at once (default: one per CPU;
-    with ``fast`` one, as a fast letter costs less than a worker process's start).
+    ``jobs``: worker processes for the checkpoints the height sweep, the claims and the benchmark
+    evaluate and their height changes (default: one per CPU; the results do not depend on it).
     """
-    jobs = (1 if fast else available_cpus()) if jobs is None else jobs
+    jobs = available_cpus() if jobs is None else jobs
     check_size("jobs", jobs, 1, 256)  # before any stage, not minutes later in the claims
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
