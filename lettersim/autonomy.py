@@ -32,7 +32,9 @@ from lettersim.params import INK_THRESHOLD_N, DeviceConfig, EncoderConfig, Gains
 from lettersim.sim import SimulationDiverged
 from lettersim.sim.world import TouchPairWorld
 
-__all__ = ["Policy", "ReplayPolicy", "Trial", "run_autonomous", "run_without_diverged"]
+__all__ = ["WARMUP_S", "Policy", "ReplayPolicy", "Trial", "run_autonomous", "run_without_diverged"]
+
+WARMUP_S = 0.4  # s the slave holds its pose at a letter's start while the LSTM settles (not in the paper)
 
 
 class Policy(Protocol):
@@ -103,7 +105,7 @@ def run_autonomous(
     encoder: EncoderConfig = EncoderConfig(),
     height_change: tuple[float, float] | None = None,
     letter_s: float | None = 15.0,
-    warmup_s: float = 0.4,
+    warmup_s: float = WARMUP_S,
     progress: bool = True,
     jit: bool | None = None,
     nthread: int | None = None,

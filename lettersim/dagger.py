@@ -47,7 +47,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from lettersim._version import __version__
-from lettersim.autonomy import run_without_diverged
+from lettersim.autonomy import WARMUP_S, run_without_diverged
 from lettersim.checks import check_range, check_size
 from lettersim.collect import with_scores
 from lettersim.control import ArmEstimator, ControlDiverged, common_inertia, friction_gravity
@@ -202,7 +202,7 @@ def takeover(
     timing: Timing = Timing(),
     control_params=None,
     device: DeviceConfig | str = DeviceConfig(),
-    warmup_s: float = 0.4,
+    warmup_s: float = WARMUP_S,
     progress: bool = True,
 ) -> list[Demo]:
     """One letter per world (N,): ``policy`` writes alone until ``handover_s`` (N,) [s], then the person (1 kHz Demos).

@@ -49,7 +49,7 @@ def test_arm_params_round_trip():
 # A literal 0.02 or 0.4 that is not the model or the long period (a torque, a tolerance, a line width, ...):
 # (file, a piece of its line). Every other one is a period that must come from lettersim.params.
 NOT_A_PERIOD = {
-    ("autonomy.py", "warmup_s: float = 0.4"),
+    ("autonomy.py", "WARMUP_S = 0.4"),
     ("course/nb01_sysid.py", "J_TOLERANCE = 0.02"),
     ("course/nb02_bilateral.py", ">= 0.1, 0.02, 0.0"),
     ("course/nb02_bilateral.py", "rng.normal(0, 0.02"),
