@@ -22,6 +22,7 @@ import zipfile
 import zlib
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,7 @@ import numpy as np
 from lettersim.autonomy import run_autonomous, run_without_diverged
 from lettersim.checks import check_range, check_size
 from lettersim.data.dataset import file_sha256
+from lettersim.machine import in_worker_processes
 from lettersim.metrics import (
     Criteria,
     check_ink,
@@ -513,18 +515,11 @@ def evaluate_models(
             name: evaluate_model(path, heights_mm, seeds, duration_s, progress=progress, return_trials=True)
             for name, path in models.items()
         }
-    from joblib import Parallel, delayed
-
-    run = Parallel(n_jobs=min(jobs, len(models)), backend="loky", batch_size=1)
-    got = run(delayed(_evaluate_in_worker)(path, heights_mm, seeds, duration_s) for path in models.values())
-    return dict(zip(models, got, strict=True))
-
-
-def _evaluate_in_worker(path, heights_mm, seeds: int, duration_s: float) -> tuple[list[TrialScore], list]:
-    import torch
-
-    torch.set_num_threads(1)
-    return evaluate_model(path, heights_mm, seeds, duration_s, progress=False, return_trials=True, nthread=1)
+    calls = [
+        partial(evaluate_model, path, heights_mm, seeds, duration_s, progress=False, return_trials=True)
+        for path in models.values()
+    ]
+    return dict(zip(models, in_worker_processes(calls, jobs), strict=True))
 
 
 def table_markdown(summaries: dict[str, dict], f1: bool = True) -> str:
@@ -680,15 +675,5 @@ def height_changes_at_once(model_paths, seeds: int, jobs: int = 1) -> None:
             todo.setdefault(key, Path(p))
     if jobs == 1 or len(todo) < 2:
         return
-    from joblib import Parallel, delayed
-
-    run = Parallel(n_jobs=min(jobs, len(todo)), backend="loky", batch_size=1)
-    got = run(delayed(_height_change_in_worker)(p, seeds) for p in todo.values())
-    _HEIGHT_CHANGES.update(zip(todo, got, strict=True))
-
-
-def _height_change_in_worker(path: Path, seeds: int) -> HeightChange:
-    import torch
-
-    torch.set_num_threads(1)
-    return height_change(path, seeds=seeds, progress=False, nthread=1)
+    calls = [partial(height_change, p, seeds=seeds, progress=False) for p in todo.values()]
+    _HEIGHT_CHANGES.update(zip(todo, in_worker_processes(calls, jobs), strict=True))

@@ -21,6 +21,7 @@ import hashlib
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,7 @@ from lettersim._io import atomic_write_text, refuse_shipped, writable_dir
 from lettersim.checks import check_range, check_size
 from lettersim.data.dataset import file_sha256
 from lettersim.experiments import evaluate_model
+from lettersim.machine import in_worker_processes
 from lettersim.metrics import SuccessRate, permutation_test, success_rate
 from lettersim.models import MODELS, Ensemble, TrainConfig, build_model, config_key
 from lettersim.models.recipe import DATASET_NAME, train_and_save
@@ -303,16 +305,6 @@ def store_letters(unit: str | Path, protocol: Protocol, scores, cache: str | Pat
     return heights
 
 
-def _evaluate_in_worker(unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path | None) -> tuple:
-    """``_evaluate_one`` in a worker process of ``evaluate_seeds(jobs > 1)``: one torch thread and one
-    MuJoCo batch thread per process, since the processes are the parallelism (two workers that each
-    start two batch threads on two cores wait for each other; the letters do not depend on the thread count)."""
-    import torch
-
-    torch.set_num_threads(1)
-    return _evaluate_one(unit, protocol, cache, nthread=1)
-
-
 def _evaluate_one(
     unit: Path | tuple[Path, ...], protocol: Protocol, cache: Path | None, nthread: int | None = None
 ) -> tuple[dict, dict | None]:
@@ -433,10 +425,7 @@ def evaluate_seeds(
     done = {}
     pending = [(m, u) for m, u in todo if _has_work(u, protocol, cache)] if jobs > 1 else []
     if len(pending) > 1:
-        from joblib import Parallel, delayed
-
-        run = Parallel(n_jobs=min(jobs, len(pending)), backend="loky", return_as="generator", batch_size=1)
-        got = run(delayed(_evaluate_in_worker)(u, protocol, cache) for _, u in pending)
+        got = in_worker_processes([partial(_evaluate_one, u, protocol, cache) for _, u in pending], jobs)
         bar = tqdm(got, total=len(pending), desc=f"evaluating training seeds ({jobs} at once)", disable=not progress)
         done.update(zip(pending, bar, strict=True))
     for m, u in tqdm([j for j in todo if j not in done], desc="evaluating training seeds", disable=not progress):
