@@ -13,7 +13,6 @@ from lettersim.studies.conditions import (
     answer,
     answers_markdown,
     condition_demos,
-    records_status,
     run_conditions,
 )
 from lettersim.studies.protocol import Protocol, ProtocolResult
@@ -167,7 +166,7 @@ def test_a_condition_runs_through_and_resumes(tmp_path, capsys):
     with pytest.raises(ValueError, match="condition = 'moon' is not known; allowed: " + ", ".join(CONDITIONS)):
         condition_demos("moon", tmp_path)
     with pytest.raises(ValueError, match=r"trials = 0 is out of range; allowed: whole numbers in \[1, 1000\]"):
-        records_status(root=tmp_path / "none", trials=0)  # --status says so too, not "120 to go"
+        run_conditions(root=tmp_path / "none", trials=0, status=True)  # --status says so too, not "120 to go"
     with pytest.raises(ValueError, match="trials = 0 is out of range"):
         run_conditions(("ideal-today",), root=tmp_path / "none", trials=0, progress=False)
     assert not (tmp_path / "none" / "ideal-today").exists()  # refused before any folder is made

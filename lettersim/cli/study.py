@@ -29,7 +29,7 @@ from lettersim.models import MODELS
 from lettersim.params import DEVICE_PRESETS
 from lettersim.studies.benchmark import BENCHMARK_MODELS, benchmark_table, measure_benchmark, verdicts
 from lettersim.studies.claims import measure_claims, measure_model_claims
-from lettersim.studies.conditions import CONDITIONS, NOISES, answers_markdown, records_status, run_conditions
+from lettersim.studies.conditions import CONDITIONS, NOISES, answers_markdown, run_conditions
 from lettersim.studies.extrapolation import measure_extrapolation, wider_range_check
 from lettersim.studies.protocol import TRAINING_SEEDS, Protocol
 from lettersim.studies.recipes import CHECK_HEIGHTS_MM, check_recipe
@@ -105,7 +105,7 @@ def _recipe_check(args: argparse.Namespace) -> int:
 
 
 def _conditions_run(args: argparse.Namespace) -> tuple:
-    """The arguments ``run_conditions`` and ``records_status`` share, from the command line."""
+    """``run_conditions``' arguments from the command line (the jobs and their spec)."""
     a = args
     return (
         a.conditions,
@@ -122,7 +122,7 @@ def _conditions_run(args: argparse.Namespace) -> tuple:
 
 
 def _conditions_status(args: argparse.Namespace) -> int:
-    got = records_status(*_conditions_run(args))
+    got = run_conditions(*_conditions_run(args), progress=False, status=True)
     if args.json:
         print(json.dumps(got))
         return 0

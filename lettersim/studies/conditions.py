@@ -75,7 +75,6 @@ __all__ = [
     "condition_demos",
     "condition_operator",
     "protocol_heights",
-    "records_status",
     "run_conditions",
 ]
 
@@ -274,30 +273,6 @@ def _job(root: Path, name: str, noise: float, model: str, seed: int, recipe, epo
     return protocol, folder, spec, _load_record(folder / RECORDS / f"{model}_seed{seed}.json", spec)
 
 
-def records_status(
-    names: Sequence[str] = tuple(CONDITIONS),
-    noises: Sequence[float] = NOISES,
-    root: str | Path = "results/conditions",
-    models: Sequence[str] = ("conv", "md", "plt"),
-    seeds: Sequence[int] = TRAINING_SEEDS,
-    recipe: dict | None = None,
-    epochs: int | None = None,
-    eval_seeds: int = 5,
-    trials: int = 15,
-    eval_duration_s: float = 45.0,
-) -> dict:
-    """Which training seeds of ``run_conditions``' jobs (same arguments) have a record of the asked-for
-    spec under ``root``: {condition: {noise: {model: [seed, ...]}}}; reads the records only, trains nothing."""
-    root, run = Path(root), (recipe, epochs, eval_seeds, trials, eval_duration_s)
-    out: dict = {}
-    for name in names:
-        for noise in map(float, noises):
-            for m in models:
-                done = out.setdefault(name, {}).setdefault(f"{noise:g}", {}).setdefault(m, [])
-                done += [k for k in map(int, seeds) if _job(root, name, noise, m, k, *run)[3] is not None]
-    return out
-
-
 def _folder_records(root: Path, run: tuple) -> dict:
     """Every record under ``root`` made under this study's configuration ``run`` (recipe, epochs, eval
     seeds, trials, duration), whichever conditions, noises, models and seeds: {(condition, noise,
@@ -389,9 +364,13 @@ def run_conditions(
     eval_duration_s: float = 45.0,
     progress: bool = True,
     write_table: bool = True,
+    status: bool = False,
 ) -> dict | None:
     """Every stage for the asked conditions, noises, models and seeds (resumable); then writes
     ``root/conditions.json`` and returns it.
+
+    ``status=True``: which of the asked training seeds have a record of this spec under ``root``,
+    {condition: {noise: {model: [seed, ...]}}}; reads the records only, trains and writes nothing.
 
     The table is made from *every* record in ``root`` of this configuration (recipe, epochs, eval
     seeds, trials, duration), not only from the seeds asked for now: a run of one seed adds that
@@ -403,6 +382,12 @@ def run_conditions(
     jobs = []  # every asked training seed with its record if one is there: planned before any run
     for name, noise, m, k in ((n, float(s), m, int(k)) for n in names for m in models for s in noises for k in seeds):
         jobs.append(((name, noise, m, k), *_job(Path(root), name, noise, m, k, *run)))
+    if status:
+        done: dict = {}
+        for (name, noise, m, k), *_, record in jobs:
+            by_model = done.setdefault(name, {}).setdefault(f"{noise:g}", {}).setdefault(m, [])
+            by_model += [k] if record is not None else []
+        return done
     root = writable_dir(root)
     todo = [j for j in jobs if j[4] is None]
     refuse_shipped(
