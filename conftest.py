@@ -7,20 +7,9 @@ count, the physical cores (two on CI) or ``PYTEST_XDIST_AUTO_NUM_WORKERS``; ``-n
 process always. Here, beside pyproject.toml, so that it is loaded for any path under the checkout.
 """
 
-import os
 from pathlib import Path
 
 import pytest
-
-# Under pytest-xdist every worker is one process of the run's parallelism: a worker (and every kernel or
-# subprocess it starts, which inherit the environment) that also ran a thread per core would wait for the
-# other workers' threads. One OpenMP thread each; no result depends on it (training runs on one torch thread
-# always, and a world's closed-loop run is bit for bit the same at any thread count).
-if int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")) > 1:
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-    import torch
-
-    torch.set_num_threads(1)
 
 
 @pytest.hookimpl(optionalhook=True)
