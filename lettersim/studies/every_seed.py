@@ -114,6 +114,10 @@ PROTOCOL_FILES = (
         "clock, training seeds 5-14 (the ensembles' other members, alone)",
         ("results", "every_seed", "clock_more_protocol.json"),
     ),
+    (
+        "clock, 700 updates (a third of the recipe's 2000)",
+        ("results", "every_seed", "clock700_protocol.json"),
+    ),
     ("DART (pushes on the slave while collecting)", ("results", "every_seed", "dart_protocol.json")),
     (
         "DAgger, one round (HG-DAgger's takeover from the shipped PLT seeds, 45 letters added)",
