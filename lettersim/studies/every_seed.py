@@ -118,6 +118,10 @@ PROTOCOL_FILES = (
         "clock, 700 updates (a third of the recipe's 2000)",
         ("results", "every_seed", "clock700_protocol.json"),
     ),
+    (
+        "ensemble of three 700-update clock trainings (2100 updates, about one paper training)",
+        ("results", "every_seed", "clock700_ensemble_protocol.json"),
+    ),
     ("DART (pushes on the slave while collecting)", ("results", "every_seed", "dart_protocol.json")),
     (
         "DAgger, one round (HG-DAgger's takeover from the shipped PLT seeds, 45 letters added)",
