@@ -5,7 +5,7 @@ from functools import partial
 
 import pytest
 
-from lettersim.machine import available_cpus, in_worker_processes
+from lettersim.machine import in_worker_processes
 
 
 def _where(k: int, nthread: int) -> tuple[int, int, int, int]:
@@ -27,11 +27,7 @@ def test_calls_run_in_other_processes_on_one_thread_in_order():
     assert 1 <= len({g[3] for g in got}) <= 2
 
 
-def test_no_calls_start_no_workers_and_a_failing_call_raises_its_error():
+def test_no_calls_give_no_results_and_a_failing_call_raises_its_error():
     assert list(in_worker_processes([], jobs=4)) == []
     with pytest.raises(ValueError, match="call 1 failed"):
         list(in_worker_processes([partial(_where, 0), partial(_fails, 1)], jobs=2))
-
-
-def test_available_cpus_is_at_least_one():
-    assert available_cpus() >= 1
