@@ -8,7 +8,8 @@ precision by covered cells, every stroke covered, the strokes in Fig. 9's order)
 success when it meets all of ``metrics.Criteria`` (F1 >= ``SUCCESS_F1`` among them; the 45
 human letters all do), and a height's success rate is the share of its letters that succeed.
 
-- ``train_and_write``: train one model, let it write alone at some heights, judge each run.
+- ``train_and_write``: train one model, let it write alone at some heights, judge each run
+  (``write_and_score``: the writing and the judging of a trained model or ensemble).
 - ``height_sweep``: models x heights x seeds, one batch per model.
 - ``height_change``: the paper's Fig. 11, the paper moved mid-letter, measured against the same
   run without the move.
@@ -69,6 +70,7 @@ __all__ = [
     "table_markdown",
     "train_and_write",
     "world_ids",
+    "write_and_score",
 ]
 
 
@@ -124,17 +126,29 @@ def train_and_write(
     progress: bool = False,
     on_trained: Callable | None = None,
 ) -> Written:
-    """Train ``model`` on ``dataset`` (``fit``), let it write alone at ``heights_mm``, judge each run.
+    """Train ``model`` on ``dataset`` (``fit``), then let it write alone at ``heights_mm`` (``write_and_score``).
 
-    The writing starts where the demonstrations start (``run_autonomous``'s default pose, over
-    the letter A's first stroke) with ``seed``'s sensor noise; each run is judged by the strict
-    score, ``metrics.score_run``, against the letter A. control: (master, slave) ArmParams for the
-    DOB/RFOB (default: the identified ones). progress: bars for training and writing.
-    on_trained(model, history): called between training and writing (a panel's progress line).
+    progress: bars for training and writing. on_trained(model, history): called between training
+    and writing (a panel's progress line).
     """
     history = fit(model, dataset, train_cfg, progress=progress)
     if on_trained is not None:
         on_trained(model, history)
+    trials, runs, wall_s = write_and_score(model, heights_mm, duration_s, seed=seed, control=control, progress=progress)
+    return Written(model, history, trials, runs, wall_s)
+
+
+def write_and_score(
+    model, heights_mm, duration_s: float = 45.0, *, seed: int = 0, control=None, progress: bool = False
+) -> tuple[list, list, float]:
+    """Let a trained model (a ``SeqModel`` or an ``Ensemble``) write alone at ``heights_mm``; judge each run.
+
+    The writing starts where the demonstrations start (``run_autonomous``'s default pose, over the
+    letter A's first stroke) with ``seed``'s sensor noise; each run is judged by the strict score,
+    ``metrics.score_run``, against the letter A. control: (master, slave) ArmParams for the DOB/RFOB
+    (default: the identified ones). Returns (autonomy.Trial per height,
+    metrics.RunScore per height, the wall time of writing and scoring [s]).
+    """
     t0 = time.perf_counter()
     master, slave = control if control is not None else (None, None)
     trials = run_autonomous(
@@ -147,7 +161,7 @@ def train_and_write(
         progress=progress,
     )
     runs = [score_run(tr.ink_xy_mm, tr.ink_t_s, tr.reference_strokes_mm, duration_s) for tr in trials]
-    return Written(model, history, trials, runs, time.perf_counter() - t0)
+    return trials, runs, time.perf_counter() - t0
 
 
 def check_evaluation(heights_mm, seeds: int, duration_s: float, timing: Timing = Timing()) -> None:

@@ -7,9 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 from lettersim.__main__ import main
-from lettersim.experiments import SUCCESS_F1
+from lettersim.data import Dataset
+from lettersim.experiments import SUCCESS_F1, write_and_score
+from lettersim.identified import identified_or_nominal
+from lettersim.models import Ensemble, MultiRateConfig, MultiRateLSTM, TrainConfig, fit
+from lettersim.models.recipe import DATASET_NAME
 from lettersim.paths import data_path
 from lettersim.studies import sweep
 from lettersim.studies.sweep import SweepConfig, cell_path, load_sweep, run_sweep
@@ -183,6 +188,8 @@ def test_dask_at_a_scheduler_address_gives_the_serial_numbers(serial, tmp_path):
         ({"seeds": ()}, "seeds is empty"),
         ({"seeds": (0, 0)}, r"seeds = \(0, 0\) has repeated values"),
         ({"seeds": 1}, "seeds = 1 must be a sequence of whole numbers"),
+        ({"ensemble": 0}, r"ensemble = 0 is out of range; allowed: whole numbers in \[1, 16\]"),
+        ({"ensemble": 2.5}, r"ensemble = 2.5"),
     ],
 )
 def test_bad_config_is_a_clear_error(changes, match):
@@ -360,3 +367,43 @@ def test_cli_clock_flag_reaches_the_cells(serial, tmp_path, monkeypatch, capsys)
     argv += ["--tau-periods-ms", "20", "--epochs", "2", "--heights-mm", "55", "--duration-s", "1", "--json", "--clock"]
     assert main([*argv, "--backend", "serial"]) == 0
     assert json.loads(capsys.readouterr().out)["config"]["clock"] is True and calls == [(0.4, 0.02, 0)]
+
+
+def test_an_ensemble_cell_is_its_members_trained_with_their_own_seeds_writing_as_one(tmp_path):
+    cfg = replace(TINY, theta_periods_s=(0.4,), ensemble=2, seeds=(1,))
+    assert cfg.member_seeds(1) == (2, 3) and TINY.member_seeds(1) == (1,)
+    summary = run_sweep(cfg, tmp_path, backend="serial", data=DATA, progress=False)
+    record = json.loads(cell_path(tmp_path, 0.4, 0.02, seed=1).read_text())
+    assert summary["computed"] == ["cell_400_20_seed1.json"] and summary["seeds"] == [1]
+    assert record["member_seeds"] == [2, 3] and record["model"] == "PLT x2" and record["config"]["ensemble"] == 2
+    # the same by hand: seeds 2 and 3 trained, their mean writing with seed 1's sensor noise
+    dataset, control = Dataset.load(DATA / DATASET_NAME), identified_or_nominal()
+    saved = torch.get_num_threads()
+    torch.set_num_threads(1)  # as the sweep's cells run
+    try:
+        members = []
+        for k in (2, 3):
+            members.append(MultiRateLSTM(MultiRateConfig(theta_period_s=0.4, dtheta_period_s=0.4), seed=k))
+            fit(members[-1], dataset, TrainConfig(epochs=2, seed=k))
+        _, runs, _ = write_and_score(Ensemble(members), (55.0,), 1.0, seed=1, control=control)
+    finally:
+        torch.set_num_threads(saved)
+    assert record["f1"] == [run.f1_mean for run in runs] and record["success"] == [run.success_rate for run in runs]
+
+
+def test_an_ensemble_sweep_never_reuses_single_training_cells(serial, tmp_path, monkeypatch, capsys):
+    out = _copy(serial, tmp_path)
+    calls = []
+    monkeypatch.setattr(sweep, "run_cell", _fake_cell(calls))
+    with pytest.warns(UserWarning, match="another configuration"):  # one training is not an ensemble of three
+        run_sweep(replace(TINY, ensemble=3), out, backend="serial", data=DATA, progress=False)
+    assert sorted(calls) == [(0.02, 0.02, 0), (0.4, 0.02, 0)]
+    assert json.loads(cell_path(out, 0.4, 0.02).read_text())["config"]["ensemble"] == 3
+    seen, fake = [], _fake_cell([])
+    monkeypatch.setattr(sweep, "run_cell", lambda cfg, *a, **k: seen.append(cfg.ensemble) or fake(cfg, *a, **k))
+    argv = ["study", "sweep", "--out", str(tmp_path / "cli"), "--data", str(DATA), "--theta-periods-ms", "400"]
+    argv += ["--tau-periods-ms", "20", "--epochs", "2", "--heights-mm", "55", "--duration-s", "1", "--json"]
+    assert main([*argv, "--backend", "serial", "--ensemble", "2"]) == 0
+    assert json.loads(capsys.readouterr().out)["config"]["ensemble"] == 2 and seen == [2]
+    assert main([*argv, "--ensemble", "0"]) == 2
+    assert "ensemble = 0 is out of range" in capsys.readouterr().err

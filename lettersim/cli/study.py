@@ -53,6 +53,7 @@ def _sweep(args: argparse.Namespace) -> int:
         duration_s=args.duration_s,
         seeds=tuple(args.seeds),
         clock=args.clock,
+        ensemble=args.ensemble,
     )
     try:
         summary = run_sweep(
@@ -400,6 +401,13 @@ def add_study(top) -> None:
         "--clock",
         action="store_true",
         help="not in the paper: each cell's model also sees the time since the letter began (PLT-T at 400/20 ms)",
+    )
+    p.add_argument(
+        "--ensemble",
+        type=int,
+        default=SWEEP.ensemble,
+        help="not in the paper: trainings per cell and seed, writing as one (the mean of their outputs); "
+        "seed k's members are seeds k*N ... k*N+N-1 (default 1: one training)",
     )
     p.add_argument("--backend", choices=list(BACKENDS), default=None, help="default: joblib")
     p.add_argument("--jobs", type=int, default=2, help="cells at once (joblib; dask without --scheduler)")

@@ -65,9 +65,9 @@ from lettersim._io import atomic_write_text, refuse_shipped, writable_dir
 from lettersim.checks import check_range, check_size, period_steps
 from lettersim.data import Dataset
 from lettersim.data.dataset import file_sha256
-from lettersim.experiments import train_and_write
+from lettersim.experiments import train_and_write, write_and_score
 from lettersim.identified import identified_or_nominal
-from lettersim.models import MultiRateConfig, MultiRateLSTM, TrainConfig, config_key
+from lettersim.models import Ensemble, MultiRateConfig, MultiRateLSTM, TrainConfig, config_key, fit
 from lettersim.models.recipe import DATASET_NAME
 from lettersim.params import INTERPOLATED_MM, LONG_PERIOD_S, MODEL_PERIOD_S, SUCCESS_F1
 from lettersim.paths import data_path
@@ -86,6 +86,7 @@ __all__ = [
 
 BACKENDS = ("joblib", "dask", "serial")
 MAX_PERIOD_S = 10.0  # not in the paper: longer holds than 10 s leave a 15 s letter almost open loop
+MAX_ENSEMBLE = 16  # members of one cell's ensemble at most
 SUMMARY_NAME = "summary.json"
 SCORE = "strict"  # metrics.score_run: each letter on its own, every stroke, in order
 LEGACY_SCORE = "whole-run registered F1 (before the strict score; not yet re-scored)"
@@ -142,10 +143,15 @@ class SweepConfig:
     duration_s: float = 45.0  # three 15 s letters, as in experiments.evaluate_model
     seeds: tuple[int, ...] = (0,)  # one training run per seed: weights, validation split, batches, noise
     clock: bool = False  # not in the paper: every cell's model also sees the time since the letter began
+    # not in the paper: trainings per cell and seed, writing as one (models.Ensemble, the mean of their
+    # outputs); seed k's members are trained with seeds k*ensemble ... k*ensemble + ensemble - 1, disjoint
+    # as the protocol's ensembles (0-2, 3-5, ...). 1: one training, the seed's own
+    ensemble: int = 1
 
     def __post_init__(self) -> None:
         if not isinstance(self.clock, bool):
             raise ValueError(f"clock = {self.clock!r} must be True or False")
+        check_size("ensemble", self.ensemble, 1, MAX_ENSEMBLE)
         for name, unit in (("theta_periods_s", "s"), ("tau_periods_s", "s"), ("heights_mm", "mm")):
             object.__setattr__(self, name, _floats(name, getattr(self, name), unit))
         for name in ("theta_periods_s", "tau_periods_s"):
@@ -158,6 +164,12 @@ class SweepConfig:
             raise ValueError(f"duration_s = {self.duration_s!r} must be a number in s; allowed: [0.02, 600] s")
         check_range("duration_s", self.duration_s, MODEL_PERIOD_S, 600.0, "s")
         object.__setattr__(self, "seeds", _seeds("seeds", self.seeds))
+
+    def member_seeds(self, seed: int) -> tuple[int, ...]:
+        """The training seeds of seed ``seed``'s models: (seed,) alone, or its ensemble's members."""
+        if self.ensemble == 1:
+            return (seed,)
+        return tuple(range(seed * self.ensemble, (seed + 1) * self.ensemble))
 
     @property
     def cells(self) -> list[tuple[float, float, int]]:
@@ -204,15 +216,27 @@ def run_cell(
 
     control: (master, slave) ArmParams for the DOB/RFOB (default: the identified ones, as
     ``run_autonomous``). The seed sets the initial weights, the mini-batches, the input noise and
-    the writing's sensor noise. Returns the periods [s], the seed, the per-height and mean F1, the
-    wall times [s], the final training loss and the model's name. Runs with the caller's torch threads.
+    the writing's sensor noise. With ``cfg.ensemble`` > 1 the cell trains ``cfg.member_seeds(seed)``
+    one after the other and they write as one (``models.Ensemble``) with ``seed``'s sensor noise.
+    Returns the periods [s], the seed, the per-height and mean F1, the wall times [s] (the members'
+    trainings summed), the final training loss (the members' mean) and the model's name. Runs with
+    the caller's torch threads.
     """
     model_cfg, train_cfg = _model_and_train_configs(cfg, theta_period_s, tau_period_s, seed)
-    model = MultiRateLSTM(model_cfg, seed=seed)
-    done = train_and_write(model, dataset, train_cfg, cfg.heights_mm, cfg.duration_s, seed=seed, control=control)
-    history = done.history
-    f1 = [run.f1_mean for run in done.runs]
-    success = [run.success_rate for run in done.runs]
+    if cfg.ensemble == 1:
+        model = MultiRateLSTM(model_cfg, seed=seed)
+        done = train_and_write(model, dataset, train_cfg, cfg.heights_mm, cfg.duration_s, seed=seed, control=control)
+        histories, runs, write_wall_s = [done.history], done.runs, done.write_wall_s
+    else:
+        members, histories = [], []
+        for k in cfg.member_seeds(seed):
+            member = MultiRateLSTM(model_cfg, seed=k)
+            histories.append(fit(member, dataset, replace(train_cfg, seed=k)))
+            members.append(member)
+        model = Ensemble(members)
+        _, runs, write_wall_s = write_and_score(model, cfg.heights_mm, cfg.duration_s, seed=seed, control=control)
+    f1 = [run.f1_mean for run in runs]
+    success = [run.success_rate for run in runs]
     return {
         "score": SCORE,
         "theta_period_s": theta_period_s,
@@ -223,10 +247,11 @@ def run_cell(
         "f1_mean": float(np.mean(f1)),
         "success": success,
         "success_mean": float(np.mean(success)),
-        "train_wall_s": round(float(history.wall_s), 3),
-        "eval_wall_s": round(done.write_wall_s, 3),
-        "final_train_loss": float(history.final_train_loss),
+        "train_wall_s": round(float(sum(h.wall_s for h in histories)), 3),
+        "eval_wall_s": round(write_wall_s, 3),
+        "final_train_loss": float(np.mean([h.final_train_loss for h in histories])),
         "model": model.name,
+        **({"member_seeds": list(cfg.member_seeds(seed))} if cfg.ensemble > 1 else {}),
     }
 
 
@@ -276,6 +301,8 @@ def _cell_config(cfg: SweepConfig, cell: tuple[float, float, int], dataset_sha25
         "score": SCORE,
         "control_params": {"master": asdict(control[0]), "slave": asdict(control[1])},
     }
+    if cfg.ensemble > 1:  # absent at 1, so that cells made before ensembles still match
+        spec["ensemble"] = cfg.ensemble
     return json.loads(json.dumps(spec))
 
 
