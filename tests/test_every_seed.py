@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from lettersim.studies.every_seed import goal_rows, goal_table
+from lettersim.studies.every_seed import goal_rows, goal_table, sweep_rows, sweep_table
 
 
 def _protocol(tmp_path, per_height):
@@ -110,3 +110,33 @@ def test_the_claims_table_of_ensembles_says_which_seeds_make_a_unit():
         "Models: CONV-T x3 for CONV, MD-T x3 for MD, PLT-T x3 for PLT. "
         "Each unit is the mean of 3 trainings (seeds 0-2, 3-5)."
     )
+
+
+def _sweep_folder(tmp_path, success: dict) -> None:
+    """A sweep folder: {(theta_ms, tau_ms): [per seed: per height share of 3 letters]} at 25 and 55 mm."""
+    thetas = sorted({k[0] for k in success})
+    cells = []
+    for th in thetas:
+        names = [f"cell_{th}_20_seed{k}.json" for k in range(len(success[(th, 20)]))]
+        for name, shares in zip(names, success[(th, 20)], strict=True):
+            (tmp_path / name).write_text(json.dumps({"success": shares, "f1_mean": 0.5 + 0.1 * sum(shares)}))
+        cells.append([names])
+    summary = {"theta_periods_s": [t / 1e3 for t in thetas], "tau_periods_s": [0.02], "heights_mm": [25.0, 55.0]}
+    summary |= {"cells": cells, "config": {"duration_s": 45.0}}
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+
+
+def test_the_sweep_table_pools_each_cells_letters_and_tests_it_against_plts_cell(tmp_path):
+    never, always = [[0.0, 0.0]] * 5, [[1.0, 1.0]] * 5
+    _sweep_folder(tmp_path, {(20, 20): never, (400, 20): always, (2000, 20): [[1.0, 2 / 3]] + [[1.0, 1.0]] * 4})
+    rows = sweep_rows(tmp_path)
+    assert [r["periods_s"] for r in rows] == [(0.02, 0.02), (0.4, 0.02), (2.0, 0.02)]
+    conv, plt, long = rows
+    assert (conv["pooled"].successes, conv["pooled"].n, plt["pooled"].successes, long["pooled"].successes) == (
+        0, 30, 30, 29
+    )  # fmt: skip
+    assert long["per_seed"][0] == pytest.approx(5 / 6) and long["heights"][55.0].successes == 14
+    assert plt["p"] is None and conv["p"] == pytest.approx(2 / 252) and long["p"] == 1.0  # 5 seeds against 5
+    table = sweep_table(rows).splitlines()
+    assert table[2].startswith("| 20 / 20 | 0% [0%, 11%] | 0% / 0% / 0% / 0% / 0% | 0% [0%, 20%] |")
+    assert table[3].endswith("| 0.70 ± 0.00 | - |") and table[4].endswith(" | 1.00 |")

@@ -12,8 +12,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from lettersim._io import atomic_write_text
-from lettersim.params import TRAINED_HEIGHTS_MM
+from lettersim.metrics.stats import permutation_test, success_rate
+from lettersim.params import LETTER_S, LONG_PERIOD_S, MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
 from lettersim.studies.protocol import pooled_stored
 from lettersim.studies.recipes import load_checks
 
@@ -27,6 +30,8 @@ __all__ = [
     "model_label",
     "page_tables",
     "rate_text",
+    "sweep_rows",
+    "sweep_table",
     "update_page",
 ]
 
@@ -146,10 +151,18 @@ CLAIMS_FILES = (
     ("The clock variants as ensembles of three trainings", ("results", "every_seed", "ensemble_claims.json")),
 )
 CHECK_FOLDERS = (("results", "recipes"), ("results", "every_seed", "checks"))
+# the sampling-period sweep asked again under a candidate: (heading, its folder under data_dir())
+SWEEP_FOLDERS = (
+    (
+        "Three 700-update clock trainings writing as one (`study sweep --clock --ensemble 3 --epochs 700`)",
+        ("results", "every_seed", "sweep_ens700"),
+    ),
+)
 MARKERS = {
     "claims": ("<!-- claims:begin -->", "<!-- claims:end -->"),
     "goal": ("<!-- goal:begin -->", "<!-- goal:end -->"),
     "checks": ("<!-- checks:begin -->", "<!-- checks:end -->"),
+    "sweep": ("<!-- sweep:begin -->", "<!-- sweep:end -->"),
 }
 
 
@@ -172,7 +185,65 @@ def page_tables(root: Path) -> dict[str, str]:
         "\n\n".join(f"{head}:\n\n" + claims_table(json.loads(f.read_text())) for head, f in asked if f.exists())
         or "(not measured yet)"
     )
+    sweeps = [(head, root.joinpath(*parts)) for head, parts in SWEEP_FOLDERS]
+    tables["sweep"] = (
+        "\n\n".join(f"{head}:\n\n" + sweep_table(sweep_rows(f)) for head, f in sweeps if (f / "summary.json").exists())
+        or "(not measured yet)"
+    )
     return tables
+
+
+def sweep_rows(folder: str | Path, against: tuple[float, float] = (LONG_PERIOD_S, MODEL_PERIOD_S)) -> list[dict]:
+    """Per cell of the sweep in ``folder`` (``summary.json`` and its cell files; only cells that have
+    every seed): the periods [s], the letters that succeed pooled over heights and seeds (Wilson 95 %),
+    per seed (the mean over heights), per height, the mean F1 per seed, and the permutation p of the
+    per-seed success against the cell ``against`` (theta, tau) [s] (default PLT's 400 / 20 ms)."""
+    folder = Path(folder)
+    summary = json.loads((folder / "summary.json").read_text())
+    letters = round(summary["config"]["duration_s"] / LETTER_S)  # each run writes this many letters
+    rows = []
+    for i, th in enumerate(summary["theta_periods_s"]):
+        for j, tau in enumerate(summary["tau_periods_s"]):
+            names = summary["cells"][i][j]
+            if None in names:
+                continue
+            cells = [json.loads((folder / n).read_text()) for n in names]
+            counts = [(round(sum(c["success"]) * letters), letters * len(c["success"])) for c in cells]
+            heights = {
+                h: success_rate([(round(c["success"][k] * letters), letters) for c in cells])
+                for k, h in enumerate(summary["heights_mm"])
+            }
+            rows.append(
+                {
+                    "periods_s": (th, tau),
+                    "pooled": success_rate(counts),
+                    "per_seed": [float(sum(c["success"]) / len(c["success"])) for c in cells],
+                    "heights": heights,
+                    "f1_per_seed": [c["f1_mean"] for c in cells],
+                }
+            )
+    base = next((r for r in rows if r["periods_s"] == tuple(against)), None)
+    for r in rows:
+        r["p"] = None if base is None or r is base else permutation_test(r["per_seed"], base["per_seed"])
+    return rows
+
+
+def sweep_table(rows: list[dict]) -> str:
+    """``sweep_rows`` as Markdown: hold periods, letters pooled, per seed, per height, F1 (mean ± sd), p."""
+    heights = list(rows[0]["heights"]) if rows else []
+    head = " | ".join(f"{h:g} mm" for h in heights)
+    lines = [
+        f"| theta / tau hold [ms] | letters that succeed | per seed | {head} | F1, mean ± sd over seeds | p |",
+        "|---" * (6 + len(heights)) + "|",
+    ]
+    for r in rows:
+        th, tau = (round(v * 1e3) for v in r["periods_s"])
+        seeds = " / ".join(f"{v:.0%}" for v in r["per_seed"])
+        at = " | ".join(rate_text(r["heights"][h]) for h in heights)
+        f1 = f"{np.mean(r['f1_per_seed']):.2f} ± {np.std(r['f1_per_seed']):.2f}"
+        p = "-" if r["p"] is None else f"{r['p']:.2f}"
+        lines.append(f"| {th} / {tau} | {rate_text(r['pooled'])} | {seeds} | {at} | {f1} | {p} |")
+    return "\n".join(lines)
 
 
 def claims_table(asked: dict) -> str:
