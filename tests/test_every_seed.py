@@ -140,3 +140,21 @@ def test_the_sweep_table_pools_each_cells_letters_and_tests_it_against_plts_cell
     table = sweep_table(rows).splitlines()
     assert table[2].startswith("| 20 / 20 | 0% [0%, 11%] | 0% / 0% / 0% / 0% / 0% | 0% [0%, 20%] |")
     assert table[3].endswith("| 0.70 ± 0.00 | - |") and table[4].endswith(" | 1.00 |")
+
+
+def test_the_sweeps_beside_draw_each_common_cells_pooled_share(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from lettersim.plotting import sweep_success_beside
+
+    _sweep_folder(tmp_path, {(20, 20): [[0.0, 1 / 3]] * 5, (400, 20): [[1.0, 1.0]] * 5})
+    rows = sweep_rows(tmp_path)
+    ax = sweep_success_beside({"all": rows, "PLT's cell only": rows[1:]})
+    bars = ax.patches
+    assert [round(b.get_height(), 3) for b in bars] == [1.0, 1.0]  # only the cell both have
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["θ 400 / τ 20 ms"]
+    ax = sweep_success_beside({"all": rows})
+    assert [round(b.get_height(), 3) for b in ax.patches] == [round(1 / 6, 3), 1.0]
+    with pytest.raises(ValueError, match="no cell in common"):
+        sweep_success_beside({"a": rows[:1], "b": rows[1:]})

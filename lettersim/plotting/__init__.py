@@ -9,7 +9,7 @@ from lettersim.plotting.autonomy import closed_loop_envelope, height_change, ink
 from lettersim.plotting.claims import claims_table, conditions_success, extrapolation, protocol_success
 from lettersim.plotting.common import channel_label
 from lettersim.plotting.cutoffs import spectra_beside, traces_beside
-from lettersim.plotting.explorer import ink_against_letter, period_panel, sweep_heatmap
+from lettersim.plotting.explorer import ink_against_letter, period_panel, sweep_heatmap, sweep_success_beside
 from lettersim.plotting.seeds import ink_in_time, loss_vs_success
 from lettersim.plotting.spectra import band_split_view, energy_bars, spectra
 from lettersim.plotting.successors import chunk_vs_truth, horizon_error
@@ -69,6 +69,7 @@ __all__ = [
     "spectra_beside",
     "sweep_f1",
     "sweep_heatmap",
+    "sweep_success_beside",
     "sync_traces",
     "sysid_errors",
     "sysid_fit",

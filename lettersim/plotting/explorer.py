@@ -11,7 +11,7 @@ from lettersim.plotting.spectra import band_split_view
 from lettersim.plotting.training import held_inputs
 from lettersim.plotting.world import ink
 
-__all__ = ["ink_against_letter", "period_panel", "sweep_heatmap"]
+__all__ = ["ink_against_letter", "period_panel", "sweep_heatmap", "sweep_success_beside"]
 
 
 def period_panel(
@@ -144,4 +144,39 @@ def sweep_heatmap(theta_periods_s, tau_periods_s, f1, f1_seeds=None, ax=None, su
     bar = ax.figure.colorbar(im, ax=ax)
     bar.set_label("mean F1")
     bar.ax.axhline(success_f1, color="tab:red", lw=1.5)
+    return ax
+
+
+def sweep_success_beside(recipes: dict, ax=None):
+    """Letters that succeed per sweep cell under several recipes, side by side.
+
+    recipes: {label: ``studies.every_seed.sweep_rows`` of that recipe's sweep}; the cells drawn are
+    those every recipe has. Each bar is a cell's pooled share with its Wilson 95 % interval; the
+    dots are the share of each seed (a seed: one training, or one ensemble). Returns the axes."""
+    if not recipes:
+        raise ValueError("recipes is empty: give {label: sweep_rows(...)} for at least one sweep")
+    by_cell = [{r["periods_s"]: r for r in rows} for rows in recipes.values()]
+    cells = [c for c in by_cell[0] if all(c in b for b in by_cell[1:])]
+    if not cells:
+        raise ValueError("the recipes' sweeps have no cell in common")
+    ax = axes_or_new(ax, (1.6 * len(cells) * len(recipes) + 2, 3.6))
+    width = 0.8 / len(recipes)
+    for k, (label, rows) in enumerate(zip(recipes, by_cell, strict=True)):
+        x = np.arange(len(cells)) + (k - (len(recipes) - 1) / 2) * width
+        rates = np.array([rows[c]["pooled"].rate for c in cells])
+        err = np.array(
+            [
+                [rows[c]["pooled"].rate - rows[c]["pooled"].lo, rows[c]["pooled"].hi - rows[c]["pooled"].rate]
+                for c in cells
+            ]
+        ).T
+        ax.bar(x, rates, width * 0.9, yerr=err, capsize=3, label=label, alpha=0.8)
+        for xi, c in zip(x, cells, strict=True):
+            seeds = rows[c]["per_seed"]
+            ax.plot(np.full(len(seeds), xi), seeds, "o", ms=3, color="k", alpha=0.6, zorder=3)
+    ax.set_xticks(np.arange(len(cells)), [f"θ {th * 1e3:.0f} / τ {tau * 1e3:.0f} ms" for th, tau in cells])
+    heights = ", ".join(f"{h:g}" for h in next(iter(by_cell[0].values()))["heights"])
+    ax.set_ylabel(f"letters that succeed\n({heights} mm pooled)")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=8, title="bars: Wilson 95 %; dots: each seed", title_fontsize=8)
     return ax

@@ -124,8 +124,16 @@ PROTOCOL_FILES = (
         ("results", "every_seed", "clock700_protocol.json"),
     ),
     (
+        "clock, 700 updates: CONV-T's and MD-T's",
+        ("results", "every_seed", "clock700_cm_protocol.json"),
+    ),
+    (
         "ensemble of three 700-update clock trainings (2100 updates, about one paper training)",
         ("results", "every_seed", "clock700_ensemble_protocol.json"),
+    ),
+    (
+        "ensemble of three 700-update clock trainings: CONV-T's and MD-T's",
+        ("results", "every_seed", "clock700_cm_ensemble_protocol.json"),
     ),
     ("DART (pushes on the slave while collecting)", ("results", "every_seed", "dart_protocol.json")),
     (
@@ -149,6 +157,10 @@ PROTOCOL_FILES = (
 CLAIMS_FILES = (
     ("The clock variants, one training each", ("results", "every_seed", "clock_claims.json")),
     ("The clock variants as ensembles of three trainings", ("results", "every_seed", "ensemble_claims.json")),
+    (
+        "The clock variants as ensembles of three 700-update trainings (the recipe that meets the goal's PLT part)",
+        ("results", "every_seed", "clock700_ensemble_claims.json"),
+    ),
 )
 CHECK_FOLDERS = (("results", "recipes"), ("results", "every_seed", "checks"))
 # the sampling-period sweep asked again under a candidate: (heading, its folder under data_dir())
