@@ -35,7 +35,15 @@ from lettersim.metrics.letter import (
     registered_letter_score,
     stroke_samples,
 )
-from lettersim.models import MODELS, TrainConfig, build_model, load_checkpoint
+from lettersim.models import (
+    CLOCK_MODELS,
+    MODELS,
+    RECIPE_MEMBER_EPOCHS,
+    RECIPE_MEMBERS,
+    TrainConfig,
+    build_model,
+    load_checkpoint,
+)
 from lettersim.models import train as training
 from lettersim.operator import LETTER_A
 from lettersim.operator.teleop import Teleop
@@ -266,6 +274,16 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
         # seconds to the recipe's end: its updates and its validation passes (data preparation left out)
         "recipe_end_s": {name: round(recipe_end_s(name), 1) for name in MODELS},
         "epochs": {name: t[2].epochs for name, t in trainers.items()},
+        # the recipe where every seed writes (docs/every_seed.md): RECIPE_MEMBERS clock trainings of
+        # RECIPE_MEMBER_EPOCHS updates, one after the other; its ratio to PLT's 2000 updates in this process
+        "ensemble_recipe": f"{RECIPE_MEMBERS} x {RECIPE_MEMBER_EPOCHS} updates",
+        "ensemble_recipe_s": {
+            name: round(RECIPE_MEMBERS * RECIPE_MEMBER_EPOCHS * ms[name] / 1e3, 1) for name in CLOCK_MODELS
+        },
+        "ensemble_recipe_to_plt_2000": {
+            name: round(RECIPE_MEMBERS * RECIPE_MEMBER_EPOCHS * ms[name] / (2000 * ms["plt"]), 3)
+            for name in CLOCK_MODELS
+        },
     }
 
 

@@ -10,6 +10,7 @@ from lettersim.__main__ import main
 from lettersim.data import band_split, g_low_rad_s
 from lettersim.data.windows import fixed_windows, gather, hold_index, sample_windows
 from lettersim.models import (
+    CLOCK_MODELS,
     MODELS,
     CheckpointError,
     MDConfig,
@@ -304,6 +305,11 @@ def test_bench_train_prints_one_json_line(capsys):
     # to the recipe's end: the updates and 101 validation passes (every 20 of 2000 updates, and after the last)
     assert result["epochs"]["plt"] == 2000
     assert all(result["recipe_end_s"][m] > result["training_s"][m] for m in MODELS)
+    # the every-seed recipe: three 700-update trainings of each clock model
+    assert result["ensemble_recipe"] == "3 x 700 updates" and set(result["ensemble_recipe_s"]) == set(CLOCK_MODELS)
+    assert result["ensemble_recipe_s"]["plt-t"] == pytest.approx(2100 * result["plt-t_ms"] / 1e3, abs=0.1)
+    ratio = 2100 * result["md-t_ms"] / (2000 * result["plt_ms"])
+    assert result["ensemble_recipe_to_plt_2000"]["md-t"] == pytest.approx(ratio, abs=2e-3)
 
 
 class _Oracle:

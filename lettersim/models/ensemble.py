@@ -17,7 +17,12 @@ import numpy as np
 from lettersim.data.preprocess import MinMax
 from lettersim.models.checkpoint import load_checkpoint
 
-__all__ = ["Ensemble", "EnsembleStepper"]
+__all__ = ["RECIPE_MEMBERS", "RECIPE_MEMBER_EPOCHS", "Ensemble", "EnsembleStepper"]
+
+# The recipe that writes every letter of every unit at 10-78 mm (docs/every_seed.md): this many clock
+# trainings (conv-t, md-t, plt-t) of this many updates each, writing as one
+RECIPE_MEMBERS = 3
+RECIPE_MEMBER_EPOCHS = 700
 
 
 class EnsembleStepper:
