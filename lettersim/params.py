@@ -37,6 +37,7 @@ __all__ = [
     "INK_THRESHOLD_N",
     "PEN_RADIUS_M",
     "SHOULDER_HEIGHT_M",
+    "height_at_tip_mm",
     "tip_z_m",
     "SUCCESS_F1",
     "check_range",
@@ -63,6 +64,11 @@ def tip_z_m(height_mm):
     Works on floats and arrays alike; add a hover to ``height_mm`` for a tip above the paper.
     """
     return height_mm * 1e-3 + PEN_RADIUS_M - SHOULDER_HEIGHT_M
+
+
+def height_at_tip_mm(tip_z_m):
+    """The paper height [mm] at which a tip at ``tip_z_m`` [m] (base frame) would touch it: ``tip_z_m``'s inverse."""
+    return (tip_z_m - PEN_RADIUS_M + SHOULDER_HEIGHT_M) * 1e3
 
 
 def _positive(name: str, value: float, unit: str) -> None:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lettersim.__main__ import main
-from lettersim.metrics import excursion, outside_per_joint, pose_range, share_outside
+from lettersim.metrics import excursion, outside_per_joint, pen_lift_mm, pose_range, share_outside
 from lettersim.paths import data_path
 from lettersim.studies.conditions import CONDITIONS, GOAL_HEIGHT_MM, protocol_heights
 from lettersim.studies.extrapolation import WIDER_EVAL_MM, WIDER_TRAINED_MM, measure_extrapolation, wider_range_check
@@ -92,3 +92,29 @@ def test_the_shipped_wider_check_is_the_full_protocol():
     assert got["result"]["n_training_seeds"] == {"plt": 5} and protocol["eval_seeds"] == 5
     assert protocol["heights_mm"] == list(WIDER_EVAL_MM) and protocol["duration_s"] == 45.0
     assert got["outside_at_goal"]["outside"] < 0.05  # 85 mm inside the training range: the test's premise
+
+
+def test_the_pen_lift_is_the_tips_height_above_the_paper():
+    from lettersim.params import TRUE_SLAVE, height_at_tip_mm, tip_z_m
+    from lettersim.sim.kinematics import inverse_kinematics
+
+    assert height_at_tip_mm(tip_z_m(85.0)) == pytest.approx(85.0)
+    tips = np.array([[0.16, 0.0, tip_z_m(40.0 + lift)] for lift in (0.0, 5.0, 12.0)])
+    theta = inverse_kinematics(tips, TRUE_SLAVE)
+    np.testing.assert_allclose(pen_lift_mm(theta, 40.0), [0.0, 5.0, 12.0], atol=1e-9)
+    np.testing.assert_allclose(pen_lift_mm(theta, 30.0), [10.0, 15.0, 22.0], atol=1e-9)
+
+
+def test_the_pen_heights_of_a_model_beside_the_demonstrations(tmp_path, capsys):
+    plt = str(data_path("models", "plt.pt"))
+    argv = ["study", "extrapolation", "--pen", plt, "--heights-mm", "40", "--duration-s", "3", "--out", str(tmp_path)]
+    assert main([*argv, "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert got == json.loads((tmp_path / "pen_heights.json").read_text()) and got["heights_mm"] == [40.0]
+    (record,) = got["records"]
+    assert record["model"] == "PLT" and list(record["written"]) == ["40"] and list(record["demonstrations"]) == [
+        "10", "40", "70"
+    ]  # fmt: skip
+    # the operator hovers about 6 mm above the paper between strokes, on it about half the time
+    assert all(4.0 < d["pen_up_mm"] < 8.0 and 0.4 < d["contact"] < 0.7 for d in record["demonstrations"].values())
+    assert 70.0 < record["highest_tip_as_paper_mm"] < 85.0  # the 70 mm letters' hover is the highest pen-up pose

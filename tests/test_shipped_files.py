@@ -94,6 +94,11 @@ REPLACERS = {
         "results/conditions/extrapolation.png",
         "lettersim.cli.study.measure_extrapolation",
     ),
+    "study extrapolation --pen": (
+        ["study", "extrapolation", "--pen", "m.pt"],
+        "results/conditions/pen_heights.json",
+        "lettersim.cli.study.pen_heights",
+    ),
     "reproduce": (["reproduce"], "results/headline.json", "lettersim.cli.library.reproduce"),
     "course student": (
         ["course", "student", NOTEBOOK, "--out", "nb"],

@@ -12,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-from lettersim._io import atomic_write, atomic_write_text, refuse_shipped
+from lettersim._io import atomic_write, atomic_write_text, refuse_shipped, writable_dir
 from lettersim.cli.common import (
     HELP,
     INTERRUPTED,
@@ -30,7 +30,7 @@ from lettersim.params import DEVICE_PRESETS
 from lettersim.studies.benchmark import BENCHMARK_MODELS, benchmark_table, measure_benchmark, verdicts
 from lettersim.studies.claims import measure_claims, measure_model_claims
 from lettersim.studies.conditions import CONDITIONS, NOISES, answers_markdown, run_conditions
-from lettersim.studies.extrapolation import measure_extrapolation, wider_range_check
+from lettersim.studies.extrapolation import measure_extrapolation, pen_heights, wider_range_check
 from lettersim.studies.protocol import TRAINING_SEEDS, Protocol
 from lettersim.studies.recipes import CHECK_HEIGHTS_MM, check_recipe
 from lettersim.studies.selection import Selection
@@ -39,6 +39,7 @@ from lettersim.studies.sweep import BACKENDS, SweepConfig, SweepInterrupted, run
 __all__ = ["STUDIES", "add_study"]
 
 SWEEP = SweepConfig()  # the sweep's defaults
+PEN_HEIGHTS_MM = (10.0, 40.0, 70.0, 78.0, 85.0, 100.0)  # --pen: the trained heights, then up to where no model writes
 
 
 def _sweep(args: argparse.Namespace) -> int:
@@ -186,6 +187,9 @@ def _extrapolation(args: argparse.Namespace) -> int:
     from lettersim.plotting import extrapolation
 
     out = Path(args.out)
+    if args.pen:
+        refuse_shipped([out / "pen_heights.json"], args.overwrite)
+        return _pen(args, out)
     if args.wider:
         refuse_shipped([out / args.conditions[0] / "wider" / "wider.json"], args.overwrite)
         return _wider(args, out)
@@ -211,6 +215,27 @@ def _extrapolation(args: argparse.Namespace) -> int:
         shares = ", ".join(f"{h} {r['outside']:.0%}" for h, r in c["heights"].items())
         print(f"{name}: letter outside the trained poses at {shares}")
     print(f"wrote {out / 'extrapolation.json'} and extrapolation.png (beside conditions.json's success)")
+    return 0
+
+
+def _pen(args: argparse.Namespace, out: Path) -> int:
+    heights = PEN_HEIGHTS_MM if args.heights_mm is None else args.heights_mm
+    duration_s = 45.0 if args.duration_s is None else args.duration_s
+    records = [pen_heights(paths, heights, duration_s=duration_s) for paths in args.pen]
+    got = {"heights_mm": [float(h) for h in heights], "records": records}
+    writable_dir(out)
+    atomic_write_text(out / "pen_heights.json", json.dumps(got, indent=1) + "\n")
+    if args.json:
+        print(json.dumps(got))
+        return 0
+    top = records[0]["highest_tip_as_paper_mm"]
+    print(f"the demonstrations' highest tip after the start, as a paper height: {top:.1f} mm")
+    for r in records:
+        lifts = ", ".join(
+            f"{h} mm {round(w['pen_up_mm'], 1) + 0.0:.1f} ({w['contact']:.0%} down)" for h, w in r["written"].items()
+        )
+        print(f"{r['model']}: pen-up height above the paper {lifts}")
+    print(f"wrote {out / 'pen_heights.json'}")
     return 0
 
 
@@ -356,6 +381,16 @@ def add_study(top) -> None:
     p.add_argument("--seeds", type=int, nargs="+", default=list(TRAINING_SEEDS), help="with --wider: training seeds")
     p.add_argument("--epochs", type=int, default=None, help="with --wider: mini-batch updates (the recipe's 2000)")
     p.add_argument("--eval-seeds", type=int, default=5, help="with --wider: evaluation seeds (default 5)")
+    p.add_argument(
+        "--pen",
+        nargs="+",
+        action="append",
+        default=None,
+        metavar="CHECKPOINT",
+        help="measure how high the pen lifts instead: these checkpoints (several: writing as one) write at "
+        "--heights-mm (default 10 40 70 78 85 100), beside the demonstrations; repeat for another model; "
+        "writes OUT/pen_heights.json",
+    )
     add_overwrite(p)
     p = add_command(sub, "recipe", _recipe_check)
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=["plt"])

@@ -18,7 +18,7 @@ from lettersim.metrics.letter import (
     registered_letter_score,
     stroke_samples,
 )
-from lettersim.metrics.pose import excursion, outside_per_joint, pose_range, share_outside
+from lettersim.metrics.pose import excursion, outside_per_joint, pen_lift_mm, pose_range, share_outside
 from lettersim.metrics.stats import SuccessRate, permutation_test, success_rate, t_interval, wilson_interval
 from lettersim.metrics.strict import (
     Criteria,
@@ -50,6 +50,7 @@ __all__ = [
     "outside_per_joint",
     "permutation_test",
     "point_to_segments_mm",
+    "pen_lift_mm",
     "pose_range",
     "register_letter",
     "registered_letter_score",

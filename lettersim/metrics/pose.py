@@ -1,4 +1,4 @@
-"""How much of a run's pose lies outside the range of the training data.
+"""How much of a run's pose lies outside the range of the training data, and how high it lifts the pen.
 
 The models see the slave's angles scaled by their training data's range (min-max); a pose outside it
 asks the network to extrapolate. A sample counts as outside where any joint lies beyond the range by
@@ -8,6 +8,9 @@ more than ``MARGIN`` of that joint's span.
 from __future__ import annotations
 
 import numpy as np
+
+from lettersim.params import TRUE_SLAVE, height_at_tip_mm
+from lettersim.sim.kinematics import forward_kinematics
 
 MARGIN = 0.05  # of a joint's training span: closer to the range's edge than this is not counted as outside
 
@@ -52,3 +55,11 @@ def excursion(theta, lo, hi) -> np.ndarray:
     (negative: it stays that far inside)."""
     theta, lo, hi = _as_poses(theta, lo, hi)
     return np.max(np.maximum(lo - theta, theta - hi), axis=0) / (hi - lo)
+
+
+def pen_lift_mm(theta, height_mm: float, params=TRUE_SLAVE) -> np.ndarray:
+    """(T,) how far the pen tip stands above the paper at ``height_mm`` [mm] for slave angles ``theta``
+    (T, 3) [rad] (forward kinematics with ``params``, the slave's design values by default); 0 in
+    contact (the paper stops the pen, up to its small press into it)."""
+    z_m = forward_kinematics(np.asarray(theta, dtype=float), params)[:, 2]
+    return height_at_tip_mm(z_m) - height_mm

@@ -29,6 +29,7 @@ __all__ = [
     "goal_table",
     "model_label",
     "page_tables",
+    "pen_table",
     "rate_text",
     "sweep_rows",
     "sweep_table",
@@ -175,7 +176,9 @@ MARKERS = {
     "goal": ("<!-- goal:begin -->", "<!-- goal:end -->"),
     "checks": ("<!-- checks:begin -->", "<!-- checks:end -->"),
     "sweep": ("<!-- sweep:begin -->", "<!-- sweep:end -->"),
+    "pen": ("<!-- pen:begin -->", "<!-- pen:end -->"),
 }
+PEN_FILE = ("results", "every_seed", "pen_heights.json")
 
 
 def page_tables(root: Path) -> dict[str, str]:
@@ -202,6 +205,8 @@ def page_tables(root: Path) -> dict[str, str]:
         "\n\n".join(f"{head}:\n\n" + sweep_table(sweep_rows(f)) for head, f in sweeps if (f / "summary.json").exists())
         or "(not measured yet)"
     )
+    pen = root.joinpath(*PEN_FILE)
+    tables["pen"] = pen_table(json.loads(pen.read_text())) if pen.exists() else "(not measured yet)"
     return tables
 
 
@@ -256,6 +261,27 @@ def sweep_table(rows: list[dict]) -> str:
         p = "-" if r["p"] is None else f"{r['p']:.2f}"
         lines.append(f"| {th} / {tau} | {rate_text(r['pooled'])} | {seeds} | {at} | {f1} | {p} |")
     return "\n".join(lines)
+
+
+def pen_table(got: dict) -> str:
+    """``study extrapolation --pen``'s result as Markdown: per model and the demonstrations, the pen-up
+    height above the paper [mm] and the share of the time on the paper, per height."""
+    heights = got["heights_mm"]
+    head = " | ".join(f"{h:g} mm" for h in heights)
+    lines = [f"| who | {head} |", "|---" * (len(heights) + 1) + "|"]
+
+    def cell(r: dict | None) -> str:
+        return "-" if r is None else f"{round(r['pen_up_mm'], 1) + 0.0:.1f} mm, {r['contact']:.0%} down"
+
+    demos = got["records"][0]["demonstrations"]
+    lines.append("| the person (demonstrations) | " + " | ".join(cell(demos.get(f"{h:g}")) for h in heights) + " |")
+    for r in got["records"]:
+        lines.append(f"| {r['model']} | " + " | ".join(cell(r["written"].get(f"{h:g}")) for h in heights) + " |")
+    top = got["records"][0]["highest_tip_as_paper_mm"]
+    return (
+        "\n".join(lines)
+        + f"\n\nThe highest the tip goes in any demonstration after the start pose: a paper at {top:.1f} mm."
+    )
 
 
 def claims_table(asked: dict) -> str:

@@ -23,15 +23,21 @@ import json
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
 from tqdm.auto import tqdm
 
 from lettersim._io import atomic_write_text, writable_dir
+from lettersim.autonomy import run_autonomous
 from lettersim.checks import check_range
 from lettersim.collect import collect
 from lettersim.data import Dataset
-from lettersim.metrics import excursion, outside_per_joint, pose_range, share_outside
+from lettersim.metrics import excursion, outside_per_joint, pen_lift_mm, pose_range, share_outside
 from lettersim.metrics.pose import MARGIN
+from lettersim.models import Ensemble, load_checkpoint
 from lettersim.models.recipe import DATASET_NAME
+from lettersim.params import INK_THRESHOLD_N, TRUE_SLAVE, height_at_tip_mm
+from lettersim.paths import data_path
+from lettersim.sim.kinematics import forward_kinematics
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 from lettersim.studies.conditions import (
     CONDITIONS,
@@ -43,11 +49,13 @@ from lettersim.studies.conditions import (
 )
 from lettersim.studies.protocol import TRAINING_SEEDS, Protocol, evaluate_seeds, seed_checkpoints, train_seeds
 
-__all__ = ["EXTRAPOLATION_SEED", "WIDER_TRAINED_MM", "measure_extrapolation", "wider_range_check"]
+__all__ = ["EXTRAPOLATION_SEED", "WIDER_TRAINED_MM", "measure_extrapolation", "pen_heights", "wider_range_check"]
 
 EXTRAPOLATION_SEED = 1  # the letters measured are not the training demonstrations (seed 0)
 WIDER_TRAINED_MM = (10.0, 40.0, 100.0)  # trained heights whose range holds 85 mm's poses (the reason's test)
 WIDER_EVAL_MM = (10.0, 55.0, 70.0, GOAL_HEIGHT_MM, 100.0)  # trained, between, between (was trained), goal, trained
+PEN_SKIP_S = 1.0  # the first second of a run is the start pose, high above the paper: left out of the pen's lift
+PEN_QUANTILE = 0.9  # the pen-up height: this quantile of the tip's height above the paper (pen-up moves are short)
 
 
 def measure_extrapolation(
@@ -179,3 +187,65 @@ def wider_range_check(
     }
     atomic_write_text(folder / "wider.json", json.dumps(out, indent=1) + "\n")
     return out
+
+
+def _lift(theta, height_mm: float, period_s: float, contact) -> dict:
+    """The pen's lift over a run's slave angles (T, 3) [rad] after ``PEN_SKIP_S``: its pen-up height
+    [mm] (``PEN_QUANTILE`` of the height above the paper) and the share of ticks in ``contact`` (T,)."""
+    keep = slice(round(PEN_SKIP_S / period_s), None)
+    lift = pen_lift_mm(theta[keep], height_mm)
+    return {
+        "pen_up_mm": round(float(np.quantile(lift, PEN_QUANTILE)), 2),
+        "contact": round(float(np.mean(contact[keep])), 3),
+    }
+
+
+def pen_heights(
+    checkpoints: Sequence[str | Path],
+    heights_mm: Sequence[float],
+    seed: int = 0,
+    duration_s: float = TRIAL_S * 3,
+    data: str | Path | None = None,
+) -> dict:
+    """How high the pen lifts between strokes when the model writes alone, beside the demonstrations.
+
+    checkpoints: one checkpoint, or several that write as one (``models.Ensemble``); it writes at
+    ``heights_mm`` with ``seed``'s sensor noise for ``duration_s`` [s]. Per height: the pen-up height
+    [mm above the paper] and the share of 20 ms ticks with the pen on the paper (contact force above
+    the ink threshold), both after the start pose. The demonstrations (``data``/demos_20ms, default
+    the shipped ones) give the same per trained height, with contact read as a lift under 0.5 mm,
+    and ``highest_tip_as_paper_mm``: the highest the slave's tip goes in any of them after the start
+    pose, as the paper height it would touch. A paper above that asks for a pen-up pose the data
+    never hold.
+    """
+    paths = [Path(p) for p in checkpoints]
+    if not paths:
+        raise ValueError("checkpoints is empty: give one checkpoint, or several that write as one")
+    heights = [float(h) for h in heights_mm]
+    for i, h in enumerate(heights):
+        check_range(f"heights_mm[{i}]", h, *PAPER_HEIGHT_RANGE_MM, "mm")
+    policy = load_checkpoint(paths[0]).model if len(paths) == 1 else Ensemble.load(paths)
+    demos = Dataset.load((Path(data) if data is not None else data_path("demos")) / DATASET_NAME)
+    period_s = demos[0].period_s
+    skip = round(PEN_SKIP_S / period_s)
+    trained = {}
+    for h in sorted({d.paper_height_mm for d in demos}):
+        runs = [_lift(d.theta_s, h, period_s, pen_lift_mm(d.theta_s, h) < 0.5) for d in demos.at_height(h)]
+        trained[f"{h:g}"] = {k: round(float(np.mean([r[k] for r in runs])), 3) for k in ("pen_up_mm", "contact")}
+    top_m = max(float(forward_kinematics(d.theta_s[skip:], TRUE_SLAVE)[:, 2].max()) for d in demos)
+    trials = run_autonomous(policy.stepper(), heights, duration_s, seed=seed, progress=False)
+    written = {
+        f"{h:g}": _lift(tr.slave[:, :3], h, period_s, tr.contact_force_n > INK_THRESHOLD_N)
+        for h, tr in zip(heights, trials, strict=True)
+    }
+    return {
+        "checkpoints": [str(p) for p in paths],
+        "model": policy.name,
+        "seed": seed,
+        "duration_s": duration_s,
+        "pen_quantile": PEN_QUANTILE,
+        "skip_s": PEN_SKIP_S,
+        "demonstrations": trained,
+        "highest_tip_as_paper_mm": round(float(height_at_tip_mm(top_m)), 2),
+        "written": written,
+    }
