@@ -118,3 +118,5 @@ def test_the_pen_heights_of_a_model_beside_the_demonstrations(tmp_path, capsys):
     # the operator hovers about 6 mm above the paper between strokes, on it about half the time
     assert all(4.0 < d["pen_up_mm"] < 8.0 and 0.4 < d["contact"] < 0.7 for d in record["demonstrations"].values())
     assert 70.0 < record["highest_tip_as_paper_mm"] < 85.0  # the 70 mm letters' hover is the highest pen-up pose
+    assert main([*argv, "--data", str(tmp_path / "none"), "--json"]) == 2  # --data reaches the demonstrations
+    assert "none" in capsys.readouterr().err

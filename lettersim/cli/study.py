@@ -221,7 +221,7 @@ def _extrapolation(args: argparse.Namespace) -> int:
 def _pen(args: argparse.Namespace, out: Path) -> int:
     heights = PEN_HEIGHTS_MM if args.heights_mm is None else args.heights_mm
     duration_s = 45.0 if args.duration_s is None else args.duration_s
-    records = [pen_heights(paths, heights, duration_s=duration_s) for paths in args.pen]
+    records = [pen_heights(paths, heights, duration_s=duration_s, data=args.data) for paths in args.pen]
     got = {"heights_mm": [float(h) for h in heights], "records": records}
     writable_dir(out)
     atomic_write_text(out / "pen_heights.json", json.dumps(got, indent=1) + "\n")
@@ -391,6 +391,7 @@ def add_study(top) -> None:
         "--heights-mm (default 10 40 70 78 85 100), beside the demonstrations; repeat for another model; "
         "writes OUT/pen_heights.json",
     )
+    p.add_argument("--data", default=None, help="with --pen: the demonstrations beside (default: the shipped demos/)")
     add_overwrite(p)
     p = add_command(sub, "recipe", _recipe_check)
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=["plt"])
