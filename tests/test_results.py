@@ -226,9 +226,9 @@ def test_the_ensemble_s_figures_join_the_every_seed_line_when_its_file_is_there(
     )
     assert "ensemble" not in line()
     # 4 ensembles; trained (15 + 15 + 14) x 4 = 176 of 180; 25 mm 60/60; 55 mm 50/60; 85 mm 3/60
-    write("ensemble_protocol.json", "plt-t x3", {"10": [15] * 4, "40": [15] * 4, "70": [14] * 4, "25": [15] * 4,
-                                                "55": [15, 15, 10, 10], "85": [3, 0, 0, 0]})  # fmt: skip
+    per = {"10": [15] * 4, "40": [15] * 4, "70": [14] * 4, "25": [15] * 4, "55": [15, 15, 10, 10], "85": [3, 0, 0, 0]}
+    write("clock700_ensemble_protocol.json", "plt-t x3", per)
     got = line()
-    assert "(an ensemble, three times the cost; 4 of disjoint seeds): 98% [" in got
+    assert "3 PLT-T trainings of 700 updates as one (2100 updates; 4 of disjoint seeds): 98% [" in got
     assert "(every ensemble >= 98%), 100% / 83% at 25 / 55 mm (goal 85%: not met), 5% at 85 mm;" in got
     assert got.endswith("; the goal at 10-70 mm not met.")

@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 
 from lettersim._io import atomic_write_text
+from lettersim.models import RECIPE_MEMBER_EPOCHS, RECIPE_MEMBERS
 from lettersim.params import MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
 from lettersim.studies.benchmark import against_plt, benchmark_table
 from lettersim.studies.every_seed import BETWEEN_MM, GOAL, goal_rows, rate_text
@@ -85,7 +86,7 @@ def _every_seed_line(rows: list[dict]) -> str:
     )
 
 
-ENSEMBLE = "plt-t x3"  # the ensemble row of the every-seed results: three PLT-T trainings as one
+ENSEMBLE = f"plt-t x{RECIPE_MEMBERS}"  # the ensemble row of the every-seed results: PLT-T trainings as one
 
 
 def _between(row: dict) -> str:
@@ -101,7 +102,8 @@ def _between(row: dict) -> str:
 def _ensemble_clause(ens: dict) -> str:
     """The ensemble's figures, as the single PLT-T's, with whether the whole goal is met."""
     return (
-        f" Three PLT-T trainings as one (an ensemble, three times the cost; {len(ens['seeds'])} of disjoint seeds): "
+        f" {RECIPE_MEMBERS} PLT-T trainings of {RECIPE_MEMBER_EPOCHS} updates as one "
+        f"({RECIPE_MEMBERS * RECIPE_MEMBER_EPOCHS} updates; {len(ens['seeds'])} of disjoint seeds): "
         f"{rate_text(ens['trained'])} (every ensemble >= {min(ens['seeds']):.0%}), {_between(ens)}; "
         f"the goal at 10-70 mm {'met' if ens['met'] else 'not met'}."
     )
@@ -216,7 +218,7 @@ def _split(text: str) -> tuple[str, str, str]:
 def load_results(headline_path: Path, sweep_summary_path: Path | None) -> tuple:
     """The headline, the sweep's summary, the claims and the benchmark (``claims.json``, ``benchmark.json``
     beside the headline) and the every-seed rows (``every_seed/clock_protocol.json`` beside it, with the
-    claims, and ``every_seed/ensemble_protocol.json`` where it is there), those that are there."""
+    claims, and ``every_seed/clock700_ensemble_protocol.json`` where it is there), those that are there."""
     head = json.loads(Path(headline_path).read_text())
     sweep = None
     if sweep_summary_path is not None and Path(sweep_summary_path).exists():
@@ -224,7 +226,7 @@ def load_results(headline_path: Path, sweep_summary_path: Path | None) -> tuple:
     beside = [Path(headline_path).with_name(n) for n in ("claims.json", "benchmark.json")]
     claims, bench = (json.loads(p.read_text()) if p.exists() else None for p in beside)
     clock = Path(headline_path).with_name("every_seed") / "clock_protocol.json"
-    ensemble = clock.with_name("ensemble_protocol.json")
+    ensemble = clock.with_name("clock700_ensemble_protocol.json")
     rows = None
     if claims is not None and clock.exists():
         rows = goal_rows(beside[0], "shipped") + goal_rows(clock, "clock")
