@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from lettersim.studies.every_seed import goal_rows, goal_table, sweep_rows, sweep_table
+from lettersim.studies.every_seed import goal_rows, goal_table, heights_table, sweep_rows, sweep_table
 
 
 def _protocol(tmp_path, per_height):
@@ -158,3 +158,10 @@ def test_the_sweeps_beside_draw_each_common_cells_pooled_share(tmp_path):
     assert [round(b.get_height(), 3) for b in ax.patches] == [round(1 / 6, 3), 1.0]
     with pytest.raises(ValueError, match="no cell in common"):
         sweep_success_beside({"a": rows[:1], "b": rows[1:]})
+
+
+def test_the_heights_table_pools_each_height_over_the_seeds(tmp_path):
+    path = _protocol(tmp_path, {10: [15] * 5, 85: [15, 0, 0, 0, 0], 100: [0] * 5})
+    table = heights_table(json.loads(path.read_text())).splitlines()
+    assert table[0] == "| model | 10 mm | 85 mm | 100 mm |"
+    assert table[2] == "| PLT | 100% [95%, 100%] | 20% [13%, 30%] | 0% [0%, 5%] |"

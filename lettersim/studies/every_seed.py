@@ -27,6 +27,7 @@ __all__ = [
     "goal_rows",
     "claims_table",
     "goal_table",
+    "heights_table",
     "model_label",
     "page_tables",
     "pen_table",
@@ -177,8 +178,14 @@ MARKERS = {
     "checks": ("<!-- checks:begin -->", "<!-- checks:end -->"),
     "sweep": ("<!-- sweep:begin -->", "<!-- sweep:end -->"),
     "pen": ("<!-- pen:begin -->", "<!-- pen:end -->"),
+    "wider": ("<!-- wider:begin -->", "<!-- wider:end -->"),
 }
 PEN_FILE = ("results", "every_seed", "pen_heights.json")
+# the recipe trained on demonstrations at 10/40/100 mm instead (a test of why 85 mm fails, not a candidate)
+WIDER_FILES = (
+    ("results", "every_seed", "wider", "protocol.json"),
+    ("results", "every_seed", "wider", "pen_heights.json"),
+)
 
 
 def page_tables(root: Path) -> dict[str, str]:
@@ -207,6 +214,10 @@ def page_tables(root: Path) -> dict[str, str]:
     )
     pen = root.joinpath(*PEN_FILE)
     tables["pen"] = pen_table(json.loads(pen.read_text())) if pen.exists() else "(not measured yet)"
+    wider, wider_pen = (root.joinpath(*parts) for parts in WIDER_FILES)
+    parts = [heights_table(json.loads(wider.read_text())) if wider.exists() else "(not measured yet)"]
+    parts += [pen_table(json.loads(wider_pen.read_text()))] if wider_pen.exists() else []
+    tables["wider"] = "\n\n".join(parts)
     return tables
 
 
@@ -260,6 +271,18 @@ def sweep_table(rows: list[dict]) -> str:
         f1 = f"{np.mean(r['f1_per_seed']):.2f} ± {np.std(r['f1_per_seed']):.2f}"
         p = "-" if r["p"] is None else f"{r['p']:.2f}"
         lines.append(f"| {th} / {tau} | {rate_text(r['pooled'])} | {seeds} | {at} | {f1} | {p} |")
+    return "\n".join(lines)
+
+
+def heights_table(result: dict) -> str:
+    """A protocol result (``ProtocolResult.to_dict()``) as Markdown: per model the share of letters that
+    succeed at each height, pooled over its training seeds (or ensembles), with the Wilson 95 % interval."""
+    models = result["models"]
+    heights = [float(h) for h in next(iter(models.values()))]
+    lines = ["| model | " + " | ".join(f"{h:g} mm" for h in heights) + " |", "|---" * (len(heights) + 1) + "|"]
+    for model, rows in models.items():
+        cells = " | ".join(rate_text(pooled_stored(rows, (h,))) for h in heights)
+        lines.append(f"| {model_label(model)} | {cells} |")
     return "\n".join(lines)
 
 
