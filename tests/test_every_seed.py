@@ -138,6 +138,7 @@ def test_the_sweep_table_pools_each_cells_letters_and_tests_it_against_plts_cell
     assert long["per_seed"][0] == pytest.approx(5 / 6) and long["heights"][55.0].successes == 14
     assert plt["p"] is None and conv["p"] == pytest.approx(2 / 252) and long["p"] == 1.0  # 5 seeds against 5
     table = sweep_table(rows).splitlines()
+    assert table[0].count("|") == table[1].count("|") == table[2].count("|") == 8  # 7 columns: two heights
     assert table[2].startswith("| 20 / 20 | 0% [0%, 11%] | 0% / 0% / 0% / 0% / 0% | 0% [0%, 20%] |")
     assert table[3].endswith("| 0.70 ± 0.00 | - |") and table[4].endswith(" | 1.00 |")
 

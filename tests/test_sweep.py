@@ -253,8 +253,14 @@ def test_a_reference_cell_recomputes_bit_for_bit():
     )
 
 
-def test_the_shipped_sweep_matches_this_codes_configuration_and_its_cells():
-    """data/sweep: made by the README's command on the shipped dataset, scored strictly. A rerun
+@pytest.mark.parametrize(
+    "folder, epochs, clock, ensemble",
+    [(("sweep",), 2000, False, 1), (("results", "every_seed", "sweep_ens700"), 700, True, 3)],
+    ids=["data/sweep", "the every-seed recipe's"],
+)
+def test_the_shipped_sweep_matches_this_codes_configuration_and_its_cells(folder, epochs, clock, ensemble):
+    """data/sweep and the every-seed recipe's (docs/every_seed.md): made by their commands on the
+    shipped dataset, scored strictly. A rerun
     finds every cell done, so every part of every cell's configuration (periods, epochs, model and
     training configs, the score, dataset hash, control parameters) is the one this code would use,
     and summary.json is what its cells give. It retrains nothing: that the numbers are this code's
@@ -264,13 +270,13 @@ def test_the_shipped_sweep_matches_this_codes_configuration_and_its_cells():
     from lettersim.data.dataset import file_sha256
     from lettersim.studies.sweep import SCORE
 
-    shipped = data_path("sweep")
+    shipped = data_path(*folder)
     summary = json.loads((shipped / "summary.json").read_text())
     assert summary["dataset"]["npz_sha256"] == file_sha256(data_path("demos", "demos_20ms.npz")), (
         "the shipped dataset changed since data/sweep was made: rerun the sweep command in the README"
     )
     cfg = SweepConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in summary["config"].items()})
-    assert cfg.epochs == 2000 and cfg.duration_s == 45.0
+    assert (cfg.epochs, cfg.clock, cfg.ensemble, cfg.duration_s) == (epochs, clock, ensemble, 45.0)
     grid = load_sweep(shipped)
     assert np.isfinite(grid.f1).all() and grid.f1.shape == (len(cfg.theta_periods_s), len(cfg.tau_periods_s))
     cells = sorted(shipped.glob("cell_*.json"))

@@ -262,7 +262,7 @@ def sweep_table(rows: list[dict]) -> str:
     head = " | ".join(f"{h:g} mm" for h in heights)
     lines = [
         f"| theta / tau hold [ms] | letters that succeed | per seed | {head} | F1, mean ± sd over seeds | p |",
-        "|---" * (6 + len(heights)) + "|",
+        "|---" * (5 + len(heights)) + "|",
     ]
     for r in rows:
         th, tau = (round(v * 1e3) for v in r["periods_s"])
