@@ -56,6 +56,7 @@ WIDER_TRAINED_MM = (10.0, 40.0, 100.0)  # trained heights whose range holds 85 m
 WIDER_EVAL_MM = (10.0, 55.0, 70.0, GOAL_HEIGHT_MM, 100.0)  # trained, between, between (was trained), goal, trained
 PEN_SKIP_S = 1.0  # the first second of a run is the start pose, high above the paper: left out of the pen's lift
 PEN_QUANTILE = 0.9  # the pen-up height: this quantile of the tip's height above the paper (pen-up moves are short)
+PEN_DOWN_MM = 0.5  # a demonstration's pen counts as down within this of the paper (its logs hold no contact force)
 
 
 def measure_extrapolation(
@@ -213,7 +214,7 @@ def pen_heights(
     ``heights_mm`` with ``seed``'s sensor noise for ``duration_s`` [s]. Per height: the pen-up height
     [mm above the paper] and the share of 20 ms ticks with the pen on the paper (contact force above
     the ink threshold), both after the start pose. The demonstrations (``data``/demos_20ms, default
-    the shipped ones) give the same per trained height, with contact read as a lift under 0.5 mm,
+    the shipped ones) give the same per trained height, with contact read as a lift under ``PEN_DOWN_MM``,
     and ``highest_tip_as_paper_mm``: the highest the slave's tip goes in any of them after the start
     pose, as the paper height it would touch. A paper above that asks for a pen-up pose the data
     never hold.
@@ -230,7 +231,7 @@ def pen_heights(
     skip = round(PEN_SKIP_S / period_s)
     trained = {}
     for h in sorted({d.paper_height_mm for d in demos}):
-        runs = [_lift(d.theta_s, h, period_s, pen_lift_mm(d.theta_s, h) < 0.5) for d in demos.at_height(h)]
+        runs = [_lift(d.theta_s, h, period_s, pen_lift_mm(d.theta_s, h) < PEN_DOWN_MM) for d in demos.at_height(h)]
         trained[f"{h:g}"] = {k: round(float(np.mean([r[k] for r in runs])), 3) for k in ("pen_up_mm", "contact")}
     top_m = max(float(forward_kinematics(d.theta_s[skip:], TRUE_SLAVE)[:, 2].max()) for d in demos)
     trials = run_autonomous(policy.stepper(), heights, duration_s, seed=seed, progress=False)
