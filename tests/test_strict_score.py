@@ -374,3 +374,10 @@ def test_writing_force_of_a_run_shorter_than_its_edges_is_zero_not_an_error():
     assert (short.mean_n, short.contact_s) == (0.0, 0.0)
     long = writing_force(np.full(2000, 1.0), 1e-3)
     assert long.mean_n == pytest.approx(1.0, rel=0.01) and long.contact_s > 1.0
+
+
+def test_the_letters_of_a_run_are_its_whole_letters_one_at_least():
+    from lettersim.metrics import letters_in_run
+
+    assert [letters_in_run(d) for d in (45.0, 44.99, 30.0, 15.0, 1.0)] == [3, 2, 2, 1, 1]
+    assert letters_in_run(45.0 - 1e-12) == 3  # a float run length a hair short of three letters

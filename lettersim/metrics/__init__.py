@@ -27,6 +27,7 @@ from lettersim.metrics.strict import (
     check_ink,
     check_strokes,
     ink_cells,
+    letters_in_run,
     score_letter,
     score_run,
 )
@@ -45,6 +46,7 @@ __all__ = [
     "check_strokes",
     "excursion",
     "ink_cells",
+    "letters_in_run",
     "letter_score",
     "n_strokes",
     "outside_per_joint",

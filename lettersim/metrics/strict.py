@@ -38,6 +38,7 @@ __all__ = [
     "check_ink",
     "check_strokes",
     "ink_cells",
+    "letters_in_run",
     "score_letter",
     "score_run",
 ]
@@ -279,6 +280,12 @@ class RunScore:
         }
 
 
+def letters_in_run(duration_s: float, letter_s: float = LETTER_S) -> int:
+    """The whole letters ``score_run`` judges in a run of ``duration_s`` [s], a new one every ``letter_s``
+    [s]: one at least (a run shorter than one letter is one letter)."""
+    return max(1, int(np.floor(duration_s / letter_s + 1e-9)))
+
+
 def score_run(
     ink_xy_mm, ink_t_s, strokes_mm, duration_s: float | None = None, criteria: Criteria = Criteria()
 ) -> RunScore:
@@ -299,7 +306,7 @@ def score_run(
     else:
         if not np.isfinite(duration_s) or duration_s <= 0:
             raise ValueError(f"duration_s = {duration_s!r} s; expected a positive run length in s")
-        n = max(1, int(np.floor(duration_s / span + 1e-9)))
+        n = letters_in_run(duration_s, span)
     letters = []
     for i in range(n):
         keep = (t >= i * span) & (t < (i + 1) * span)

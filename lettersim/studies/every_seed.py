@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from lettersim._io import atomic_write_text
-from lettersim.metrics.stats import permutation_test, success_rate
-from lettersim.params import LETTER_S, LONG_PERIOD_S, MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
+from lettersim.metrics import letters_in_run, permutation_test, success_rate
+from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
 from lettersim.studies.protocol import pooled_stored
 from lettersim.studies.recipes import load_checks
 
@@ -228,7 +228,7 @@ def sweep_rows(folder: str | Path, against: tuple[float, float] = (LONG_PERIOD_S
     per-seed success against the cell ``against`` (theta, tau) [s] (default PLT's 400 / 20 ms)."""
     folder = Path(folder)
     summary = json.loads((folder / "summary.json").read_text())
-    letters = round(summary["config"]["duration_s"] / LETTER_S)  # each run writes this many letters
+    letters = letters_in_run(summary["config"]["duration_s"])  # the letters each run was scored on
     rows = []
     for i, th in enumerate(summary["theta_periods_s"]):
         for j, tau in enumerate(summary["tau_periods_s"]):
