@@ -35,9 +35,8 @@ from lettersim.metrics import excursion, outside_per_joint, pen_lift_mm, pose_ra
 from lettersim.metrics.pose import MARGIN
 from lettersim.models import Ensemble, load_checkpoint
 from lettersim.models.recipe import DATASET_NAME
-from lettersim.params import INK_THRESHOLD_N, TRUE_SLAVE, height_at_tip_mm
+from lettersim.params import INK_THRESHOLD_N
 from lettersim.paths import data_path
-from lettersim.sim.kinematics import forward_kinematics
 from lettersim.sim.touch import PAPER_HEIGHT_RANGE_MM
 from lettersim.studies.conditions import (
     CONDITIONS,
@@ -190,13 +189,12 @@ def wider_range_check(
     return out
 
 
-def _lift(theta, height_mm: float, period_s: float, contact) -> dict:
-    """The pen's lift over a run's slave angles (T, 3) [rad] after ``PEN_SKIP_S``: its pen-up height
-    [mm] (``PEN_QUANTILE`` of the height above the paper) and the share of ticks in ``contact`` (T,)."""
+def _lift(lift_mm, period_s: float, contact) -> dict:
+    """A run's pen lift (T,) [mm above the paper] after ``PEN_SKIP_S``: its pen-up height [mm]
+    (``PEN_QUANTILE`` of it) and the share of ticks in ``contact`` (T,)."""
     keep = slice(round(PEN_SKIP_S / period_s), None)
-    lift = pen_lift_mm(theta[keep], height_mm)
     return {
-        "pen_up_mm": round(float(np.quantile(lift, PEN_QUANTILE)), 2),
+        "pen_up_mm": round(float(np.quantile(lift_mm[keep], PEN_QUANTILE)), 2),
         "contact": round(float(np.mean(contact[keep])), 3),
     }
 
@@ -229,14 +227,15 @@ def pen_heights(
     demos = Dataset.load((Path(data) if data is not None else data_path("demos")) / DATASET_NAME)
     period_s = demos[0].period_s
     skip = round(PEN_SKIP_S / period_s)
-    trained = {}
+    trained, top_mm = {}, -np.inf
     for h in sorted({d.paper_height_mm for d in demos}):
-        runs = [_lift(d.theta_s, h, period_s, pen_lift_mm(d.theta_s, h) < PEN_DOWN_MM) for d in demos.at_height(h)]
+        lifts = [pen_lift_mm(d.theta_s, h) for d in demos.at_height(h)]
+        runs = [_lift(lift, period_s, lift < PEN_DOWN_MM) for lift in lifts]
         trained[f"{h:g}"] = {k: round(float(np.mean([r[k] for r in runs])), 3) for k in ("pen_up_mm", "contact")}
-    top_m = max(float(forward_kinematics(d.theta_s[skip:], TRUE_SLAVE)[:, 2].max()) for d in demos)
+        top_mm = max(top_mm, h + max(float(lift[skip:].max()) for lift in lifts))  # the tip, as a paper height
     trials = run_autonomous(policy.stepper(), heights, duration_s, seed=seed, progress=False)
     written = {
-        f"{h:g}": _lift(tr.slave[:, :3], h, period_s, tr.contact_force_n > INK_THRESHOLD_N)
+        f"{h:g}": _lift(pen_lift_mm(tr.slave[:, :3], h), period_s, tr.contact_force_n > INK_THRESHOLD_N)
         for h, tr in zip(heights, trials, strict=True)
     }
     return {
@@ -247,6 +246,6 @@ def pen_heights(
         "pen_quantile": PEN_QUANTILE,
         "skip_s": PEN_SKIP_S,
         "demonstrations": trained,
-        "highest_tip_as_paper_mm": round(float(height_at_tip_mm(top_m)), 2),
+        "highest_tip_as_paper_mm": round(top_mm, 2),
         "written": written,
     }
