@@ -120,3 +120,5 @@ def test_the_pen_heights_of_a_model_beside_the_demonstrations(tmp_path, capsys):
     assert 70.0 < record["highest_tip_as_paper_mm"] < 85.0  # the 70 mm letters' hover is the highest pen-up pose
     assert main([*argv, "--data", str(tmp_path / "none"), "--json"]) == 2  # --data reaches the demonstrations
     assert "none" in capsys.readouterr().err
+    assert main(argv) == 0  # without --json: the docs' table of the same file
+    assert "| the person (demonstrations) | " in capsys.readouterr().out

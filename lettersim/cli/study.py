@@ -30,6 +30,7 @@ from lettersim.params import DEVICE_PRESETS
 from lettersim.studies.benchmark import BENCHMARK_MODELS, benchmark_table, measure_benchmark, verdicts
 from lettersim.studies.claims import measure_claims, measure_model_claims
 from lettersim.studies.conditions import CONDITIONS, NOISES, answers_markdown, run_conditions
+from lettersim.studies.every_seed import pen_table
 from lettersim.studies.extrapolation import measure_extrapolation, pen_heights, wider_range_check
 from lettersim.studies.protocol import TRAINING_SEEDS, Protocol
 from lettersim.studies.recipes import CHECK_HEIGHTS_MM, check_recipe
@@ -228,13 +229,7 @@ def _pen(args: argparse.Namespace, out: Path) -> int:
     if args.json:
         print(json.dumps(got))
         return 0
-    top = records[0]["highest_tip_as_paper_mm"]
-    print(f"the demonstrations' highest tip after the start, as a paper height: {top:.1f} mm")
-    for r in records:
-        lifts = ", ".join(
-            f"{h} mm {round(w['pen_up_mm'], 1) + 0.0:.1f} ({w['contact']:.0%} down)" for h, w in r["written"].items()
-        )
-        print(f"{r['model']}: pen-up height above the paper {lifts}")
+    print(pen_table(got))
     print(f"wrote {out / 'pen_heights.json'}")
     return 0
 
