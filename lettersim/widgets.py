@@ -143,17 +143,11 @@ def _period_sliders(theta_ms: int, dtheta_ms: int, tau_ms: int):
     import ipywidgets as w
 
     lo, hi = PERIOD_RANGE_MS
-    style = {"description_width": "initial"}
+    # the settings the three sliders share: the allowed range, the model period's step, update on release
+    common = {"min": lo, "max": hi, "step": MODEL_PERIOD_MS, "continuous_update": False}
+    common["style"] = {"description_width": "initial"}
     return tuple(
-        w.IntSlider(
-            value=_check_period_ms(name, v),
-            min=lo,
-            max=hi,
-            step=MODEL_PERIOD_MS,
-            description=desc,
-            continuous_update=False,
-            style=style,
-        )
+        w.IntSlider(value=_check_period_ms(name, v), description=desc, **common)
         for name, v, desc in (
             ("theta_ms", theta_ms, "θ period [ms]"),
             ("dtheta_ms", dtheta_ms, "θ̇ period [ms]"),

@@ -18,6 +18,7 @@ from lettersim.data import Dataset  # noqa: E402
 from lettersim.experiments import SUCCESS_F1  # noqa: E402
 from lettersim.metrics import score_run  # noqa: E402
 from lettersim.operator import LETTER_A  # noqa: E402
+from lettersim.params import MODEL_PERIOD_MS  # noqa: E402
 from lettersim.paths import data_path  # noqa: E402
 
 DEMOS_20MS = data_path("demos", "demos_20ms")
@@ -54,6 +55,18 @@ def test_panel_defaults_are_plt_and_md(panel):
     )
     assert all(not s.continuous_update for s in (panel.theta_ms, panel.dtheta_ms, panel.tau_ms, panel.cutoff_rad_s))
     assert len(panel.figure.axes) == 5
+
+
+def test_period_sliders_span_the_allowed_range_in_model_periods(panel):
+    lo, hi = widgets.PERIOD_RANGE_MS
+    for s in (panel.theta_ms, panel.dtheta_ms, panel.tau_ms):
+        assert (s.min, s.max, s.step) == (lo, hi, MODEL_PERIOD_MS)
+        assert s.style.description_width == "initial"
+    assert [s.description for s in (panel.theta_ms, panel.dtheta_ms, panel.tau_ms)] == [
+        "θ period [ms]",
+        "θ̇ period [ms]",
+        "τ period [ms]",
+    ]
 
 
 def test_moving_a_slider_updates_label_and_figure(panel, dataset):

@@ -113,63 +113,40 @@ def checks_table(checks: list[dict]) -> str:
     return "\n".join(lines)
 
 
-# the candidates measured under the whole protocol, and where their results live (under data_dir())
-PROTOCOL_FILES = (
-    ("shipped (the paper's nine inputs)", ("results", "claims.json")),
-    ("clock (tenth input: the time in the letter)", ("results", "every_seed", "clock_protocol.json")),
-    (
-        "clock, training seeds 5-14 (the ensembles' other members, alone)",
-        ("results", "every_seed", "clock_more_protocol.json"),
-    ),
-    (
-        "clock, 700 updates (a third of the recipe's 2000)",
-        ("results", "every_seed", "clock700_protocol.json"),
-    ),
-    (
-        "clock, 700 updates: CONV-T's and MD-T's",
-        ("results", "every_seed", "clock700_cm_protocol.json"),
-    ),
-    (
-        "ensemble of three 700-update clock trainings (2100 updates, about one paper training)",
-        ("results", "every_seed", "clock700_ensemble_protocol.json"),
-    ),
-    (
-        "ensemble of three 700-update clock trainings: CONV-T's and MD-T's",
-        ("results", "every_seed", "clock700_cm_ensemble_protocol.json"),
-    ),
-    ("DART (pushes on the slave while collecting)", ("results", "every_seed", "dart_protocol.json")),
-    (
-        "DAgger, one round (HG-DAgger's takeover from the shipped PLT seeds, 45 letters added)",
-        ("results", "every_seed", "dagger_protocol.json"),
-    ),
-    (
-        "weights chosen by rollouts at 10/40/70 mm (every 200 updates, seeds from 1000)",
-        ("results", "every_seed", "selection_protocol.json"),
-    ),
-    (
-        "ensemble: the mean of three clock trainings (disjoint seeds 0-2, 3-5, ...; a unit is one ensemble)",
-        ("results", "every_seed", "ensemble_protocol.json"),
-    ),
-    (
-        "ensemble: CONV-T's and MD-T's, as PLT-T's (disjoint seeds 0-2, 3-5, ...)",
-        ("results", "every_seed", "ensemble_cm_protocol.json"),
-    ),
+EVERY_SEED_DIR = ("results", "every_seed")
+# the candidates measured under the whole protocol: (label, file under data_dir()); the shipped recipe's
+# results are the claims', the others' lie in EVERY_SEED_DIR under the names keyed here
+PROTOCOL_FILES = (("shipped (the paper's nine inputs)", ("results", "claims.json")),) + tuple(
+    (label, (*EVERY_SEED_DIR, name))
+    for name, label in {
+        "clock_protocol.json": "clock (tenth input: the time in the letter)",
+        "clock_more_protocol.json": "clock, training seeds 5-14 (the ensembles' other members, alone)",
+        "clock700_protocol.json": "clock, 700 updates (a third of the recipe's 2000)",
+        "clock700_cm_protocol.json": "clock, 700 updates: CONV-T's and MD-T's",
+        "clock700_ensemble_protocol.json": "ensemble of three 700-update clock trainings (2100 updates in all)",
+        "clock700_cm_ensemble_protocol.json": "ensemble of three 700-update clock trainings: CONV-T's and MD-T's",
+        "dart_protocol.json": "DART (pushes on the slave while collecting)",
+        "dagger_protocol.json": "DAgger, one round (HG-DAgger's takeover from the shipped PLT seeds, 45 letters added)",
+        "selection_protocol.json": "weights chosen by rollouts at 10/40/70 mm (every 200 updates, seeds from 1000)",
+        "ensemble_protocol.json": "ensemble: the mean of three clock trainings (disjoint seeds 0-2, 3-5, ...)",
+        "ensemble_cm_protocol.json": "ensemble: CONV-T's and MD-T's, as PLT-T's (disjoint seeds 0-2, 3-5, ...)",
+    }.items()
 )
-# C1-C3 asked of other models: (heading, file under data_dir())
+# C1-C3 asked of other models: (heading, file in EVERY_SEED_DIR)
 CLAIMS_FILES = (
-    ("The clock variants, one training each", ("results", "every_seed", "clock_claims.json")),
-    ("The clock variants as ensembles of three trainings", ("results", "every_seed", "ensemble_claims.json")),
+    ("The clock variants, one training each", (*EVERY_SEED_DIR, "clock_claims.json")),
+    ("The clock variants as ensembles of three trainings", (*EVERY_SEED_DIR, "ensemble_claims.json")),
     (
         "The clock variants as ensembles of three 700-update trainings (the recipe that meets the goal's PLT part)",
-        ("results", "every_seed", "clock700_ensemble_claims.json"),
+        (*EVERY_SEED_DIR, "clock700_ensemble_claims.json"),
     ),
 )
-CHECK_FOLDERS = (("results", "recipes"), ("results", "every_seed", "checks"))
+CHECK_FOLDERS = (("results", "recipes"), (*EVERY_SEED_DIR, "checks"))
 # the sampling-period sweep asked again under a candidate: (heading, its folder under data_dir())
 SWEEP_FOLDERS = (
     (
         "Three 700-update clock trainings writing as one (`study sweep --clock --ensemble 3 --epochs 700`)",
-        ("results", "every_seed", "sweep_ens700"),
+        (*EVERY_SEED_DIR, "sweep_ens700"),
     ),
 )
 MARKERS = {
@@ -180,11 +157,11 @@ MARKERS = {
     "pen": ("<!-- pen:begin -->", "<!-- pen:end -->"),
     "wider": ("<!-- wider:begin -->", "<!-- wider:end -->"),
 }
-PEN_FILE = ("results", "every_seed", "pen_heights.json")
+PEN_FILE = (*EVERY_SEED_DIR, "pen_heights.json")
 # the recipe trained on demonstrations at 10/40/100 mm instead (a test of why 85 mm fails, not a candidate)
 WIDER_FILES = (
-    ("results", "every_seed", "wider", "protocol.json"),
-    ("results", "every_seed", "wider", "pen_heights.json"),
+    (*EVERY_SEED_DIR, "wider", "protocol.json"),
+    (*EVERY_SEED_DIR, "wider", "pen_heights.json"),
 )
 
 
