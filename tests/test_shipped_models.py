@@ -95,7 +95,7 @@ def test_shipped_successor_is_its_default_training(shipped, name):
 
 def test_shipped_checkpoints_are_small():
     # the paper's three models x (shipped, plain, five seeds), the two successors x (shipped, five
-    # seeds), the clock variants x five seeds and ten more seeds each (the ensembles' members): about
-    # 20.2 MB, ACT's checkpoints 1 MB each (a transformer of 0.25 M float32 weights), the clock
-    # variants 0.16-0.32 MB each
-    assert sum(p.stat().st_size for p in MODELS.rglob("*.pt")) < 21e6
+    # seeds), the clock variants x fifteen seeds (the ensembles' members) and the every-seed recipe's
+    # 45 trainings (data/models/recipe, 8.6 MB): about 28.8 MB, ACT's checkpoints 1 MB each (a
+    # transformer of 0.25 M float32 weights), the clock variants 0.15-0.32 MB each
+    assert sum(p.stat().st_size for p in MODELS.rglob("*.pt")) < 29.5e6
