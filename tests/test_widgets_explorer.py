@@ -221,6 +221,11 @@ def test_sweep_heatmap_shows_the_spread_over_seeds():
     texts = sorted(t.get_text() for t in ax.texts)
     assert texts == ["0.82 ± 0.08\n2/3 seeds ≥ 0.8", "–"]
     assert "over 3 training seeds" in ax.get_title()
+    ax = plotting.sweep_heatmap([0.02, 0.4], [0.02], f1, f1_seeds, units=("ensembles of three", "ensembles"))
+    assert "0.82 ± 0.08\n2/3 ensembles ≥ 0.8" in [t.get_text() for t in ax.texts]
+    assert "over 3 ensembles of three" in ax.get_title()
+    with pytest.raises(ValueError, match="units = 'ensembles': expected two names"):
+        plotting.sweep_heatmap([0.02, 0.4], [0.02], f1, f1_seeds, units="ensembles")
     with pytest.raises(ValueError, match=r"f1_seeds has shape \(2, 3\)"):
         plotting.sweep_heatmap([0.02, 0.4], [0.02], f1, f1_seeds[:, 0])
     plt.close("all")

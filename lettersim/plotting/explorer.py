@@ -92,14 +92,24 @@ def ink_against_letter(ink_xy_mm: np.ndarray, strokes_mm: np.ndarray, ax=None, t
     return ax
 
 
-def sweep_heatmap(theta_periods_s, tau_periods_s, f1, f1_seeds=None, ax=None, success_f1: float = SUCCESS_F1):
+def sweep_heatmap(
+    theta_periods_s,
+    tau_periods_s,
+    f1,
+    f1_seeds=None,
+    ax=None,
+    success_f1: float = SUCCESS_F1,
+    units: tuple[str, str] = ("training seeds", "seeds"),
+):
     """Mean F1 per (θ hold, τ hold) cell of a sampling-period sweep (``sweep.load_sweep``).
 
     theta_periods_s (n_theta,) [s]: rows; tau_periods_s (n_tau,) [s]: columns; f1 (n_theta, n_tau)
     in [0, 1], NaN where a cell has not run yet (drawn grey, marked "–"). f1_seeds
     (n_theta, n_tau, n_seeds), optional: the per-seed means; with two or more seeds each cell
     also shows the spread over seeds and how many seeds reach ``success_f1``. Cells whose mean
-    F1 >= ``success_f1`` are boxed. Axes in ms, a colour bar beside. Returns the axes.
+    F1 >= ``success_f1`` are boxed. ``units``: what one entry of the last axis of ``f1_seeds`` is, for
+    the title and for the cells (a sweep's seed may be an ensemble of trainings). Axes in ms, a colour
+    bar beside. Returns the axes.
     """
     theta = np.asarray(theta_periods_s, dtype=float)
     tau = np.asarray(tau_periods_s, dtype=float)
@@ -120,7 +130,9 @@ def sweep_heatmap(theta_periods_s, tau_periods_s, f1, f1_seeds=None, ax=None, su
         raise ValueError(f"f1 holds values outside [0, 1] (NaN is allowed for cells not run): {f1}")
     if not (np.isfinite(success_f1) and 0.0 <= success_f1 <= 1.0):
         raise ValueError(f"success_f1 = {success_f1!r} is out of range; allowed: [0, 1]")
-    over = f" over {seeds.shape[2]} training seeds" if seeds is not None and seeds.shape[2] > 1 else ""
+    if len(units) != 2 or not all(isinstance(u, str) and u for u in units):
+        raise ValueError(f"units = {units!r}: expected two names, for the title and for the cells")
+    over = f" over {seeds.shape[2]} {units[0]}" if seeds is not None and seeds.shape[2] > 1 else ""
     ax = axes_or_new(ax, ((1.1 if not over else 1.7) * len(tau) + 3, 0.8 * len(theta) + 1.8))
     cmap = plt.get_cmap("viridis").with_extremes(bad="0.88")
     im = ax.imshow(np.ma.masked_invalid(f1), cmap=cmap, vmin=0.0, vmax=1.0, origin="lower", aspect="auto")
@@ -130,7 +142,7 @@ def sweep_heatmap(theta_periods_s, tau_periods_s, f1, f1_seeds=None, ax=None, su
             text, color = ("–", "0.3") if np.isnan(v) else (f"{v:.2f}", "k" if v > 0.6 else "w")
             if seeds is not None and seeds.shape[2] > 1 and not np.isnan(v):
                 ok = int((seeds[i, j] >= success_f1).sum())
-                text += f" ± {np.std(seeds[i, j]):.2f}\n{ok}/{seeds.shape[2]} seeds ≥ {success_f1:g}"
+                text += f" ± {np.std(seeds[i, j]):.2f}\n{ok}/{seeds.shape[2]} {units[1]} ≥ {success_f1:g}"
             ax.text(j, i, text, ha="center", va="center", fontsize=8 if "\n" in text else 9, color=color)
             if v >= success_f1:
                 ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="tab:red", lw=2))
