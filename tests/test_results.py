@@ -232,3 +232,37 @@ def test_the_ensemble_s_figures_join_the_every_seed_line_when_its_file_is_there(
     assert "3 PLT-T trainings of 700 updates as one (2100 updates; 4 of disjoint seeds): 98% [" in got
     assert "(every ensemble >= 98%), 100% / 83% at 25 / 55 mm (goal 85%: not met), 5% at 85 mm;" in got
     assert got.endswith("; the goal at 10-70 mm not met.")
+
+
+def test_the_recipe_sweep_line_reads_the_shortest_tau_and_names_the_cells_apart_from_plt():
+    from types import SimpleNamespace
+
+    from lettersim.studies.results import _recipe_sweep_line
+
+    def row(theta_s, tau_s, rate, f1, p):
+        return {"periods_s": (theta_s, tau_s), "pooled": SimpleNamespace(rate=rate), "f1_per_seed": f1, "p": p}
+
+    rows = [
+        row(0.02, 0.02, 0.62, [0.88, 0.90], 1.0),
+        row(0.4, 0.02, 0.67, [0.85, 0.95], None),  # PLT's cell: no test against itself
+        row(2.0, 0.02, 0.24, [0.70, 0.80], 0.0079),
+        row(2.0, 0.2, 0.01, [0.1, 0.9], 0.001),  # another tau: not in the line
+    ]
+    line = _recipe_sweep_line(rows)
+    assert "θ held 20/400/2000 ms (τ 20 ms) write 62%/67%/24% of the letters" in line
+    assert "F1 spread over seeds 0.01–0.05" in line
+    assert line.endswith("apart from PLT's 400 ms (p < 0.05): 2000 ms (p = 0.01).")
+    rows[2]["p"] = 0.2
+    assert _recipe_sweep_line(rows).endswith("(p < 0.05): none.")
+
+
+def test_the_recipe_sweep_line_is_there_only_with_its_folder(tmp_path):
+    for name in ("headline.json", "claims.json", "benchmark.json"):
+        shutil.copy(SHIPPED.with_name(name), tmp_path / name)
+    (tmp_path / "every_seed").mkdir()
+    shutil.copy(SHIPPED.with_name("every_seed") / "clock_protocol.json", tmp_path / "every_seed")
+    text = readme_section(*load_results(tmp_path / "headline.json", SWEEP))
+    assert "Under the every-seed recipe" not in text
+    shutil.copytree(SHIPPED.with_name("every_seed") / "sweep_ens700", tmp_path / "every_seed" / "sweep_ens700")
+    text = readme_section(*load_results(tmp_path / "headline.json", SWEEP))
+    assert sum(x.startswith("Under the every-seed recipe") for x in text.splitlines()) == 1

@@ -12,11 +12,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from lettersim._io import atomic_write_text
 from lettersim.models import RECIPE_MEMBER_EPOCHS, RECIPE_MEMBERS
-from lettersim.params import MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
+from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
 from lettersim.studies.benchmark import against_plt, benchmark_table
-from lettersim.studies.every_seed import BETWEEN_MM, GOAL, goal_rows, rate_text
+from lettersim.studies.every_seed import BETWEEN_MM, GOAL, goal_rows, rate_text, sweep_rows
+from lettersim.studies.verdicts import P_SIGNIFICANT
 
 __all__ = ["BEGIN", "END", "headline", "load_results", "readme_mismatch", "readme_section", "update_readme"]
 
@@ -68,8 +71,8 @@ def _model_table(models: dict) -> list[str]:
 
 
 ONE_SEED = (
-    "The shipped checkpoints alone (training seed 0, one draw of the weights) are tabled per height in "
-    "`results/table.md` by `python -m lettersim reproduce`; read the intervals above, not that table."
+    "`reproduce`'s `results/table.md` tables the shipped checkpoints alone (training seed 0, one draw of the "
+    "weights); read the intervals above."
 )
 
 
@@ -115,10 +118,11 @@ def readme_section(
     claims: dict | None = None,
     bench: dict | None = None,
     every_seed: list[dict] | None = None,
+    recipe_sweep: list[dict] | None = None,
 ) -> str:
     """The README's results section (Markdown, between the markers); with ``claims`` (``claims.json``),
     the paper's claims under the protocol first, then with ``bench`` (``benchmark.json``) the
-    five models' benchmark."""
+    five models' benchmark; ``recipe_sweep``: the sweep under the every-seed recipe (``sweep_rows``)."""
     s = head["sweep"]
     lines = [
         f"Measured (`python -m lettersim reproduce`: {s['seeds']} evaluation seeds × {s['duration_s']:g} s = "
@@ -145,6 +149,7 @@ def readme_section(
     first = [*(_claim_lines(claims) if claims is not None else []), *(_bench_lines(bench) if bench is not None else [])]
     if first:  # over training seeds: one seed's tables are one draw, so they stay in reproduce's table.md
         sweep = ["", *_sweep_lines(sweep_summary)] if sweep_summary is not None else []
+        sweep += ["", _recipe_sweep_line(recipe_sweep)] if recipe_sweep else []
         seeds = ["", _every_seed_line(every_seed)] if every_seed else []
         lines = [*first, *seeds, *sweep, "", ONE_SEED]
     return "\n".join(lines)
@@ -158,8 +163,8 @@ def _bench_lines(bench: dict) -> list[str]:
     return [
         "",
         f"The paper's models and their successors (`python -m lettersim study benchmark`; {seeds} training seeds × "
-        f"{per} letters per height, strict score, success pooled with Wilson 95 % intervals and judged by the "
-        "claims' rules; p: a permutation test against PLT on the per-seed shares; the sudden height change "
+        f"{per} letters per height, strict score, Wilson 95 % intervals, the claims' rules; p: a permutation test "
+        "against PLT on the per-seed shares; the sudden height change "
         f"{c['from_mm']:g} → {c['to_mm']:g} mm of every training seed: how many write on through it, and τ2's change "
         "relative to the writing torque):",
         "",
@@ -195,7 +200,7 @@ def _sweep_lines(sw: dict) -> list[str]:
         f"{row[j]:.2f}" + (f" ({share[j]:.0%})" if strict else "")
         for row, share in zip(sw["f1_mean"], sw["success_rate"], strict=True)
     )
-    thetas = " / ".join(f"{t * 1e3:g}" for t in sw["theta_periods_s"])
+    thetas = "/".join(f"{t * 1e3:g}" for t in sw["theta_periods_s"])
     stds = [row[j] for row in sw["f1_std"]]
     score = sw.get("score", "whole-run registered F1 (before the strict score; not yet re-scored)")
     score = "the strict score; in brackets the share of letters that succeed" if strict else score
@@ -205,6 +210,27 @@ def _sweep_lines(sw: dict) -> list[str]:
         f"training seeds {', '.join(str(k) for k in sw['seeds'])}; score: {score}): with τ held {taus[j] * 1e3:g} ms, "
         f"θ (and θ̇) held {thetas} ms give {means}, with a spread over seeds of {min(stds):.2f}–{max(stds):.2f}.",
     ]
+
+
+def _recipe_sweep_line(rows: list[dict]) -> str:
+    """The sweep's cells under the every-seed recipe at τ's shortest hold: the share of letters that succeed
+    per θ hold, the F1's spread over ensembles, and the cells that differ from PLT's (permutation p < 0.05)."""
+    tau = min(r["periods_s"][1] for r in rows)
+    rows = [r for r in rows if r["periods_s"][1] == tau]
+    thetas = "/".join(f"{r['periods_s'][0] * 1e3:g}" for r in rows)
+    shares = "/".join(f"{r['pooled'].rate:.0%}" for r in rows)
+    sds = [float(np.std(r["f1_per_seed"])) for r in rows]
+    apart = [
+        f"{r['periods_s'][0] * 1e3:g} ms (p = {r['p']:.2f})"
+        for r in rows
+        if r["p"] is not None and r["p"] < P_SIGNIFICANT
+    ]
+    return (
+        f"Under the every-seed recipe (a seed: {RECIPE_MEMBERS} clock trainings of {RECIPE_MEMBER_EPOCHS} updates "
+        f"as one; `docs/every_seed.md`), θ held {thetas} ms (τ {tau * 1e3:g} ms) write {shares} of the letters, "
+        f"F1 spread over seeds {min(sds):.2f}–{max(sds):.2f}; apart from PLT's {LONG_PERIOD_S * 1e3:g} ms "
+        f"(p < {P_SIGNIFICANT:g}): {', '.join(apart) or 'none'}."
+    )
 
 
 def _split(text: str) -> tuple[str, str, str]:
@@ -218,7 +244,8 @@ def _split(text: str) -> tuple[str, str, str]:
 def load_results(headline_path: Path, sweep_summary_path: Path | None) -> tuple:
     """The headline, the sweep's summary, the claims and the benchmark (``claims.json``, ``benchmark.json``
     beside the headline) and the every-seed rows (``every_seed/clock_protocol.json`` beside it, with the
-    claims, and ``every_seed/clock700_ensemble_protocol.json`` where it is there), those that are there."""
+    claims, and ``every_seed/clock700_ensemble_protocol.json`` where it is there) and, with the claims, the
+    sweep under the every-seed recipe (``every_seed/sweep_ens700``), those that are there."""
     head = json.loads(Path(headline_path).read_text())
     sweep = None
     if sweep_summary_path is not None and Path(sweep_summary_path).exists():
@@ -231,7 +258,9 @@ def load_results(headline_path: Path, sweep_summary_path: Path | None) -> tuple:
     if claims is not None and clock.exists():
         rows = goal_rows(beside[0], "shipped") + goal_rows(clock, "clock")
         rows += goal_rows(ensemble, "ensemble") if ensemble.exists() else []
-    return head, sweep, claims, bench, rows
+    recipe = clock.with_name("sweep_ens700")
+    recipe_sweep = sweep_rows(recipe) if claims is not None and (recipe / "summary.json").exists() else None
+    return head, sweep, claims, bench, rows, recipe_sweep
 
 
 def update_readme(readme: str | Path, headline_path: str | Path, sweep_summary_path: str | Path | None = None) -> bool:
