@@ -125,6 +125,7 @@ PROTOCOL_FILES = (("shipped (the paper's nine inputs)", ("results", "claims.json
         "clock700_cm_protocol.json": "clock, 700 updates: CONV-T's and MD-T's",
         "clock700_ensemble_protocol.json": "ensemble of three 700-update clock trainings (2100 updates in all)",
         "clock700_cm_ensemble_protocol.json": "ensemble of three 700-update clock trainings: CONV-T's and MD-T's",
+        "clock300_ensemble_protocol.json": "ensemble of three 300-update clock trainings (900 updates, about 57 s)",
         "dart_protocol.json": "DART (pushes on the slave while collecting)",
         "dagger_protocol.json": "DAgger, one round (HG-DAgger's takeover from the shipped PLT seeds, 45 letters added)",
         "selection_protocol.json": "weights chosen by rollouts at 10/40/70 mm (every 200 updates, seeds from 1000)",
