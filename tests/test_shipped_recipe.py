@@ -26,6 +26,7 @@ RESULTS = {
     "clock700_cm_protocol.json": ("conv-t", "md-t"),
     "clock700_cm_ensemble_protocol.json": (f"conv-t x{RECIPE_MEMBERS}", f"md-t x{RECIPE_MEMBERS}"),
     "clock700_ensemble_claims.json": MODELS,  # its protocol's: ensembles of RECIPE_MEMBERS, named by model
+    "other_heights_protocol.json": (f"plt-t x{RECIPE_MEMBERS}", f"conv-t x{RECIPE_MEMBERS}"),
 }
 
 

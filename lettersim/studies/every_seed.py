@@ -157,8 +157,11 @@ MARKERS = {
     "sweep": ("<!-- sweep:begin -->", "<!-- sweep:end -->"),
     "pen": ("<!-- pen:begin -->", "<!-- pen:end -->"),
     "wider": ("<!-- wider:begin -->", "<!-- wider:end -->"),
+    "other": ("<!-- other:begin -->", "<!-- other:end -->"),
 }
 PEN_FILE = (*EVERY_SEED_DIR, "pen_heights.json")
+# the recipe's ensembles at heights between the protocol's (a check that it writes in general)
+OTHER_HEIGHTS_FILE = (*EVERY_SEED_DIR, "other_heights_protocol.json")
 # the recipe trained on demonstrations at 10/40/100 mm instead (a test of why 85 mm fails, not a candidate)
 WIDER_FILES = (
     (*EVERY_SEED_DIR, "wider", "protocol.json"),
@@ -196,6 +199,8 @@ def page_tables(root: Path) -> dict[str, str]:
     parts = [heights_table(json.loads(wider.read_text())) if wider.exists() else "(not measured yet)"]
     parts += [pen_table(json.loads(wider_pen.read_text()))] if wider_pen.exists() else []
     tables["wider"] = "\n\n".join(parts)
+    other = root.joinpath(*OTHER_HEIGHTS_FILE)
+    tables["other"] = heights_table(json.loads(other.read_text())) if other.exists() else "(not measured yet)"
     return tables
 
 
