@@ -4,7 +4,7 @@ clock trainings of CONV-T, MD-T and PLT-T, seeds 0-14 (five ensembles of RECIPE_
 recipe's shipped protocol and claims files were measured on these files."""
 
 import json
-from dataclasses import replace
+from dataclasses import asdict, replace
 
 import numpy as np
 import pytest
@@ -70,3 +70,22 @@ def test_the_first_ensemble_writes_at_an_unlearned_height():
     members = [load_checkpoint(RECIPE / f"plt-t_seed{k}.pt").model for k in range(RECIPE_MEMBERS)]
     (score,) = evaluate_model(Ensemble(members), [55.0], seeds=1, duration_s=15.0, progress=False)
     assert score.letters_ok == 1, score.letters
+
+
+def test_the_goal_measured_in_full_is_the_shipped_protocols(monkeypatch):
+    """``measure_goal`` (``reproduce --every-seed``) asks what the shipped ensemble protocols answer: the
+    same ensembles of these files, the same protocol."""
+    from lettersim.studies import every_seed
+
+    asked = {}
+    monkeypatch.setattr(
+        every_seed, "evaluate_seeds", lambda units, protocol, **kw: asked.update(units=units, p=protocol)
+    )
+    with pytest.raises(AttributeError):  # the stand-in returns None, which has no to_dict
+        every_seed.measure_goal()
+    for name in ("clock700_ensemble_protocol.json", "clock700_cm_ensemble_protocol.json"):
+        shipped = json.loads(data_path("results", "every_seed", name).read_text())
+        assert shipped["protocol"] == json.loads(json.dumps(asdict(asked["p"])))
+        for model, units in shipped["checkpoints"].items():
+            got = [" + ".join(f"data/models/recipe/{p.name}" for p in unit) for unit in asked["units"][model]]
+            assert got == units

@@ -302,7 +302,7 @@ def _protocol(args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     refuse_shipped([Path(args.out) / name for name in OUTPUTS], args.overwrite)
     writable_dir(args.out)
-    summary = reproduce(args.out, fast=args.fast, retrain=args.retrain, jobs=args.jobs)
+    summary = reproduce(args.out, fast=args.fast, retrain=args.retrain, jobs=args.jobs, every_seed=args.every_seed)
     print(json.dumps(summary, indent=1))
     return 0
 
@@ -561,6 +561,12 @@ def add_reproduce(sub) -> None:
     p.add_argument("--out", default="results", help="output folder (default: results/)")
     add_fast(p)
     p.add_argument("--retrain", action="store_true", help="train CONV, MD and PLT afresh instead of the shipped ones")
+    p.add_argument(
+        "--every-seed",
+        action="store_true",
+        help="also the every-seed recipe's goal figures from data/models/recipe into every_seed.json "
+        "(about 5 min more on two cores; docs/every_seed.md)",
+    )
     add_eval_jobs(p, default=None)
     add_overwrite(p)
 

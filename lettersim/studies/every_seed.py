@@ -16,8 +16,10 @@ import numpy as np
 
 from lettersim._io import atomic_write_text
 from lettersim.metrics import letters_in_run, permutation_test, success_rate
+from lettersim.models import RECIPE_MEMBERS
 from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
-from lettersim.studies.protocol import pooled_stored
+from lettersim.paths import data_path
+from lettersim.studies.protocol import PROTOCOL_HEIGHTS_MM, Protocol, ensembles, evaluate_seeds, pooled_stored
 from lettersim.studies.recipes import load_checks
 
 __all__ = [
@@ -28,6 +30,7 @@ __all__ = [
     "claims_table",
     "goal_table",
     "heights_table",
+    "measure_goal",
     "model_label",
     "page_tables",
     "pen_table",
@@ -39,6 +42,32 @@ __all__ = [
 
 BETWEEN_MM = (25.0, 55.0)
 GOAL = {"trained": 0.90, "trained_lo": 0.85, "every_seed": 0.60, "between": 0.85, "at_85": 0.80}
+RECIPE_DIR = ("models", "recipe")  # the recipe's shipped trainings, under data_dir(): <model>_seed<k>.pt
+RECIPE_SEEDS = tuple(range(15))  # five disjoint ensembles of RECIPE_MEMBERS per model
+GOAL_HEIGHTS_MM = tuple(sorted((*PROTOCOL_HEIGHTS_MM, 78.0)))  # the protocol's and the goal's 78 mm
+# FAST: PLT-T's first two ensembles at the trained heights and between them, one 15 s letter each
+FAST_GOAL = {
+    "models": ("plt-t",),
+    "seeds": RECIPE_SEEDS[: 2 * RECIPE_MEMBERS],
+    "heights_mm": tuple(sorted((*TRAINED_HEIGHTS_MM, *BETWEEN_MM))),
+}
+
+
+def measure_goal(
+    fast: bool = False, models=("plt-t", "conv-t", "md-t"), cache=None, jobs: int = 1, progress: bool = False
+) -> dict:
+    """The every-seed recipe's goal figures from its shipped trainings (``data/models/recipe``): each
+    model's ensembles of RECIPE_MEMBERS disjoint seeds under the protocol at GOAL_HEIGHTS_MM
+    (``ProtocolResult.to_dict()``, as ``evaluate --protocol --ensemble`` writes it; ``goal_rows`` reads it).
+    ``fast``: FAST_GOAL's sizes, one evaluation seed of one 15 s letter."""
+    seeds = FAST_GOAL["seeds"] if fast else RECIPE_SEEDS
+    models = FAST_GOAL["models"] if fast else tuple(models)
+    units = {
+        f"{m} x{RECIPE_MEMBERS}": ensembles([data_path(*RECIPE_DIR, f"{m}_seed{k}.pt") for k in seeds], RECIPE_MEMBERS)
+        for m in models
+    }
+    protocol = Protocol(FAST_GOAL["heights_mm"], 1, 15.0) if fast else Protocol(GOAL_HEIGHTS_MM)
+    return evaluate_seeds(units, protocol, cache=cache, progress=progress, jobs=jobs).to_dict()
 
 
 def goal_rows(path: str | Path, candidate: str) -> list[dict]:

@@ -38,12 +38,14 @@ from lettersim.paths import data_path
 from lettersim.sim import TouchPairWorld, effective_params, workspace
 from lettersim.studies.benchmark import measure_benchmark, verdicts
 from lettersim.studies.claims import measure_claims
+from lettersim.studies.every_seed import goal_rows, measure_goal
 from lettersim.studies.protocol import Protocol, seed_checkpoint, store_letters
 from lettersim.studies.results import headline
 from lettersim.sysid import run_sysid
 
 __all__ = ["OUTPUTS", "reproduce"]
 
+EVERY_SEED_FILE = "every_seed.json"  # the every-seed recipe's goal figures (every_seed.measure_goal)
 OUTPUTS = (  # every file reproduce writes into its folder (the command checks them before any work)
     "touch_pair.png",
     "workspace.png",
@@ -58,6 +60,7 @@ OUTPUTS = (  # every file reproduce writes into its folder (the command checks t
     "benchmark.json",
     "summary.json",
     "headline.json",
+    EVERY_SEED_FILE,  # with every_seed only
     *(f"models/{name}.{ext}" for name in ("conv", "md", "plt") for ext in ("pt", "json")),  # --retrain
 )
 
@@ -275,11 +278,34 @@ def _autonomy(out: Path, fast: bool, retrain: bool, jobs: int = 1) -> dict:
     }
 
 
-def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = False, jobs: int | None = None) -> dict:
+def _every_seed(out: Path, fast: bool, jobs: int) -> dict:
+    """The every-seed recipe's goal figures from its shipped trainings into ``out/every_seed.json``; per
+    model the trained heights pooled (Wilson 95 %), per ensemble, 25 and 55 mm, and whether the goal is met."""
+    atomic_write_text(out / EVERY_SEED_FILE, json.dumps(measure_goal(fast, jobs=jobs), indent=1) + "\n")
+    return {
+        r["model"]: {
+            "trained": [r["trained"].rate, r["trained"].lo, r["trained"].hi],
+            "per_ensemble": r["seeds"],
+            "at_mm": {f"{h:g}": r["at"][h].rate for h in r["at"]},
+            "met": r["met"],
+        }
+        for r in goal_rows(out / EVERY_SEED_FILE, "recipe")
+    }
+
+
+def reproduce(
+    out: str | Path = "results",
+    fast: bool = False,
+    retrain: bool = False,
+    jobs: int | None = None,
+    every_seed: bool = False,
+) -> dict:
     """Run every stage; write ``out/summary.json``, ``out/table.md`` and figures. Returns the summary.
 
     ``jobs``: worker processes for the checkpoints the height sweep, the claims and the benchmark
     evaluate and their height changes (default: one per CPU; the results do not depend on it).
+    ``every_seed``: also the every-seed recipe's goal figures (``every_seed.measure_goal``, about 5 min
+    more on two cores) into ``out/every_seed.json`` and the summary's ``every_seed`` stage.
     """
     jobs = available_cpus() if jobs is None else jobs
     check_size("jobs", jobs, 1, 256)  # before any stage, not minutes later in the claims
@@ -305,6 +331,8 @@ def reproduce(out: str | Path = "results", fast: bool = False, retrain: bool = F
     else:
         summary["stages"]["benchmark"] = {"verdicts": verdicts(bench)}
         atomic_write_text(out / "benchmark.json", json.dumps(bench, indent=1) + "\n")
+    if every_seed:
+        summary["stages"]["every_seed"] = _every_seed(out, fast, jobs)
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
     atomic_write_text(out / "headline.json", json.dumps(headline(summary), indent=1) + "\n")
     return summary
