@@ -280,7 +280,8 @@ def _autonomy(out: Path, fast: bool, retrain: bool, jobs: int = 1) -> dict:
 
 def _every_seed(out: Path, fast: bool, jobs: int) -> dict:
     """The every-seed recipe's goal figures from its shipped trainings into ``out/every_seed.json``; per
-    model the trained heights pooled (Wilson 95 %), per ensemble, 25 and 55 mm, and whether the goal is met."""
+    model the trained heights pooled (rate and Wilson 95 % bounds), per ensemble, the rate at each of the goal's
+    other heights that was measured (25, 55, 78, 85 mm), and whether the goal is met."""
     atomic_write_text(out / EVERY_SEED_FILE, json.dumps(measure_goal(fast, jobs=jobs), indent=1) + "\n")
     return {
         r["model"]: {
