@@ -154,6 +154,7 @@ PROTOCOL_FILES = (("shipped (the paper's nine inputs)", ("results", "claims.json
         "clock700_cm_protocol.json": "clock, 700 updates: CONV-T's and MD-T's",
         "clock700_ensemble_protocol.json": "ensemble of three 700-update clock trainings (2100 updates in all)",
         "clock700_cm_ensemble_protocol.json": "ensemble of three 700-update clock trainings: CONV-T's and MD-T's",
+        "clock700_other_seeds_protocol.json": "the same, PLT-T's training seeds 15-20 (two ensembles)",
         "clock300_ensemble_protocol.json": "ensemble of three 300-update clock trainings (900 updates, about 57 s)",
         "dart_protocol.json": "DART (pushes on the slave while collecting)",
         "dagger_protocol.json": "DAgger, one round (HG-DAgger's takeover from the shipped PLT seeds, 45 letters added)",
