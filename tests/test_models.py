@@ -307,9 +307,14 @@ def test_bench_train_prints_one_json_line(capsys):
     assert all(result["recipe_end_s"][m] > result["training_s"][m] for m in MODELS)
     # the every-seed recipe: three 700-update trainings of each clock model
     assert result["ensemble_recipe"] == "3 x 700 updates" and set(result["ensemble_recipe_s"]) == set(CLOCK_MODELS)
-    assert result["ensemble_recipe_s"]["plt-t"] == pytest.approx(2100 * result["plt-t_ms"] / 1e3, abs=0.1)
+    # the printed ms are rounded to 0.1 ms and the figures made from the unrounded ones: allow exactly that
+    # rounding (half a printed unit of each ms, carried through) and half a unit of the figure's own
+    half_ms = 0.05
+    got_s = result["ensemble_recipe_s"]["plt-t"]
+    assert got_s == pytest.approx(2100 * result["plt-t_ms"] / 1e3, abs=2100 * half_ms / 1e3 + 0.05)
     ratio = 2100 * result["md-t_ms"] / (2000 * result["plt_ms"])
-    assert result["ensemble_recipe_to_plt_2000"]["md-t"] == pytest.approx(ratio, abs=2e-3)
+    off = ratio * (half_ms / result["md-t_ms"] + half_ms / result["plt_ms"]) + 5e-4
+    assert result["ensemble_recipe_to_plt_2000"]["md-t"] == pytest.approx(ratio, abs=off)
 
 
 class _Oracle:
