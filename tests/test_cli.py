@@ -37,10 +37,10 @@ def test_reproduce_writes_summary_and_figures(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
-    # the every-seed recipe's first two ensembles (FAST): every letter at the trained heights and between them
+    # the every-seed recipe's first ensemble (FAST): every letter at the trained heights and between them
     goal = summary["stages"]["every_seed"]["plt-t x3"]
-    assert goal["per_ensemble"] == [1.0, 1.0] and goal["at_mm"] == {"25": 1.0, "55": 1.0}
-    assert json.loads((out / "every_seed.json").read_text())["n_training_seeds"] == {"plt-t x3": 2}
+    assert goal["per_ensemble"] == [1.0] and goal["at_mm"] == {"25": 1.0, "55": 1.0}
+    assert json.loads((out / "every_seed.json").read_text())["n_training_seeds"] == {"plt-t x3": 1}
     slave = summary["stages"]["foundation"]["effective_params_1e-3"]["slave"]
     assert slave["gc1_nm"]["model"] == pytest.approx(139.0, rel=0.01)
     head = json.loads((out / "headline.json").read_text())

@@ -45,10 +45,11 @@ GOAL = {"trained": 0.90, "trained_lo": 0.85, "every_seed": 0.60, "between": 0.85
 RECIPE_DIR = ("models", "recipe")  # the recipe's shipped trainings, under data_dir(): <model>_seed<k>.pt
 RECIPE_SEEDS = tuple(range(15))  # five disjoint ensembles of RECIPE_MEMBERS per model
 GOAL_HEIGHTS_MM = tuple(sorted((*PROTOCOL_HEIGHTS_MM, 78.0)))  # the protocol's and the goal's 78 mm
-# FAST: PLT-T's first two ensembles at the trained heights and between them, one 15 s letter each
+# FAST: PLT-T's first ensemble (one unit: evaluated in this process, no workers to start) at the trained
+# heights and between them, one 15 s letter each
 FAST_GOAL = {
     "models": ("plt-t",),
-    "seeds": RECIPE_SEEDS[: 2 * RECIPE_MEMBERS],
+    "seeds": RECIPE_SEEDS[:RECIPE_MEMBERS],
     "heights_mm": tuple(sorted((*TRAINED_HEIGHTS_MM, *BETWEEN_MM))),
 }
 
