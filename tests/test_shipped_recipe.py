@@ -5,6 +5,7 @@ recipe's shipped protocol and claims files were measured on these files."""
 
 import json
 from dataclasses import asdict, replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -14,11 +15,12 @@ from lettersim.data.dataset import file_sha256
 from lettersim.experiments import evaluate_model
 from lettersim.models import RECIPE_MEMBER_EPOCHS, RECIPE_MEMBERS, Ensemble, build_model, fit, load_checkpoint
 from lettersim.paths import data_path
+from lettersim.studies.every_seed import RECIPE_DIR, RECIPE_SEEDS
 
 DATASET = data_path("demos", "demos_20ms")
-RECIPE = data_path("models", "recipe")
+RECIPE = data_path(*RECIPE_DIR)
 MODELS = ("conv-t", "md-t", "plt-t")
-SEEDS = range(15)
+SEEDS = RECIPE_SEEDS
 # the recipe's results measured on these files, and the models each one names
 RESULTS = {
     "clock700_protocol.json": ("plt-t",),
@@ -78,11 +80,13 @@ def test_the_goal_measured_in_full_is_the_shipped_protocols(monkeypatch):
     from lettersim.studies import every_seed
 
     asked = {}
-    monkeypatch.setattr(
-        every_seed, "evaluate_seeds", lambda units, protocol, **kw: asked.update(units=units, p=protocol)
-    )
-    with pytest.raises(AttributeError):  # the stand-in returns None, which has no to_dict
-        every_seed.measure_goal()
+
+    def stand_in(units, protocol, **kw):
+        asked.update(units=units, p=protocol)
+        return SimpleNamespace(to_dict=dict)
+
+    monkeypatch.setattr(every_seed, "evaluate_seeds", stand_in)
+    assert every_seed.measure_goal() == {}
     for name in ("clock700_ensemble_protocol.json", "clock700_cm_ensemble_protocol.json"):
         shipped = json.loads(data_path("results", "every_seed", name).read_text())
         assert shipped["protocol"] == json.loads(json.dumps(asdict(asked["p"])))
