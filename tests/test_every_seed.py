@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from lettersim.studies.every_seed import goal_rows, goal_table, heights_table, sweep_rows, sweep_table
+from lettersim.studies.every_seed import goal_rows, goal_table, heights_table, sweep_rows, sweep_table, training_text
 
 
 def _protocol(tmp_path, per_height):
@@ -26,6 +26,18 @@ def test_every_seed_at_the_trained_heights_and_between_meets_the_goal(tmp_path):
     assert row["seeds"] == pytest.approx([44 / 45] * 5)
     assert row["met"] and row["at"][25.0].rate == pytest.approx(65 / 75)
     assert "| x | PLT | 98% [" in goal_table([row]) and "**met**" in goal_table([row])
+
+
+def test_the_table_gives_a_units_updates_and_its_median_seconds(tmp_path):
+    path = _protocol(tmp_path, {10: [15] * 3, 40: [15] * 3, 70: [15] * 3})
+    (bare,) = goal_rows(path, "x")
+    assert bare["training"] is None and goal_table([bare]).endswith("| not met | - |")
+    got = json.loads(path.read_text())
+    got["training"] = {"plt": [{"updates": 2100, "wall_s": w} for w in (300.0, 500.0, 350.0)]}
+    path.write_text(json.dumps(got))
+    (row,) = goal_rows(path, "x")
+    assert goal_table([row]).endswith("| 2100 updates, 350 s |")
+    assert training_text([{"updates": 700, "wall_s": 90.0}, None]) == "-"
 
 
 @pytest.mark.parametrize(
@@ -166,3 +178,37 @@ def test_the_heights_table_pools_each_height_over_the_seeds(tmp_path):
     table = heights_table(json.loads(path.read_text())).splitlines()
     assert table[0] == "| model | 10 mm | 85 mm | 100 mm |"
     assert table[2] == "| PLT | 100% [95%, 100%] | 20% [13%, 30%] | 0% [0%, 5%] |"
+
+
+def _repo_unit(label: str):
+    """A protocol file's unit label as the repository's files, or None where a member lies outside data/models."""
+    from pathlib import Path
+
+    from lettersim.paths import data_dir
+
+    paths = []
+    for member in label.split(" + "):
+        if "data/models/" not in member:
+            return None
+        paths.append(data_dir() / "models" / member.split("data/models/", 1)[1])
+    return tuple(paths) if len(paths) > 1 else Path(paths[0])
+
+
+def test_the_shipped_results_record_their_units_trainings_as_the_checkpoints_hold_them():
+    from lettersim.paths import data_dir
+    from lettersim.studies.every_seed import PROTOCOL_FILES
+    from lettersim.studies.protocol import unit_training
+
+    checked = 0
+    for _, parts in PROTOCOL_FILES:
+        got = json.loads(data_dir().joinpath(*parts).read_text())
+        got = got.get("protocol", got) if "models" not in got else got
+        assert set(got["training"]) == set(got["checkpoints"]), parts
+        for model, labels in got["checkpoints"].items():
+            assert len(got["training"][model]) == len(labels), (parts, model)
+            for label, stored in zip(labels, got["training"][model], strict=True):
+                unit = _repo_unit(label)
+                if unit is not None:
+                    assert unit_training(unit) == stored, (parts, label)
+                    checked += 1
+    assert checked >= 60  # the shipped, clock and recipe trainings' units

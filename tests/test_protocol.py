@@ -14,6 +14,7 @@ from lettersim.studies.protocol import (
     seed_checkpoints,
     store_letters,
     train_seeds,
+    unit_training,
 )
 
 TINY = Protocol((40.0,), eval_seeds=2, duration_s=15.0)
@@ -40,6 +41,18 @@ def test_train_seeds_writes_each_seed_and_resumes(seeds):
         not redo[0].get("kept")
         and json.loads(seed_checkpoint("plt", 0, other).with_suffix(".json").read_text())["epochs"] == 4
     )
+
+
+def test_a_result_says_what_each_units_training_cost(seeds, tmp_path):
+    out, first = seeds
+    ckpts = seed_checkpoints(("plt",), (0, 1), out)
+    walls = [s["wall_s"] for s in first]
+    alone = unit_training(ckpts["plt"][1])
+    assert alone["updates"] == 3 and alone["wall_s"] == pytest.approx(walls[1], abs=0.06)
+    pair = unit_training(tuple(ckpts["plt"]))
+    assert pair["updates"] == 6 and pair["wall_s"] == pytest.approx(sum(walls), abs=0.11)
+    r = evaluate_seeds({"plt": ckpts["plt"][:1], "plt x2": [tuple(ckpts["plt"])]}, TINY, cache=tmp_path, progress=False)
+    assert r.to_dict()["training"] == {"plt": [unit_training(ckpts["plt"][0])], "plt x2": [pair]}
 
 
 def test_missing_seeds_name_the_command(seeds):

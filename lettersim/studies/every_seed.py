@@ -37,6 +37,7 @@ __all__ = [
     "rate_text",
     "sweep_rows",
     "sweep_table",
+    "training_text",
     "update_page",
 ]
 
@@ -73,7 +74,8 @@ def measure_goal(
 
 def goal_rows(path: str | Path, candidate: str) -> list[dict]:
     """One row per model of a protocol file: the trained heights pooled and per seed, 25, 55, 78 (where
-    evaluated) and 85 mm, whether the goal is met and whether its part at 25 and 55 mm is."""
+    evaluated) and 85 mm, whether the goal is met and whether its part at 25 and 55 mm is, and the units'
+    trainings (``ProtocolResult.training``: updates and wall seconds per unit; None where not recorded)."""
     data = json.loads(Path(path).read_text())
     if "models" not in data:  # claims.json: the protocol's result sits under "protocol"
         data = data["protocol"]
@@ -90,6 +92,7 @@ def goal_rows(path: str | Path, candidate: str) -> list[dict]:
             and between_met
         )
         row = {"candidate": candidate, "model": model, "trained": trained, "seeds": seeds, "at": at, "met": met}
+        row["training"] = data.get("training", {}).get(model)
         out.append(row | {"between_met": between_met})
     return out
 
@@ -105,11 +108,23 @@ def rate_text(r) -> str:
     return f"{r.rate:.0%} [{r.lo:.0%}, {r.hi:.0%}]"
 
 
+def training_text(units: list | None) -> str:
+    """A candidate's training per unit: ``2100 updates, 462 s`` (the median of its units' wall seconds,
+    as measured where each was trained); ``-`` where a unit's training was not recorded."""
+    if not units or any(u is None for u in units):
+        return "-"
+    updates = sorted({u["updates"] for u in units})
+    count = "/".join(str(n) for n in updates)
+    return f"{count} updates, {float(np.median([u['wall_s'] for u in units])):.0f} s"
+
+
 def goal_table(rows: list[dict]) -> str:
-    """The Markdown table: candidate, model, trained heights pooled and per seed, 25/55/78/85 mm, goal met."""
+    """The Markdown table: candidate, model, trained heights pooled and per seed, 25/55/78/85 mm, goal met,
+    and a unit's training (``training_text``)."""
     lines = [
-        "| candidate | model | 10/40/70 mm pooled | per training seed | 25 mm | 55 mm | 78 mm | 85 mm | goal |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| candidate | model | 10/40/70 mm pooled | per training seed | 25 mm | 55 mm | 78 mm | 85 mm | goal "
+        "| training a unit |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         cells = [rate_text(r["at"][h]) if h in r["at"] else "-" for h in (*BETWEEN_MM, 78.0, 85.0)]
@@ -118,7 +133,7 @@ def goal_table(rows: list[dict]) -> str:
         lines.append(
             f"| {r['candidate']} | {model_label(r['model'])} | {rate_text(r['trained'])} | {seeds} | "
             + " | ".join(cells)
-            + f" | {met} |"
+            + f" | {met} | {training_text(r.get('training'))} |"
         )
     return "\n".join(lines)
 

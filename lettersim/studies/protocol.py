@@ -33,7 +33,7 @@ from lettersim.data.dataset import file_sha256
 from lettersim.experiments import evaluate_model
 from lettersim.machine import in_worker_processes
 from lettersim.metrics import SuccessRate, permutation_test, success_rate
-from lettersim.models import MODELS, Ensemble, TrainConfig, build_model, config_key
+from lettersim.models import MODELS, Ensemble, TrainConfig, build_model, config_key, load_checkpoint
 from lettersim.models.recipe import DATASET_NAME, train_and_save
 from lettersim.params import ABOVE_MM, DEVICE_PRESETS, INTERPOLATED_MM
 from lettersim.paths import data_dir, data_path
@@ -53,6 +53,7 @@ __all__ = [
     "seed_config",
     "store_letters",
     "train_seeds",
+    "unit_training",
 ]
 
 TRAINING_SEEDS = (0, 1, 2, 3, 4)  # at least five training seeds per model: one training is one draw of the weights
@@ -346,6 +347,8 @@ class ProtocolResult:
     # model -> per training seed the runs whose slave loop diverged, {height "40": [[eval seed, t_s]]}
     # (their letters fail; None where an older cache did not keep them)
     diverged: dict = field(default_factory=dict, repr=False)
+    # model -> per training seed {"updates", "wall_s"} of its training (an ensemble's members summed)
+    training: dict = field(default_factory=dict, repr=False)
 
     def rate(self, model: str, height_mm: float) -> SuccessRate:
         """Letters that succeed at ``height_mm``, pooled over the training seeds and per seed."""
@@ -386,6 +389,7 @@ class ProtocolResult:
             "protocol": asdict(self.protocol),
             "n_training_seeds": {m: len(p) for m, p in self.checkpoints.items()},
             "checkpoints": {m: [_unit_label(p) for p in ps] for m, ps in self.checkpoints.items()},
+            **({"training": self.training} if self.training else {}),
             "models": {
                 m: {
                     f"{h:g}": self.rate(m, h).to_dict() | {"f1_per_training_seed": np.round(self.f1(m, h), 4).tolist()}
@@ -432,4 +436,18 @@ def evaluate_seeds(
         done[(m, u)] = _evaluate_one(u, protocol, cache)
     letters = {m: {h: [done[(m, u)][0][h] for u in us] for h in protocol.heights_mm} for m, us in units.items()}
     diverged = {m: [done[(m, u)][1] for u in us] for m, us in units.items()}
-    return ProtocolResult(protocol, units, letters, diverged)
+    training = {m: [unit_training(u) for u in us] for m, us in units.items()}
+    return ProtocolResult(protocol, units, letters, diverged, training)
+
+
+def unit_training(unit: Path | tuple[Path, ...]) -> dict | None:
+    """What a unit's training cost, from its checkpoints' histories: {"updates": mini-batch updates,
+    "wall_s": seconds as measured where it was trained}, an ensemble's members summed; None if a member
+    holds no history."""
+    updates, wall_s = 0, 0.0
+    for path in unit if isinstance(unit, tuple) else (unit,):
+        history = load_checkpoint(path).history
+        if history is None:
+            return None
+        updates, wall_s = updates + len(history.train_loss), wall_s + history.wall_s
+    return {"updates": updates, "wall_s": round(wall_s, 1)}
