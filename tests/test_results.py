@@ -234,7 +234,7 @@ def test_the_ensemble_s_figures_join_the_every_seed_line_when_its_file_is_there(
     assert got.endswith("; the goal at 10-70 mm not met.")
 
 
-def test_the_recipe_sweep_line_reads_the_shortest_tau_and_names_the_cells_apart_from_plt():
+def test_the_recipe_sweep_line_gives_each_tau_column_and_names_the_cells_apart_from_plt():
     from types import SimpleNamespace
 
     from lettersim.studies.results import _recipe_sweep_line
@@ -246,13 +246,15 @@ def test_the_recipe_sweep_line_reads_the_shortest_tau_and_names_the_cells_apart_
         row(0.02, 0.02, 0.62, [0.88, 0.90], 1.0),
         row(0.4, 0.02, 0.67, [0.85, 0.95], None),  # PLT's cell: no test against itself
         row(2.0, 0.02, 0.24, [0.70, 0.80], 0.0079),
-        row(2.0, 0.2, 0.01, [0.1, 0.9], 0.001),  # another tau: not in the line
+        row(0.02, 0.2, 0.51, [0.80, 0.82], 0.3),
+        row(0.4, 0.2, 0.55, [0.80, 0.84], 0.6),
+        row(2.0, 0.2, 0.13, [0.76, 0.77], 0.001),
     ]
     line = _recipe_sweep_line(rows)
-    assert "θ held 20/400/2000 ms (τ 20 ms) write 62%/67%/24% of the letters" in line
+    assert "θ held 20/400/2000 ms write 62%/67%/24% (τ 20 ms) and 51%/55%/13% (τ 200 ms) of the letters" in line
     assert "F1 spread over seeds 0.01–0.05" in line
-    assert line.endswith("apart from PLT's 400 ms (p < 0.05): 2000 ms (p = 0.01).")
-    rows[2]["p"] = 0.2
+    assert line.endswith("unlike PLT's cell (p < 0.05): 2000/20 ms, 2000/200 ms.")
+    rows[2]["p"] = rows[5]["p"] = 0.2
     assert _recipe_sweep_line(rows).endswith("(p < 0.05): none.")
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from lettersim._io import atomic_write_text
 from lettersim.models import RECIPE_MEMBER_EPOCHS, RECIPE_MEMBERS
-from lettersim.params import LONG_PERIOD_S, MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
+from lettersim.params import MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
 from lettersim.studies.benchmark import against_plt, benchmark_table
 from lettersim.studies.every_seed import BETWEEN_MM, GOAL, goal_rows, rate_text, sweep_rows
 from lettersim.studies.verdicts import P_SIGNIFICANT
@@ -213,22 +213,24 @@ def _sweep_lines(sw: dict) -> list[str]:
 
 
 def _recipe_sweep_line(rows: list[dict]) -> str:
-    """The sweep's cells under the every-seed recipe at τ's shortest hold: the share of letters that succeed
-    per θ hold, the F1's spread over ensembles, and the cells that differ from PLT's (permutation p < 0.05)."""
-    tau = min(r["periods_s"][1] for r in rows)
-    rows = [r for r in rows if r["periods_s"][1] == tau]
-    thetas = "/".join(f"{r['periods_s'][0] * 1e3:g}" for r in rows)
-    shares = "/".join(f"{r['pooled'].rate:.0%}" for r in rows)
+    """The sweep's cells under the every-seed recipe: per τ hold the share of letters that succeed per θ hold,
+    the F1's spread over ensembles, and the cells that differ from PLT's (permutation p < 0.05)."""
+    taus = sorted({r["periods_s"][1] for r in rows})
+    cols = {tau: [r for r in rows if r["periods_s"][1] == tau] for tau in taus}
+    thetas = "/".join(f"{r['periods_s'][0] * 1e3:g}" for r in cols[taus[0]])
+    shares = " and ".join(
+        "/".join(f"{r['pooled'].rate:.0%}" for r in col) + f" (τ {tau * 1e3:g} ms)" for tau, col in cols.items()
+    )
     sds = [float(np.std(r["f1_per_seed"])) for r in rows]
     apart = [
-        f"{r['periods_s'][0] * 1e3:g} ms (p = {r['p']:.2f})"
+        f"{r['periods_s'][0] * 1e3:g}/{r['periods_s'][1] * 1e3:g} ms"
         for r in rows
         if r["p"] is not None and r["p"] < P_SIGNIFICANT
     ]
     return (
-        f"Under the every-seed recipe (a seed: {RECIPE_MEMBERS} clock trainings of {RECIPE_MEMBER_EPOCHS} updates "
-        f"as one; `docs/every_seed.md`), θ held {thetas} ms (τ {tau * 1e3:g} ms) write {shares} of the letters, "
-        f"F1 spread over seeds {min(sds):.2f}–{max(sds):.2f}; apart from PLT's {LONG_PERIOD_S * 1e3:g} ms "
+        f"Under the every-seed recipe ({RECIPE_MEMBERS} clock trainings of {RECIPE_MEMBER_EPOCHS} updates "
+        f"as one; `docs/every_seed.md`), θ held {thetas} ms write {shares} of the letters, "
+        f"F1 spread over seeds {min(sds):.2f}–{max(sds):.2f}; unlike PLT's cell "
         f"(p < {P_SIGNIFICANT:g}): {', '.join(apart) or 'none'}."
     )
 
