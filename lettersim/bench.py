@@ -38,6 +38,7 @@ from lettersim.metrics.letter import (
 from lettersim.models import (
     CLOCK_MODELS,
     MODELS,
+    QUICK_RECIPE_WINDOWS,
     RECIPE_MEMBER_EPOCHS,
     RECIPE_MEMBERS,
     TrainConfig,
@@ -210,13 +211,18 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
     rng = np.random.default_rng(0)
     x, y = rng.standard_normal((2, 45, 750, 9))
     trainers = {}
-    for name in MODELS:
-        model = build_model(name)
+    # the clock models under the quick recipe too: RECIPE_MEMBER_EPOCHS updates of QUICK_RECIPE_WINDOWS windows
+    quick = {f"{name} quick": name for name in CLOCK_MODELS}
+    for key in (*MODELS, *quick):
+        model = build_model(quick.get(key, key))
         model.normaliser = model.fit_normaliser(x, y)
         streams = model.prepare(x, y)
-        cfg_m = TrainConfig(**model.train_config_changes())  # ACT: one sample per window; AR: 800 updates
+        changes = model.train_config_changes()  # ACT: one sample per window; AR: 800 updates
+        if key in quick:
+            changes |= {"epochs": RECIPE_MEMBER_EPOCHS, "batch_windows": QUICK_RECIPE_WINDOWS}
+        cfg_m = TrainConfig(**changes)
         with training.training_threads():
-            trainers[name] = (training.Trainer(model, streams, cfg_m), model.stream_steps(streams), cfg_m)
+            trainers[key] = (training.Trainer(model, streams, cfg_m), model.stream_steps(streams), cfg_m)
     gen = torch.Generator().manual_seed(0)
 
     def ours(name: str) -> float:
@@ -228,12 +234,12 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
             return (time.perf_counter() - t0) / steps
 
     plain()  # warm up
-    for name in MODELS:
+    for name in trainers:
         ours(name)
-    t_plain, t_model = [], {name: [] for name in MODELS}
+    t_plain, t_model = [], {name: [] for name in trainers}
     for _ in range(repeats):
         t_plain.append(plain())
-        for name in MODELS:
+        for name in trainers:
             t_model[name].append(ours(name))
     val_ms = {}  # one validation pass (3 held-out trials, as fit's default split holds out), per model
     for name, (trainer, n_steps, cfg_m) in trainers.items():
@@ -246,13 +252,16 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
     for trainer, _, _ in trainers.values():
         trainer.close()
     ms = {name: 1e3 * float(np.median(t)) for name, t in t_model.items()}
+    quick_ms = {name: ms.pop(key) for key, name in quick.items()}
 
-    def recipe_end_s(name: str) -> float:
-        cfg_m = trainers[name][2]
+    def recipe_end_s(key: str, step_ms: float | None = None) -> float:
+        cfg_m = trainers[key][2]
         passes = cfg_m.epochs // cfg_m.val_every + 1 if cfg_m.val_per_height else 0
-        return (cfg_m.epochs * ms[name] + passes * val_ms[name]) / 1e3
+        return (cfg_m.epochs * (ms[key] if step_ms is None else step_ms) + passes * val_ms[key]) / 1e3
 
-    ratio = {name: float(np.median(np.asarray(t) / np.asarray(t_plain))) for name, t in t_model.items()}
+    ratio = {name: float(np.median(np.asarray(t_model[name]) / np.asarray(t_plain))) for name in MODELS}
+    # the quick recipe's RECIPE_MEMBERS trainings to their end: updates and validation passes
+    quick_s = {name: RECIPE_MEMBERS * recipe_end_s(key, quick_ms[name]) for key, name in quick.items()}
     return {
         "bench": "train",
         "steps": steps,
@@ -284,6 +293,14 @@ def bench_train(steps: int = 5, repeats: int = 5, n_worlds: int | None = None) -
             name: round(RECIPE_MEMBERS * RECIPE_MEMBER_EPOCHS * ms[name] / (2000 * ms["plt"]), 3)
             for name in CLOCK_MODELS
         },
+        # the same with QUICK_RECIPE_WINDOWS windows an update, to the trainings' end (validation included)
+        "quick_recipe": f"{RECIPE_MEMBERS} x {RECIPE_MEMBER_EPOCHS} updates of {QUICK_RECIPE_WINDOWS}x{cfg.window_len}",
+        **{f"{name}_quick_ms": round(v, 1) for name, v in quick_ms.items()},
+        "quick_windows": {
+            name: f"{trainers[k][2].batch_windows}x{trainers[k][2].window_len}" for k, name in quick.items()
+        },
+        "quick_recipe_s": {name: round(v, 1) for name, v in quick_s.items()},
+        "quick_step_to_recipe_step": {name: round(quick_ms[name] / ms[name], 3) for name in CLOCK_MODELS},
     }
 
 

@@ -128,10 +128,16 @@ def train_and_write(
 ) -> Written:
     """Train ``model`` on ``dataset`` (``fit``), then let it write alone at ``heights_mm`` (``write_and_score``).
 
+    ``model`` may also be a list of models (one model, other seeds) with a list of ``train_cfg``, one each:
+    each is trained, then they write as one (``models.Ensemble``), and ``history`` is the list of theirs.
     progress: bars for training and writing. on_trained(model, history): called between training
     and writing (a panel's progress line).
     """
-    history = fit(model, dataset, train_cfg, progress=progress)
+    if isinstance(model, list | tuple):
+        history = [fit(m, dataset, c, progress=progress) for m, c in zip(model, train_cfg, strict=True)]
+        model = Ensemble(model)
+    else:
+        history = fit(model, dataset, train_cfg, progress=progress)
     if on_trained is not None:
         on_trained(model, history)
     trials, runs, wall_s = write_and_score(model, heights_mm, duration_s, seed=seed, control=control, progress=progress)

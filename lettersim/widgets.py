@@ -4,7 +4,8 @@
 - ``sampling_period_panel``: the per-group hold periods and g_LOW over one demonstration: what
   CONV, PLT (or anything between) and MD would see of it.
 - ``hold_period_slider``: a hold period over a channel's spectrum: what survives below pi / T.
-- ``train_and_try``: train a multi-rate LSTM with chosen hold periods, then let it write alone.
+- ``train_and_try``: train a multi-rate LSTM with chosen hold periods, then let it write alone (the
+  paper's recipe, or the every-seed recipe's three clock trainings as one).
 
 Panels are ``ipywidgets.VBox`` es that carry their controls as attributes (``panel.theta_ms``,
 ``panel.label``, ...), so a test or a notebook cell can drive them; callbacks run synchronously.
@@ -14,7 +15,7 @@ from __future__ import annotations
 
 import html
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -24,7 +25,14 @@ from lettersim.checks import check_cutoff, check_range
 from lettersim.data.preprocess import band_split, g_low_rad_s, resample, subsample
 from lettersim.data.windows import hold_index
 from lettersim.experiments import train_and_write
-from lettersim.models import MultiRateConfig, MultiRateLSTM, TrainConfig
+from lettersim.models import (
+    QUICK_RECIPE_WINDOWS,
+    RECIPE_MEMBER_EPOCHS,
+    RECIPE_MEMBERS,
+    MultiRateConfig,
+    MultiRateLSTM,
+    TrainConfig,
+)
 from lettersim.operator import LETTER_A
 from lettersim.params import INTERPOLATED_MM, LONG_PERIOD_S, MODEL_PERIOD_MS
 from lettersim.sim import SimulationDiverged
@@ -44,6 +52,12 @@ PERIOD_RANGE_MS = (20, 1000)  # the sliders' range [ms], in 20 ms steps
 PLT_PERIODS_MS = (400, 400, 20)  # Sec. IV-D-2: position (theta, dtheta) every 400 ms, force every 20 ms
 CONV_PERIODS_MS = (20, 20, 20)  # Sec. V-B: every input every 20 ms
 MD_CUTOFF_RAD_S = g_low_rad_s(LONG_PERIOD_S)  # eq. 10: pi / st_d with st_d = 400 ms: 7.85 rad/s
+# train_and_try's recipes: the paper's one training, or the every-seed recipe (docs/every_seed.md): RECIPE_MEMBERS
+# clock trainings (the tenth input, a departure from the paper's nine) of QUICK_RECIPE_WINDOWS windows, as one
+TRY_RECIPES = {
+    "paper": "the paper's: one training, nine inputs",
+    "every seed": f"every seed writes: {RECIPE_MEMBERS} clock trainings as one",
+}
 
 
 def band_split_explorer(demo, channel: str = "theta_s", joint: int = 0):
@@ -309,21 +323,23 @@ def hold_period_slider(x, period_s: float, joint: int = 1, period_ms: int = 400,
 class TryResult:
     """One train-and-try run: the model, its training losses, its letter and the letter's score."""
 
-    model: object  # the trained MultiRateLSTM
-    history: object  # models.History
+    model: object  # the trained MultiRateLSTM, or the every-seed recipe's models.Ensemble of them
+    history: object  # models.History (the every-seed recipe: a list, one per member)
     trial: object  # autonomy.Trial: the ink [mm] and the 20 ms logs
     score: object  # metrics.LetterVerdict of the first letter (the strict score)
     height_mm: float
 
 
 def train_and_try(dataset, heights_mm=INTERPOLATED_MM, *, duration_s: float = 15.0, seed: int = 0):
-    """A panel: choose hold periods [ms], a paper height [mm] and epochs; train, then write alone.
+    """A panel: choose hold periods [ms], a recipe, a paper height [mm] and epochs; train, then write alone.
 
     "Train and try" (or ``panel.run()``) trains a ``MultiRateLSTM`` with the chosen periods on
     ``dataset`` (20 ms), lets it write one letter (``duration_s``, 15 s) at the chosen height and
-    shows the ink over the letter and its registered F1. Errors (an invalid period, too few
+    shows the ink over the letter and its registered F1. The recipe "every seed" trains RECIPE_MEMBERS
+    clock models instead (the tenth input; seed ``seed``'s members, QUICK_RECIPE_WINDOWS windows an update,
+    ``epochs`` each) and lets them write as one. Errors (an invalid period, too few
     epochs) appear as a message in the panel. Returns a VBox with attributes ``theta_ms``,
-    ``dtheta_ms``, ``tau_ms``, ``height_mm``, ``epochs``, ``button``, ``progress``, ``status``,
+    ``dtheta_ms``, ``tau_ms``, ``recipe``, ``height_mm``, ``epochs``, ``button``, ``progress``, ``status``,
     ``out``, ``figure``, ``result`` (the last ``TryResult``) and ``run``.
     """
     import ipywidgets as w
@@ -341,14 +357,19 @@ def train_and_try(dataset, heights_mm=INTERPOLATED_MM, *, duration_s: float = 15
     epochs = w.IntText(
         value=30 if lettersim.FAST else 300, description="epochs", style={"description_width": "initial"}
     )
+    recipe = w.Dropdown(options=[(v, k) for k, v in TRY_RECIPES.items()], value="paper", description="recipe")
+    full_epochs = {"paper": 300, "every seed": RECIPE_MEMBER_EPOCHS}  # each member's, for the every-seed recipe
+    recipe.observe(lambda ch: setattr(epochs, "value", 30 if lettersim.FAST else full_epochs[ch.new]), names="value")
     button = w.Button(description="Train and try", button_style="primary", icon="play")
     progress = w.IntProgress(value=0, min=0, max=3, description="", bar_style="")
     status = w.HTML("Choose the periods, a height and the epochs, then train.")
     status.add_class("lettersim-try-status")
     out = w.Output()
-    panel = w.VBox([w.HBox(list(sliders)), w.HBox([height, epochs, button]), w.HBox([progress, status]), out])
+    rows = [w.HBox(list(sliders)), w.HBox([recipe, height, epochs, button]), w.HBox([progress, status]), out]
+    panel = w.VBox(rows)
     panel.theta_ms, panel.dtheta_ms, panel.tau_ms = sliders
     panel.height_mm, panel.epochs, panel.button, panel.progress = height, epochs, button, progress
+    panel.recipe = recipe
     panel.status, panel.out, panel.figure, panel.result = status, out, None, None
 
     def stage(value: int, text: str) -> None:
@@ -367,12 +388,19 @@ def train_and_try(dataset, heights_mm=INTERPOLATED_MM, *, duration_s: float = 15
             cfg = MultiRateConfig(theta_period_s=periods_s[0], dtheta_period_s=periods_s[1], tau_period_s=periods_s[2])
             train_cfg = TrainConfig(epochs=epochs.value, seed=seed)
             model = MultiRateLSTM(cfg, seed=seed)
+            what = f"{model.name} for {train_cfg.epochs} epochs"
+            if recipe.value == "every seed":  # seed k's members: seeds k * RECIPE_MEMBERS ..., as the sweep's
+                seeds = range(seed * RECIPE_MEMBERS, (seed + 1) * RECIPE_MEMBERS)
+                model = [MultiRateLSTM(replace(cfg, clock=True), seed=k) for k in seeds]
+                train_cfg = [replace(train_cfg, seed=k, batch_windows=QUICK_RECIPE_WINDOWS) for k in seeds]
+                what = f"{RECIPE_MEMBERS} x {model[0].name} for {epochs.value} epochs of {QUICK_RECIPE_WINDOWS} windows"
             h = float(height.value)
-            stage(0, f"training {model.name} for {train_cfg.epochs} epochs on {len(dataset)} demonstrations …")
+            stage(0, f"training {what} on {len(dataset)} demonstrations …")
             live = get_ipython() is not None  # in a notebook: tqdm's bars, epoch by epoch, in the output
 
             def trained(_model, history) -> None:
-                stage(1, f"trained in {history.wall_s:.1f} s; writing alone for {duration_s:g} s at {h:g} mm …")
+                wall_s = sum(x.wall_s for x in history) if isinstance(history, list) else history.wall_s
+                stage(1, f"trained in {wall_s:.1f} s; writing alone for {duration_s:g} s at {h:g} mm …")
 
             with out:
                 out.clear_output()
@@ -380,7 +408,7 @@ def train_and_try(dataset, heights_mm=INTERPOLATED_MM, *, duration_s: float = 15
                     model, dataset, train_cfg, [h], duration_s, seed=seed, progress=live, on_trained=trained
                 )
             stage(2, "scoring the letter …")
-            history, (trial,) = done.history, done.trials
+            model, history, (trial,) = done.model, done.history, done.trials
             score = done.runs[0].letters[0]
             reg = score.registration
         except (ValueError, SimulationDiverged) as err:
@@ -405,7 +433,7 @@ def train_and_try(dataset, heights_mm=INTERPOLATED_MM, *, duration_s: float = 15
         progress.bar_style = "success"
         stage(
             3,
-            f"{model.name}, {train_cfg.epochs} epochs, paper at {h:g} mm: registered F1 {score.f1:.2f} "
+            f"{model.name}, {epochs.value} epochs, paper at {h:g} mm: registered F1 {score.f1:.2f} "
             f"(coverage {score.coverage:.2f}, precision {score.precision:.2f}; the demonstrations score about 1): "
             + ("written: every stroke, in order" if score.success else "not written: " + "; ".join(score.reasons)),
         )

@@ -33,11 +33,11 @@ def test_the_table_gives_a_units_updates_and_its_median_seconds(tmp_path):
     (bare,) = goal_rows(path, "x")
     assert bare["training"] is None and goal_table([bare]).endswith("| not met | - |")
     got = json.loads(path.read_text())
-    got["training"] = {"plt": [{"updates": 2100, "wall_s": w} for w in (300.0, 500.0, 350.0)]}
+    got["training"] = {"plt": [{"updates": 2100, "windows": "32x300", "wall_s": w} for w in (300.0, 500.0, 350.0)]}
     path.write_text(json.dumps(got))
     (row,) = goal_rows(path, "x")
-    assert goal_table([row]).endswith("| 2100 updates, 350 s |")
-    assert training_text([{"updates": 700, "wall_s": 90.0}, None]) == "-"
+    assert goal_table([row]).endswith("| 2100 updates of 32x300, 350 s |")
+    assert training_text([{"updates": 700, "windows": "100x300", "wall_s": 90.0}, None]) == "-"
 
 
 @pytest.mark.parametrize(

@@ -12,6 +12,7 @@ from lettersim.data.windows import fixed_windows, gather, hold_index, sample_win
 from lettersim.models import (
     CLOCK_MODELS,
     MODELS,
+    QUICK_RECIPE_WINDOWS,
     CheckpointError,
     MDConfig,
     MDModel,
@@ -315,6 +316,14 @@ def test_bench_train_prints_one_json_line(capsys):
     ratio = 2100 * result["md-t_ms"] / (2000 * result["plt_ms"])
     off = ratio * (half_ms / result["md-t_ms"] + half_ms / result["plt_ms"]) + 5e-4
     assert result["ensemble_recipe_to_plt_2000"]["md-t"] == pytest.approx(ratio, abs=off)
+    # the quick recipe: the same three trainings with QUICK_RECIPE_WINDOWS windows an update, validation included
+    assert result["quick_recipe"] == f"3 x 700 updates of {QUICK_RECIPE_WINDOWS}x300"
+    assert result["quick_windows"] == {m: f"{QUICK_RECIPE_WINDOWS}x300" for m in CLOCK_MODELS}
+    quick_ms = result["plt-t_quick_ms"]
+    # its updates, and on top of them 3 x 36 validation passes (every 20 of 700 updates, and after the last)
+    assert 2100 * (quick_ms - half_ms) / 1e3 < result["quick_recipe_s"]["plt-t"] < 1.5 * 2100 * quick_ms / 1e3
+    step = result["quick_step_to_recipe_step"]["plt-t"]
+    assert step == pytest.approx(quick_ms / result["plt-t_ms"], abs=quick_ms / result["plt-t_ms"] * 0.01 + 5e-4)
 
 
 class _Oracle:

@@ -49,6 +49,7 @@ def test_a_result_says_what_each_units_training_cost(seeds, tmp_path):
     walls = [s["wall_s"] for s in first]
     alone = unit_training(ckpts["plt"][1])
     assert alone["updates"] == 3 and alone["wall_s"] == pytest.approx(walls[1], abs=0.06)
+    assert alone["windows"] == "100x300"  # the recipe's windows x samples of an update
     pair = unit_training(tuple(ckpts["plt"]))
     assert pair["updates"] == 6 and pair["wall_s"] == pytest.approx(sum(walls), abs=0.11)
     r = evaluate_seeds({"plt": ckpts["plt"][:1], "plt x2": [tuple(ckpts["plt"])]}, TINY, cache=tmp_path, progress=False)

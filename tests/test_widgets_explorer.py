@@ -185,6 +185,30 @@ def test_train_and_try_trains_writes_and_scores(small):
     plt.close("all")
 
 
+def test_train_and_try_trains_the_every_seed_recipe_and_writes_as_one(small, monkeypatch):
+    from lettersim import experiments
+    from lettersim.models import QUICK_RECIPE_WINDOWS, RECIPE_MEMBERS, Ensemble
+
+    cfgs = []
+    fit = experiments.fit
+    monkeypatch.setattr(experiments, "fit", lambda m, d, c, **kw: cfgs.append(c) or fit(m, d, c, **kw))
+    p = widgets.train_and_try(small, heights_mm=(25.0,), seed=1)
+    p.recipe.value = "every seed"
+    assert p.epochs.value == 30  # LETTERSIM_FAST=1: the recipe's 700 updates each otherwise
+    p.epochs.value = 2
+    result = p.run()
+    assert isinstance(result.model, Ensemble) and result.model.name == f"PLT-T x{RECIPE_MEMBERS}"
+    assert all(m.config.clock for m in result.model.members)
+    # seed 1's members: seeds 3, 4, 5 (disjoint from seed 0's), each with the recipe's windows and the updates asked
+    assert [c.seed for c in cfgs] == [3, 4, 5] and {c.batch_windows for c in cfgs} == {QUICK_RECIPE_WINDOWS}
+    assert [len(h.train_loss) for h in result.history] == [2] * RECIPE_MEMBERS
+    want = score_run(result.trial.ink_xy_mm, result.trial.ink_t_s, LETTER_A.strokes_mm, 15.0).letters[0]
+    assert result.score == want and f"PLT-T x{RECIPE_MEMBERS}, 2 epochs, paper at 25 mm" in p.status.value
+    p.recipe.value = "paper"
+    assert p.run().model.name == "PLT"
+    plt.close("all")
+
+
 def test_train_and_try_shows_errors_in_the_panel(small):
     p = widgets.train_and_try(small, heights_mm=(25.0,))
     p.epochs.value = 0
@@ -299,3 +323,21 @@ def test_hold_period_slider_rejects_bad_arguments(torque, kwargs, match):
         widgets.hold_period_slider(*torque, **kwargs)
     with pytest.raises(ValueError, match=r"x has shape \(3,\); expected \(trials, samples, 3 joints\)"):
         widgets.hold_period_slider(np.zeros(3), torque[1])
+
+
+def test_notebook_07_names_the_every_seed_recipe_the_panel_trains():
+    import json
+    from pathlib import Path
+
+    from lettersim.models import QUICK_RECIPE_WINDOWS, RECIPE_MEMBER_EPOCHS, RECIPE_MEMBERS
+
+    nb = json.loads(
+        (Path(__file__).resolve().parent.parent / "notebooks" / "07_sampling_period_explorer.ipynb").read_text()
+    )
+    (text,) = ["".join(c["source"]) for c in nb["cells"] if c.get("id") == "c11"]
+    text = " ".join(text.split())
+    assert f"{QUICK_RECIPE_WINDOWS} windows an update instead of 100" in text
+    assert f"{RECIPE_MEMBER_EPOCHS} updates each" in text
+    quoted = text.split('The recipe "')[1].split('"')[0]  # the name the text gives the dropdown's choice
+    assert widgets.TRY_RECIPES["every seed"].startswith(quoted + ":")
+    assert {3: "three"}[RECIPE_MEMBERS] + " clock models" in text

@@ -15,7 +15,13 @@
 from lettersim.models.act import ACTConfig, ACTModel, ACTStepper, ensemble_weights, temporal_ensemble
 from lettersim.models.ar import ARConfig, ARModel, ARStepper
 from lettersim.models.checkpoint import Checkpoint, CheckpointError, load_checkpoint, save_checkpoint
-from lettersim.models.ensemble import RECIPE_MEMBER_EPOCHS, RECIPE_MEMBERS, Ensemble, EnsembleStepper
+from lettersim.models.ensemble import (
+    QUICK_RECIPE_WINDOWS,
+    RECIPE_MEMBER_EPOCHS,
+    RECIPE_MEMBERS,
+    Ensemble,
+    EnsembleStepper,
+)
 from lettersim.models.md import MDConfig, MDModel, MDStepper, combine_low
 from lettersim.models.multirate import MultiRateConfig, MultiRateLSTM, MultiRateStepper
 from lettersim.models.net import CellNet, LSTMNet, SeqModel, slave_master_arrays, with_clock
@@ -45,6 +51,7 @@ __all__ = [
     "EnsembleStepper",
     "MODELS",
     "PAPER_MODELS",
+    "QUICK_RECIPE_WINDOWS",
     "RECIPE_MEMBERS",
     "RECIPE_MEMBER_EPOCHS",
     "CellNet",

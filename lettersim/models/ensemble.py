@@ -17,12 +17,15 @@ import numpy as np
 from lettersim.data.preprocess import MinMax
 from lettersim.models.checkpoint import load_checkpoint
 
-__all__ = ["RECIPE_MEMBERS", "RECIPE_MEMBER_EPOCHS", "Ensemble", "EnsembleStepper"]
+__all__ = ["QUICK_RECIPE_WINDOWS", "RECIPE_MEMBERS", "RECIPE_MEMBER_EPOCHS", "Ensemble", "EnsembleStepper"]
 
 # The recipe that writes every letter of every unit at 10-78 mm (docs/every_seed.md): this many clock
 # trainings (conv-t, md-t, plt-t) of this many updates each, writing as one
 RECIPE_MEMBERS = 3
 RECIPE_MEMBER_EPOCHS = 700
+# The same recipe with this many windows per update instead of the paper's 100 (Sec. IV-C): a step costs
+# about a third of one, so the three trainings fit the minute (docs/every_seed.md, "The recipe in a minute")
+QUICK_RECIPE_WINDOWS = 32
 
 
 class EnsembleStepper:

@@ -109,13 +109,13 @@ def rate_text(r) -> str:
 
 
 def training_text(units: list | None) -> str:
-    """A candidate's training per unit: ``2100 updates, 462 s`` (the median of its units' wall seconds,
-    as measured where each was trained); ``-`` where a unit's training was not recorded."""
+    """A candidate's training per unit: ``2100 updates of 100x300, 462 s`` (the median of its units' wall
+    seconds, as measured where each was trained); ``-`` where a unit's training was not recorded."""
     if not units or any(u is None for u in units):
         return "-"
-    updates = sorted({u["updates"] for u in units})
-    count = "/".join(str(n) for n in updates)
-    return f"{count} updates, {float(np.median([u['wall_s'] for u in units])):.0f} s"
+    count = "/".join(str(n) for n in sorted({u["updates"] for u in units}))
+    windows = "/".join(dict.fromkeys(u["windows"] for u in units))
+    return f"{count} updates of {windows}, {float(np.median([u['wall_s'] for u in units])):.0f} s"
 
 
 def goal_table(rows: list[dict]) -> str:
@@ -172,6 +172,11 @@ PROTOCOL_FILES = (("shipped (the paper's nine inputs)", ("results", "claims.json
         "clock700_cm_ensemble_protocol.json": "ensemble of three 700-update clock trainings: CONV-T's and MD-T's",
         "clock700_other_seeds_protocol.json": "the same, PLT-T's training seeds 15-20 (two ensembles)",
         "clock300_ensemble_protocol.json": "ensemble of three 300-update clock trainings (900 updates, about 57 s)",
+        "clock700_w40_protocol.json": "ensemble of three 700-update clock trainings of 40 windows an update",
+        "clock700_w40_other_seeds_protocol.json": "the same, training seeds 15-20 (two ensembles)",
+        "clock700_w32_protocol.json": "the quick recipe: three 700-update clock trainings of 32 windows an update",
+        "clock700_w32_other_seeds_protocol.json": "the quick recipe, training seeds 15-20 (two ensembles)",
+        "clock700_w32_cm_protocol.json": "the quick recipe: CONV-T's and MD-T's",
         "dart_protocol.json": "DART (pushes on the slave while collecting)",
         "dagger_protocol.json": "DAgger, one round (HG-DAgger's takeover from the shipped PLT seeds, 45 letters added)",
         "selection_protocol.json": "weights chosen by rollouts at 10/40/70 mm (every 200 updates, seeds from 1000)",
@@ -204,10 +209,16 @@ MARKERS = {
     "pen": ("<!-- pen:begin -->", "<!-- pen:end -->"),
     "wider": ("<!-- wider:begin -->", "<!-- wider:end -->"),
     "other": ("<!-- other:begin -->", "<!-- other:end -->"),
+    "quick": ("<!-- quick:begin -->", "<!-- quick:end -->"),
 }
 PEN_FILE = (*EVERY_SEED_DIR, "pen_heights.json")
 # the recipe's ensembles at heights between the protocol's (a check that it writes in general)
 OTHER_HEIGHTS_FILE = (*EVERY_SEED_DIR, "other_heights_protocol.json")
+# the same for the recipe with fewer windows an update: (label, file in EVERY_SEED_DIR)
+QUICK_HEIGHTS_FILES = (
+    ("32 windows, the quick recipe", (*EVERY_SEED_DIR, "clock700_w32_other_heights_protocol.json")),
+    ("40 windows", (*EVERY_SEED_DIR, "clock700_w40_other_heights_protocol.json")),
+)
 # the recipe trained on demonstrations at 10/40/100 mm instead (a test of why 85 mm fails, not a candidate)
 WIDER_FILES = (
     (*EVERY_SEED_DIR, "wider", "protocol.json"),
@@ -247,6 +258,9 @@ def page_tables(root: Path) -> dict[str, str]:
     tables["wider"] = "\n\n".join(parts)
     other = root.joinpath(*OTHER_HEIGHTS_FILE)
     tables["other"] = heights_table(json.loads(other.read_text())) if other.exists() else "(not measured yet)"
+    quick = [(label, root.joinpath(*parts)) for label, parts in QUICK_HEIGHTS_FILES]
+    quick = [heights_table(json.loads(f.read_text()), label).splitlines() for label, f in quick if f.exists()]
+    tables["quick"] = "\n".join(quick[0][:2] + [row for t in quick for row in t[2:]]) if quick else "(not measured yet)"
     return tables
 
 
@@ -303,15 +317,16 @@ def sweep_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def heights_table(result: dict) -> str:
+def heights_table(result: dict, label: str = "") -> str:
     """A protocol result (``ProtocolResult.to_dict()``) as Markdown: per model the share of letters that
-    succeed at each height, pooled over its training seeds (or ensembles), with the Wilson 95 % interval."""
+    succeed at each height, pooled over its training seeds (or ensembles), with the Wilson 95 % interval;
+    ``label`` follows each model's name in brackets."""
     models = result["models"]
     heights = [float(h) for h in next(iter(models.values()))]
     lines = ["| model | " + " | ".join(f"{h:g} mm" for h in heights) + " |", "|---" * (len(heights) + 1) + "|"]
     for model, rows in models.items():
         cells = " | ".join(rate_text(pooled_stored(rows, (h,))) for h in heights)
-        lines.append(f"| {model_label(model)} | {cells} |")
+        lines.append(f"| {model_label(model)}{f' ({label})' if label else ''} | {cells} |")
     return "\n".join(lines)
 
 

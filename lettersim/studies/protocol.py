@@ -441,13 +441,14 @@ def evaluate_seeds(
 
 
 def unit_training(unit: Path | tuple[Path, ...]) -> dict | None:
-    """What a unit's training cost, from its checkpoints' histories: {"updates": mini-batch updates,
-    "wall_s": seconds as measured where it was trained}, an ensemble's members summed; None if a member
-    holds no history."""
-    updates, wall_s = 0, 0.0
+    """What a unit's training cost, from its checkpoints: {"updates": mini-batch updates, "windows": windows x
+    samples of an update, "wall_s": seconds as measured where it was trained}, an ensemble's members summed
+    (their windows joined by "/" where they differ); None if a member holds no history or recipe."""
+    updates, wall_s, windows = 0, 0.0, []
     for path in unit if isinstance(unit, tuple) else (unit,):
-        history = load_checkpoint(path).history
-        if history is None:
+        ck = load_checkpoint(path)
+        if ck.history is None or ck.train_config is None:
             return None
-        updates, wall_s = updates + len(history.train_loss), wall_s + history.wall_s
-    return {"updates": updates, "wall_s": round(wall_s, 1)}
+        updates, wall_s = updates + len(ck.history.train_loss), wall_s + ck.history.wall_s
+        windows.append(f"{ck.train_config.batch_windows}x{ck.train_config.window_len}")
+    return {"updates": updates, "windows": "/".join(dict.fromkeys(windows)), "wall_s": round(wall_s, 1)}
