@@ -75,7 +75,7 @@ def measure_goal(
 def goal_rows(path: str | Path, candidate: str) -> list[dict]:
     """One row per model of a protocol file: the trained heights pooled and per seed, 25, 55, 78 (where
     evaluated) and 85 mm, whether the goal is met and whether its part at 25 and 55 mm is, and the units'
-    trainings (``ProtocolResult.training``: updates and wall seconds per unit; None where not recorded)."""
+    trainings (``ProtocolResult.training``: updates, windows and wall seconds per unit; None where not recorded)."""
     data = json.loads(Path(path).read_text())
     if "models" not in data:  # claims.json: the protocol's result sits under "protocol"
         data = data["protocol"]

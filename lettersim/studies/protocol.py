@@ -347,7 +347,7 @@ class ProtocolResult:
     # model -> per training seed the runs whose slave loop diverged, {height "40": [[eval seed, t_s]]}
     # (their letters fail; None where an older cache did not keep them)
     diverged: dict = field(default_factory=dict, repr=False)
-    # model -> per training seed {"updates", "wall_s"} of its training (an ensemble's members summed)
+    # model -> per training seed {"updates", "windows", "wall_s"} of its training (unit_training)
     training: dict = field(default_factory=dict, repr=False)
 
     def rate(self, model: str, height_mm: float) -> SuccessRate:
