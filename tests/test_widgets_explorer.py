@@ -341,3 +341,8 @@ def test_notebook_07_names_the_every_seed_recipe_the_panel_trains():
     quoted = text.split('The recipe "')[1].split('"')[0]  # the name the text gives the dropdown's choice
     assert widgets.TRY_RECIPES["every seed"].startswith(quoted + ":")
     assert {3: "three"}[RECIPE_MEMBERS] + " clock models" in text
+    nb05 = json.loads(
+        (Path(__file__).resolve().parent.parent / "notebooks" / "05_training_md_vs_plt.ipynb").read_text()
+    )
+    (text,) = [" ".join("".join(c["source"]).split()) for c in nb05["cells"] if c.get("id") == "seed10"]
+    assert f"{QUICK_RECIPE_WINDOWS} windows an update instead of 100" in text
