@@ -192,6 +192,10 @@ CLAIMS_FILES = (
         "The clock variants as ensembles of three 700-update trainings (the recipe that meets the goal's PLT part)",
         (*EVERY_SEED_DIR, "clock700_ensemble_claims.json"),
     ),
+    (
+        "The quick recipe: the same with 32 windows an update (the letters of its protocol files above)",
+        (*EVERY_SEED_DIR, "clock700_w32_claims.json"),
+    ),
 )
 CHECK_FOLDERS = (("results", "recipes"), (*EVERY_SEED_DIR, "checks"))
 # the sampling-period sweep asked again under a candidate: (heading, its folder under data_dir())
