@@ -346,3 +346,8 @@ def test_notebook_07_names_the_every_seed_recipe_the_panel_trains():
     )
     (text,) = [" ".join("".join(c["source"]).split()) for c in nb05["cells"] if c.get("id") == "seed10"]
     assert f"{QUICK_RECIPE_WINDOWS} windows an update instead of 100" in text
+    nb06 = json.loads(
+        (Path(__file__).resolve().parent.parent / "notebooks" / "06_height_experiments.ipynb").read_text()
+    )
+    (text,) = [" ".join("".join(c["source"]).split()) for c in nb06["cells"] if c.get("id") == "rec00"]
+    assert f"{QUICK_RECIPE_WINDOWS} windows an update instead of 100" in text
