@@ -25,6 +25,7 @@ from lettersim.studies.recipes import load_checks
 __all__ = [
     "BETWEEN_MM",
     "GOAL",
+    "RECIPE_SWEEP",
     "checks_table",
     "goal_rows",
     "claims_table",
@@ -198,11 +199,12 @@ CLAIMS_FILES = (
     ),
 )
 CHECK_FOLDERS = (("results", "recipes"), (*EVERY_SEED_DIR, "checks"))
+RECIPE_SWEEP = "sweep_ens700"  # the sweep under the every-seed recipe: its folder in EVERY_SEED_DIR
 # the sampling-period sweep asked again under a candidate: (heading, its folder under data_dir())
 SWEEP_FOLDERS = (
     (
         "Three 700-update clock trainings writing as one (`study sweep --clock --ensemble 3 --epochs 700`)",
-        (*EVERY_SEED_DIR, "sweep_ens700"),
+        (*EVERY_SEED_DIR, RECIPE_SWEEP),
     ),
 )
 MARKERS = {

@@ -18,7 +18,7 @@ from lettersim._io import atomic_write_text
 from lettersim.models import RECIPE_MEMBER_EPOCHS, RECIPE_MEMBERS
 from lettersim.params import MODEL_PERIOD_S, TRAINED_HEIGHTS_MM
 from lettersim.studies.benchmark import against_plt, benchmark_table
-from lettersim.studies.every_seed import BETWEEN_MM, GOAL, goal_rows, rate_text, sweep_rows
+from lettersim.studies.every_seed import BETWEEN_MM, GOAL, RECIPE_SWEEP, goal_rows, rate_text, sweep_rows
 from lettersim.studies.verdicts import P_SIGNIFICANT
 
 __all__ = ["BEGIN", "END", "headline", "load_results", "readme_mismatch", "readme_section", "update_readme"]
@@ -247,7 +247,7 @@ def load_results(headline_path: Path, sweep_summary_path: Path | None) -> tuple:
     """The headline, the sweep's summary, the claims and the benchmark (``claims.json``, ``benchmark.json``
     beside the headline) and the every-seed rows (``every_seed/clock_protocol.json`` beside it, with the
     claims, and ``every_seed/clock700_ensemble_protocol.json`` where it is there) and, with the claims, the
-    sweep under the every-seed recipe (``every_seed/sweep_ens700``), those that are there."""
+    sweep under the every-seed recipe (``every_seed/`` + ``RECIPE_SWEEP``), those that are there."""
     head = json.loads(Path(headline_path).read_text())
     sweep = None
     if sweep_summary_path is not None and Path(sweep_summary_path).exists():
@@ -260,7 +260,7 @@ def load_results(headline_path: Path, sweep_summary_path: Path | None) -> tuple:
     if claims is not None and clock.exists():
         rows = goal_rows(beside[0], "shipped") + goal_rows(clock, "clock")
         rows += goal_rows(ensemble, "ensemble") if ensemble.exists() else []
-    recipe = clock.with_name("sweep_ens700")
+    recipe = clock.with_name(RECIPE_SWEEP)
     recipe_sweep = sweep_rows(recipe) if claims is not None and (recipe / "summary.json").exists() else None
     return head, sweep, claims, bench, rows, recipe_sweep
 
