@@ -354,12 +354,14 @@ def train_and_try(dataset, heights_mm=INTERPOLATED_MM, *, duration_s: float = 15
 
     sliders = _period_sliders(*PLT_PERIODS_MS)
     height = w.Dropdown(options=[(f"{h:g} mm", h) for h in heights], value=heights[0], description="paper height")
-    epochs = w.IntText(
-        value=30 if lettersim.FAST else 300, description="epochs", style={"description_width": "initial"}
-    )
     recipe = w.Dropdown(options=[(v, k) for k, v in TRY_RECIPES.items()], value="paper", description="recipe")
     full_epochs = {"paper": 300, "every seed": RECIPE_MEMBER_EPOCHS}  # each member's, for the every-seed recipe
-    recipe.observe(lambda ch: setattr(epochs, "value", 30 if lettersim.FAST else full_epochs[ch.new]), names="value")
+
+    def epochs_for(key: str) -> int:
+        return 30 if lettersim.FAST else full_epochs[key]
+
+    epochs = w.IntText(value=epochs_for(recipe.value), description="epochs", style={"description_width": "initial"})
+    recipe.observe(lambda ch: setattr(epochs, "value", epochs_for(ch.new)), names="value")
     button = w.Button(description="Train and try", button_style="primary", icon="play")
     progress = w.IntProgress(value=0, min=0, max=3, description="", bar_style="")
     status = w.HTML("Choose the periods, a height and the epochs, then train.")
