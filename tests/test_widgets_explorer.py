@@ -325,29 +325,24 @@ def test_hold_period_slider_rejects_bad_arguments(torque, kwargs, match):
         widgets.hold_period_slider(np.zeros(3), torque[1])
 
 
-def test_notebook_07_names_the_every_seed_recipe_the_panel_trains():
+def _cell_text(notebook: str, cell_id: str) -> str:
+    """A notebook cell's source, its whitespace runs as single spaces."""
     import json
     from pathlib import Path
 
+    nb = json.loads((Path(__file__).resolve().parent.parent / "notebooks" / notebook).read_text())
+    (text,) = ["".join(c["source"]) for c in nb["cells"] if c.get("id") == cell_id]
+    return " ".join(text.split())
+
+
+def test_notebook_07_names_the_every_seed_recipe_the_panel_trains():
     from lettersim.models import QUICK_RECIPE_WINDOWS, RECIPE_MEMBER_EPOCHS, RECIPE_MEMBERS
 
-    nb = json.loads(
-        (Path(__file__).resolve().parent.parent / "notebooks" / "07_sampling_period_explorer.ipynb").read_text()
-    )
-    (text,) = ["".join(c["source"]) for c in nb["cells"] if c.get("id") == "c11"]
-    text = " ".join(text.split())
+    text = _cell_text("07_sampling_period_explorer.ipynb", "c11")
     assert f"{QUICK_RECIPE_WINDOWS} windows an update instead of 100" in text
     assert f"{RECIPE_MEMBER_EPOCHS} updates each" in text
     quoted = text.split('The recipe "')[1].split('"')[0]  # the name the text gives the dropdown's choice
     assert widgets.TRY_RECIPES["every seed"].startswith(quoted + ":")
     assert {3: "three"}[RECIPE_MEMBERS] + " clock models" in text
-    nb05 = json.loads(
-        (Path(__file__).resolve().parent.parent / "notebooks" / "05_training_md_vs_plt.ipynb").read_text()
-    )
-    (text,) = [" ".join("".join(c["source"]).split()) for c in nb05["cells"] if c.get("id") == "seed10"]
-    assert f"{QUICK_RECIPE_WINDOWS} windows an update instead of 100" in text
-    nb06 = json.loads(
-        (Path(__file__).resolve().parent.parent / "notebooks" / "06_height_experiments.ipynb").read_text()
-    )
-    (text,) = [" ".join("".join(c["source"]).split()) for c in nb06["cells"] if c.get("id") == "rec00"]
-    assert f"{QUICK_RECIPE_WINDOWS} windows an update instead of 100" in text
+    for notebook, cell_id in (("05_training_md_vs_plt.ipynb", "seed10"), ("06_height_experiments.ipynb", "rec00")):
+        assert f"{QUICK_RECIPE_WINDOWS} windows an update instead of 100" in _cell_text(notebook, cell_id)
